@@ -30,6 +30,7 @@ add_library(natmo_runtime
   src/law.cpp
   src/simulation.cpp
   src/stall.cpp
+  src/planner_names.cpp
   src/ir/expr.cpp
   src/ir/ir.cpp
   src/ir/ir_print.cpp

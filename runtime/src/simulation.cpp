@@ -63,6 +63,14 @@ std::string_view to_string(RunStatus status) {
       return "diverged";
     case RunStatus::kInterrupted:
       return "interrupted";
+    case RunStatus::kFailed:
+      return "failed";
+    case RunStatus::kPlannerTimeout:
+      return "planner_timeout";
+    case RunStatus::kNoIkSolution:
+      return "no_ik_solution";
+    case RunStatus::kStartInCollision:
+      return "start_in_collision";
   }
   return "?";
 }

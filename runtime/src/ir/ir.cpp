@@ -74,7 +74,25 @@ std::string_view to_string(GravityMode mode) {
 }
 
 std::string_view to_string(ExpectKind kind) {
-  return kind == ExpectKind::kConverged ? "converged" : "no_collision";
+  switch (kind) {
+    case ExpectKind::kConverged:
+      return "converged";
+    case ExpectKind::kNoCollision:
+      return "no_collision";
+    case ExpectKind::kStalled:
+      return "stalled";
+    case ExpectKind::kEnergyNonincreasing:
+      return "energy_nonincreasing";
+    case ExpectKind::kReplans:
+      return "replans";
+    case ExpectKind::kStatus:
+      return "status";
+    case ExpectKind::kFinalQNear:
+      return "final_q_near";
+    case ExpectKind::kMaxTorque:
+      return "max_torque";
+  }
+  return "?";
 }
 
 int TaskMap::dim() const {

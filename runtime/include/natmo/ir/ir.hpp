@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <limits>
 #include <optional>
 #include <string>
@@ -172,14 +173,43 @@ struct ReplanSettings {
   SourceLoc loc;
 };
 
-enum class ExpectKind { kConverged, kNoCollision };
-std::string_view to_string(ExpectKind kind);
+// What a task file expects of its run (`expect ...`); natmo test checks them.
+enum class ExpectKind {
+  kConverged,            // expect converged [within T] [tolerance E]
+  kNoCollision,          // expect no collision
+  kStalled,              // expect stalled [as CLASS]
+  kEnergyNonincreasing,  // expect energy nonincreasing [tolerance X]
+  kReplans,              // expect replans <= N
+  kStatus,               // expect status S
+  kFinalQNear,           // expect final q near [...] tolerance E
+  kMaxTorque,            // expect max torque <= X
+};
+std::string_view to_string(ExpectKind kind);  // "converged", "no_collision",
+// "stalled", "energy_nonincreasing", "replans", "status", "final_q_near",
+// "max_torque"
 
 struct Expectation {
   ExpectKind kind = ExpectKind::kConverged;
   double within = 0.0;     // s (kConverged; 0: no time limit)
-  double tolerance = 0.0;  // m at the goal point, or rad for a joint goal
+  double tolerance = 0.0;  // kConverged: m at a goal point, or rad for a
+                           // joint goal (0: default); kEnergyNonincreasing:
+                           // J allowed rise per sample (0: default);
+                           // kFinalQNear: rad (norm of q - q_near)
   SourceLoc loc;
+  std::string stall_class;  // kStalled: "" (any) or a StallClass name
+  std::string status;       // kStatus: a RunStatus name ("converged", ...)
+  int max_replans = 0;      // kReplans
+  Eigen::VectorXd q_near;   // kFinalQNear, dof entries, SI
+  double max_torque = 0.0;  // kMaxTorque: N m (N for prismatic), max |tau_j|
+  // Sampled form (kConverged, kNoCollision): `from N random starts [within
+  // limits] seed S` runs N simulations from seeded random starts; 0: the
+  // task's own start only. Starts are uniform inside the joint limits with
+  // `within limits`, else the task's start plus uniform noise of +-0.5 rad
+  // per joint, clipped to the limits.
+  int random_starts = 0;
+  bool within_limits = false;
+  std::uint64_t seed = 0;
+  std::string text;  // the expectation as written, for reports
 };
 
 struct Task {

@@ -68,6 +68,7 @@
 
 #include "natmo/ir/ir.hpp"
 #include "natmo/runtime/arm_model.hpp"
+#include "natmo/runtime/planning.hpp"
 #include "natmo/runtime/stall.hpp"
 
 namespace natmo {
@@ -89,8 +90,11 @@ enum class RunStatus {
   kTimeout,      // the duration elapsed first
   kDiverged,     // numerical trouble (see Divergence)
   kInterrupted,  // the observer asked to stop (e.g. Ctrl-C)
-  // Reserved for replanning: kFailed, kPlannerTimeout, kNoIkSolution,
-  // kStartInCollision.
+  // Replanning outcomes (`on stall replan`):
+  kFailed,            // still stalled after the last allowed replan
+  kPlannerTimeout,    // the planner found no path within its time
+  kNoIkSolution,      // no valid configuration meets the task-space goal
+  kStartInCollision,  // the stalled configuration is not valid to plan from
 };
 std::string_view to_string(RunStatus status);
 
@@ -113,6 +117,20 @@ struct PlantOptions {
   }
 };
 
+// How a replanned path is executed: one joint-space attractor per waypoint
+// (stiffness from the task, see simulation.cpp), switched to the next when
+// the arm is inside the waypoint's funnel; the task's own law takes over
+// after the last waypoint.
+struct ReplanOptions {
+  double funnel_distance = 0.05;  // rad: ||q - q_k|| to switch
+  double funnel_speed = 0.5;      // rad/s: ||qd|| to switch
+  double final_distance = 0.02;   // rad: at the last waypoint
+  double waypoint_timeout = 5.0;  // s at one waypoint counts as a stall
+  double margin = 0.01;           // m: planner clearance to scene objects
+  double resolution = 0.01;       // rad: motion check step
+  IkOptions ik;
+};
+
 struct SimulationOptions {
   double duration = 10.0;        // s
   double dt = 1e-3;              // s, integration step
@@ -130,6 +148,8 @@ struct SimulationOptions {
   // |qd_j| beyond this [rad/s] counts as a blow-up.
   double max_joint_speed = 1e3;
   StallClassifierSettings classifier;
+  // Replanning (used when the task has `on stall replan`).
+  ReplanOptions replan;
 };
 
 // One control sample, handed to the observer. References are valid during
@@ -142,7 +162,9 @@ struct Sample {
   double potential;            // phi(q)
   double kinetic;              // 1/2 qd^T M qd
   double energy;               // potential + kinetic (+ gravity potential)
-  std::string_view mode;  // what drives the arm: "law" (replanning adds more)
+  // What drives the arm: "law", or "plan k waypoint j" while following
+  // replan k (1-based) towards its waypoint j (1-based).
+  std::string_view mode;
   const Eigen::VectorXd& term_values;  // w_i phi_i(q), in Task::terms order
 };
 
@@ -191,6 +213,26 @@ struct EnergyWatch {
   static constexpr double kEnergyFloor = 1e-6;  // J
 };
 
+// One replan: when, why, what the planner did and how it ended.
+struct ReplanEvent {
+  int index = 0;  // 1-based, as in the mode column "plan k waypoint j"
+  double t = 0.0;
+  StallClass cause = StallClass::kUnclassified;
+  std::string planner;
+  PlanStatus status = PlanStatus::kError;
+  double planning_time = 0.0;  // s, wall clock (IK included)
+  double ik_time = 0.0;        // s, wall clock
+  int ik_solutions = 0;        // task-space goal: goal configurations found
+  double path_length = 0.0;    // rad, joint space, simplified path
+  int waypoints = 0;
+  // "reached" (handed back to the task's law), "stalled" (stalled again),
+  // "planner_timeout", "no_ik_solution", "start_in_collision", "collided",
+  // "timeout", "interrupted", "diverged".
+  std::string outcome;
+  double end_time = -1.0;  // when the path was left (-1: run ended on it)
+  std::string message;
+};
+
 struct Divergence {
   double t = 0.0;
   std::string reason;
@@ -206,6 +248,8 @@ struct RunResult {
   Eigen::VectorXd final_q, final_qd;
   std::vector<StallEvent> stalls;
   std::vector<CollisionEvent> collisions;
+  std::vector<ReplanEvent> replans;
+  std::string failure;  // kFailed and the planner statuses: why, one sentence
   EnergyWatch energy;
   std::optional<Divergence> divergence;
   long steps = 0;                      // integration steps

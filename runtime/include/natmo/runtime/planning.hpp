@@ -1,0 +1,170 @@
+// The stall fallback's planning side: collision checking of whole arm
+// configurations, joint-space planning with OMPL (behind one adapter,
+// runtime/src/ompl_adapter.cpp: no OMPL header leaves it), and goal regions
+// for task-space goals from our own inverse kinematics.
+//
+//   CollisionChecker checker(model, objects, {.margin = 0.01});
+//   PlannerOptions options;            // rrtconnect, 1 s, seed 1
+//   PlanResult plan = plan_joint_path(model, checker, q_start, {q_goal},
+//                                     options);
+//   if (plan.status == PlanStatus::kSolved) ... plan.path ...
+//
+// Validity of a configuration: inside the joint position limits, no robot
+// collision primitive (on a moving body) closer than `margin` to any scene
+// object, and, with self_collision, no two primitives of bodies whose pair is
+// not in ArmModel::allowed_collisions closer than zero (touching counts).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "natmo/ir/ir.hpp"
+#include "natmo/runtime/arm_data.hpp"
+#include "natmo/runtime/arm_model.hpp"
+#include "natmo/runtime/geometry.hpp"
+
+namespace natmo {
+
+struct CollisionCheckOptions {
+  double margin = 0.0;  // m: required clearance to scene objects
+  bool self_collision = true;
+  bool check_limits = true;
+};
+
+// Why a configuration is invalid (for messages: "link panda_link5 touches
+// object shelf_board (-3.1 mm)").
+struct Contact {
+  enum class Kind { kNone, kLimit, kObject, kSelf };
+  Kind kind = Kind::kNone;
+  int joint = -1;       // kLimit
+  int collision = -1;   // ArmModel::collisions index (kObject, kSelf)
+  int other = -1;       // kObject: objects index; kSelf: collisions index
+  double distance = 0;  // signed clearance [m] (kObject, kSelf)
+  std::string describe(const ArmModel& model,
+                       const std::vector<ir::SceneObject>* objects) const;
+};
+
+// Checks configurations of one model against fixed objects. Not thread-safe
+// (owns a workspace); make one per thread. Does not allocate in valid().
+class CollisionChecker {
+ public:
+  CollisionChecker(const ArmModel& model, std::vector<Solid> objects,
+                   CollisionCheckOptions options = {});
+  // From the IR's scene objects (natmo::scene_solid).
+  CollisionChecker(const ArmModel& model,
+                   const std::vector<ir::SceneObject>& objects,
+                   CollisionCheckOptions options = {});
+
+  // Fast test with bounding-sphere culling.
+  bool valid(const Eigen::Ref<const Eigen::VectorXd>& q);
+  // The first reason q is invalid (kind kNone when valid), same rules.
+  Contact first_contact(const Eigen::Ref<const Eigen::VectorXd>& q);
+  // Brute force, no culling: the smallest signed clearance over every
+  // checked (primitive, object) pair and, with self_collision, every
+  // non-allowed primitive pair (+inf when there is none). The reference
+  // valid() is tested against: valid(q) == within limits &&
+  // min_object_clearance(q) >= margin && min_self_clearance(q) >= 0.
+  double min_object_clearance(const Eigen::Ref<const Eigen::VectorXd>& q);
+  double min_self_clearance(const Eigen::Ref<const Eigen::VectorXd>& q);
+
+  const ArmModel& model() const { return model_; }
+  const CollisionCheckOptions& options() const { return options_; }
+  long checks() const { return checks_; }  // valid() calls so far
+
+ private:
+  void place(const Eigen::Ref<const Eigen::VectorXd>& q);
+  const ArmModel& model_;
+  std::vector<Solid> objects_;
+  CollisionCheckOptions options_;
+  ArmData data_;
+  std::vector<Solid> placed_;  // collision primitives at the current q
+  std::vector<std::pair<int, int>> self_pairs_;  // collision index pairs
+  long checks_ = 0;
+};
+
+// ---- Planning ----
+
+// As OMPL's PlannerStatus, plus our own outcomes around it.
+enum class PlanStatus {
+  kSolved,            // an exact solution, simplified
+  kTimeout,           // no solution within the time limit
+  kStartInCollision,  // the start configuration is invalid
+  kGoalInCollision,   // every goal configuration is invalid
+  kNoIkSolution,      // a task-space goal: IK found no valid configuration
+  kUnknownPlanner,    // the name is not one of planner_names()
+  kError,             // anything else OMPL reported (message says what)
+};
+std::string_view to_string(PlanStatus status);  // "solved", "timeout", ...
+
+// OMPL's geometric planners natmo offers, by the name the language uses:
+// rrtconnect (the default), rrt, rrtstar, informedrrtstar, bitstar, prm,
+// prmstar, lazyprm, lazyprmstar, kpiece, bkpiece, lbkpiece, est, sbl, stride,
+// fmt, trrt. Implemented without OMPL headers, so the compiler can check
+// names.
+const std::vector<std::string>& planner_names();
+bool is_planner_name(std::string_view name);
+
+struct PlannerOptions {
+  std::string planner = "rrtconnect";
+  double time = 1.0;                 // s, solve time limit
+  std::uint64_t seed = 1;            // OMPL's RNG (set before each solve)
+  double resolution = 0.01;          // rad: motion validity step
+  bool simplify = true;              // OMPL's path simplifier
+  double simplify_time = 0.2;        // s, at most
+  double optimizing_time_share = 1;  // optimizing planners use all of `time`
+};
+
+struct PlanResult {
+  PlanStatus status = PlanStatus::kError;
+  std::vector<Eigen::VectorXd> path;  // start ... goal (solved only)
+  int goal_index = -1;                // which of the goals was reached
+  double planning_time = 0.0;         // s, wall clock, solve only
+  double simplify_time = 0.0;         // s
+  double length = 0.0;                // joint-space length (sum of ||dq||)
+  std::string planner;
+  std::string message;  // one sentence for users when not solved
+};
+
+// Plans from `start` to any of `goals` (a goal region of configurations).
+// Limits from the model; validity from `checker`. Never throws for a
+// planning failure (the status says it).
+PlanResult plan_joint_path(const ArmModel& model, CollisionChecker& checker,
+                           const Eigen::VectorXd& start,
+                           const std::vector<Eigen::VectorXd>& goals,
+                           const PlannerOptions& options);
+
+// Joint-space length of a path: sum of ||q_{k+1} - q_k||.
+double path_length(const std::vector<Eigen::VectorXd>& path);
+
+// ---- Goal regions from inverse kinematics ----
+
+struct IkOptions {
+  int seeds = 64;          // random starting configurations (plus the hint)
+  int max_solutions = 8;   // stop after this many distinct valid solutions
+  std::uint64_t seed = 1;  // std::mt19937_64
+  int max_iterations = 300;
+  double damping = 1e-2;              // damped least squares lambda
+  double position_tolerance = 1e-3;   // m
+  double angle_tolerance = 1e-2;      // rad
+  double distinct = 1e-2;             // rad: solutions closer are the same
+};
+
+struct IkResult {
+  std::vector<Eigen::VectorXd> solutions;  // valid (checker) and in limits
+  int attempts = 0;                        // seeds tried
+  int converged = 0;   // seeds that reached the target (valid or not)
+  std::string message; // why there is none, when empty
+};
+
+// Configurations that meet every goal term of `task` (joint goals, point
+// goals, orientation goals, each within its tolerance) and pass `checker`.
+// The first seed is `hint` (e.g. the stalled configuration).
+IkResult solve_goal_region(const ArmModel& model, const ir::Task& task,
+                           CollisionChecker& checker,
+                           const Eigen::VectorXd& hint,
+                           const IkOptions& options = {});
+
+}  // namespace natmo
