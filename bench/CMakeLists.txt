@@ -24,3 +24,9 @@ target_link_libraries(bench_dynamics PRIVATE natmo::runtime natmo_kdl_chain
 add_executable(bench_law bench_law.cpp)
 target_link_libraries(bench_law PRIVATE natmo::runtime natmo_kdl_chain
                       benchmark::benchmark natmo_warnings)
+
+# The compiler on a generated 1,000-line task file: parse, check, lower, and
+# check + lower together (target: under 5 ms).
+add_executable(bench_compiler bench_compiler.cpp)
+target_link_libraries(bench_compiler PRIVATE natmo::compiler
+                      benchmark::benchmark natmo_warnings)

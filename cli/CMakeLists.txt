@@ -7,6 +7,9 @@ add_executable(natmo
   cmd_compile.cpp
   cmd_fmt.cpp
   cmd_run.cpp
+  cmd_test.cpp
+  cmd_bench.cpp
+  mbm_problem.cpp
   task_loading.cpp
   json_output.cpp
   number_list.cpp
@@ -15,6 +18,7 @@ add_executable(natmo
 target_compile_definitions(natmo PRIVATE NATMO_VERSION="${PROJECT_VERSION}")
 target_link_libraries(natmo PRIVATE
   natmo::compiler natmo::runtime CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
+  yaml-cpp
   natmo_warnings)
 # build/natmo, not build/cli/natmo: the path the scripts and docs use.
 set_target_properties(natmo PROPERTIES

@@ -235,6 +235,29 @@ nlohmann::ordered_json summary_json(const std::string& file,
                       {"qd", vector_json(r.divergence->qd)}});
   }
   j["events"] = events;
+  if (task.replan.enabled || !r.replans.empty()) {
+    nlohmann::ordered_json replans = nlohmann::ordered_json::array();
+    for (const ReplanEvent& p : r.replans) {
+      replans.push_back(
+          {{"index", p.index},
+           {"t", p.t},
+           {"cause", std::string(to_string(p.cause))},
+           {"planner", p.planner},
+           {"plan_status", std::string(to_string(p.status))},
+           {"planning_time", p.planning_time},
+           {"ik_time", p.ik_time},
+           {"ik_solutions", p.ik_solutions},
+           {"path_length", p.path_length},
+           {"waypoints", p.waypoints},
+           {"outcome", p.outcome},
+           {"end_time", p.end_time >= 0 ? nlohmann::ordered_json(p.end_time)
+                                        : nlohmann::ordered_json()},
+           {"message", p.message}});
+    }
+    j["replans"] = replans;
+  }
+  j["failure"] = r.failure.empty() ? nlohmann::ordered_json()
+                                   : nlohmann::ordered_json(r.failure);
   j["energy"] = {{"initial", r.energy.initial},
                  {"final", r.energy.final},
                  {"max_increase", r.energy.max_increase},
@@ -260,6 +283,18 @@ nlohmann::ordered_json summary_json(const std::string& file,
                    {"velocity_noise", sim.plant.velocity_noise},
                    {"delay", sim.plant.delay},
                    {"gravity", std::string(ir::to_string(task.gravity))}};
+  if (task.replan.enabled) {
+    j["settings"]["replan"] = {
+        {"planner", task.replan.planner},
+        {"time", task.replan.time},
+        {"attempts", task.replan.attempts},
+        {"funnel_distance", sim.replan.funnel_distance},
+        {"funnel_speed", sim.replan.funnel_speed},
+        {"final_distance", sim.replan.final_distance},
+        {"waypoint_timeout", sim.replan.waypoint_timeout},
+        {"margin", sim.replan.margin},
+        {"resolution", sim.replan.resolution}};
+  }
   return j;
 }
 
@@ -291,6 +326,20 @@ std::string human_summary(const ir::Task& task, const RunResult& r) {
     s += fmt::format("  collision at t = {:.3f} s: {} in {} by {:.1f} mm\n",
                      c.t, c.link, c.object_name, 1e3 * c.depth);
   }
+  for (const ReplanEvent& p : r.replans) {
+    s += fmt::format("  replan {} at t = {:.3f} s after {}: {} {} in {:.1f} ms",
+                     p.index, p.t, to_string(p.cause), p.planner,
+                     to_string(p.status), 1e3 * p.planning_time);
+    if (p.status == PlanStatus::kSolved) {
+      s += fmt::format(", {} waypoint{}, {:.3f} rad", p.waypoints,
+                       p.waypoints == 1 ? "" : "s", p.path_length);
+    }
+    s += fmt::format(" -> {}", p.outcome.empty() ? "(run ended)" : p.outcome);
+    if (p.end_time >= 0) s += fmt::format(" at t = {:.3f} s", p.end_time);
+    s += "\n";
+  }
+  if (!r.failure.empty())
+    s += fmt::format("  {}: {}\n", to_string(r.status), r.failure);
   if (r.divergence) {
     s += fmt::format("  diverged at t = {:.3f} s: {}\n", r.divergence->t,
                      r.divergence->reason);

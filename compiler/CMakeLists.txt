@@ -7,6 +7,7 @@ add_library(natmo_compiler
   src/diagnostic.cpp
   src/driver.cpp
   src/formatter.cpp
+  src/keywords.cpp
   src/lexer.cpp
   src/parser.cpp
   src/scene_yaml.cpp

@@ -219,7 +219,7 @@
   <joint name="panda_finger_joint1" type="fixed">
     <parent link="panda_hand"/>
     <child link="panda_leftfinger"/>
-    <origin xyz="0 0 0.0584" rpy="0 0 0"/>
+    <origin xyz="0 0.065 0.0584" rpy="0 0 0"/>
   </joint>
   <link name="panda_rightfinger">
     <inertial>
@@ -233,7 +233,7 @@
   <joint name="panda_finger_joint2" type="fixed">
     <parent link="panda_hand"/>
     <child link="panda_rightfinger"/>
-    <origin xyz="0 0 0.0584" rpy="0 0 0"/>
+    <origin xyz="0 -0.065 0.0584" rpy="0 0 0"/>
   </joint>
   <link name="panda_hand_tcp"/>
   <joint name="panda_hand_tcp_joint" type="fixed">

@@ -29,8 +29,13 @@ add_library(natmo_runtime
   src/fcl_adapter.cpp
   src/law.cpp
   src/simulation.cpp
+  src/replan.cpp
   src/stall.cpp
+  src/expectations.cpp
   src/planner_names.cpp
+  src/planning/collision_checker.cpp
+  src/planning/ik.cpp
+  src/ompl_adapter.cpp
   src/ir/expr.cpp
   src/ir/ir.cpp
   src/ir/ir_print.cpp
@@ -47,3 +52,12 @@ target_link_libraries(natmo_runtime
   PUBLIC Eigen3::Eigen fmt::fmt
   PRIVATE fcl urdfdom::urdfdom_model tinyxml2::tinyxml2 natmo_warnings
           nlohmann_json::nlohmann_json)
+
+# OMPL plans joint-space paths (the stall fallback). Its headers are heavy and
+# stay in one translation unit, src/ompl_adapter.cpp; -isystem keeps their
+# warnings out (OMPL_INCLUDE_DIRS also lists /usr/include, which must not be
+# a system include directory, so only OMPL's own directory is used).
+find_package(ompl REQUIRED)
+set_source_files_properties(src/ompl_adapter.cpp PROPERTIES
+  COMPILE_OPTIONS "-isystem;${OMPL_INCLUDE_DIR}")
+target_link_libraries(natmo_runtime PRIVATE ${OMPL_LIBRARIES})

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Builds and runs the benchmarks in build-bench: bench_dynamics (natmo vs
-# Orocos KDL) and bench_law (the compiled law vs KDL + FCL, and simulation).
-#   scripts/bench.sh [--only dynamics|law] [--json PREFIX] [Google Benchmark flags...]
+# Orocos KDL), bench_law (the compiled law vs KDL + FCL, and simulation) and
+# bench_compiler (parse, check and lower a generated 1,000-line task file).
+#   scripts/bench.sh [--only dynamics|law|compiler] [--json PREFIX] [Google Benchmark flags...]
 # e.g. scripts/bench.sh --json bench --only dynamics --benchmark_filter='panda_arm'
-# (--json PREFIX writes PREFIX_dynamics.json and PREFIX_law.json).
+# (--json PREFIX writes PREFIX_dynamics.json, PREFIX_law.json, ...).
 set -euo pipefail
 
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -18,18 +19,18 @@ while [[ $# -gt 0 ]]; do
       json="$2"; shift 2 ;;
     --json=*) json="${1#--json=}"; shift ;;
     --only)
-      [[ $# -ge 2 ]] || { echo "bench.sh: --only needs dynamics or law" >&2; exit 2; }
+      [[ $# -ge 2 ]] || { echo "bench.sh: --only needs dynamics, law or compiler" >&2; exit 2; }
       only="$2"; shift 2 ;;
     --only=*) only="${1#--only=}"; shift ;;
-    -h|--help) sed -n '2,6p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,7p' "$0"; exit 0 ;;
     *) extra+=("$1"); shift ;;
   esac
 done
 
 case "${only}" in
-  "") names=(dynamics law) ;;
-  dynamics|law) names=("${only}") ;;
-  *) echo "bench.sh: --only takes dynamics or law, not '${only}'" >&2; exit 2 ;;
+  "") names=(dynamics law compiler) ;;
+  dynamics|law|compiler) names=("${only}") ;;
+  *) echo "bench.sh: --only takes dynamics, law or compiler, not '${only}'" >&2; exit 2 ;;
 esac
 targets=()
 for name in "${names[@]}"; do targets+=("bench_${name}"); done

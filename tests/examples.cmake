@@ -1,12 +1,13 @@
 # The example tasks in tasks/, each run on the simulated arm with what it
 # must show.
 function(natmo_example name task status)
-  cmake_parse_arguments(ARG "" "STALL_CLASS;ARGS;MAX_ERROR;MIN_ERROR" "" ${ARGN})
+  cmake_parse_arguments(ARG "" "STALL_CLASS;ARGS;MAX_ERROR;MIN_ERROR;REPLANS;REPLAN_OUTCOME" "" ${ARGN})
   add_test(NAME example_${name}
            COMMAND ${CMAKE_COMMAND} -DNATMO=$<TARGET_FILE:natmo>
                    -DTASK=${PROJECT_SOURCE_DIR}/tasks/${task} -DSTATUS=${status}
                    -DSTALL_CLASS=${ARG_STALL_CLASS} "-DARGS=${ARG_ARGS}"
                    -DMAX_ERROR=${ARG_MAX_ERROR} -DMIN_ERROR=${ARG_MIN_ERROR}
+                   -DREPLANS=${ARG_REPLANS} -DREPLAN_OUTCOME=${ARG_REPLAN_OUTCOME}
                    -P ${CMAKE_CURRENT_LIST_DIR}/scripts/run_example.cmake)
 endfunction()
 
@@ -21,3 +22,11 @@ natmo_example(panda_payload_unknown panda_payload.natmo stalled
               STALL_CLASS plant_mismatch ARGS "--payload|2" MIN_ERROR 0.04 MAX_ERROR 0.06)
 natmo_example(panda_payload_compensated panda_payload.natmo converged
               ARGS "--payload|2|--payload-known" MAX_ERROR 0.001)
+# Replanning on stall: a shelf board and a U-shaped trap are each resolved by
+# one replan; a post that cuts joint space in two makes the planner time out.
+natmo_example(panda_shelf panda_shelf.natmo converged
+              REPLANS 1 REPLAN_OUTCOME reached MAX_ERROR 0.01)
+natmo_example(planar_u_trap planar_u_trap.natmo converged
+              REPLANS 1 REPLAN_OUTCOME reached MAX_ERROR 0.001)
+natmo_example(planar2r_planner_timeout planar2r_planner_timeout.natmo
+              planner_timeout REPLANS 1 REPLAN_OUTCOME planner_timeout)

@@ -115,13 +115,13 @@ inline void add_avoid(natmo::ir::Task& task, const natmo::ArmModel& model,
     for (size_t s = 0; s < cover.size(); ++s) {
       for (size_t o = 0; o < task.objects.size(); ++o) {
         natmo::ir::Term avoid;
-        avoid.name = "avoid";
+        avoid.name = "avoid_" + task.objects[o].name;
         avoid.statement = "avoid";
         avoid.map.kind = natmo::ir::MapKind::kDistance;
         avoid.map.body = model.collisions[c].body;
         avoid.map.collision = static_cast<int>(c);
         avoid.map.sphere = static_cast<int>(s);
-        avoid.map.point = model.collisions[c].origin * cover[s].center;
+        avoid.map.point = cover[s].center;  // already in the body frame
         avoid.map.radius = cover[s].radius;
         avoid.map.link = model.collisions[c].link;
         avoid.map.object = static_cast<int>(o);

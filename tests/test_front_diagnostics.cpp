@@ -156,6 +156,14 @@ std::map<DK, Maker> triggers() {
   t[DK::kJointIndexNotInteger] = text(task("  potential p = q[1.5]^2\n"));
   t[DK::kUnknownCoordinate] = text(task("  potential p = tip.w^2\n"));
   t[DK::kNotIndexable] = text(task("  potential p = tip[0]\n"));
+  t[DK::kUnknownStallClass] = text(task("  expect stalled as local_minimun\n"));
+  t[DK::kUnknownRunStatus] = text(task("  expect status stuck\n"));
+  t[DK::kNotWholeNumber] =
+      text(task("  expect converged from 2.5 random starts seed 1\n"));
+  t[DK::kNegative] = text(task("  on stall replan\n  expect replans <= -1\n"));
+  t[DK::kInvalidSeed] =
+      text(task("  expect no collision from 3 random starts seed -4\n"));
+  t[DK::kExpectWithoutReplan] = text(task("  expect replans <= 1\n"));
   return t;
 }
 
@@ -267,4 +275,100 @@ TEST_CASE("diagnostics: joint limits name the joint and show the limits",
   CHECK(c->diags.diagnostics()[0].message.find(
             "at 170 deg, outside its limits [-166 deg, 166 deg]") !=
         std::string::npos);
+}
+
+TEST_CASE("diagnostics: expectation checks name the place and the fix",
+          "[front][diagnostics][expect]") {
+  struct Case {
+    const char* statement;
+    DK kind;
+    const char* message;
+  };
+  const Case cases[] = {
+      {"  expect stalled as saddel\n", DK::kUnknownStallClass,
+       "unknown stall class 'saddel'; stall classes: local_minimum, saddle, "
+       "singularity, joint_limit, plant_mismatch, unclassified"},
+      {"  expect final q near [0, 0] tolerance 0.01\n", DK::kVectorSize,
+       "`expect final q near` has 2 values, but robot 'panda' has 7 joints"},
+      {"  expect final q near [0, 0, 0, -1, 0, 1, 0] tolerance 1 cm\n",
+       DK::kUnitMismatch,
+       "the tolerance of `expect final q near` must be an angle, but `1 cm` "
+       "is a length"},
+      {"  expect max torque <= 3 deg\n", DK::kUnitMismatch,
+       "the bound of `expect max torque` must be a torque (Nm) or a force "
+       "(N), but `3 deg` is an angle"},
+      {"  expect energy nonincreasing tolerance 2 s\n", DK::kUnitMismatch,
+       "the tolerance of `expect energy nonincreasing` must be an energy, "
+       "but `2 s` is a time"},
+      {"  expect converged within 2 m\n", DK::kUnitMismatch,
+       "the time limit of `expect converged` must be a time, but `2 m` is a "
+       "length"},
+      {"  expect max torque <= 0\n", DK::kNotPositive,
+       "the bound of `expect max torque` must be positive, but is 0"},
+      {"  expect converged from 0 random starts seed 1\n", DK::kNotPositive,
+       "the number of random starts must be positive, but is 0"},
+      {"  expect converged from 10 random starts seed 1.5\n", DK::kInvalidSeed,
+       "the seed must be a whole number from 0 to 18446744073709551615 (e.g. "
+       "`seed 7`), but is 1.5"},
+      {"  on stall replan\n  expect replans <= 0.5\n", DK::kNotWholeNumber,
+       "the number of replans must be a whole number, but is 0.5"},
+  };
+  for (const Case& c : cases) {
+    INFO(c.statement);
+    const auto compiled = compile(task(c.statement));
+    INFO(compiled->diags.render());
+    REQUIRE(compiled->diags.error_count() == 1);
+    REQUIRE(compiled->diags.diagnostics()[0].kind == c.kind);
+    CHECK(compiled->diags.diagnostics()[0].message == c.message);
+  }
+}
+
+TEST_CASE("diagnostics: unknown names in expectations suggest the near one",
+          "[front][diagnostics][expect]") {
+  const auto status = compile(task("  expect status planer_timeout\n"));
+  REQUIRE(kinds(*status) ==
+          std::vector<DK>{DK::kUnknownRunStatus, DK::kDidYouMean});
+  CHECK(status->diags.diagnostics()[1].message ==
+        "did you mean `planner_timeout`?");
+  const auto planner = compile(task("  on stall replan with informedrrtstr\n"));
+  REQUIRE(kinds(*planner) ==
+          std::vector<DK>{DK::kUnknownPlanner, DK::kDidYouMean});
+  CHECK(planner->diags.diagnostics()[1].message ==
+        "did you mean `informedrrtstar`?");
+  // Every planner the runtime knows is accepted, and the default needs none.
+  for (const std::string& name : known_planners()) {
+    INFO(name);
+    CHECK(compile(task("  on stall replan with " + name + "\n"))
+              ->diags.render() == "");
+  }
+  CHECK(compile(task("  on stall replan\n"))->diags.render() == "");
+  for (const std::string& name : known_run_statuses()) {
+    INFO(name);
+    CHECK(compile(task("  on stall replan\n  expect status " + name + "\n"))
+              ->diags.render() == "");
+  }
+  for (const std::string& name : known_stall_classes()) {
+    INFO(name);
+    CHECK(compile(task("  expect stalled as " + name + "\n"))->diags.render() ==
+          "");
+  }
+}
+
+TEST_CASE("diagnostics: replanning outcomes without `on stall replan` warn",
+          "[front][diagnostics][expect]") {
+  const auto c =
+      compile(task("  expect status failed\n  expect status "
+                   "timeout\n  expect replans <= 2\n"));
+  CHECK_FALSE(c->diags.has_errors());
+  REQUIRE(kinds(*c) ==
+          std::vector<DK>{DK::kExpectWithoutReplan, DK::kExpectWithoutReplan});
+  CHECK(c->diags.diagnostics()[0].message ==
+        "`expect status failed` can never hold: task 't' has no `on stall "
+        "replan`");
+  CHECK(c->diags.diagnostics()[1].message ==
+        "`expect replans <= 2` is always met: task 't' has no `on stall "
+        "replan`");
+  // `on stall replan` after the expectation counts too.
+  CHECK(compile(task("  expect replans <= 2\n  on stall replan\n"))
+            ->diags.render() == "");
 }

@@ -41,6 +41,20 @@ TEST_CASE("lexer: every token kind", "[front][lexer]") {
   CHECK(lexed->diags.diagnostics().empty());
 }
 
+TEST_CASE("lexer: `<=` is one token, a lone `<` an error", "[front][lexer]") {
+  auto lexed = run("replans <= 2 <=3");
+  using K = TokenKind;
+  CHECK(kinds(*lexed) == std::vector<K>{K::kIdentifier, K::kLessEqual,
+                                        K::kNumber, K::kLessEqual, K::kNumber,
+                                        K::kEnd});
+  CHECK(lexed->result.tokens[1].text == "<=");
+  CHECK(lexed->diags.diagnostics().empty());
+  auto lone = run("replans < 2");
+  REQUIRE(lone->diags.diagnostics().size() == 1);
+  CHECK(lone->diags.diagnostics()[0].kind ==
+        DiagnosticKind::kUnexpectedCharacter);
+}
+
 TEST_CASE("lexer: numbers", "[front][lexer]") {
   auto lexed = run("0 12 3.25 .5 1e3 2.5E-2 8cm");
   const auto& t = lexed->result.tokens;

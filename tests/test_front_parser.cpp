@@ -160,6 +160,115 @@ task t {
   CHECK(task.find<ast::OnStall>()->attempts->value == 4);
 }
 
+TEST_CASE("parser: every expectation form", "[front][parser][expect]") {
+  auto p = run(R"(task t {
+  on stall replan
+  expect converged within 8 s tolerance 1 mm from 100 random starts within limits seed 7
+  expect no collision from 20 random starts seed 3
+  expect stalled as local_minimum
+  expect stalled
+  expect energy nonincreasing tolerance 1e-9 J
+  expect replans <= 2
+  expect status planner_timeout
+  expect final q near [0, -45 deg] tolerance 0.01
+  expect max torque <= 87 Nm
+}
+)");
+  INFO(p->diags.render());
+  REQUIRE(p->diags.diagnostics().empty());
+  const auto& task = std::get<ast::TaskDecl>(p->file.items[0]);
+  const auto* stall = task.find<ast::OnStall>();
+  REQUIRE(stall);
+  CHECK(stall->planner.text.empty());
+  CHECK_FALSE(stall->within);
+  CHECK_FALSE(stall->attempts);
+  const auto e = task.find_all<ast::Expect>();
+  REQUIRE(e.size() == 9);
+  using Kind = ast::Expect::Kind;
+  CHECK(e[0]->kind == Kind::kConverged);
+  CHECK(e[0]->within->si() == 8.0);
+  CHECK(e[0]->tolerance->si() == Approx(1e-3));
+  REQUIRE(e[0]->sampling);
+  CHECK(e[0]->sampling->count.value == 100);
+  CHECK(e[0]->sampling->within_limits);
+  CHECK(e[0]->sampling->seed.text == "7");
+  CHECK(e[1]->kind == Kind::kNoCollision);
+  REQUIRE(e[1]->sampling);
+  CHECK_FALSE(e[1]->sampling->within_limits);
+  CHECK(e[1]->sampling->count.value == 20);
+  CHECK(e[2]->kind == Kind::kStalled);
+  CHECK(e[2]->word->text == "local_minimum");
+  CHECK(e[3]->kind == Kind::kStalled);
+  CHECK_FALSE(e[3]->word);
+  CHECK(e[4]->kind == Kind::kEnergyNonincreasing);
+  CHECK(e[4]->tolerance->unit == ast::Unit::kJ);
+  CHECK(e[4]->tolerance->si() == 1e-9);
+  CHECK(e[5]->kind == Kind::kReplans);
+  CHECK(e[5]->bound->value == 2);
+  CHECK(e[6]->kind == Kind::kStatus);
+  CHECK(e[6]->word->text == "planner_timeout");
+  CHECK(e[7]->kind == Kind::kFinalQNear);
+  REQUIRE(e[7]->q->elements.size() == 2);
+  CHECK(e[7]->q->elements[1].unit == ast::Unit::kDeg);
+  CHECK(e[7]->tolerance->value == 0.01);
+  CHECK(e[8]->kind == Kind::kMaxTorque);
+  CHECK(e[8]->bound->unit == ast::Unit::kNm);
+  CHECK(e[8]->bound->si() == 87);
+  // Each statement's range ends at its last token.
+  CHECK(e[7]->range.end.column == 50);
+}
+
+TEST_CASE("parser: broken expectations report once, with a near word",
+          "[front][parser][expect]") {
+  struct Case {
+    const char* statement;
+    const char* first;   // the first message
+    const char* second;  // the did-you-mean note, or ""
+  };
+  const Case cases[] = {
+      {"expect colision",
+       "expected `converged`, `no`, `stalled`, `energy`, "
+       "`replans`, `status`, `final` or `max` but found `colision`",
+       ""},
+      {"expect stalld",
+       "expected `converged`, `no`, `stalled`, `energy`, "
+       "`replans`, `status`, `final` or `max` but found `stalld`",
+       "did you mean `stalled`?"},
+      {"expect converged tolerence 1 mm",
+       "expected `within`, `tolerance`, "
+       "`from` or a new line but found `tolerence`",
+       "did you mean `tolerance`?"},
+      {"expect replans 2", "expected `<=` but found the number `2`", ""},
+      {"expect max torque < 2", "unexpected character '<'", ""},
+      {"expect converged from 5 random starts",
+       "expected `within limits` or "
+       "`seed` but found a new line",
+       ""},
+      {"expect no collision from 5 random starts within limits sed 2",
+       "expected `seed` but found `sed`", "did you mean `seed`?"},
+      {"expect final q near [0, 0]",
+       "expected `tolerance` but found a new "
+       "line",
+       ""},
+      {"on stall replan wth rrt",
+       "expected `with`, `within`, `attempts` or a "
+       "new line but found `wth`",
+       "did you mean `with`?"},
+  };
+  for (const Case& c : cases) {
+    INFO(c.statement);
+    auto p =
+        run(std::string("task t {\n  ") + c.statement + "\n  damping 1\n}\n");
+    const auto& d = p->diags.diagnostics();
+    REQUIRE(d.size() == (*c.second ? 2u : 1u));
+    CHECK(d[0].message == c.first);
+    if (*c.second) CHECK(d[1].message == c.second);
+    // The statement after it still parses (recovery).
+    const auto& task = std::get<ast::TaskDecl>(p->file.items[0]);
+    CHECK(task.find<ast::Damping>() != nullptr);
+  }
+}
+
 TEST_CASE("parser: expression precedence and associativity",
           "[front][parser]") {
   CHECK(expr_tree("1 + 2 * 3") == "(+ 1 (* 2 3))");

@@ -380,3 +380,143 @@ task probe {
   INFO("analytic " << grad.transpose() << "\nnumeric  " << fd.transpose());
   CHECK((grad - fd).norm() <= 1e-5 * (1 + fd.norm()));
 }
+
+TEST_CASE("every expectation form lowers with its fields, text and place",
+          "[ir][lower][expect]") {
+  auto c = checked(R"(use robot planar2r
+task t {
+  start q [0, 0]
+  goal q [30 deg, 20 deg] stiffness 10
+  damping 2
+  on stall replan
+  expect converged within 8 s from 100 random starts within limits seed 7
+  expect converged tolerance 0.5 deg
+  expect no collision from 20 random starts seed 18446744073709551615
+  expect stalled as local_minimum
+  expect stalled
+  expect energy nonincreasing
+  expect energy nonincreasing tolerance 2e-6 J
+  expect replans <= 2
+  expect status planner_timeout
+  expect final q near [30 deg,  # a comment inside the vector
+                       20 deg] tolerance 1 deg
+  expect max torque <= 12.5 N
+}
+)");
+  const ir::Program p = nc::lower(*c);
+  REQUIRE(p.tasks.size() == 1);
+  const ir::Task& t = p.tasks[0];
+  CHECK(t.replan.enabled);
+  CHECK(t.replan.planner == "rrtconnect");
+  CHECK(t.replan.time == 1.0);
+  CHECK(t.replan.attempts == 3);
+  const auto& e = t.expectations;
+  REQUIRE(e.size() == 11);
+  using K = ir::ExpectKind;
+  CHECK(e[0].kind == K::kConverged);
+  CHECK(e[0].within == 8.0);
+  CHECK(e[0].tolerance == 1e-3);  // the default
+  CHECK(e[0].random_starts == 100);
+  CHECK(e[0].within_limits);
+  CHECK(e[0].seed == 7u);
+  CHECK(e[0].text ==
+        "expect converged within 8 s from 100 random starts within limits "
+        "seed 7");
+  CHECK(e[0].loc.str() == "test.natmo:7:3");
+  CHECK(e[1].tolerance == Approx(0.5 * M_PI / 180).epsilon(1e-15));
+  CHECK(e[1].random_starts == 0);
+  CHECK(e[2].kind == K::kNoCollision);
+  CHECK(e[2].random_starts == 20);
+  CHECK_FALSE(e[2].within_limits);
+  CHECK(e[2].seed == 18446744073709551615ull);  // exact, not via a double
+  CHECK(e[3].kind == K::kStalled);
+  CHECK(e[3].stall_class == "local_minimum");
+  CHECK(e[4].stall_class.empty());
+  CHECK(e[5].kind == K::kEnergyNonincreasing);
+  CHECK(e[5].tolerance == 0.0);  // the runtime's default
+  CHECK(e[6].tolerance == 2e-6);
+  CHECK(e[7].kind == K::kReplans);
+  CHECK(e[7].max_replans == 2);
+  CHECK(e[8].kind == K::kStatus);
+  CHECK(e[8].status == "planner_timeout");
+  CHECK(e[9].kind == K::kFinalQNear);
+  REQUIRE(e[9].q_near.size() == 2);
+  CHECK(e[9].q_near[0] == Approx(M_PI / 6).epsilon(1e-15));
+  CHECK(e[9].q_near[1] == Approx(M_PI / 9).epsilon(1e-15));
+  CHECK(e[9].tolerance == Approx(M_PI / 180).epsilon(1e-15));
+  // Written over two lines with a comment: one line, as written.
+  CHECK(e[9].text == "expect final q near [30 deg, 20 deg] tolerance 1 deg");
+  CHECK(e[10].kind == K::kMaxTorque);
+  CHECK(e[10].max_torque == 12.5);
+  CHECK(ir::validate(p).empty());
+  // Every field survives JSON.
+  const std::string json = ir::to_json(p);
+  CHECK(ir::to_json(ir::from_json(json)) == json);
+  CHECK(ir::from_json(json).tasks[0].expectations[2].seed ==
+        18446744073709551615ull);
+}
+
+TEST_CASE("`on stall replan` takes each setting on its own",
+          "[ir][lower][expect]") {
+  auto c = checked(R"(use robot planar2r
+task t {
+  start q [0, 0]
+  goal q [30 deg, 20 deg] stiffness 10
+  damping 2
+  on stall replan within 250 ms
+}
+task u {
+  start q [0, 0]
+  goal q [30 deg, 20 deg] stiffness 10
+  damping 2
+  on stall replan with kpiece attempts 5
+}
+)");
+  const ir::Program p = nc::lower(*c);
+  REQUIRE(p.tasks.size() == 2);
+  CHECK(p.tasks[0].replan.planner == "rrtconnect");
+  CHECK(p.tasks[0].replan.time == 0.25);
+  CHECK(p.tasks[0].replan.attempts == 3);
+  CHECK(p.tasks[1].replan.planner == "kpiece");
+  CHECK(p.tasks[1].replan.time == 1.0);
+  CHECK(p.tasks[1].replan.attempts == 5);
+}
+
+TEST_CASE("explain comments on expectations with the theorem that applies",
+          "[ir][analysis][expect]") {
+  auto c = checked(R"(use robot planar2r
+task joints {
+  start q [0, 0]
+  goal q [30 deg, 20 deg] stiffness 10
+  damping 2
+  expect converged from 100 random starts within limits seed 7
+  expect stalled
+  expect max torque <= 0.001
+}
+task reach {
+  start q [0, 0]
+  goal tip at [1, 1, 0] stiffness 10
+  damping 2
+  gravity none
+  expect converged from 50 random starts seed 2
+  expect energy nonincreasing
+}
+)");
+  const ir::Program p = nc::lower(*c);
+  const nc::StabilityReport joints = nc::analyze(p.tasks[0], c->arm.get());
+  CHECK(joints.result == nc::StabilityResult::kTheorem1);
+  CHECK(joints.has("expect_sampled"));
+  CHECK(joints.has("expect_stalled"));
+  CHECK(joints.has("expect_torque"));
+  const nc::StabilityReport reach = nc::analyze(p.tasks[1], c->arm.get());
+  CHECK(reach.has("expect_sampled"));
+  CHECK(reach.has("expect_energy"));
+  for (const nc::Finding& f : reach.findings) {
+    if (f.id == "expect_energy") {
+      CHECK(f.severity == nc::Finding::Severity::kWarning);
+    }
+    if (f.id == "expect_sampled") {
+      CHECK(f.severity == nc::Finding::Severity::kAdvice);
+    }
+  }
+}

@@ -1,6 +1,8 @@
 // IR printers: the text form is stable, the JSON form round-trips, and the
 // validator catches broken IR.
 #include <catch2/catch.hpp>
+
+#include <nlohmann/json.hpp>
 #include <random>
 
 #include "natmo/ir/ir.hpp"
@@ -155,9 +157,15 @@ ir::Program sample_program() {
   t.effort_limits = Eigen::Vector2d(87, 1e300);
   t.replan.enabled = true;
   t.replan.time = 2;
-  t.expectations.push_back(
-      {ir::ExpectKind::kConverged, 6.0, 0.001, {"reach.natmo", 20, 3}});
-  t.expectations.push_back({ir::ExpectKind::kNoCollision, 0, 0, {}});
+  ir::Expectation converged;
+  converged.kind = ir::ExpectKind::kConverged;
+  converged.within = 6.0;
+  converged.tolerance = 0.001;
+  converged.loc = {"reach.natmo", 20, 3};
+  t.expectations.push_back(converged);
+  ir::Expectation no_collision;
+  no_collision.kind = ir::ExpectKind::kNoCollision;
+  t.expectations.push_back(no_collision);
   p.tasks.push_back(t);
   return p;
 }
@@ -225,4 +233,101 @@ TEST_CASE("validator reports broken IR", "[ir][print]") {
   CHECK(problems[1].find("term goal: stiffness is not SPD") !=
         std::string::npos);
   CHECK(problems[2].find("not expanded") != std::string::npos);
+}
+
+TEST_CASE("every expectation kind prints and round-trips through JSON",
+          "[ir][print][expect]") {
+  ir::Program p = sample_program();
+  auto& list = p.tasks[0].expectations;
+  auto add = [&](ir::ExpectKind kind, const std::string& text) {
+    ir::Expectation e;
+    e.kind = kind;
+    e.text = text;
+    e.loc = {"reach.natmo", 30 + static_cast<int>(list.size()), 3};
+    list.push_back(e);
+    return &list.back();
+  };
+  auto* sampled = add(ir::ExpectKind::kConverged, "expect converged ...");
+  sampled->within = 8;
+  sampled->tolerance = 0.001;
+  sampled->random_starts = 100;
+  sampled->within_limits = true;
+  sampled->seed = 18446744073709551615ull;  // the largest seed survives JSON
+  add(ir::ExpectKind::kNoCollision, "expect no collision ...")->random_starts =
+      20;
+  add(ir::ExpectKind::kStalled, "expect stalled as saddle")->stall_class =
+      "saddle";
+  add(ir::ExpectKind::kStalled, "expect stalled");
+  add(ir::ExpectKind::kEnergyNonincreasing, "expect energy nonincreasing");
+  add(ir::ExpectKind::kEnergyNonincreasing, "... tolerance 1e-9")->tolerance =
+      1e-9;
+  add(ir::ExpectKind::kReplans, "expect replans <= 2")->max_replans = 2;
+  add(ir::ExpectKind::kStatus, "expect status planner_timeout")->status =
+      "planner_timeout";
+  auto* near = add(ir::ExpectKind::kFinalQNear, "expect final q near ...");
+  near->q_near = Eigen::Vector2d(0.1, -0.7853981633974483);
+  near->tolerance = 0.01;
+  add(ir::ExpectKind::kMaxTorque, "expect max torque <= 87")->max_torque = 87;
+
+  const std::string text = ir::to_text(p);
+  for (const char* line : {
+           "  expect converged within 8 tolerance 0.001 from 100 random "
+           "starts within limits seed 18446744073709551615  @ "
+           "reach.natmo:32:3\n",
+           "  expect no_collision from 20 random starts seed 0  @ "
+           "reach.natmo:33:3\n",
+           "  expect stalled as saddle  @ reach.natmo:34:3\n",
+           "  expect stalled as any  @ reach.natmo:35:3\n",
+           "  expect energy_nonincreasing tolerance default  @ "
+           "reach.natmo:36:3\n",
+           "  expect energy_nonincreasing tolerance 1e-09  @ "
+           "reach.natmo:37:3\n",
+           "  expect replans <= 2  @ reach.natmo:38:3\n",
+           "  expect status planner_timeout  @ reach.natmo:39:3\n",
+           "  expect final_q_near [0.1, -0.7853981634] tolerance 0.01  @ "
+           "reach.natmo:40:3\n",
+           "  expect max_torque <= 87  @ reach.natmo:41:3\n",
+       }) {
+    INFO(line);
+    CHECK(text.find(line) != std::string::npos);
+  }
+  const std::string json = ir::to_json(p);
+  const ir::Program back = ir::from_json(json);
+  CHECK(ir::to_json(back) == json);
+  CHECK(ir::to_text(back) == text);
+  const auto& got = back.tasks[0].expectations;
+  REQUIRE(got.size() == list.size());
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    INFO("expectation " << i);
+    CHECK(got[i].kind == list[i].kind);
+    CHECK(got[i].within == list[i].within);
+    CHECK(got[i].tolerance == list[i].tolerance);
+    CHECK(got[i].stall_class == list[i].stall_class);
+    CHECK(got[i].status == list[i].status);
+    CHECK(got[i].max_replans == list[i].max_replans);
+    CHECK(got[i].q_near == list[i].q_near);  // bit-exact
+    CHECK(got[i].max_torque == list[i].max_torque);
+    CHECK(got[i].random_starts == list[i].random_starts);
+    CHECK(got[i].within_limits == list[i].within_limits);
+    CHECK(got[i].seed == list[i].seed);
+    CHECK(got[i].text == list[i].text);
+    CHECK(got[i].loc.str() == list[i].loc.str());
+  }
+}
+
+TEST_CASE("IR JSON without the newer expectation fields still reads",
+          "[ir][print][expect]") {
+  nlohmann::json j = nlohmann::json::parse(ir::to_json(sample_program()));
+  for (auto& e : j["tasks"][0]["expectations"]) {
+    for (const char* key :
+         {"stall_class", "status", "max_replans", "q_near", "max_torque",
+          "random_starts", "within_limits", "seed", "text"}) {
+      REQUIRE(e.erase(key) == 1);
+    }
+  }
+  const ir::Program back = ir::from_json(j.dump());
+  REQUIRE(back.tasks[0].expectations.size() == 2);
+  CHECK(back.tasks[0].expectations[0].within == 6.0);
+  CHECK(back.tasks[0].expectations[0].random_starts == 0);
+  CHECK(back.tasks[0].expectations[0].text.empty());
 }

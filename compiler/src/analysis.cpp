@@ -339,6 +339,68 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model) {
                     t->name),
         t->loc);
   }
+  // ---- Expectations: what the theory says about them ----
+  for (const ir::Expectation& e : task.expectations) {
+    const bool theorem1 = report.result == StabilityResult::kTheorem1;
+    if (e.kind == ir::ExpectKind::kConverged && e.random_starts > 0) {
+      if (theorem1) {
+        add(Level::kNote, "expect_sampled",
+            fmt::format("`{}`: Theorem 1 predicts that every one of the {} "
+                        "starts converges",
+                        e.text, e.random_starts),
+            e.loc);
+      } else {
+        add(Level::kAdvice, "expect_sampled",
+            fmt::format("`{}`: no theorem promises convergence from every "
+                        "start here (singular configurations, stall points, "
+                        "limits); some of the {} starts may stall",
+                        e.text, e.random_starts),
+            e.loc);
+      }
+    } else if (e.kind == ir::ExpectKind::kStalled && theorem1 &&
+               !task.replan.enabled) {
+      add(Level::kWarning, "expect_stalled",
+          fmt::format("`{}`: Theorem 1 says this task converges from every "
+                      "start, so it should not stall",
+                      e.text),
+          e.loc);
+    } else if (e.kind == ir::ExpectKind::kEnergyNonincreasing) {
+      std::string message = fmt::format(
+          "`{}`: the total energy (kinetic + potential) has the rate "
+          "-qdot^T K2 qdot under continuous control; natmo test checks the "
+          "largest rise per control sample, which the sampled-and-held "
+          "torque and the integrator may cause",
+          e.text);
+      if (!compensated) {
+        message +=
+            "; gravity is not compensated, so gravity's work can "
+            "raise it";
+        add(Level::kWarning, "expect_energy", message, e.loc);
+      } else if (!damping_spd) {
+        message += "; the damping is not positive definite, so it can rise";
+        add(Level::kWarning, "expect_energy", message, e.loc);
+      } else {
+        add(Level::kNote, "expect_energy", message, e.loc);
+      }
+    } else if (e.kind == ir::ExpectKind::kMaxTorque && model) {
+      ArmData data(*model);
+      ir::TermWorkspace work(dof);
+      Eigen::VectorXd grad(dof);
+      ir::task_potential(*model, data, task, task.start, grad, work);
+      Eigen::VectorXd tau = -grad;
+      if (compensated) tau += natmo::gravity(*model, data, task.start);
+      Eigen::Index worst = 0;
+      const double peak = tau.size() ? tau.cwiseAbs().maxCoeff(&worst) : 0.0;
+      if (peak > e.max_torque) {
+        add(Level::kWarning, "expect_torque",
+            fmt::format("`{}`: already at the start {} needs {:.4g} N m; "
+                        "lower the stiffness or start closer to the goal",
+                        e.text, joint(static_cast<int>(worst)), peak),
+            e.loc);
+      }
+    }
+  }
+
   for (const std::string& note : task.notes) {
     add(Level::kNote, "lowering", note);
   }

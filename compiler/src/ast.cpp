@@ -22,6 +22,12 @@ const char* unit_name(Unit unit) {
       return "s";
     case Unit::kMs:
       return "ms";
+    case Unit::kJ:
+      return "J";
+    case Unit::kNm:
+      return "Nm";
+    case Unit::kN:
+      return "N";
   }
   return "";
 }
@@ -40,6 +46,12 @@ Dimension unit_dimension(Unit unit) {
     case Unit::kS:
     case Unit::kMs:
       return Dimension::kTime;
+    case Unit::kJ:
+      return Dimension::kEnergy;
+    case Unit::kNm:
+      return Dimension::kTorque;
+    case Unit::kN:
+      return Dimension::kForce;
   }
   return Dimension::kNone;
 }
@@ -54,6 +66,12 @@ const char* dimension_name(Dimension dimension) {
       return "a length";
     case Dimension::kTime:
       return "a time";
+    case Dimension::kEnergy:
+      return "an energy";
+    case Dimension::kTorque:
+      return "a torque";
+    case Dimension::kForce:
+      return "a force";
   }
   return "a plain number";
 }
@@ -64,6 +82,9 @@ double unit_to_si(Unit unit) {
     case Unit::kRad:
     case Unit::kM:
     case Unit::kS:
+    case Unit::kJ:
+    case Unit::kNm:
+    case Unit::kN:
       return 1.0;
     case Unit::kDeg:
       return std::numbers::pi / 180.0;
@@ -78,7 +99,7 @@ double unit_to_si(Unit unit) {
 
 std::optional<Unit> unit_from_name(const std::string& name) {
   for (Unit unit : {Unit::kRad, Unit::kDeg, Unit::kM, Unit::kCm, Unit::kMm,
-                    Unit::kS, Unit::kMs}) {
+                    Unit::kS, Unit::kMs, Unit::kJ, Unit::kNm, Unit::kN}) {
     if (name == unit_name(unit)) return unit;
   }
   return std::nullopt;

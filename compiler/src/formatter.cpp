@@ -133,17 +133,51 @@ std::string format_task_stmt(const ast::TaskStmt& stmt) {
       return std::string("gravity ") + (g.compensate ? "compensate" : "none");
     }
     std::string operator()(const ast::OnStall& s) {
-      std::string out = "on stall replan with " + s.planner.text;
+      std::string out = "on stall replan";
+      if (!s.planner.text.empty()) out += " with " + s.planner.text;
       if (s.within) out += " within " + format_quantity(*s.within);
       if (s.attempts) out += " attempts " + format_quantity(*s.attempts);
       return out;
     }
     std::string operator()(const ast::Expect& e) {
-      if (e.kind == ast::Expect::Kind::kNoCollision)
-        return "expect no collision";
-      std::string out = "expect converged";
-      if (e.within) out += " within " + format_quantity(*e.within);
-      if (e.tolerance) out += " tolerance " + format_quantity(*e.tolerance);
+      using Kind = ast::Expect::Kind;
+      std::string out = "expect ";
+      switch (e.kind) {
+        case Kind::kConverged:
+          out += "converged";
+          if (e.within) out += " within " + format_quantity(*e.within);
+          if (e.tolerance) out += " tolerance " + format_quantity(*e.tolerance);
+          break;
+        case Kind::kNoCollision:
+          out += "no collision";
+          break;
+        case Kind::kStalled:
+          out += "stalled";
+          if (e.word) out += " as " + e.word->text;
+          break;
+        case Kind::kEnergyNonincreasing:
+          out += "energy nonincreasing";
+          if (e.tolerance) out += " tolerance " + format_quantity(*e.tolerance);
+          break;
+        case Kind::kReplans:
+          out += "replans <= " + format_quantity(*e.bound);
+          break;
+        case Kind::kStatus:
+          out += "status " + e.word->text;
+          break;
+        case Kind::kFinalQNear:
+          out += "final q near " + format_vector(*e.q) + " tolerance " +
+                 format_quantity(*e.tolerance);
+          break;
+        case Kind::kMaxTorque:
+          out += "max torque <= " + format_quantity(*e.bound);
+          break;
+      }
+      if (e.sampling) {
+        out += " from " + format_quantity(e.sampling->count) + " random starts";
+        if (e.sampling->within_limits) out += " within limits";
+        out += " seed " + format_quantity(e.sampling->seed);
+      }
       return out;
     }
   };

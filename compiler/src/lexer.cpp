@@ -45,6 +45,8 @@ const char* token_kind_name(TokenKind kind) {
       return "`^`";
     case TokenKind::kDot:
       return "`.`";
+    case TokenKind::kLessEqual:
+      return "`<=`";
     case TokenKind::kEnd:
       return "the end of the file";
   }
@@ -289,6 +291,13 @@ class Lexer {
       case '.':
         add(TokenKind::kDot, start);
         return;
+      case '<':
+        if (pos_ < size() && text_[pos_] == '=') {
+          ++pos_;
+          add(TokenKind::kLessEqual, start);
+          return;
+        }
+        break;
       default:
         break;
     }

@@ -4,9 +4,11 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <map>
 #include <set>
+#include <string_view>
 
 #include "natmo/ir/potentials.hpp"
 
@@ -18,6 +20,7 @@ namespace {
 constexpr double kDefaultTolerance = 1e-3;  // m, or rad for joint goals
 constexpr double kDefaultReplanTime = 1.0;  // s per attempt
 constexpr int kDefaultReplanAttempts = 3;
+constexpr const char* kDefaultPlanner = "rrtconnect";
 
 struct LowerState {
   const Compilation& c;
@@ -284,6 +287,60 @@ class ExprLowering {
 
 // ---- Passes ----
 
+// One `expect` statement; sema has checked its words, sizes and units.
+ir::Expectation lower_expectation(const LowerState& s, const ast::Expect& x) {
+  using Kind = ast::Expect::Kind;
+  ir::Expectation e;
+  e.loc = loc(s, x.range);
+  e.text = s.c.sources.statement_text(x.range);
+  auto count = [](const ast::Quantity& q) {
+    return static_cast<int>(std::lround(std::min(q.si(), 2e9)));
+  };
+  switch (x.kind) {
+    case Kind::kConverged:
+      e.kind = ir::ExpectKind::kConverged;
+      e.within = x.within ? x.within->si() : 0.0;
+      e.tolerance = x.tolerance ? x.tolerance->si() : kDefaultTolerance;
+      break;
+    case Kind::kNoCollision:
+      e.kind = ir::ExpectKind::kNoCollision;
+      break;
+    case Kind::kStalled:
+      e.kind = ir::ExpectKind::kStalled;
+      if (x.word) e.stall_class = x.word->text;
+      break;
+    case Kind::kEnergyNonincreasing:
+      e.kind = ir::ExpectKind::kEnergyNonincreasing;
+      e.tolerance = x.tolerance ? x.tolerance->si() : 0.0;  // 0: the default
+      break;
+    case Kind::kReplans:
+      e.kind = ir::ExpectKind::kReplans;
+      e.max_replans = count(*x.bound);
+      break;
+    case Kind::kStatus:
+      e.kind = ir::ExpectKind::kStatus;
+      e.status = x.word->text;
+      break;
+    case Kind::kFinalQNear:
+      e.kind = ir::ExpectKind::kFinalQNear;
+      e.q_near =
+          si_joint_vector(s, *x.q, "the vector of `expect final q near`");
+      e.tolerance = x.tolerance->si();
+      break;
+    case Kind::kMaxTorque:
+      e.kind = ir::ExpectKind::kMaxTorque;
+      e.max_torque = x.bound->si();
+      break;
+  }
+  if (x.sampling) {
+    e.random_starts = count(x.sampling->count);
+    e.within_limits = x.sampling->within_limits;
+    const std::string& seed = x.sampling->seed.text;  // digits (sema)
+    std::from_chars(seed.data(), seed.data() + seed.size(), e.seed);
+  }
+  return e;
+}
+
 void pass_build(LowerState& s) {
   const Compilation& c = s.c;
   ir::Program& p = s.program;
@@ -343,7 +400,8 @@ void pass_build(LowerState& s) {
                                         : ir::GravityMode::kNone;
       } else if (const auto* stall = std::get_if<ast::OnStall>(&stmt)) {
         t.replan.enabled = true;
-        t.replan.planner = stall->planner.text;
+        t.replan.planner =
+            stall->planner.text.empty() ? kDefaultPlanner : stall->planner.text;
         t.replan.time =
             stall->within ? stall->within->si() : kDefaultReplanTime;
         t.replan.attempts =
@@ -352,16 +410,7 @@ void pass_build(LowerState& s) {
                 : kDefaultReplanAttempts;
         t.replan.loc = loc(s, stall->range);
       } else if (const auto* expect = std::get_if<ast::Expect>(&stmt)) {
-        ir::Expectation e;
-        e.loc = loc(s, expect->range);
-        if (expect->kind == ast::Expect::Kind::kConverged) {
-          e.kind = ir::ExpectKind::kConverged;
-          e.within = expect->within ? expect->within->si() : 0.0;
-          e.tolerance =
-              expect->tolerance ? expect->tolerance->si() : kDefaultTolerance;
-        } else {
-          e.kind = ir::ExpectKind::kNoCollision;
-        }
+        ir::Expectation e = lower_expectation(s, *expect);
         t.expectations.push_back(e);
       }
     }
@@ -500,32 +549,66 @@ void pass_resolve(LowerState& s) {
   }
 }
 
+// True when the names expand_avoid gives the pairs of the task's only
+// wildcard term are certainly unique, so that unique_name would return each
+// unchanged: "avoid_{object}_{link}_{ci}_{k}" is injective in (object, ci, k)
+// (read from the end: k, then ci, which fixes the link, then the object), the
+// objects of a checked scene have distinct names, and no other term's name
+// starts with "avoid_".
+bool pair_names_unique(const ir::Task& t, const ir::Term& wildcard) {
+  for (const ir::Term& term : t.terms) {
+    if (&term != &wildcard && term.name.starts_with("avoid_")) return false;
+  }
+  std::set<std::string_view> objects;
+  for (const ir::SceneObject& o : t.objects) {
+    if (!objects.insert(o.name).second) return false;
+  }
+  return true;
+}
+
 void pass_expand_avoid(LowerState& s) {
   const ArmModel& arm = s.arm;
-  // The sphere covers of the primitives on moving bodies, computed once.
+  // The sphere covers of the primitives on moving bodies, computed once, and
+  // the tail "{link}_{ci}_{k}" of each sphere's pair names.
   std::vector<std::vector<ir::CoverSphere>> covers(arm.collisions.size());
+  std::vector<std::vector<std::string>> name_tails(arm.collisions.size());
   std::size_t moving_spheres = 0;
   for (std::size_t ci = 0; ci < arm.collisions.size(); ++ci) {
     if (arm.collisions[ci].body < 0) continue;  // fixed to the base
     covers[ci] = ir::sphere_cover(arm.collisions[ci]);
     moving_spheres += covers[ci].size();
+    for (std::size_t k = 0; k < covers[ci].size(); ++k) {
+      name_tails[ci].push_back(
+          fmt::format("{}_{}_{}", arm.collisions[ci].link, ci, k));
+    }
   }
   for (ir::Task& t : s.program.tasks) {
-    std::vector<ir::Term> terms;
     // Reserve the exact count: terms are large and growing the vector
     // term by term dominated the pass.
-    std::size_t count = 0;
+    std::size_t count = 0, wildcards = 0;
+    const ir::Term* wildcard = nullptr;
     for (const ir::Term& term : t.terms) {
-      const bool wildcard =
+      const bool is_wildcard =
           term.map.kind == ir::MapKind::kDistance &&
           (term.map.collision == ir::kAll || term.map.object == ir::kAll);
-      count += !wildcard                     ? 1
+      count += !is_wildcard                  ? 1
                : term.map.object == ir::kAll ? t.objects.size() * moving_spheres
                                              : moving_spheres;
+      if (is_wildcard) {
+        ++wildcards;
+        wildcard = &term;
+      }
     }
+    if (wildcards == 0) continue;
+    // The common case, one avoid statement, skips unique_name's set of every
+    // name (a string compare per level for thousands of pairs).
+    const bool names_unique = wildcards == 1 && pair_names_unique(t, *wildcard);
+    std::vector<ir::Term> terms;
     terms.reserve(count);
     std::set<std::string> used;
-    for (const ir::Term& term : t.terms) used.insert(term.name);
+    if (!names_unique) {
+      for (const ir::Term& term : t.terms) used.insert(term.name);
+    }
     for (ir::Term& term : t.terms) {
       const ir::TaskMap& map = term.map;
       if (map.kind != ir::MapKind::kDistance ||
@@ -533,7 +616,7 @@ void pass_expand_avoid(LowerState& s) {
         terms.push_back(std::move(term));
         continue;
       }
-      used.erase(term.name);
+      if (!names_unique) used.erase(term.name);
       std::vector<int> objects;
       if (map.object == ir::kAll) {
         for (std::size_t i = 0; i < t.objects.size(); ++i) {
@@ -544,11 +627,14 @@ void pass_expand_avoid(LowerState& s) {
       }
       std::size_t added = 0;
       for (int object : objects) {
+        const std::string& object_name = t.objects[object].name;
+        const std::string head = "avoid_" + object_name + "_";
         for (std::size_t ci = 0; ci < arm.collisions.size(); ++ci) {
           const CollisionShape& shape = arm.collisions[ci];
           const std::vector<ir::CoverSphere>& cover = covers[ci];
           for (std::size_t k = 0; k < cover.size(); ++k) {
-            ir::Term pair = term;
+            // Copy in place: a Term is large and moving it costs as much.
+            ir::Term& pair = terms.emplace_back(term);
             pair.map.collision = static_cast<int>(ci);
             pair.map.sphere = static_cast<int>(k);
             pair.map.body = shape.body;
@@ -556,11 +642,11 @@ void pass_expand_avoid(LowerState& s) {
             pair.map.radius = cover[k].radius;
             pair.map.link = shape.link;
             pair.map.object = object;
-            pair.map.object_name = t.objects[object].name;
-            pair.name = unique_name(
-                used, fmt::format("avoid_{}_{}_{}_{}", t.objects[object].name,
-                                  shape.link, ci, k));
-            terms.push_back(std::move(pair));
+            pair.map.object_name = object_name;
+            const std::string& tail = name_tails[ci][k];
+            pair.name.reserve(head.size() + tail.size());
+            pair.name.assign(head).append(tail);
+            if (!names_unique) pair.name = unique_name(used, pair.name);
             ++added;
           }
         }

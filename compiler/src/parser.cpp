@@ -649,15 +649,17 @@ class Parser {
     return mode;
   }
 
-  // on_stall = "on" "stall" "replan" "with" IDENT [ "within" quantity ]
+  // on_stall = "on" "stall" "replan" [ "with" IDENT ] [ "within" quantity ]
   //            [ "attempts" quantity ] ;
   ast::OnStall parse_on_stall() {
     const ast::SourceLoc begin = advance().range.begin;
     expect_word("stall");
     expect_word("replan");
-    expect_word("with");
     ast::OnStall stall;
-    stall.planner = expect_name("a planner name (e.g. rrtconnect)");
+    if (at_word("with")) {
+      advance();
+      stall.planner = expect_name("a planner name (e.g. rrtconnect)");
+    }
     if (at_word("within")) {
       advance();
       stall.within = parse_quantity();
@@ -666,31 +668,119 @@ class Parser {
       advance();
       stall.attempts = parse_quantity();
     }
+    if (at(TokenKind::kIdentifier)) {
+      std::vector<std::string> words = {"within", "attempts"};
+      if (stall.planner.text.empty()) words.insert(words.begin(), "with");
+      const std::string near = closest_match(std::string(peek().text), words);
+      expected("`with`, `within`, `attempts` or a new line", near);
+    }
     stall.range = from(begin);
     return stall;
   }
 
-  // expect = "expect" ( "converged" [ "within" quantity ] [ "tolerance"
-  // quantity ]
-  //                   | "no" "collision" ) ;
+  // expect = "expect" ( "converged" [ "within" quantity ]
+  //                     [ "tolerance" quantity ] [ sampling ]
+  //                   | "no" "collision" [ sampling ]
+  //                   | "stalled" [ "as" IDENT ]
+  //                   | "energy" "nonincreasing" [ "tolerance" quantity ]
+  //                   | "replans" LE quantity
+  //                   | "status" IDENT
+  //                   | "final" "q" "near" vector "tolerance" quantity
+  //                   | "max" "torque" LE quantity ) ;
   ast::Expect parse_expect() {
+    using Kind = ast::Expect::Kind;
     const ast::SourceLoc begin = advance().range.begin;
-    ast::Expect expect;
-    if (expect_one_of({"converged", "no"}).text == "no") {
-      expect.kind = ast::Expect::Kind::kNoCollision;
-      expect_word("collision");
-    } else {
+    ast::Expect result;
+    const std::string word(
+        expect_one_of({"converged", "no", "stalled", "energy", "replans",
+                       "status", "final", "max"})
+            .text);
+    if (word == "converged") {
+      result.kind = Kind::kConverged;
       if (at_word("within")) {
         advance();
-        expect.within = parse_quantity();
+        result.within = parse_quantity();
       }
       if (at_word("tolerance")) {
         advance();
-        expect.tolerance = parse_quantity();
+        result.tolerance = parse_quantity();
       }
+      if (at_word("from")) result.sampling = parse_sampling();
+      if (at(TokenKind::kIdentifier)) {
+        const std::string near = closest_match(std::string(peek().text),
+                                               {"within", "tolerance", "from"});
+        expected("`within`, `tolerance`, `from` or a new line", near);
+      }
+    } else if (word == "no") {
+      result.kind = Kind::kNoCollision;
+      expect_word("collision");
+      if (at_word("from")) result.sampling = parse_sampling();
+      if (at(TokenKind::kIdentifier)) {
+        expected("`from` or a new line", "from");
+      }
+    } else if (word == "stalled") {
+      result.kind = Kind::kStalled;
+      if (at_word("as")) {
+        advance();
+        result.word = expect_name("a stall class (e.g. local_minimum)");
+      } else if (at(TokenKind::kIdentifier)) {
+        expected("`as` or a new line", "as");
+      }
+    } else if (word == "energy") {
+      result.kind = Kind::kEnergyNonincreasing;
+      expect_word("nonincreasing");
+      if (at_word("tolerance")) {
+        advance();
+        result.tolerance = parse_quantity();
+      } else if (at(TokenKind::kIdentifier)) {
+        expected("`tolerance` or a new line", "tolerance");
+      }
+    } else if (word == "replans") {
+      result.kind = Kind::kReplans;
+      expect(TokenKind::kLessEqual, "`<=`");
+      result.bound = parse_quantity();
+    } else if (word == "status") {
+      result.kind = Kind::kStatus;
+      result.word = expect_name("a run status (e.g. converged)");
+    } else if (word == "final") {
+      result.kind = Kind::kFinalQNear;
+      expect_word("q");
+      expect_word("near");
+      result.q = parse_vector();
+      expect_word("tolerance");
+      result.tolerance = parse_quantity();
+    } else {  // max
+      result.kind = Kind::kMaxTorque;
+      expect_word("torque");
+      expect(TokenKind::kLessEqual, "`<=`");
+      result.bound = parse_quantity();
     }
-    expect.range = from(begin);
-    return expect;
+    result.range = from(begin);
+    return result;
+  }
+
+  // sampling = "from" quantity "random" "starts" [ "within" "limits" ]
+  //            "seed" quantity ;
+  ast::Sampling parse_sampling() {
+    const ast::SourceLoc begin = advance().range.begin;
+    ast::Sampling sampling;
+    sampling.count = parse_quantity();
+    expect_word("random");
+    expect_word("starts");
+    if (at_word("within")) {
+      advance();
+      expect_word("limits");
+      sampling.within_limits = true;
+    }
+    if (!at_word("seed")) {
+      // The seed is required: a sampled expectation must be repeatable.
+      expected(sampling.within_limits ? "`seed`" : "`within limits` or `seed`",
+               "seed");
+    }
+    advance();
+    sampling.seed = parse_quantity();
+    sampling.range = from(begin);
+    return sampling;
   }
 
   // ---- Values ----

@@ -6,23 +6,54 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <cctype>
+#include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <optional>
 
 #include "natmo/compiler/scene_yaml.hpp"
 #include "natmo/runtime/arm_data.hpp"
+#include "natmo/runtime/geometry.hpp"
 #include "natmo/runtime/kinematics.hpp"
+#include "natmo/runtime/planning.hpp"
 #include "natmo/runtime/robots.hpp"
+#include "natmo/runtime/simulation.hpp"
+#include "natmo/runtime/stall.hpp"
 
 namespace natmo::compiler {
 
-const std::vector<std::string>& known_planners() {
-  static const std::vector<std::string> planners = {
-      "rrtconnect", "rrt",     "rrtstar", "prm",    "prmstar",
-      "kpiece",     "bitstar", "est",     "lazyprm"};
-  return planners;
+// One list for the compiler and the runtime's planner factory.
+const std::vector<std::string>& known_planners() { return planner_names(); }
+
+const std::vector<std::string>& known_stall_classes() {
+  static const std::vector<std::string> classes = [] {
+    std::vector<std::string> names;
+    // goal_reached is the classifier's "no stall" answer, not a stall.
+    for (StallClass k :
+         {StallClass::kLocalMinimum, StallClass::kSaddle,
+          StallClass::kSingularity, StallClass::kJointLimit,
+          StallClass::kPlantMismatch, StallClass::kUnclassified}) {
+      names.emplace_back(to_string(k));
+    }
+    return names;
+  }();
+  return classes;
+}
+
+const std::vector<std::string>& known_run_statuses() {
+  static const std::vector<std::string> statuses = [] {
+    std::vector<std::string> names;
+    for (int k = 0; k <= static_cast<int>(RunStatus::kStartInCollision); ++k) {
+      names.emplace_back(to_string(static_cast<RunStatus>(k)));
+    }
+    return names;
+  }();
+  return statuses;
 }
 
 const std::vector<FunctionInfo>& known_functions() {
@@ -84,34 +115,26 @@ Eigen::Matrix3d rpy_matrix(const Eigen::Vector3d& rpy) {
 struct SceneObject {
   const ast::Shape* shape = nullptr;
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  Eigen::Isometry3d inverse_pose = Eigen::Isometry3d::Identity();  // cached
   double bound = 0.0;  // radius of a sphere about pose's origin that holds it
   Eigen::Vector3d size = Eigen::Vector3d::Zero();  // box edges
   double radius = 0.0, length = 0.0;
+  Solid solid;  // the same object for the runtime's distance functions
 };
 
-// Signed distance from a point to an object's surface (negative inside).
-double signed_distance(const SceneObject& object, const Eigen::Vector3d& p) {
-  const Eigen::Vector3d local = object.inverse_pose * p;
-  switch (object.shape->kind) {
-    case ast::ShapeKind::kSphere:
-      return local.norm() - object.radius;
-    case ast::ShapeKind::kBox: {
-      const Eigen::Vector3d half = object.size / 2;
-      const Eigen::Vector3d d = local.cwiseAbs() - half;
-      const double outside = d.cwiseMax(0.0).norm();
-      const double inside = std::min(d.maxCoeff(), 0.0);
-      return outside + inside;
-    }
-    case ast::ShapeKind::kCylinder: {
-      const double radial = std::hypot(local.x(), local.y()) - object.radius;
-      const double axial = std::abs(local.z()) - object.length / 2;
-      const double outside =
-          std::hypot(std::max(radial, 0.0), std::max(axial, 0.0));
-      return outside + std::min(std::max(radial, axial), 0.0);
-    }
-  }
-  return 1e300;
+// Built-in robots by (name, tip), each built once per process: building one
+// parses its embedded URDF, which took about as long as checking a
+// 1,000-line task file. Models are immutable once built.
+std::shared_ptr<const ArmModel> cached_builtin_robot(const std::string& name,
+                                                     const std::string& tip) {
+  static std::mutex mutex;
+  static std::map<std::pair<std::string, std::string>,
+                  std::shared_ptr<const ArmModel>>
+      cache;
+  const std::lock_guard<std::mutex> lock(mutex);
+  std::shared_ptr<const ArmModel>& model = cache[{name, tip}];
+  if (!model)
+    model = std::make_shared<const ArmModel>(builtin_robot(name, tip));
+  return model;
 }
 
 class Checker {
@@ -213,10 +236,10 @@ class Checker {
         }
       } else if (is_builtin_robot(name)) {
         c_.robot_source = name;
-        c_.arm = std::make_shared<ArmModel>(builtin_robot(name));
+        c_.arm = cached_builtin_robot(name, "");
         if (use->tip) set_tip(*use->tip);
         if (c_.arm && use->tip) {
-          c_.arm = std::make_shared<ArmModel>(builtin_robot(name, tip));
+          c_.arm = cached_builtin_robot(name, tip);
         }
       } else {
         std::vector<std::string> names = builtin_robot_names();
@@ -718,7 +741,12 @@ class Checker {
                      .toRotationMatrix();
     }
     object.pose.rotate(rotation);
-    object.inverse_pose = object.pose.inverse(Eigen::Isometry);
+    object.solid =
+        shape.kind == ast::ShapeKind::kBox
+            ? Solid::box(object.pose, object.size)
+        : shape.kind == ast::ShapeKind::kSphere
+            ? Solid::sphere(object.pose.translation(), object.radius)
+            : Solid::cylinder(object.pose, object.radius, object.length);
     object.bound = shape.kind == ast::ShapeKind::kBox ? object.size.norm() / 2
                    : shape.kind == ast::ShapeKind::kSphere
                        ? object.radius
@@ -864,35 +892,9 @@ class Checker {
         single("gravity", gravity->range);
       } else if (auto* stall = std::get_if<ast::OnStall>(&stmt)) {
         if (!single("on stall", stall->range)) continue;
-        const auto& planners = known_planners();
-        if (std::find(planners.begin(), planners.end(), stall->planner.text) ==
-            planners.end()) {
-          d_.report(DK::kUnknownPlanner, stall->planner.range,
-                    stall->planner.text, join(planners));
-          did_you_mean(stall->planner, planners);
-        }
-        if (stall->within && quantity_ok(*stall->within, Dimension::kTime,
-                                         "the planning time of `on stall`")) {
-          positive(*stall->within, "the planning time of `on stall`");
-        }
-        if (stall->attempts && quantity_ok(*stall->attempts, Dimension::kNone,
-                                           "the number of attempts")) {
-          positive(*stall->attempts, "the number of attempts");
-        }
+        check_on_stall(*stall);
       } else if (auto* expect = std::get_if<ast::Expect>(&stmt)) {
-        if (expect->within &&
-            quantity_ok(*expect->within, Dimension::kTime,
-                        "the time limit of `expect converged`")) {
-          positive(*expect->within, "the time limit of `expect converged`");
-        }
-        // A length bounds point goals, an angle joint and orientation goals;
-        // the SI number applies to each goal in its own unit.
-        if (expect->tolerance &&
-            (expect->tolerance->dimension() == Dimension::kAngle ||
-             quantity_ok(*expect->tolerance, Dimension::kLength,
-                         "the tolerance of `expect converged`"))) {
-          positive(*expect->tolerance, "the tolerance of `expect converged`");
-        }
+        check_expect(*expect, name, task.find<ast::OnStall>() != nullptr);
       }
     }
     if (!task.find<ast::Start>()) {
@@ -900,6 +902,153 @@ class Checker {
     }
     if (!has_terms) d_.report(DK::kNoTerms, task.name.range, name);
     if (!has_damping) d_.report(DK::kMissingDamping, task.name.range, name);
+  }
+
+  void check_on_stall(const ast::OnStall& stall) {
+    const auto& planners = known_planners();
+    if (!stall.planner.text.empty() &&
+        std::find(planners.begin(), planners.end(), stall.planner.text) ==
+            planners.end()) {
+      d_.report(DK::kUnknownPlanner, stall.planner.range, stall.planner.text,
+                join(planners));
+      did_you_mean(stall.planner, planners);
+    }
+    if (stall.within && quantity_ok(*stall.within, Dimension::kTime,
+                                    "the planning time of `on stall`")) {
+      positive(*stall.within, "the planning time of `on stall`");
+    }
+    if (stall.attempts && quantity_ok(*stall.attempts, Dimension::kNone,
+                                      "the number of attempts")) {
+      if (positive(*stall.attempts, "the number of attempts")) {
+        whole(*stall.attempts, "the number of attempts");
+      }
+    }
+  }
+
+  bool whole(const ast::Quantity& q, const std::string& what) {
+    if (q.value == std::floor(q.value) && std::abs(q.value) < 2e9) return true;
+    d_.report(DK::kNotWholeNumber, q.range, what, show(q));
+    return false;
+  }
+
+  // One word of `words` (a stall class, a run status), else an error with
+  // the list and a "did you mean".
+  void known_word(const ast::Name& word, const std::vector<std::string>& words,
+                  DK unknown) {
+    if (std::find(words.begin(), words.end(), word.text) != words.end()) return;
+    d_.report(unknown, word.range, word.text, join(words));
+    did_you_mean(word, words);
+  }
+
+  void check_expect(const ast::Expect& e, const std::string& task,
+                    bool has_replan) {
+    using Kind = ast::Expect::Kind;
+    const std::string label = fmt::format(
+        "`expect {}`", e.kind == Kind::kConverged ? "converged"
+                       : e.kind == Kind::kEnergyNonincreasing
+                           ? "energy nonincreasing"
+                       : e.kind == Kind::kFinalQNear ? "final q near"
+                                                     : "max torque");
+    switch (e.kind) {
+      case Kind::kConverged:
+        if (e.within && quantity_ok(*e.within, Dimension::kTime,
+                                    "the time limit of `expect converged`")) {
+          positive(*e.within, "the time limit of `expect converged`");
+        }
+        // A length bounds point goals, an angle joint and orientation goals;
+        // the SI number applies to each goal in its own unit.
+        if (e.tolerance &&
+            (e.tolerance->dimension() == Dimension::kAngle ||
+             quantity_ok(*e.tolerance, Dimension::kLength,
+                         "the tolerance of `expect converged`"))) {
+          positive(*e.tolerance, "the tolerance of `expect converged`");
+        }
+        break;
+      case Kind::kNoCollision:
+        break;
+      case Kind::kStalled:
+        if (e.word) {
+          known_word(*e.word, known_stall_classes(), DK::kUnknownStallClass);
+        }
+        break;
+      case Kind::kEnergyNonincreasing:
+        if (e.tolerance && quantity_ok(*e.tolerance, Dimension::kEnergy,
+                                       "the tolerance of " + label)) {
+          positive(*e.tolerance, "the tolerance of " + label);
+        }
+        break;
+      case Kind::kReplans: {
+        const std::string what = "the number of replans";
+        if (quantity_ok(*e.bound, Dimension::kNone, what) &&
+            whole(*e.bound, what) && e.bound->value < 0) {
+          d_.report(DK::kNegative, e.bound->range, what, show(*e.bound));
+        }
+        if (!has_replan) {
+          d_.report(DK::kExpectWithoutReplan, e.range,
+                    c_.sources.statement_text(e.range), "is always met", task);
+        }
+        break;
+      }
+      case Kind::kStatus: {
+        known_word(*e.word, known_run_statuses(), DK::kUnknownRunStatus);
+        // The replanning outcomes come after kInterrupted in RunStatus.
+        const auto& statuses = known_run_statuses();
+        auto it = std::find(statuses.begin(), statuses.end(), e.word->text);
+        if (!has_replan && it != statuses.end() &&
+            it - statuses.begin() > static_cast<int>(RunStatus::kInterrupted)) {
+          d_.report(DK::kExpectWithoutReplan, e.range,
+                    c_.sources.statement_text(e.range), "can never hold", task);
+        }
+        break;
+      }
+      case Kind::kFinalQNear: {
+        joint_vector(*e.q, label);
+        bool all_prismatic = true;
+        for (const Joint& joint : c_.arm->joints) {
+          all_prismatic = all_prismatic && joint.type == JointType::kPrismatic;
+        }
+        const std::string what = "the tolerance of " + label;
+        if (quantity_ok(*e.tolerance,
+                        all_prismatic ? Dimension::kLength : Dimension::kAngle,
+                        what)) {
+          positive(*e.tolerance, what);
+        }
+        break;
+      }
+      case Kind::kMaxTorque: {
+        const ast::Quantity& bound = *e.bound;
+        const std::string what = "the bound of " + label;
+        const Dimension dim = bound.dimension();
+        if (dim != Dimension::kNone && dim != Dimension::kTorque &&
+            dim != Dimension::kForce) {
+          d_.report(DK::kUnitMismatch, bound.range, what,
+                    "a torque (Nm) or a force (N)", show(bound),
+                    ast::dimension_name(dim));
+        } else {
+          positive(bound, what);
+        }
+        break;
+      }
+    }
+    if (e.sampling) check_sampling(*e.sampling);
+  }
+
+  void check_sampling(const ast::Sampling& sampling) {
+    const std::string what = "the number of random starts";
+    if (quantity_ok(sampling.count, Dimension::kNone, what) &&
+        positive(sampling.count, what)) {
+      whole(sampling.count, what);
+    }
+    const ast::Quantity& seed = sampling.seed;
+    std::uint64_t value = 0;
+    const char* first = seed.text.data();
+    const char* last = first + seed.text.size();
+    const auto [end, error] = std::from_chars(first, last, value);
+    if (seed.unit != ast::Unit::kNone || seed.text.empty() ||
+        !std::isdigit(static_cast<unsigned char>(seed.text[0])) ||
+        error != std::errc() || end != last) {
+      d_.report(DK::kInvalidSeed, seed.range, show(seed));
+    }
   }
 
   int resolve_frame(const ast::Name& frame) {
@@ -937,11 +1086,12 @@ class Checker {
     }
   }
 
-  // Exact sphere tests: each collision sphere of a moving body at the start
-  // against each checked object of the scene; reports the deepest overlap.
-  // The fixed base is skipped: it stands on the scene (a table, a floor)
-  // and no motion can change that.
-  // TODO: boxes, cylinders and capsules on the robot (needs a GJK or FCL).
+  // Exact tests of each collision primitive of a moving body at the start
+  // (spheres, boxes, cylinders, capsules) against each checked object of the
+  // scene, with the runtime's signed distances (natmo::distance: closed forms
+  // for spheres, FCL otherwise); reports the deepest overlap. The fixed base
+  // is skipped: it stands on the scene (a table, a floor) and no motion can
+  // change that.
   void check_start_collision(const Eigen::VectorXd& q,
                              const ast::SceneDecl& scene,
                              const ast::SourceRange& range) {
@@ -954,18 +1104,16 @@ class Checker {
     const CollisionShape* worst_shape = nullptr;
     const SceneObject* worst_object = nullptr;
     for (const CollisionShape& shape : arm.collisions) {
-      if (shape.kind != ShapeKind::kSphere || shape.body < 0) continue;
-      const Eigen::Isometry3d body = shape.body < 0
-                                         ? Eigen::Isometry3d::Identity()
-                                         : data.body_pose[shape.body];
-      const Eigen::Vector3d centre = body * shape.origin.translation();
+      if (shape.body < 0) continue;
+      const Solid robot = Solid::placed(shape, data.body_pose[shape.body]);
+      const double robot_bound = robot.bounding_radius();
       for (const SceneObject& object : it->second) {
         // Far apart by the bounding spheres: no overlap, skip the exact test.
-        if ((centre - object.pose.translation()).squaredNorm() >
-            std::pow(object.bound + shape.radius, 2)) {
+        if ((robot.center() - object.pose.translation()).squaredNorm() >
+            std::pow(object.bound + robot_bound, 2)) {
           continue;
         }
-        const double depth = shape.radius - signed_distance(object, centre);
+        const double depth = -distance(robot, object.solid).distance;
         if (depth > deepest) {
           deepest = depth;
           worst_shape = &shape;

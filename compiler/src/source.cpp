@@ -40,4 +40,27 @@ ast::SourceLoc SourceManager::location(int file_id, int offset) const {
   return loc;
 }
 
+std::string SourceManager::statement_text(const ast::SourceRange& range) const {
+  if (range.begin.file < 0 || range.begin.file >= size()) return {};
+  const std::string& text = file(range.begin.file).text;
+  const int end = std::min(range.end.offset, static_cast<int>(text.size()));
+  std::string out;
+  bool blank = false;
+  for (int i = range.begin.offset; i < end; ++i) {
+    char c = text[i];
+    if (c == '#') {  // a comment inside a bracketed vector
+      while (i + 1 < end && text[i + 1] != '\n') ++i;
+      c = ' ';
+    }
+    if (c == ' ' || c == '\t' || c == '\r' || c == '\n') {
+      blank = true;
+      continue;
+    }
+    if (blank && !out.empty()) out += ' ';
+    blank = false;
+    out += c;
+  }
+  return out;
+}
+
 }  // namespace natmo::compiler

@@ -151,17 +151,51 @@ LocalClosest closest_on(const Solid& solid, const Eigen::Vector3d& p) {
   return closest_on_capsule(p, solid.radius, 0.0);
 }
 
-}  // namespace
-
-DistanceResult sphere_distance(const Eigen::Vector3d& center, double radius,
-                               const Solid& other) {
-  const LocalClosest local = closest_on(other, other.pose.inverse() * center);
+// The world result of a sphere (centre `center`, world) against `other`
+// from the closest point in the solid's frame.
+DistanceResult to_world(const LocalClosest& local,
+                        const Eigen::Vector3d& center, double radius,
+                        const Solid& other) {
   DistanceResult r;
   r.normal = other.pose.linear() * local.normal;
   r.distance = local.distance - radius;
   r.point_b = other.pose * local.point;
   r.point_a = center - radius * r.normal;
   return r;
+}
+
+}  // namespace
+
+DistanceResult sphere_distance(const Eigen::Vector3d& center, double radius,
+                               const Solid& other) {
+  return to_world(closest_on(other, other.pose.inverse() * center), center,
+                  radius, other);
+}
+
+PreparedSolid::PreparedSolid(const Solid& solid)
+    : solid_(solid),
+      rotation_t_(solid.pose.linear().transpose()),
+      center_(solid.pose.translation()),
+      offset_(rotation_t_ * center_),
+      half_(Eigen::Vector3d::Zero()),
+      bounding_radius_(solid.bounding_radius()) {
+  switch (solid.kind) {
+    case ShapeKind::kBox:
+      half_ = 0.5 * solid.size;
+      break;
+    case ShapeKind::kCylinder:
+    case ShapeKind::kCapsule:
+      half_ = Eigen::Vector3d(solid.radius, 0.5 * solid.length, 0.0);
+      break;
+    case ShapeKind::kSphere:
+      half_ = Eigen::Vector3d(solid.radius, 0.0, 0.0);
+      break;
+  }
+}
+
+DistanceResult PreparedSolid::sphere_distance(const Eigen::Vector3d& center,
+                                              double radius) const {
+  return to_world(closest_on(solid_, to_local(center)), center, radius, solid_);
 }
 
 DistanceResult distance(const Solid& a, const Solid& b) {

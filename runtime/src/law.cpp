@@ -40,24 +40,12 @@ Law::Law(const ArmModel& model, const ir::Task& task)
   effort_limit_.resize(n);
   for (int i = 0; i < n; ++i) effort_limit_[i] = model.joints[i].effort_limit;
 
+  objects_.reserve(task.objects.size());
   for (const ir::SceneObject& object : task.objects) {
-    objects_.push_back(scene_solid(object));
-    object_bound_.push_back(objects_.back().bounding_radius());
+    objects_.emplace_back(scene_solid(object));
   }
 
   // Sort each term into its fast path, or the generic one.
-  std::vector<int> sphere_of_key;  // index into spheres_ per (body, center)
-  auto find_sphere = [&](int body, const Eigen::Vector3d& center,
-                         double radius) {
-    for (size_t s = 0; s < spheres_.size(); ++s) {
-      if (spheres_[s].body == body && spheres_[s].center == center &&
-          spheres_[s].radius == radius) {
-        return static_cast<int>(s);
-      }
-    }
-    spheres_.push_back({body, center, radius});
-    return static_cast<int>(spheres_.size()) - 1;
-  };
   auto check_body = [&](const ir::Term& term, int body) {
     if (body < -1 || body >= n) {
       throw LawError(
@@ -113,17 +101,16 @@ Law::Law(const ArmModel& model, const ir::Task& task)
             "{}term '{}' names scene object {}, but the scene has {}",
             where(term), term.name, map.object, objects_.size()));
       }
-      const int sphere = find_sphere(map.body, map.point, map.radius);
       auto group = std::find_if(
           groups_.begin(), groups_.end(), [&](const ObstacleGroup& g) {
             return g.body == map.body && g.object == map.object;
           });
       if (group == groups_.end()) {
         groups_.push_back(
-            {map.body, map.object, 0.0, Eigen::Vector3d::Zero(), {}});
+            {map.body, map.object, Eigen::Vector3d::Zero(), 0.0, 0.0, 0.0, {}});
         group = groups_.end() - 1;
       }
-      group->pairs.push_back({t, sphere, map.object, pot.eta, pot.rho0});
+      group->pairs.push_back({t, map.point, map.radius, pot.eta, pot.rho0});
     } else {
       generic_terms_.push_back(t);
     }
@@ -132,19 +119,35 @@ Law::Law(const ArmModel& model, const ir::Task& task)
   // Bounding spheres of each group's robot spheres, grown by the influence
   // distance and the object's own bound: farther than that, no pair acts.
   for (ObstacleGroup& group : groups_) {
+    // The centre is the mean of all the body's spheres (against any
+    // object), so that evaluate() places it once per body.
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (const ObstaclePair& pair : group.pairs)
-      mean += spheres_[pair.sphere].center;
-    mean /= static_cast<double>(group.pairs.size());
+    int count = 0;
+    for (const ObstacleGroup& other : groups_) {
+      if (other.body != group.body) continue;
+      for (const ObstaclePair& pair : other.pairs) mean += pair.center;
+      count += static_cast<int>(other.pairs.size());
+    }
+    mean /= static_cast<double>(count);
     double bound = 0.0, rho0 = 0.0;
     for (const ObstaclePair& pair : group.pairs) {
-      const ObstacleSphere& s = spheres_[pair.sphere];
-      bound = std::max(bound, (s.center - mean).norm() + s.radius);
+      bound = std::max(bound, (pair.center - mean).norm() + pair.radius);
       rho0 = std::max(rho0, pair.rho0);
     }
     group.bound_center = mean;
-    group.reach = bound + rho0 + object_bound_[group.object];
+    group.bound_radius = bound;
+    group.rho0 = rho0;
+    group.reach = bound + rho0 + objects_[group.object].bounding_radius();
   }
+  // One body's groups next to each other (they share the bound centre),
+  // the body order kept.
+  std::stable_sort(groups_.begin(), groups_.end(),
+                   [](const ObstacleGroup& a, const ObstacleGroup& b) {
+                     return a.body < b.body;
+                   });
+  size_t pair_count = 0;
+  for (const ObstacleGroup& group : groups_) pair_count += group.pairs.size();
+  measured_terms_.reserve(pair_count);  // evaluate() never allocates
 
   body_force_.assign(n, Eigen::Vector3d::Zero());
   body_moment_.assign(n, Eigen::Vector3d::Zero());
@@ -184,7 +187,10 @@ double Law::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
   }
   forward_kinematics(model_, data_, q);
   gradient_.setZero();
-  term_values_.setZero();
+  // Every term but the obstacle pairs writes its value below; of those,
+  // only the ones measured last time can be non-zero.
+  for (int t : measured_terms_) term_values_[t] = 0.0;
+  measured_terms_.clear();
   for (int j = 0; j < dof_; ++j) {
     body_force_[j].setZero();
     body_moment_[j].setZero();
@@ -244,27 +250,44 @@ double Law::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
   }
 
   measured_pairs_ = 0;
+  static const Eigen::Isometry3d kBasePose = Eigen::Isometry3d::Identity();
+  int bound_body = -2;  // the body whose bound centre `bound` is
+  Eigen::Vector3d bound = Eigen::Vector3d::Zero();
   for (const ObstacleGroup& group : groups_) {
-    const Solid& object = objects_[group.object];
-    const Eigen::Vector3d object_center = object.center();
-    if ((world(group.body, group.bound_center) - object_center).squaredNorm() >=
-        group.reach * group.reach) {
+    const PreparedSolid& object = objects_[group.object];
+    const Eigen::Isometry3d& pose =
+        group.body < 0 ? kBasePose : data_.body_pose[group.body];
+    // Groups of one body are adjacent and share their bound's centre.
+    if (group.body != bound_body) {
+      bound_body = group.body;
+      bound = pose * group.bound_center;
+    }
+    // The body's ball against the object's bounding sphere, then against
+    // the object itself: most groups stop here.
+    if ((bound - object.center()).squaredNorm() >= group.reach * group.reach)
+      continue;
+    if (object.outside_distance(object.to_local(bound)) - group.bound_radius >=
+        group.rho0) {
       continue;
     }
+    // The body frame in the object's frame: one affine map per sphere, and
+    // its centre's distance decides whether the pair is within influence
+    // (farther than rho0 its FIRAS term and force are exactly zero).
+    const Eigen::Matrix3d rotation = object.rotation_to_local() * pose.linear();
+    const Eigen::Vector3d offset = object.to_local(pose.translation());
     for (const ObstaclePair& pair : group.pairs) {
-      const ObstacleSphere& sphere = spheres_[pair.sphere];
-      const Eigen::Vector3d c = world(sphere.body, sphere.center);
-      const double lower_bound = (c - object_center).norm() - sphere.radius -
-                                 object_bound_[group.object];
-      if (lower_bound >= pair.rho0) continue;
+      const Eigen::Vector3d local = rotation * pair.center + offset;
+      if (object.outside_distance(local) - pair.radius >= pair.rho0) continue;
       ++measured_pairs_;
-      const DistanceResult r = sphere_distance(c, sphere.radius, object);
+      const Eigen::Vector3d c = pose * pair.center;
+      const DistanceResult r = object.sphere_distance(c, pair.radius);
       double d = 0.0;
       const double value =
           ir::firas_potential(r.distance, pair.eta, pair.rho0, &d);
       const double w = terms[pair.term].weight;
       term_values_[pair.term] = w * value;
-      if (d != 0.0) add_point_force(sphere.body, c, (w * d) * r.normal);
+      measured_terms_.push_back(pair.term);
+      if (d != 0.0) add_point_force(group.body, c, (w * d) * r.normal);
     }
   }
 

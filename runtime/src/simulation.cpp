@@ -14,6 +14,7 @@
 #include "natmo/runtime/geometry.hpp"
 #include "natmo/runtime/kinematics.hpp"
 #include "natmo/runtime/law.hpp"
+#include "natmo/runtime/replan.hpp"
 
 namespace natmo {
 namespace {
@@ -141,10 +142,16 @@ struct Simulator::State {
   std::vector<Body> bodies;
   std::vector<Solid> objects;
   std::vector<double> object_bound;
+  std::vector<PreparedSolid> prepared;  // objects with their inverse poses
   std::vector<int>
       open_event;  // per (primitive, object): CollisionEvent index or -1
   std::vector<unsigned char> touched;  // scratch: pair penetrating this step
   int open_count = 0;                  // events still open
+
+  // Replanning: the plan being followed (null: the task's own law drives)
+  // and the term values it reports in the task's term order.
+  std::unique_ptr<WaypointFollower> plan;
+  Eigen::VectorXd term_values;
 };
 
 Simulator::Simulator(const ArmModel& model, const ir::Task& task,
@@ -196,6 +203,22 @@ Simulator::Simulator(const ArmModel& model, const ir::Task& task,
     throw SimulationError(
         fmt::format("simulation: friction smoothing {} must be positive",
                     o.plant.friction_smoothing));
+  }
+  if (task.replan.enabled) {
+    const ReplanOptions& r = o.replan;
+    if (!positive(r.funnel_distance) || !positive(r.funnel_speed) ||
+        !positive(r.final_distance) || !positive(r.waypoint_timeout) ||
+        !positive(r.resolution) || !(r.margin >= 0.0)) {
+      throw SimulationError(
+          "replan options: funnel distance and speed, final distance, "
+          "waypoint timeout and resolution must be positive, the margin >= 0");
+    }
+    if (task.replan.attempts < 1 || !positive(task.replan.time)) {
+      throw SimulationError(fmt::format(
+          "task '{}': `on stall replan` needs attempts >= 1 and a positive "
+          "planning time (got {} attempts, {} s)",
+          task.name, task.replan.attempts, task.replan.time));
+    }
   }
   if (o.log_every < 0) {
     throw SimulationError(
@@ -253,9 +276,11 @@ Simulator::Simulator(const ArmModel& model, const ir::Task& task,
   for (const ir::SceneObject& object : task.objects) {
     s.objects.push_back(scene_solid(object));
     s.object_bound.push_back(s.objects.back().bounding_radius());
+    s.prepared.emplace_back(s.objects.back());
   }
   s.open_event.assign(model.collisions.size() * task.objects.size(), -1);
   s.touched.assign(s.open_event.size(), 0);
+  s.term_values.setZero(static_cast<Eigen::Index>(task.terms.size()));
 }
 
 Simulator::~Simulator() = default;
@@ -301,6 +326,11 @@ RunResult Simulator::run(RunObserver* observer) {
   std::fill(s.open_event.begin(), s.open_event.end(), -1);
   std::fill(s.touched.begin(), s.touched.end(), 0);
   s.open_count = 0;
+  s.plan.reset();
+  // The law driving the arm: the task's, or the current waypoint's while a
+  // replanned path is followed.
+  Law* law = &s.law;
+  bool law_switched = false;  // the potential jumped: skip one energy step
 
   // Friction smoothing per joint: v_s, raised where c / (v_s M_jj) would
   // make the step too stiff for the explicit integrator.
@@ -336,8 +366,8 @@ RunResult Simulator::run(RunObserver* observer) {
   auto stage_torque = [&](const Eigen::VectorXd& q,
                           const Eigen::VectorXd& qd) -> const Eigen::VectorXd& {
     if (!continuous) return s.tau_hold;
-    s.tau_total = s.law.torque(q, qd);
-    if (s.law.saturated()) ++result.saturated_samples;
+    s.tau_total = law->torque(q, qd);
+    if (law->saturated()) ++result.saturated_samples;
     s.tau_hold = s.tau_total;
     return s.tau_hold;
   };
@@ -367,7 +397,7 @@ RunResult Simulator::run(RunObserver* observer) {
   bool last_logged = false;
   auto control_sample = [&]() {
     if (sensing_exact) {
-      s.tau_hold = s.law.torque(s.q, s.qd);
+      s.tau_hold = law->torque(s.q, s.qd);
     } else {
       for (int j = 0; j < n; ++j) {
         const double r = o.plant.encoder_resolution;
@@ -386,21 +416,25 @@ RunResult Simulator::run(RunObserver* observer) {
         s.q_delayed.swap(s.q_sensed);  // use the previous, keep this one
         s.qd_delayed.swap(s.qd_sensed);
       }
-      s.tau_hold = s.law.torque(s.q_sensed, s.qd_sensed);
+      s.tau_hold = law->torque(s.q_sensed, s.qd_sensed);
     }
     ++result.control_samples;
-    if (s.law.saturated()) ++result.saturated_samples;
-    potential = sensing_exact ? s.law.potential() : s.law.evaluate(s.q);
+    if (law->saturated()) ++result.saturated_samples;
+    potential = sensing_exact ? law->potential() : law->evaluate(s.q);
     kinetic = kinetic_energy(plant, s.plant_data, s.q, s.qd);
     energy = potential + kinetic;
     if (gravity_included) energy += gravity_potential(plant, s.plant_data, s.q);
-    s.goals.update(s.law.data(), s.q);
+    s.goals.update(law->data(), s.q);
 
     EnergyWatch& e = result.energy;
     if (first_sample) {
       e.initial = energy;
       e.max_increase = -std::numeric_limits<double>::infinity();
       first_sample = false;
+    } else if (law_switched) {
+      // A new waypoint law: its potential differs by a constant and more;
+      // that jump is not the dynamics adding energy.
+      law_switched = false;
     } else {
       const double increase = energy - previous_energy;
       if (increase > e.max_increase) {
@@ -415,8 +449,22 @@ RunResult Simulator::run(RunObserver* observer) {
 
   auto log_sample = [&]() {
     if (!observer || o.log_every == 0) return;
-    const Sample sample{t,       s.q,    s.qd,  s.tau_hold,         potential,
-                        kinetic, energy, "law", s.law.term_values()};
+    const Eigen::VectorXd* term_values = &s.law.term_values();
+    std::string_view mode = "law";
+    if (s.plan) {
+      // The waypoint law's terms, back in the task's order (its goals are
+      // not active while the plan drives: 0).
+      const std::vector<int>& term_of = s.plan->term_of();
+      const Eigen::VectorXd& values = law->term_values();
+      s.term_values.setZero();
+      for (size_t i = 0; i < term_of.size(); ++i) {
+        if (term_of[i] >= 0) s.term_values[term_of[i]] = values[i];
+      }
+      term_values = &s.term_values;
+      mode = s.plan->mode();
+    }
+    const Sample sample{t,       s.q,    s.qd, s.tau_hold,  potential,
+                        kinetic, energy, mode, *term_values};
     try {
       observer->on_sample(sample);
     } catch (...) {
@@ -442,10 +490,22 @@ RunResult Simulator::run(RunObserver* observer) {
         const double reach = body.bound + s.object_bound[k];
         if ((body_center - object_center).squaredNorm() >= reach * reach)
           continue;
+        // Then the body's and each primitive's bounding ball against the
+        // object itself, in the object's frame (no witness points): a ball
+        // farther away than its radius holds nothing that penetrates.
+        const PreparedSolid& prepared = s.prepared[k];
+        if (prepared.outside_distance(prepared.to_local(body_center)) >
+            body.bound) {
+          continue;
+        }
+        const Eigen::Matrix3d rotation =
+            prepared.rotation_to_local() * pose.linear();
+        const Eigen::Vector3d offset = prepared.to_local(pose.translation());
         for (const State::Primitive& p : body.primitives) {
-          const double near = p.bound + s.object_bound[k];
-          if ((pose * p.center - object_center).squaredNorm() >= near * near)
+          if (prepared.outside_distance(rotation * p.center + offset) >
+              p.bound) {
             continue;
+          }
           const Solid solid = Solid::placed(model_.collisions[p.index], pose);
           const double distance = natmo::distance(solid, s.objects[k]).distance;
           if (!(distance < 0.0)) continue;
@@ -485,11 +545,128 @@ RunResult Simulator::run(RunObserver* observer) {
     return started;
   };
 
+  // Replanning (`on stall replan`). A stall of the task's law, or a plan
+  // whose waypoint was not reached in time, plans again from the current q
+  // while replans remain; a planning failure ends the run with its status.
+  // Allocates (once per replan), never between replans.
+  auto replan = [&](StallClass cause, const std::string& why) {
+    const int index = static_cast<int>(result.replans.size()) + 1;
+    const ir::ReplanSettings& settings = task_.replan;
+    if (index > settings.attempts) {
+      result.failure = fmt::format(
+          "{} after {} replan{} (the task allows {}); raise `attempts`, "
+          "move the start or the obstacles",
+          why, settings.attempts, settings.attempts == 1 ? "" : "s",
+          settings.attempts);
+      end_run(RunStatus::kFailed);
+      return;
+    }
+    ReplanEvent event;
+    event.index = index;
+    event.t = t;
+    event.cause = cause;
+    event.planner = settings.planner;
+    // Distinct, reproducible streams per replan.
+    const std::uint64_t ik_seed = o.seed * 1000003u + 7919u * index;
+    const std::uint64_t planner_seed = o.seed + static_cast<unsigned>(index);
+    ReplanPlan plan = plan_from_stall(model_, task_, s.q, settings, o.replan,
+                                      ik_seed, planner_seed);
+    event.status = plan.status;
+    event.planning_time = plan.planning_time;
+    event.ik_time = plan.ik_time;
+    event.ik_solutions = plan.ik_solutions;
+    if (plan.status == PlanStatus::kSolved) {
+      std::vector<Eigen::VectorXd> waypoints(plan.path.begin() + 1,
+                                             plan.path.end());
+      if (waypoints.empty()) waypoints.push_back(plan.path.back());
+      event.path_length = plan.length;
+      event.waypoints = static_cast<int>(waypoints.size());
+      event.message = fmt::format(
+          "{}: planned {} waypoint{} ({:.3f} rad, clearance {:.1f} mm) in "
+          "{:.1f} ms",
+          why, waypoints.size(), waypoints.size() == 1 ? "" : "s", plan.length,
+          1e3 * plan.margin, 1e3 * plan.planning_time);
+      s.plan = std::make_unique<WaypointFollower>(
+          model_, task_, waypoints, waypoint_stiffness(model_, task_, s.q),
+          index, o.replan, t, plan.guard);
+      law = &s.plan->law();
+      law_switched = true;
+      result.replans.push_back(std::move(event));
+      return;
+    }
+    RunStatus status = RunStatus::kFailed;
+    switch (plan.status) {
+      case PlanStatus::kTimeout:
+        status = RunStatus::kPlannerTimeout;
+        event.outcome = "planner_timeout";
+        break;
+      case PlanStatus::kNoIkSolution:
+        status = RunStatus::kNoIkSolution;
+        event.outcome = "no_ik_solution";
+        break;
+      case PlanStatus::kStartInCollision:
+        status = RunStatus::kStartInCollision;
+        event.outcome = "start_in_collision";
+        break;
+      default:
+        event.outcome = std::string(to_string(plan.status));
+        break;
+    }
+    event.end_time = t;
+    event.message = plan.message;
+    result.failure = fmt::format("replan {} at t = {:.3f} s ({}): {}", index, t,
+                                 settings.planner, plan.message);
+    result.replans.push_back(std::move(event));
+    end_run(status);
+  };
+
+  // One control sample on a plan: switch waypoints in their funnels, hand
+  // back to the task's law after the last, replan when one times out.
+  auto follow_plan = [&]() {
+    WaypointFollower& plan = *s.plan;
+    switch (plan.update(t, s.q, s.qd)) {
+      case WaypointFollower::Step::kFollowing:
+        return;
+      case WaypointFollower::Step::kSwitched:
+        law = &plan.law();
+        law_switched = true;
+        return;
+      case WaypointFollower::Step::kArrived: {
+        ReplanEvent& event = result.replans.back();
+        event.outcome = "reached";
+        event.end_time = t;
+        law = &s.law;
+        law_switched = true;
+        s.stall.reset();
+        s.plan.reset();
+        return;
+      }
+      case WaypointFollower::Step::kTimedOut: {
+        ReplanEvent& event = result.replans.back();
+        const int k = plan.current();
+        const std::string why = fmt::format(
+            "plan {} stalled: waypoint {} of {} not reached within {} s "
+            "(||q - q_{}|| = {:.3g} rad)",
+            event.index, k + 1, plan.size(), o.replan.waypoint_timeout, k + 1,
+            (s.q - plan.waypoint(k)).norm());
+        event.outcome = "stalled";
+        event.end_time = t;
+        event.message += "; " + why;
+        law = &s.law;
+        law_switched = true;
+        s.stall.reset();
+        s.plan.reset();
+        replan(StallClass::kUnclassified, why);
+        return;
+      }
+    }
+  };
+
   // Decisions after a control sample: collision, convergence, stall, log.
   // control_sample() left the law's body poses at the true q: the
   // penetration check reuses them.
   auto after_sample = [&]() {
-    if (check_penetration(s.law.data().body_pose) && o.stop_on_collision) {
+    if (check_penetration(law->data().body_pose) && o.stop_on_collision) {
       end_run(RunStatus::kCollided);
     }
     const double speed = s.qd.norm();
@@ -498,7 +675,15 @@ RunResult Simulator::run(RunObserver* observer) {
       if (!result.time_to_converge) result.time_to_converge = t;
       if (o.stop_at_convergence) end_run(RunStatus::kConverged);
     }
-    if (!stop && s.stall.update(t, speed, potential, goals_met)) {
+    // ReplanOptions::plan_at_start (natmo bench mbm --mode plan): plan once
+    // before the first move, then follow the path as after a stall.
+    if (!stop && o.replan.plan_at_start && task_.replan.enabled &&
+        result.replans.empty() && !s.plan) {
+      replan(StallClass::kUnclassified, "planned from the start");
+    }
+    if (!stop && s.plan) {
+      follow_plan();
+    } else if (!stop && s.stall.update(t, speed, potential, goals_met)) {
       if (s.goals.empty()) {
         // Nothing to reach: at rest with no progress is the end state.
         if (!result.time_to_converge) result.time_to_converge = t;
@@ -512,7 +697,14 @@ RunResult Simulator::run(RunObserver* observer) {
         event.q = s.q;
         event.diagnosis = classify_stall(s.law, s.goals, s.q, o.classifier);
         result.stalls.push_back(std::move(event));
-        if (o.stop_on_stall) end_run(RunStatus::kStalled);
+        if (task_.replan.enabled) {
+          replan(
+              result.stalls.back().diagnosis.kind,
+              fmt::format("stalled ({}) at t = {:.3f} s",
+                          to_string(result.stalls.back().diagnosis.kind), t));
+        } else if (o.stop_on_stall) {
+          end_run(RunStatus::kStalled);
+        }
       }
     }
     last_logged = false;
@@ -624,6 +816,14 @@ RunResult Simulator::run(RunObserver* observer) {
     log_sample();
   if (observer_error) std::rethrow_exception(observer_error);
 
+  if (s.plan && !result.replans.empty()) {
+    // The run ended while following a plan.
+    ReplanEvent& event = result.replans.back();
+    event.outcome = result.status == RunStatus::kConverged
+                        ? "reached"
+                        : std::string(to_string(result.status));
+    if (result.status == RunStatus::kConverged) event.end_time = t;
+  }
   result.end_time = t;
   result.final_q = s.q;
   result.final_qd = s.qd;
@@ -649,6 +849,10 @@ RunResult Simulator::run(RunObserver* observer) {
   }
   if (result.saturated_samples > 0)
     why.push_back("the command saturated at effort limits");
+  if (!result.replans.empty())
+    why.push_back(
+        "replanning switched the potential between waypoint laws (the jumps "
+        "are not counted)");
   e.exact = why.empty();
   for (size_t i = 0; i < why.size(); ++i) e.note += (i ? "; " : "") + why[i];
 

@@ -24,6 +24,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <mutex>
 #include <sstream>
 
 #include "natmo/runtime/robots.hpp"
@@ -31,12 +32,22 @@
 namespace natmo {
 namespace {
 
+// console_bridge's output handler is one process-wide global with no
+// locking, so only one parse at a time may install its own (natmo test loads
+// models from several threads).
+std::mutex& console_capture_mutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
 // Collects urdfdom's console_bridge messages during one parse, so that its
 // reason for rejecting a file becomes part of our error instead of stray
-// stderr output.
+// stderr output. Holds console_capture_mutex() for its whole life.
 class CapturedLog : public console_bridge::OutputHandler {
  public:
-  CapturedLog() { console_bridge::useOutputHandler(this); }
+  CapturedLog() : lock_(console_capture_mutex()) {
+    console_bridge::useOutputHandler(this);
+  }
   ~CapturedLog() override { console_bridge::restorePreviousOutputHandler(); }
   CapturedLog(const CapturedLog&) = delete;
   CapturedLog& operator=(const CapturedLog&) = delete;
@@ -53,6 +64,9 @@ class CapturedLog : public console_bridge::OutputHandler {
   }
 
  private:
+  // Declared first: locked before the handler is installed, released after
+  // it is restored.
+  std::lock_guard<std::mutex> lock_;
   std::vector<std::string> errors_;
 };
 

@@ -3,6 +3,7 @@
 #   -DNATMO=... -DTASK=... -DSTATUS=... [-DSTALL_CLASS=...] [-DARGS=a|b|c]
 #   [-DMAX_ERROR=metres: the first goal's final error must be below it]
 #   [-DMIN_ERROR=metres: ... must be above it]
+#   [-DREPLANS=N: exactly N replans, the last one's outcome REPLAN_OUTCOME]
 string(REPLACE "|" ";" extra "${ARGS}")
 execute_process(COMMAND ${NATMO} run ${TASK} --quiet --json ${extra}
                 OUTPUT_VARIABLE out ERROR_VARIABLE err RESULT_VARIABLE code)
@@ -26,6 +27,25 @@ if(STALL_CLASS)
   string(JSON class ERROR_VARIABLE json_error GET "${out}" events 0 class)
   if(NOT class STREQUAL STALL_CLASS)
     message(FATAL_ERROR "${TASK}: stall class '${class}', expected '${STALL_CLASS}'\n${out}")
+  endif()
+endif()
+if(NOT REPLANS STREQUAL "")
+  string(JSON replans ERROR_VARIABLE json_error LENGTH "${out}" replans)
+  if(json_error OR NOT replans EQUAL REPLANS)
+    message(FATAL_ERROR "${TASK}: ${replans} replans, expected ${REPLANS}\n${out}")
+  endif()
+  if(REPLAN_OUTCOME)
+    math(EXPR last "${replans} - 1")
+    string(JSON outcome GET "${out}" replans ${last} outcome)
+    if(NOT outcome STREQUAL REPLAN_OUTCOME)
+      message(FATAL_ERROR "${TASK}: last replan '${outcome}', expected '${REPLAN_OUTCOME}'\n${out}")
+    endif()
+  endif()
+endif()
+if(STATUS MATCHES "^(failed|planner_timeout|no_ik_solution|start_in_collision)$")
+  string(JSON failure ERROR_VARIABLE json_error GET "${out}" failure)
+  if(json_error OR failure STREQUAL "" OR failure STREQUAL "null")
+    message(FATAL_ERROR "${TASK}: ${status} without a failure message\n${out}")
   endif()
 endif()
 string(JSON error ERROR_VARIABLE json_error GET "${out}" final_errors 0 error)

@@ -200,6 +200,15 @@ void validate_map(const TaskMap& map, int dof, int objects,
   }
 }
 
+// A distance term with its FIRAS potential that validate would pass.
+bool valid_obstacle_pair(const Term& term, int objects) {
+  const TaskMap& map = term.map;
+  const Potential& p = term.potential;
+  return map.kind == MapKind::kDistance && map.collision != kAll &&
+         map.object >= 0 && map.object < objects &&
+         p.kind == PotentialKind::kFiras && p.rho0 > 0.0 && p.eta >= 0.0;
+}
+
 }  // namespace
 
 std::vector<std::string> validate(const Program& program) {
@@ -221,6 +230,10 @@ std::vector<std::string> validate(const Program& program) {
     }
     const int objects = static_cast<int>(task.objects.size());
     for (const Term& term : task.terms) {
+      // Most terms of a large task are expanded obstacle pairs: accept the
+      // valid ones without formatting a message prefix for each, which
+      // took most of the time of validating such a task.
+      if (valid_obstacle_pair(term, objects)) continue;
       const std::string where = fmt::format("{} term {}", t, term.name);
       validate_map(term.map, dof, objects, where, false, out);
       const Potential& p = term.potential;

@@ -2,6 +2,7 @@
 // (shortest round-trip form), so from_json(to_json(p)) reproduces p.
 #include <fmt/format.h>
 
+#include <cstdint>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
@@ -194,7 +195,16 @@ json task_json(const Task& t) {
     expectations.push_back({{"kind", to_string(e.kind)},
                             {"within", e.within},
                             {"tolerance", e.tolerance},
-                            {"loc", loc_json(e.loc)}});
+                            {"loc", loc_json(e.loc)},
+                            {"stall_class", e.stall_class},
+                            {"status", e.status},
+                            {"max_replans", e.max_replans},
+                            {"q_near", vec_json(e.q_near)},
+                            {"max_torque", e.max_torque},
+                            {"random_starts", e.random_starts},
+                            {"within_limits", e.within_limits},
+                            {"seed", e.seed},
+                            {"text", e.text}});
   }
   return {{"name", t.name},
           {"loc", loc_json(t.loc)},
@@ -239,6 +249,13 @@ T get(const json& j, const char* key, const std::string& path) {
     throw std::runtime_error(
         fmt::format("IR JSON: field '{}' in {}: {}", key, path, e.what()));
   }
+}
+
+// An optional field: `fallback` when absent, else as `get`.
+template <class T>
+T get_or(const json& j, const char* key, const std::string& path, T fallback) {
+  if (!j.is_object() || !j.contains(key)) return fallback;
+  return get<T>(j, key, path);
 }
 
 Eigen::VectorXd read_vec(const json& j, const char* key,
@@ -324,8 +341,11 @@ constexpr PotentialKind kPotentialKinds[] = {
     PotentialKind::kOrientation, PotentialKind::kExpression};
 constexpr GravityMode kGravityModes[] = {GravityMode::kCompensate,
                                          GravityMode::kNone};
-constexpr ExpectKind kExpectKinds[] = {ExpectKind::kConverged,
-                                       ExpectKind::kNoCollision};
+constexpr ExpectKind kExpectKinds[] = {
+    ExpectKind::kConverged,  ExpectKind::kNoCollision,
+    ExpectKind::kStalled,    ExpectKind::kEnergyNonincreasing,
+    ExpectKind::kReplans,    ExpectKind::kStatus,
+    ExpectKind::kFinalQNear, ExpectKind::kMaxTorque};
 constexpr RobotSource kRobotSources[] = {RobotSource::kBuiltin,
                                          RobotSource::kUrdf, RobotSource::kDh};
 constexpr JointType kJointTypes[] = {JointType::kRevolute,
@@ -564,6 +584,18 @@ Task read_task(const json& j, const std::string& path) {
     e.within = get<double>(expectations[i], "within", sub);
     e.tolerance = get<double>(expectations[i], "tolerance", sub);
     e.loc = read_loc(expectations[i], "loc", sub);
+    // Fields added with the expectation kinds beyond converged and no
+    // collision: absent in older IR files, so they default.
+    const json& x = expectations[i];
+    e.stall_class = get_or<std::string>(x, "stall_class", sub, "");
+    e.status = get_or<std::string>(x, "status", sub, "");
+    e.max_replans = get_or<int>(x, "max_replans", sub, 0);
+    if (x.contains("q_near")) e.q_near = read_vec(x, "q_near", sub);
+    e.max_torque = get_or<double>(x, "max_torque", sub, 0.0);
+    e.random_starts = get_or<int>(x, "random_starts", sub, 0);
+    e.within_limits = get_or<bool>(x, "within_limits", sub, false);
+    e.seed = get_or<std::uint64_t>(x, "seed", sub, 0);
+    e.text = get_or<std::string>(x, "text", sub, "");
     t.expectations.push_back(e);
   }
   t.notes = get<std::vector<std::string>>(j, "notes", path);

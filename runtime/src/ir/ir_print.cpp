@@ -54,6 +54,46 @@ std::string at(const SourceLoc& loc) {
   return loc.valid() ? "  @ " + loc.str() : std::string();
 }
 
+// One expectation, every field that its kind uses (the IR, not the source:
+// SI numbers, defaults filled in).
+std::string expectation_text(const Expectation& e) {
+  std::string out = "expect ";
+  switch (e.kind) {
+    case ExpectKind::kConverged:
+      out += fmt::format("converged within {} tolerance {}", num(e.within),
+                         num(e.tolerance));
+      break;
+    case ExpectKind::kNoCollision:
+      out += "no_collision";
+      break;
+    case ExpectKind::kStalled:
+      out += "stalled as " + (e.stall_class.empty() ? "any" : e.stall_class);
+      break;
+    case ExpectKind::kEnergyNonincreasing:
+      out += "energy_nonincreasing tolerance " +
+             (e.tolerance > 0 ? num(e.tolerance) : std::string("default"));
+      break;
+    case ExpectKind::kReplans:
+      out += fmt::format("replans <= {}", e.max_replans);
+      break;
+    case ExpectKind::kStatus:
+      out += "status " + e.status;
+      break;
+    case ExpectKind::kFinalQNear:
+      out += fmt::format("final_q_near {} tolerance {}", vec(e.q_near),
+                         num(e.tolerance));
+      break;
+    case ExpectKind::kMaxTorque:
+      out += "max_torque <= " + num(e.max_torque);
+      break;
+  }
+  if (e.random_starts > 0) {
+    out += fmt::format(" from {} random starts{} seed {}", e.random_starts,
+                       e.within_limits ? " within limits" : "", e.seed);
+  }
+  return out;
+}
+
 std::string pose(const Eigen::Isometry3d& p) {
   std::string out = "at " + vec(p.translation());
   if (!p.linear().isIdentity(1e-12)) {
@@ -193,12 +233,7 @@ void task_text(const Task& task, int dof, bool with_objects, std::string& out) {
                        task.replan.attempts, at(task.replan.loc));
   }
   for (const Expectation& e : task.expectations) {
-    if (e.kind == ExpectKind::kConverged) {
-      out += fmt::format("  expect converged within {} tolerance {}{}\n",
-                         num(e.within), num(e.tolerance), at(e.loc));
-    } else {
-      out += fmt::format("  expect no_collision{}\n", at(e.loc));
-    }
+    out += "  " + expectation_text(e) + at(e.loc) + "\n";
   }
   for (const std::string& note : task.notes) out += "  note " + note + "\n";
 }

@@ -31,10 +31,19 @@ struct SourceRange {
 
 // ---- Values ----
 
-enum class Unit { kNone, kRad, kDeg, kM, kCm, kMm, kS, kMs };
+// J, Nm and N only bound expectations (`expect max torque <= 87 Nm`).
+enum class Unit { kNone, kRad, kDeg, kM, kCm, kMm, kS, kMs, kJ, kNm, kN };
 // What a unit measures. kNone: a bare number, taken as SI of whatever the
 // place expects ("dimensionless numbers are SI").
-enum class Dimension { kNone, kAngle, kLength, kTime };
+enum class Dimension {
+  kNone,
+  kAngle,
+  kLength,
+  kTime,
+  kEnergy,
+  kTorque,
+  kForce
+};
 
 const char* unit_name(Unit unit);  // "deg", ... ("" for kNone)
 Dimension unit_dimension(Unit unit);
@@ -271,20 +280,41 @@ struct GravityMode {
   SourceRange range;
 };
 
-// `on stall replan with rrtconnect within 2 s attempts 3`
+// `on stall replan [with rrtconnect] [within 2 s] [attempts 3]`
 struct OnStall {
-  Name planner;
+  Name planner;  // empty text: not written (the default planner)
   std::optional<Quantity> within;
   std::optional<Quantity> attempts;
   SourceRange range;
 };
 
-// `expect converged within 6 s tolerance 1 mm` | `expect no collision`
+// `from 100 random starts within limits seed 7` after an expectation.
+struct Sampling {
+  Quantity count;
+  bool within_limits = false;
+  Quantity seed;
+  SourceRange range;
+};
+
+// `expect ...`: what the run must show (grammar rule `expect`).
 struct Expect {
-  enum class Kind { kConverged, kNoCollision };
+  enum class Kind {
+    kConverged,            // converged [within T] [tolerance E] [sampling]
+    kNoCollision,          // no collision [sampling]
+    kStalled,              // stalled [as CLASS]
+    kEnergyNonincreasing,  // energy nonincreasing [tolerance X]
+    kReplans,              // replans <= N
+    kStatus,               // status S
+    kFinalQNear,           // final q near [...] tolerance E
+    kMaxTorque,            // max torque <= X
+  };
   Kind kind = Kind::kConverged;
-  std::optional<Quantity> within;
-  std::optional<Quantity> tolerance;
+  std::optional<Quantity> within;     // kConverged
+  std::optional<Quantity> tolerance;  // kConverged, kEnergy..., kFinalQNear
+  std::optional<Name> word;           // kStalled: the class; kStatus: S
+  std::optional<Quantity> bound;      // kReplans: N; kMaxTorque: X
+  std::optional<Vector> q;            // kFinalQNear
+  std::optional<Sampling> sampling;   // kConverged, kNoCollision
   SourceRange range;
 };
 

@@ -32,6 +32,7 @@ enum class TokenKind {
   kSlash,
   kCaret,
   kDot,
+  kLessEqual,  // `<=`, in `expect replans <= 2`
   kEnd,
 };
 const char* token_kind_name(TokenKind kind);  // "identifier", "`{`", ...

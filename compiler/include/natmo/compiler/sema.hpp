@@ -16,6 +16,10 @@ void check(Compilation& compilation);
 
 // The planners `on stall replan with NAME` accepts.
 const std::vector<std::string>& known_planners();
+// The classes `expect stalled as CLASS` accepts (StallClass names).
+const std::vector<std::string>& known_stall_classes();
+// The statuses `expect status S` accepts (RunStatus names).
+const std::vector<std::string>& known_run_statuses();
 // The functions a potential may call, with their argument counts.
 struct FunctionInfo {
   std::string name;

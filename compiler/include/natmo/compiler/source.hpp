@@ -26,6 +26,9 @@ class SourceManager {
   std::string_view line_text(int file, int line) const;
   // Line and column (1-based) of an offset.
   ast::SourceLoc location(int file, int offset) const;
+  // The text of a statement as written, on one line: comments dropped and
+  // each run of blanks and newlines one space (for reports).
+  std::string statement_text(const ast::SourceRange& range) const;
 
  private:
   std::vector<SourceFile> files_;

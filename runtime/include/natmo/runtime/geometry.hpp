@@ -6,6 +6,8 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
 #include <string>
 
 #include "natmo/runtime/arm_model.hpp"
@@ -44,6 +46,71 @@ struct DistanceResult {
   // to a translation of a.
   Eigen::Vector3d normal = Eigen::Vector3d::UnitX();
 };
+
+// A solid prepared for many queries from moving points and spheres (the
+// law's obstacle terms, the simulator's penetration watch): its inverse pose
+// and shape constants are computed once, so that the distance of a point
+// costs a few multiplications and no witness points. Used to cull pairs
+// before the exact closed form with witness points.
+class PreparedSolid {
+ public:
+  explicit PreparedSolid(const Solid& solid);
+
+  const Solid& solid() const { return solid_; }
+  const Eigen::Vector3d& center() const { return center_; }
+  double bounding_radius() const { return bounding_radius_; }
+  // World -> solid frame: R^T and R^T t of the solid's pose (x_local =
+  // rotation_to_local() * x_world - offset_to_local()).
+  const Eigen::Matrix3d& rotation_to_local() const { return rotation_t_; }
+  const Eigen::Vector3d& offset_to_local() const { return offset_; }
+
+  // A point in world (base) coordinates, in the solid's frame.
+  Eigen::Vector3d to_local(const Eigen::Vector3d& world) const {
+    return rotation_t_ * world - offset_;
+  }
+  // Euclidean distance from a point (solid frame) to the solid, 0 inside:
+  // max(0, signed distance), in closed form. A sphere of radius r about the
+  // point is at least outside_distance() - r from the solid.
+  double outside_distance(const Eigen::Vector3d& local) const;
+  // natmo::sphere_distance(center, radius, solid()), with the stored inverse
+  // pose.
+  DistanceResult sphere_distance(const Eigen::Vector3d& center,
+                                 double radius) const;
+
+ private:
+  Solid solid_;
+  Eigen::Matrix3d rotation_t_;
+  Eigen::Vector3d center_, offset_;
+  // Box: half edges; cylinder and capsule: (radius, half length, -);
+  // sphere: (radius, -, -).
+  Eigen::Vector3d half_;
+  double bounding_radius_ = 0.0;
+};
+
+// Inline: the culls call it for every candidate pair.
+inline double PreparedSolid::outside_distance(const Eigen::Vector3d& p) const {
+  switch (solid_.kind) {
+    case ShapeKind::kBox: {
+      const Eigen::Vector3d excess = (p.cwiseAbs() - half_).cwiseMax(0.0);
+      return excess.norm();
+    }
+    case ShapeKind::kCylinder: {
+      const double rho_squared = p.x() * p.x() + p.y() * p.y();
+      const double dz = std::max(std::abs(p.z()) - half_.y(), 0.0);
+      if (rho_squared <= half_.x() * half_.x()) return dz;
+      const double dr = std::sqrt(rho_squared) - half_.x();
+      return std::sqrt(dr * dr + dz * dz);
+    }
+    case ShapeKind::kCapsule: {
+      const double dz = std::max(std::abs(p.z()) - half_.y(), 0.0);
+      const double axis = std::sqrt(p.x() * p.x() + p.y() * p.y() + dz * dz);
+      return std::max(axis - half_.x(), 0.0);
+    }
+    case ShapeKind::kSphere:
+      break;
+  }
+  return std::max(p.norm() - half_.x(), 0.0);
+}
 
 // Exact signed distance from a sphere to any solid.
 DistanceResult sphere_distance(const Eigen::Vector3d& center, double radius,

@@ -5,9 +5,12 @@
 // forces and moments on their bodies, pulled back to joint torques in one
 // backward sweep (z_j . ((p - o_j) x f) for a revolute joint, z_j . f for a
 // prismatic one): no Jacobian matrix is formed for them. Obstacle pairs
-// farther apart than their influence distance are culled by bounding spheres,
-// first per body, then per sphere. Terms without a fast path (expressions)
-// go through the IR's generic evaluation.
+// farther apart than their influence distance are culled per body (bounding
+// spheres, then the body's bounding ball against the object itself) and then
+// per sphere (its centre's distance to the object, in the object's frame,
+// without witness points): only pairs within influence reach the exact
+// closed form. Terms without a fast path (expressions) go through the IR's
+// generic evaluation.
 #pragma once
 
 #include <Eigen/Core>
@@ -55,7 +58,8 @@ class Law {
   const ir::Task& task() const { return task_; }
 
   // How many obstacle pairs the last evaluate() measured exactly (the rest
-  // were culled), for benchmarks and tests.
+  // were culled: they are farther than their influence distance), for
+  // benchmarks and tests.
   int measured_pairs() const { return measured_pairs_; }
 
  private:
@@ -82,19 +86,17 @@ class Law {
     Eigen::VectorXd lower, upper;
     double margin, gain;
   };
-  struct ObstaclePair {  // one robot sphere against one scene object
-    int term, sphere, object;
-    double eta, rho0;
-  };
-  struct ObstacleSphere {
-    int body;
+  struct ObstaclePair {  // one robot sphere against the group's object
+    int term;
     Eigen::Vector3d center;  // in the body frame
-    double radius;
+    double radius, eta, rho0;
   };
   struct ObstacleGroup {  // the pairs of one body against one object
     int body, object;
-    double reach;  // bound of the body's spheres plus the largest rho0
-    Eigen::Vector3d bound_center;  // in the body frame
+    Eigen::Vector3d bound_center;  // in the body frame, one per body
+    double bound_radius;  // a ball about bound_center holding every sphere
+    double rho0;          // the largest influence distance of the pairs
+    double reach;         // bound_radius + rho0 + the object's bounding radius
     std::vector<ObstaclePair> pairs;
   };
 
@@ -112,11 +114,10 @@ class Law {
   std::vector<PointGoal> point_goals_;
   std::vector<OrientationGoal> orientation_goals_;
   std::vector<Barrier> barriers_;
-  std::vector<ObstacleSphere> spheres_;
   std::vector<ObstacleGroup> groups_;
-  std::vector<Solid> objects_;
-  std::vector<double> object_bound_;  // bounding radius of each object
-  std::vector<int> generic_terms_;    // evaluated by ir::term_potential
+  std::vector<PreparedSolid> objects_;
+  std::vector<int> generic_terms_;   // evaluated by ir::term_potential
+  std::vector<int> measured_terms_;  // obstacle terms set by evaluate()
 
   Eigen::MatrixXd damping_;
   bool compensate_gravity_ = true;

@@ -70,18 +70,46 @@ class CollisionChecker {
   double min_object_clearance(const Eigen::Ref<const Eigen::VectorXd>& q);
   double min_self_clearance(const Eigen::Ref<const Eigen::VectorXd>& q);
 
+  // contact.describe() with the object names of the IR constructor.
+  std::string describe(const Contact& contact) const;
+
   const ArmModel& model() const { return model_; }
   const CollisionCheckOptions& options() const { return options_; }
   long checks() const { return checks_; }  // valid() calls so far
 
  private:
   void place(const Eigen::Ref<const Eigen::VectorXd>& q);
+  // Culling data: a primitive's bounding sphere (centre in its body frame),
+  // the primitives of one link (on a moving body or the base, -1) with the
+  // sphere that bounds them all, and the primitive pairs of two such groups.
+  struct Primitive {
+    int collision = -1;
+    Eigen::Vector3d center = Eigen::Vector3d::Zero();
+    double bound = 0.0;
+  };
+  struct BodyGroup {
+    int body = -1;
+    Eigen::Vector3d center = Eigen::Vector3d::Zero();  // in the body frame
+    double bound = 0.0;
+    int begin = 0, end = 0;  // range in primitives_
+  };
+  struct GroupPair {
+    int a = 0, b = 0;        // groups_ indices
+    int begin = 0, end = 0;  // range in self_pairs_
+  };
   const ArmModel& model_;
   std::vector<Solid> objects_;
   CollisionCheckOptions options_;
   ArmData data_;
   std::vector<Solid> placed_;  // collision primitives at the current q
   std::vector<std::pair<int, int>> self_pairs_;  // collision index pairs
+  std::vector<Primitive> primitives_;            // grouped by body
+  std::vector<BodyGroup> groups_;
+  std::vector<GroupPair> group_pairs_;
+  std::vector<Eigen::Vector3d> group_center_;  // world, at the current q
+  std::vector<double> object_bound_;
+  std::vector<double> primitive_bound_;    // per collision index
+  std::vector<std::string> object_names_;  // IR constructor only
   long checks_ = 0;
 };
 
@@ -146,17 +174,17 @@ struct IkOptions {
   int max_solutions = 8;   // stop after this many distinct valid solutions
   std::uint64_t seed = 1;  // std::mt19937_64
   int max_iterations = 300;
-  double damping = 1e-2;              // damped least squares lambda
-  double position_tolerance = 1e-3;   // m
-  double angle_tolerance = 1e-2;      // rad
-  double distinct = 1e-2;             // rad: solutions closer are the same
+  double damping = 1e-2;             // damped least squares lambda
+  double position_tolerance = 1e-3;  // m
+  double angle_tolerance = 1e-2;     // rad
+  double distinct = 1e-2;            // rad: solutions closer are the same
 };
 
 struct IkResult {
   std::vector<Eigen::VectorXd> solutions;  // valid (checker) and in limits
   int attempts = 0;                        // seeds tried
-  int converged = 0;   // seeds that reached the target (valid or not)
-  std::string message; // why there is none, when empty
+  int converged = 0;    // seeds that reached the target (valid or not)
+  std::string message;  // why there is none, when empty
 };
 
 // Configurations that meet every goal term of `task` (joint goals, point

@@ -129,6 +129,10 @@ struct ReplanOptions {
   double margin = 0.01;           // m: planner clearance to scene objects
   double resolution = 0.01;       // rad: motion check step
   IkOptions ik;
+  // Plan from task.start at t = 0, as if the arm had stalled there, and
+  // follow that path (the `plan` mode of `natmo bench mbm`: plan first, then
+  // execute). Needs the task's `on stall replan`; counts as replan 1.
+  bool plan_at_start = false;
 };
 
 struct SimulationOptions {

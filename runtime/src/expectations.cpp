@@ -1,0 +1,698 @@
+// Evaluating expectations: see expectations.hpp for the rules.
+#include "natmo/runtime/expectations.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <random>
+
+#include "natmo/ir/potentials.hpp"
+#include "natmo/runtime/arm_data.hpp"
+#include "natmo/runtime/geometry.hpp"
+#include "natmo/runtime/kinematics.hpp"
+#include "natmo/runtime/law.hpp"
+
+namespace natmo {
+namespace {
+
+constexpr double kDefaultDuration = 10.0;      // s, as natmo run
+constexpr double kDurationFactor = 1.5;        // x the largest `within`
+constexpr double kNoiseHalfWidth = 0.5;        // rad (or m): random starts
+constexpr double kEnergyRelativeBound = 1e-9;  // default energy tolerance
+
+// Shortest readable form: 6 s, 0.001, 1e-9 (not 1e-09).
+std::string number(double value) {
+  std::string text = fmt::format("{:.4g}", value);
+  for (const char* from : {"e-0", "e+0"}) {
+    const std::size_t at = text.find(from);
+    if (at != std::string::npos) text.erase(at + 2, 1);
+  }
+  const std::size_t plus = text.find("e+");
+  if (plus != std::string::npos) text.erase(plus + 1, 1);
+  return text;
+}
+
+std::string vector_text(const Eigen::VectorXd& v) {
+  std::string text = "[";
+  for (Eigen::Index i = 0; i < v.size(); ++i)
+    text += (i ? ", " : "") + fmt::format("{:.3f}", v[i]);
+  return text + "]";
+}
+
+// The goal furthest outside its tolerance, "goal tip error 3.1 mm > 1 mm".
+std::string worst_goal(const RunResult& r) {
+  const GoalError* worst = nullptr;
+  for (const GoalError& e : r.final_errors) {
+    if (e.met()) continue;
+    const double ratio = e.error / std::max(e.tolerance, 1e-300);
+    if (!worst || ratio > worst->error / std::max(worst->tolerance, 1e-300))
+      worst = &e;
+  }
+  if (!worst) return "";
+  return fmt::format(", goal {} error {} {} > {} {}", worst->name,
+                     number(worst->error), worst->unit(),
+                     number(worst->tolerance), worst->unit());
+}
+
+// How a run ended, one phrase: "stalled at 3.2 s as local_minimum".
+std::string describe_end(const RunRecord& record) {
+  if (!record.error.empty())
+    return "the simulation could not start: " + record.error;
+  const RunResult& r = record.result;
+  switch (r.status) {
+    case RunStatus::kConverged:
+      return fmt::format("converged in {} s",
+                         number(r.time_to_converge.value_or(r.end_time)));
+    case RunStatus::kStalled:
+      return fmt::format(
+          "stalled at {} s as {}", number(r.end_time),
+          r.stalls.empty() ? "?" : to_string(r.stalls.back().diagnosis.kind));
+    case RunStatus::kCollided:
+      if (!r.collisions.empty()) {
+        const CollisionEvent& c = r.collisions.front();
+        return fmt::format("collided at {} s ({} in {})", number(c.t), c.link,
+                           c.object_name);
+      }
+      return fmt::format("collided at {} s", number(r.end_time));
+    case RunStatus::kTimeout:
+      return fmt::format("timeout at {} s{}", number(r.end_time),
+                         worst_goal(r));
+    case RunStatus::kDiverged:
+      return fmt::format("diverged at {} s ({})", number(r.end_time),
+                         r.divergence ? r.divergence->reason : "?");
+    case RunStatus::kInterrupted:
+      return fmt::format("interrupted at {} s", number(r.end_time));
+    default:
+      return fmt::format("{} at {} s{}", to_string(r.status),
+                         number(r.end_time),
+                         r.failure.empty() ? "" : " (" + r.failure + ")");
+  }
+}
+
+bool converged_within(const RunResult& r, double within) {
+  return r.status == RunStatus::kConverged &&
+         (within <= 0.0 || r.time_to_converge.value_or(r.end_time) <= within);
+}
+
+std::string collision_text(const CollisionEvent& c) {
+  return fmt::format("{} in {} at {} s by {} mm", c.link, c.object_name,
+                     number(c.t), number(1e3 * c.depth));
+}
+
+bool is_sampled(const ir::Expectation& e) {
+  return e.random_starts > 0 && (e.kind == ir::ExpectKind::kConverged ||
+                                 e.kind == ir::ExpectKind::kNoCollision);
+}
+
+double nominal_duration(const ir::Task& task,
+                        const ExpectationOptions& options) {
+  return options.duration > 0.0 ? options.duration : default_duration(task);
+}
+
+class TorqueRecorder : public RunObserver {
+ public:
+  TorqueRecorder(RunRecord& record, const std::atomic<bool>* interrupt)
+      : record_(record), interrupt_(interrupt) {}
+  void on_sample(const Sample& s) override {
+    for (Eigen::Index j = 0; j < s.tau.size(); ++j) {
+      const double magnitude = std::abs(s.tau[j]);
+      if (record_.max_torque_joint < 0 || magnitude > record_.max_torque) {
+        record_.max_torque = magnitude;
+        record_.max_torque_joint = static_cast<int>(j);
+        record_.max_torque_time = s.t;
+      }
+    }
+  }
+  bool interrupt_requested() override {
+    return interrupt_ != nullptr && interrupt_->load();
+  }
+
+ private:
+  RunRecord& record_;
+  const std::atomic<bool>* interrupt_;
+};
+
+// ---- The checks, on one run ----
+
+ExpectationOutcome start_outcome(const ir::Expectation& e) {
+  ExpectationOutcome out;
+  out.kind = e.kind;
+  out.loc = e.loc;
+  out.text = e.text.empty() ? describe(e) : e.text;
+  return out;
+}
+
+void set_verdict(ExpectationOutcome& out, bool held, std::string message) {
+  out.verdict = held ? Verdict::kPass : Verdict::kFail;
+  out.message = std::move(message);
+}
+
+void check_converged(const ir::Expectation& e, const RunRecord& record,
+                     ExpectationOutcome& out) {
+  const RunResult& r = record.result;
+  const std::string bound =
+      e.within > 0 ? fmt::format(" (bound {} s)", number(e.within)) : "";
+  out.bound = e.within > 0 ? e.within : out.bound;
+  if (record.error.empty() && r.status == RunStatus::kConverged) {
+    out.measured = r.time_to_converge.value_or(r.end_time);
+    set_verdict(
+        out, converged_within(r, e.within),
+        fmt::format("converged in {} s{}", number(out.measured), bound));
+    return;
+  }
+  set_verdict(out, false,
+              fmt::format("not converged: {}{}", describe_end(record), bound));
+}
+
+void check_no_collision(const RunRecord& record, ExpectationOutcome& out) {
+  const RunResult& r = record.result;
+  out.bound = 0;
+  out.measured = static_cast<double>(r.collisions.size());
+  if (!record.error.empty()) {
+    set_verdict(out, false, describe_end(record));
+  } else if (r.collisions.empty()) {
+    set_verdict(out, true,
+                fmt::format("no collision in {} s simulated (ended: {})",
+                            number(r.end_time), to_string(r.status)));
+  } else {
+    const std::size_t more = r.collisions.size() - 1;
+    set_verdict(out, false,
+                fmt::format("collision: {}{}", collision_text(r.collisions[0]),
+                            more ? fmt::format(" (and {} more)", more) : ""));
+  }
+}
+
+void check_stalled(const ir::Expectation& e, const ir::Task& task,
+                   const RunRecord& record, ExpectationOutcome& out) {
+  const std::string expected =
+      e.stall_class.empty() ? "stalled" : "stalled as " + e.stall_class;
+  const RunResult& r = record.result;
+  if (!record.error.empty()) {
+    set_verdict(
+        out, false,
+        fmt::format("{} (expected {})", describe_end(record), expected));
+    return;
+  }
+  auto matches = [&](const StallEvent& s) {
+    return e.stall_class.empty() ||
+           to_string(s.diagnosis.kind) == e.stall_class;
+  };
+  if (task.replan.enabled) {
+    // With replanning, the run goes on after a stall: any stall event counts.
+    for (const StallEvent& s : r.stalls) {
+      if (!matches(s)) continue;
+      out.measured = s.t;
+      set_verdict(out, true,
+                  fmt::format("stall at {} s as {}, run ended {} (expected {})",
+                              number(s.t), to_string(s.diagnosis.kind),
+                              to_string(r.status), expected));
+      return;
+    }
+    std::string seen;
+    for (const StallEvent& s : r.stalls)
+      seen +=
+          (seen.empty() ? "" : ", ") + std::string(to_string(s.diagnosis.kind));
+    set_verdict(out, false,
+                fmt::format("{}{} (expected {})", describe_end(record),
+                            seen.empty() ? ", no stall event"
+                                         : "; stall events: " + seen,
+                            expected));
+    return;
+  }
+  const bool held = r.status == RunStatus::kStalled && !r.stalls.empty() &&
+                    matches(r.stalls.back());
+  if (r.status == RunStatus::kStalled) out.measured = r.end_time;
+  set_verdict(out, held,
+              fmt::format("{} (expected {})", describe_end(record), expected));
+}
+
+void check_energy(const ir::Expectation& e, const RunRecord& record,
+                  ExpectationOutcome& out) {
+  if (!record.error.empty()) {
+    set_verdict(out, false, describe_end(record));
+    return;
+  }
+  const EnergyWatch& w = record.result.energy;
+  std::string bound_text;
+  if (e.tolerance > 0) {
+    out.bound = e.tolerance;
+    bound_text = fmt::format("bound {} J", number(out.bound));
+  } else {
+    const double scale =
+        std::max(std::abs(w.initial), EnergyWatch::kEnergyFloor);
+    out.bound = kEnergyRelativeBound * scale;
+    bound_text =
+        fmt::format("bound {} x {} J = {} J", number(kEnergyRelativeBound),
+                    number(scale), number(out.bound));
+  }
+  out.measured = w.max_increase;
+  const std::string figure =
+      w.max_increase > 0
+          ? fmt::format("energy rose by at most {} J at {} s",
+                        number(w.max_increase), number(w.max_increase_time))
+          : fmt::format(
+                "energy fell at every control sample (largest "
+                "change {} J)",
+                number(w.max_increase));
+  const std::string note = w.exact || w.note.empty() ? "" : "; " + w.note;
+  set_verdict(out, w.max_increase <= out.bound,
+              fmt::format("{} ({}){}", figure, bound_text, note));
+}
+
+void check_replans(const ir::Expectation& e, const RunRecord& record,
+                   ExpectationOutcome& out) {
+  if (!record.error.empty()) {
+    set_verdict(out, false, describe_end(record));
+    return;
+  }
+  const std::size_t replans = record.result.replans.size();
+  out.measured = static_cast<double>(replans);
+  out.bound = e.max_replans;
+  set_verdict(out,
+              replans <= static_cast<std::size_t>(std::max(0, e.max_replans)),
+              fmt::format("{} replan{}, run {} (bound {})", replans,
+                          replans == 1 ? "" : "s", describe_end(record),
+                          e.max_replans));
+}
+
+void check_status(const ir::Expectation& e, const RunRecord& record,
+                  ExpectationOutcome& out) {
+  if (!record.error.empty()) {
+    set_verdict(
+        out, false,
+        fmt::format("{} (expected status {})", describe_end(record), e.status));
+    return;
+  }
+  const std::string_view status = to_string(record.result.status);
+  set_verdict(out, status == e.status,
+              fmt::format("status {}: {} (expected {})", status,
+                          describe_end(record), e.status));
+}
+
+void check_final_q(const ir::Expectation& e, const ArmModel& model,
+                   const RunRecord& record, ExpectationOutcome& out) {
+  if (!record.error.empty()) {
+    set_verdict(out, false, describe_end(record));
+    return;
+  }
+  const Eigen::VectorXd& q = record.result.final_q;
+  if (e.q_near.size() != q.size()) {
+    set_verdict(out, false,
+                fmt::format("the expected q has {} entries but {} has {} "
+                            "joints; give one value per joint",
+                            e.q_near.size(), model.name, q.size()));
+    return;
+  }
+  out.measured = (q - e.q_near).norm();
+  out.bound = e.tolerance;
+  set_verdict(
+      out, out.measured <= out.bound,
+      fmt::format("final q {} rad from the target (bound {} rad); "
+                  "final q {}",
+                  number(out.measured), number(out.bound), vector_text(q)));
+}
+
+void check_max_torque(const ir::Expectation& e, const ArmModel& model,
+                      const RunRecord& record, ExpectationOutcome& out) {
+  if (!record.error.empty()) {
+    set_verdict(out, false, describe_end(record));
+    return;
+  }
+  out.measured = record.max_torque;
+  out.bound = e.max_torque;
+  const int j = record.max_torque_joint;
+  const bool prismatic =
+      j >= 0 && j < model.dof() &&
+      model.joints[static_cast<std::size_t>(j)].type == JointType::kPrismatic;
+  const std::string unit = prismatic ? "N" : "N m";
+  const std::string where =
+      j >= 0 && j < model.dof()
+          ? fmt::format(" at joint {} (t = {} s)",
+                        model.joints[static_cast<std::size_t>(j)].name,
+                        number(record.max_torque_time))
+          : "";
+  set_verdict(
+      out, out.measured <= out.bound,
+      fmt::format("max torque {} {}{} (bound {} {})", number(out.measured),
+                  unit, where, number(out.bound), unit));
+}
+
+// The checks of a sampled form, over its set's runs.
+void check_sampled(const ir::Expectation& e, const ExpectationPlan& plan,
+                   const StartSet& set, const std::vector<RunRecord>& records,
+                   ExpectationOutcome& out) {
+  const bool converged = e.kind == ir::ExpectKind::kConverged;
+  int held = 0;
+  int first_failure = -1;
+  for (int i = 0;
+       i < set.count && set.first_run + i < static_cast<int>(records.size());
+       ++i) {
+    const RunRecord& record =
+        records[static_cast<std::size_t>(set.first_run + i)];
+    const bool ok = record.error.empty() &&
+                    (converged ? converged_within(record.result, e.within)
+                               : record.result.collisions.empty());
+    if (ok) {
+      ++held;
+    } else if (first_failure < 0) {
+      first_failure = i;
+    }
+  }
+  const int drawn = std::min<int>(
+      set.count, static_cast<int>(records.size()) - set.first_run);
+  out.runs = drawn;
+  out.held = held;
+  out.measured = held;
+  out.bound = e.random_starts;
+  std::string message =
+      converged
+          ? fmt::format("{}/{} converged{}", held, e.random_starts,
+                        e.within > 0
+                            ? fmt::format(" within {} s", number(e.within))
+                            : "")
+          : fmt::format("{}/{} without collision", held, e.random_starts);
+  if (set.redrawn > 0)
+    message += fmt::format("; {} start{} in collision drawn again", set.redrawn,
+                           set.redrawn == 1 ? "" : "s");
+  if (!set.error.empty()) message += "; " + set.error;
+  if (first_failure >= 0) {
+    const RunRecord& record =
+        records[static_cast<std::size_t>(set.first_run + first_failure)];
+    const std::string what =
+        converged || !record.error.empty() || record.result.collisions.empty()
+            ? describe_end(record)
+            : "collision " + collision_text(record.result.collisions.front());
+    message += fmt::format(
+        "; first failure: start #{} {}: {}", first_failure + 1,
+        vector_text(
+            plan.runs[static_cast<std::size_t>(set.first_run + first_failure)]
+                .start),
+        what);
+  }
+  set_verdict(out, held == e.random_starts && set.error.empty(),
+              std::move(message));
+}
+
+}  // namespace
+
+std::string_view to_string(Verdict verdict) {
+  switch (verdict) {
+    case Verdict::kPass:
+      return "PASS";
+    case Verdict::kFail:
+      return "FAIL";
+    case Verdict::kSkip:
+      return "SKIP";
+  }
+  return "?";
+}
+
+double default_duration(const ir::Task& task) {
+  double within = 0.0;
+  for (const ir::Expectation& e : task.expectations)
+    within = std::max(within, e.within);
+  return within > 0 ? kDurationFactor * within : kDefaultDuration;
+}
+
+std::string describe(const ir::Expectation& e) {
+  std::string text = "expect ";
+  switch (e.kind) {
+    case ir::ExpectKind::kConverged:
+      text += "converged";
+      if (e.within > 0) text += fmt::format(" within {} s", number(e.within));
+      if (e.tolerance > 0)
+        text += fmt::format(" tolerance {}", number(e.tolerance));
+      break;
+    case ir::ExpectKind::kNoCollision:
+      text += "no collision";
+      break;
+    case ir::ExpectKind::kStalled:
+      text += "stalled";
+      if (!e.stall_class.empty()) text += " as " + e.stall_class;
+      break;
+    case ir::ExpectKind::kEnergyNonincreasing:
+      text += "energy nonincreasing";
+      if (e.tolerance > 0)
+        text += fmt::format(" tolerance {} J", number(e.tolerance));
+      break;
+    case ir::ExpectKind::kReplans:
+      text += fmt::format("replans <= {}", e.max_replans);
+      break;
+    case ir::ExpectKind::kStatus:
+      text += "status " + e.status;
+      break;
+    case ir::ExpectKind::kFinalQNear: {
+      std::string values;
+      for (Eigen::Index i = 0; i < e.q_near.size(); ++i)
+        values += (i ? ", " : "") + number(e.q_near[i]);
+      text += fmt::format("final q near [{}] tolerance {}", values,
+                          number(e.tolerance));
+      break;
+    }
+    case ir::ExpectKind::kMaxTorque:
+      text += fmt::format("max torque <= {}", number(e.max_torque));
+      break;
+  }
+  if (e.random_starts > 0) {
+    text += fmt::format(" from {} random starts{} seed {}", e.random_starts,
+                        e.within_limits ? " within limits" : "", e.seed);
+  }
+  return text;
+}
+
+bool penetrates_scene(const ArmModel& model,
+                      const std::vector<ir::SceneObject>& objects,
+                      const Eigen::VectorXd& q) {
+  if (objects.empty() || model.collisions.empty()) return false;
+  ArmData data(model);
+  forward_kinematics(model, data, q);
+  for (const ir::SceneObject& object : objects) {
+    const Solid solid = scene_solid(object);
+    for (const CollisionShape& shape : model.collisions) {
+      if (shape.body < 0) continue;
+      const Solid placed = Solid::placed(
+          shape, data.body_pose[static_cast<std::size_t>(shape.body)]);
+      if (distance(placed, solid).distance < 0.0) return true;
+    }
+  }
+  return false;
+}
+
+std::vector<Eigen::VectorXd> draw_random_starts(const ArmModel& model,
+                                                const ir::Task& task, int count,
+                                                bool within_limits,
+                                                std::uint64_t seed,
+                                                int max_redraws, int* redrawn) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const int dof = model.dof();
+  Eigen::VectorXd start = task.start.size() == dof
+                              ? task.start
+                              : Eigen::VectorXd(Eigen::VectorXd::Zero(dof));
+  std::vector<Eigen::VectorXd> starts;
+  int rejected = 0;
+  Eigen::VectorXd q(dof);
+  while (static_cast<int>(starts.size()) < count) {
+    for (int j = 0; j < dof; ++j) {
+      const Joint& joint = model.joints[static_cast<std::size_t>(j)];
+      const bool limited = joint.lower > -1e299 && joint.upper < 1e299;
+      double lower, upper;
+      if (within_limits && limited) {
+        lower = joint.lower;
+        upper = joint.upper;
+      } else if (within_limits && joint.type == JointType::kRevolute) {
+        lower = std::max(joint.lower, -M_PI);
+        upper = std::min(joint.upper, M_PI);
+      } else {
+        lower = start[j] - kNoiseHalfWidth;
+        upper = start[j] + kNoiseHalfWidth;
+      }
+      q[j] = std::clamp(lower + (upper - lower) * unit(rng), joint.lower,
+                        joint.upper);
+    }
+    if (penetrates_scene(model, task.objects, q)) {
+      if (++rejected > max_redraws) break;
+      continue;
+    }
+    starts.push_back(q);
+  }
+  if (redrawn) *redrawn = std::min(rejected, max_redraws);
+  return starts;
+}
+
+ExpectationPlan plan_expectations(const ArmModel& model, const ir::Task& task,
+                                  const ExpectationOptions& options) {
+  ExpectationPlan plan;
+  plan.options = options;
+  const double duration = nominal_duration(task, options);
+  bool torque = false, nominal = false;
+  for (const ir::Expectation& e : task.expectations) {
+    torque = torque || e.kind == ir::ExpectKind::kMaxTorque;
+    nominal = nominal || !is_sampled(e);
+  }
+  if (nominal) {
+    PlannedRun run;
+    run.start = task.start;
+    run.duration = duration;
+    run.record_torque = torque;
+    plan.nominal_run = 0;
+    plan.runs.push_back(std::move(run));
+  }
+  const double control_period = options.simulation.control_period;
+  for (const ir::Expectation& e : task.expectations) {
+    if (!is_sampled(e)) {
+      plan.set_of.push_back(-1);
+      continue;
+    }
+    // A sampled `converged within T` cannot pass after T: stop there.
+    const double set_duration =
+        options.duration <= 0 && e.kind == ir::ExpectKind::kConverged &&
+                e.within > 0
+            ? std::min(duration, e.within + control_period)
+            : duration;
+    auto same = std::find_if(
+        plan.sets.begin(), plan.sets.end(), [&](const StartSet& s) {
+          return s.count == e.random_starts &&
+                 s.within_limits == e.within_limits && s.seed == e.seed &&
+                 s.duration == set_duration;
+        });
+    if (same != plan.sets.end()) {
+      plan.set_of.push_back(static_cast<int>(same - plan.sets.begin()));
+      continue;
+    }
+    StartSet set;
+    set.count = e.random_starts;
+    set.within_limits = e.within_limits;
+    set.seed = e.seed;
+    set.duration = set_duration;
+    set.first_run = static_cast<int>(plan.runs.size());
+    const std::vector<Eigen::VectorXd> starts =
+        draw_random_starts(model, task, e.random_starts, e.within_limits,
+                           e.seed, options.max_redraws, &set.redrawn);
+    if (static_cast<int>(starts.size()) < set.count) {
+      set.error = fmt::format(
+          "only {} of {} random starts were clear of the scene after {} "
+          "draws in collision",
+          starts.size(), set.count, set.redrawn);
+    }
+    set.count = static_cast<int>(starts.size());
+    for (int i = 0; i < set.count; ++i) {
+      PlannedRun run;
+      run.start = starts[static_cast<std::size_t>(i)];
+      run.duration = set_duration;
+      run.set = static_cast<int>(plan.sets.size());
+      run.index = i;
+      plan.runs.push_back(std::move(run));
+    }
+    plan.set_of.push_back(static_cast<int>(plan.sets.size()));
+    plan.sets.push_back(std::move(set));
+  }
+  return plan;
+}
+
+RunRecord execute_run(const ArmModel& model, const ir::Task& task,
+                      const ExpectationPlan& plan, int run) {
+  const PlannedRun& planned = plan.runs.at(static_cast<std::size_t>(run));
+  RunRecord record;
+  record.executed = true;
+  SimulationOptions sim = plan.options.simulation;
+  sim.duration = planned.duration;
+  sim.log_every = planned.record_torque ? 1 : 0;
+  // The simulator keeps a reference to its task: a copy with this start.
+  ir::Task started = task;
+  started.start = planned.start;
+  TorqueRecorder observer(record, plan.options.interrupt);
+  try {
+    Simulator simulator(model, started, sim);
+    record.result = simulator.run(&observer);
+  } catch (const SimulationError& e) {
+    record.error = e.what();
+  } catch (const LawError& e) {
+    record.error = e.what();
+  }
+  return record;
+}
+
+std::vector<ExpectationOutcome> judge_expectations(
+    const ArmModel& model, const ir::Task& task, const ExpectationPlan& plan,
+    const std::vector<RunRecord>& records) {
+  std::vector<ExpectationOutcome> outcomes;
+  for (std::size_t k = 0; k < task.expectations.size(); ++k) {
+    const ir::Expectation& e = task.expectations[k];
+    ExpectationOutcome out = start_outcome(e);
+    const int set_index = k < plan.set_of.size() ? plan.set_of[k] : -1;
+    // Any run it reads that was interrupted or not run: not evaluated.
+    const int first =
+        set_index < 0
+            ? plan.nominal_run
+            : plan.sets[static_cast<std::size_t>(set_index)].first_run;
+    const int count =
+        set_index < 0 ? 1
+                      : plan.sets[static_cast<std::size_t>(set_index)].count;
+    bool evaluable = first >= 0 || count == 0;
+    for (int i = 0; evaluable && i < count; ++i) {
+      const std::size_t at = static_cast<std::size_t>(first + i);
+      evaluable = at < records.size() && records[at].executed &&
+                  (!records[at].error.empty() ||
+                   records[at].result.status != RunStatus::kInterrupted);
+    }
+    if (!evaluable) {
+      out.verdict = Verdict::kSkip;
+      out.message = "not evaluated: its run was interrupted";
+      outcomes.push_back(std::move(out));
+      continue;
+    }
+    if (set_index >= 0) {
+      check_sampled(e, plan, plan.sets[static_cast<std::size_t>(set_index)],
+                    records, out);
+      outcomes.push_back(std::move(out));
+      continue;
+    }
+    const RunRecord& record = records[static_cast<std::size_t>(first)];
+    out.runs = 1;
+    switch (e.kind) {
+      case ir::ExpectKind::kConverged:
+        check_converged(e, record, out);
+        break;
+      case ir::ExpectKind::kNoCollision:
+        check_no_collision(record, out);
+        break;
+      case ir::ExpectKind::kStalled:
+        check_stalled(e, task, record, out);
+        break;
+      case ir::ExpectKind::kEnergyNonincreasing:
+        check_energy(e, record, out);
+        break;
+      case ir::ExpectKind::kReplans:
+        check_replans(e, record, out);
+        break;
+      case ir::ExpectKind::kStatus:
+        check_status(e, record, out);
+        break;
+      case ir::ExpectKind::kFinalQNear:
+        check_final_q(e, model, record, out);
+        break;
+      case ir::ExpectKind::kMaxTorque:
+        check_max_torque(e, model, record, out);
+        break;
+    }
+    out.held = out.verdict == Verdict::kPass ? 1 : 0;
+    outcomes.push_back(std::move(out));
+  }
+  return outcomes;
+}
+
+std::vector<ExpectationOutcome> evaluate_expectations(
+    const ArmModel& model, const ir::Task& task,
+    const ExpectationOptions& options) {
+  const ExpectationPlan plan = plan_expectations(model, task, options);
+  std::vector<RunRecord> records;
+  records.reserve(plan.runs.size());
+  for (std::size_t i = 0; i < plan.runs.size(); ++i)
+    records.push_back(execute_run(model, task, plan, static_cast<int>(i)));
+  return judge_expectations(model, task, plan, records);
+}
+
+}  // namespace natmo

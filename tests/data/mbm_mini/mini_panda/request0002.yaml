@@ -1,0 +1,37 @@
+# natmo's own test request: joint-space start and goal.
+group_name: panda_arm
+start_state:
+  joint_state:
+    name: [panda_joint1, panda_joint2, panda_joint3, panda_joint4, panda_joint5, panda_joint6, panda_joint7, panda_finger_joint1, panda_finger_joint2]
+    position: [0, -0.785, 0, -2.356, 0, 1.571, 0.785, 0.035, 0.035]
+goal_constraints:
+  - joint_constraints:
+      - joint_name: panda_joint1
+        position: -0.5
+        tolerance_above: 0.001
+        tolerance_below: 0.001
+      - joint_name: panda_joint2
+        position: 0.25
+        tolerance_above: 0.001
+        tolerance_below: 0.001
+      - joint_name: panda_joint3
+        position: -0.1
+        tolerance_above: 0.001
+        tolerance_below: 0.001
+      - joint_name: panda_joint4
+        position: -2.1
+        tolerance_above: 0.001
+        tolerance_below: 0.001
+      - joint_name: panda_joint5
+        position: 0.0
+        tolerance_above: 0.001
+        tolerance_below: 0.001
+      - joint_name: panda_joint6
+        position: 2.35
+        tolerance_above: 0.001
+        tolerance_below: 0.001
+      - joint_name: panda_joint7
+        position: 1.1
+        tolerance_above: 0.001
+        tolerance_below: 0.001
+allowed_planning_time: 10

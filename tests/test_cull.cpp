@@ -1,0 +1,214 @@
+// The culling of obstacle pairs: the cheap distance of a point to a prepared
+// solid (PreparedSolid::outside_distance) is max(0, the exact signed
+// distance), so it never overestimates; the prepared solid's sphere distance
+// is the plain closed form; and the law measures exactly the pairs within
+// their influence distance, with the same torque as without culling.
+#include <catch2/catch.hpp>
+#include <random>
+
+#include "natmo/ir/potentials.hpp"
+#include "natmo/runtime/geometry.hpp"
+#include "natmo/runtime/kinematics.hpp"
+#include "natmo/runtime/law.hpp"
+#include "natmo/runtime/robots.hpp"
+
+using natmo::PreparedSolid;
+using natmo::Solid;
+
+namespace {
+
+Eigen::Isometry3d random_pose(std::mt19937& rng, double spread) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng))
+                   .normalized()
+                   .toRotationMatrix();
+  T.translation() = spread * Eigen::Vector3d(u(rng), u(rng), u(rng));
+  return T;
+}
+
+std::vector<Solid> random_solids(std::mt19937& rng) {
+  std::uniform_real_distribution<double> size(0.05, 0.4);
+  return {Solid::sphere(random_pose(rng, 0.5).translation(), size(rng)),
+          Solid::box(random_pose(rng, 0.5),
+                     Eigen::Vector3d(size(rng), size(rng), size(rng))),
+          Solid::cylinder(random_pose(rng, 0.5), size(rng), 2 * size(rng)),
+          Solid::capsule(random_pose(rng, 0.5), size(rng), 2 * size(rng))};
+}
+
+}  // namespace
+
+TEST_CASE(
+    "the cull distance of a point is the exact distance clamped at zero, for "
+    "every shape") {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int inside[4] = {0, 0, 0, 0}, outside[4] = {0, 0, 0, 0};
+  for (int trial = 0; trial < 500; ++trial) {
+    const std::vector<Solid> solids = random_solids(rng);
+    for (size_t k = 0; k < solids.size(); ++k) {
+      const Solid& solid = solids[k];
+      const PreparedSolid prepared(solid);
+      // Points around the solid: about half inside its bounding sphere.
+      const Eigen::Vector3d point =
+          solid.center() + 1.2 * solid.bounding_radius() *
+                               Eigen::Vector3d(u(rng), u(rng), u(rng));
+      const double exact = natmo::sphere_distance(point, 0.0, solid).distance;
+      const double cull = prepared.outside_distance(prepared.to_local(point));
+      INFO("shape " << k << " trial " << trial << " exact " << exact << " cull "
+                    << cull);
+      CHECK(cull >= 0.0);
+      CHECK(cull <= std::max(exact, 0.0) + 1e-12);  // never above the exact
+      CHECK(cull == Approx(std::max(exact, 0.0)).margin(1e-12));
+      ++(exact < 0.0 ? inside : outside)[k];
+    }
+  }
+  for (int k = 0; k < 4; ++k) {
+    INFO("shape " << k);
+    CHECK(inside[k] > 20);
+    CHECK(outside[k] > 20);
+  }
+}
+
+TEST_CASE("a prepared solid's sphere distance is the plain closed form") {
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> radius(0.0, 0.1);
+  for (int trial = 0; trial < 200; ++trial) {
+    for (const Solid& solid : random_solids(rng)) {
+      const PreparedSolid prepared(solid);
+      const Eigen::Vector3d center = random_pose(rng, 1.0).translation();
+      const double r = radius(rng);
+      const natmo::DistanceResult a = natmo::sphere_distance(center, r, solid);
+      const natmo::DistanceResult b = prepared.sphere_distance(center, r);
+      CHECK(b.distance == Approx(a.distance).margin(1e-12));
+      CHECK((b.normal - a.normal).norm() < 1e-12);
+      CHECK((b.point_a - a.point_a).norm() < 1e-12);
+      CHECK((b.point_b - a.point_b).norm() < 1e-12);
+    }
+  }
+}
+
+namespace {
+
+natmo::ir::SceneObject scene_object(natmo::ir::ObjectShape shape,
+                                    const Eigen::Vector3d& at,
+                                    const Eigen::Matrix3d& rotation) {
+  natmo::ir::SceneObject o;
+  o.name = std::string(natmo::ir::to_string(shape));
+  o.shape = shape;
+  o.pose.translation() = at;
+  o.pose.linear() = rotation;
+  o.radius = 0.06;
+  o.length = 0.4;
+  o.size = Eigen::Vector3d(0.4, 0.15, 0.08);
+  return o;
+}
+
+// Obstacle terms of every collision sphere of `model` against a few tilted
+// objects of each kind around the arm, plus a joint goal.
+natmo::ir::Task obstacle_task(const natmo::ArmModel& model, double rho0) {
+  using namespace natmo::ir;
+  const int n = model.dof();
+  Task task;
+  task.name = "cull";
+  task.start = Eigen::VectorXd::Zero(n);
+  task.damping = Eigen::MatrixXd::Identity(n, n);
+  const Eigen::Matrix3d tilt =
+      Eigen::AngleAxisd(0.5, Eigen::Vector3d(1, -2, 1).normalized())
+          .toRotationMatrix();
+  task.objects = {
+      scene_object(ObjectShape::kSphere, {0.35, 0.2, 0.5}, tilt),
+      scene_object(ObjectShape::kBox, {0.3, -0.25, 0.45}, tilt),
+      scene_object(ObjectShape::kCylinder, {-0.25, 0.3, 0.4}, tilt),
+      scene_object(ObjectShape::kBox, {0.0, 0.0, 1.1},
+                   Eigen::Matrix3d::Identity()),
+  };
+  Term goal;
+  goal.name = "goal";
+  goal.map.kind = MapKind::kJoints;
+  for (int i = 0; i < n; ++i) goal.map.joints.push_back(i);
+  goal.potential.kind = PotentialKind::kQuadratic;
+  goal.potential.target = Eigen::VectorXd::Zero(n);
+  goal.potential.stiffness = Eigen::MatrixXd::Identity(n, n);
+  task.terms.push_back(goal);
+  for (size_t c = 0; c < model.collisions.size(); ++c) {
+    const auto cover = sphere_cover(model.collisions[c]);
+    for (size_t s = 0; s < cover.size(); ++s) {
+      for (size_t o = 0; o < task.objects.size(); ++o) {
+        Term avoid;
+        avoid.name = "avoid";
+        avoid.map.kind = MapKind::kDistance;
+        avoid.map.body = model.collisions[c].body;
+        avoid.map.collision = static_cast<int>(c);
+        avoid.map.sphere = static_cast<int>(s);
+        avoid.map.point = cover[s].center;
+        avoid.map.radius = cover[s].radius;
+        avoid.map.object = static_cast<int>(o);
+        avoid.potential.kind = PotentialKind::kFiras;
+        avoid.potential.eta = 0.01;
+        avoid.potential.rho0 = rho0;
+        task.terms.push_back(avoid);
+      }
+    }
+  }
+  return task;
+}
+
+}  // namespace
+
+TEST_CASE(
+    "the law measures exactly the pairs within influence, with the brute-force "
+    "gradient") {
+  const std::string robot =
+      GENERATE(as<std::string>{}, "panda", "iiwa14", "ur5e");
+  const natmo::ArmModel model = natmo::builtin_robot(robot);
+  const double rho0 = 0.12;
+  const natmo::ir::Task task = obstacle_task(model, rho0);
+  natmo::Law law(model, task);
+  natmo::ArmData data(model);
+  std::vector<Solid> solids;
+  for (const auto& object : task.objects)
+    solids.push_back(natmo::scene_solid(object));
+  std::mt19937 rng(5);
+  long measured_total = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    Eigen::VectorXd q(model.dof());
+    for (int i = 0; i < model.dof(); ++i) {
+      const double lo = std::max(model.joints[i].lower, -2.5);
+      const double hi = std::min(model.joints[i].upper, 2.5);
+      q[i] = std::uniform_real_distribution<double>(lo, hi)(rng);
+    }
+    law.evaluate(q);
+    natmo::forward_kinematics(model, data, q);
+    // Brute force: every pair's exact distance and FIRAS gradient, pulled
+    // back through the point Jacobian.
+    int within = 0, near_border = 0;
+    Eigen::VectorXd gradient = Eigen::VectorXd::Zero(model.dof());
+    Eigen::MatrixXd jacobian(3, model.dof());
+    for (const natmo::ir::Term& term : task.terms) {
+      if (term.map.kind != natmo::ir::MapKind::kDistance) continue;
+      const Eigen::Vector3d c =
+          term.map.body < 0
+              ? term.map.point
+              : Eigen::Vector3d(data.body_pose[term.map.body] * term.map.point);
+      const natmo::DistanceResult r =
+          natmo::sphere_distance(c, term.map.radius, solids[term.map.object]);
+      if (r.distance < rho0) ++within;
+      if (std::abs(r.distance - rho0) < 1e-9) ++near_border;
+      double d = 0.0;
+      natmo::ir::firas_potential(r.distance, term.potential.eta, rho0, &d);
+      if (d == 0.0 || term.map.body < 0) continue;
+      natmo::point_jacobian(model, data, term.map.body, term.map.point,
+                            jacobian);
+      gradient += jacobian.transpose() * (d * r.normal);
+    }
+    INFO(robot << " trial " << trial);
+    CHECK(law.measured_pairs() >= within);
+    CHECK(law.measured_pairs() <= within + near_border);
+    Eigen::VectorXd goal_gradient = q;  // the joint goal: K = I, target 0
+    CHECK((law.gradient() - goal_gradient - gradient).norm() <=
+          1e-9 * (1.0 + gradient.norm()));
+    measured_total += law.measured_pairs();
+  }
+  CHECK(measured_total > 0);  // the scene does reach the arm
+}
