@@ -3,32 +3,13 @@
 #include <catch2/catch.hpp>
 #include <random>
 
+#include "geometry_test_solids.hpp"
 #include "natmo/runtime/geometry.hpp"
 
 using natmo::Solid;
 
-namespace {
-
-Eigen::Isometry3d random_pose(std::mt19937& rng, double spread) {
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng))
-                   .normalized()
-                   .toRotationMatrix();
-  T.translation() = spread * Eigen::Vector3d(u(rng), u(rng), u(rng));
-  return T;
-}
-
-std::vector<Solid> random_solids(std::mt19937& rng) {
-  std::uniform_real_distribution<double> size(0.05, 0.4);
-  return {Solid::sphere(random_pose(rng, 0.5).translation(), size(rng)),
-          Solid::box(random_pose(rng, 0.5),
-                     Eigen::Vector3d(size(rng), size(rng), size(rng))),
-          Solid::cylinder(random_pose(rng, 0.5), size(rng), 2 * size(rng)),
-          Solid::capsule(random_pose(rng, 0.5), size(rng), 2 * size(rng))};
-}
-
-}  // namespace
+using geometry_test::random_pose;
+using geometry_test::random_solids;
 
 TEST_CASE("sphere distances equal FCL's where the solids are apart") {
   std::mt19937 rng(7);
