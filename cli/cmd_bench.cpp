@@ -61,24 +61,33 @@ std::string_view mode_name(Mode mode) {
 }
 
 // The task every problem is run as. The defaults are chosen for the Panda
-// (docs/benchmarks.md explains them): joint stiffness that keeps a 3 rad
-// error inside the effort limits (87 N m / 12 N m), damping near critical
-// for the arm's inertia, a short obstacle influence so that goals close to
-// the shelves and tables (grasp poses) are not pushed away, and no
-// joint-limit barrier: a third of MotionBenchMaker's goals lie exactly on a
-// joint limit, where a barrier is infinite (--limit-margin adds one).
+// (docs/benchmarks.md explains them): a soft joint stiffness, overdamped
+// with the damping below, so that the arm starts slowly (speed about K e / D)
+// and an obstacle barrier can still stop it within the effort limits; a
+// strong barrier (5 cm, 1e-2), which the runtime narrows near the goal so
+// that grasp poses 1-3 cm from a shelf stay the minimum; and no joint-limit
+// barrier: a third of MotionBenchMaker's goals lie exactly on a joint limit,
+// where a barrier is infinite (--limit-margin adds one; the plant's hard
+// stops hold the arm inside its limits).
 struct TaskSettings {
-  std::string stiffness = "diag(20, 20, 20, 20, 4, 4, 4)";
+  std::string stiffness = "diag(8, 8, 8, 8, 0.75, 0.75, 0.75)";
   std::string damping = "diag(10, 10, 8, 6, 1.5, 1.5, 1)";
-  double influence = 0.03;   // m
-  double avoid_gain = 1e-5;  // FIRAS eta
+  double influence = 0.05;   // m
+  double avoid_gain = 1e-2;  // FIRAS eta
   double limit_margin = 0;   // rad; 0: no `limits` statement
   double limit_gain = 1e-3;
   double tolerance = 0.01;  // rad, ||q - q*||
   std::string planner = "rrtconnect";
   double plan_time = 1.0;  // s per attempt
   int attempts = 3;
-  double duration = 20.0;  // s simulated (stops at convergence)
+  double duration = 60.0;  // s simulated (stops at convergence)
+  // The runtime's defaults (SimulationOptions, ReplanOptions), as options.
+  double goal_cap = SimulationOptions{}.goal_influence_cap;
+  double margin = ReplanOptions{}.margin;
+  double spacing = ReplanOptions{}.waypoint_spacing;
+  double resolution = ReplanOptions{}.resolution;
+  double funnel_distance = ReplanOptions{}.funnel_distance;
+  double funnel_speed = ReplanOptions{}.funnel_speed;
 };
 
 struct BenchOptions {
@@ -90,6 +99,7 @@ struct BenchOptions {
   int jobs = 1;
   std::string json;  // default bench_mbm.json (in --out when given)
   std::string out;
+  std::string tasks_dir;  // --write-tasks: each problem's hybrid task source
   bool progress = false;
   bool quiet = false;
   std::uint64_t seed = 1;
@@ -121,7 +131,7 @@ struct ProblemResult {
 };
 
 // Numbers as natmo's source text: exact enough to round-trip.
-std::string number_text(double value) { return fmt::format("{:.17g}", value); }
+std::string number_text(double value) { return fmt::format("{}", value); }
 
 std::string vector_text(const Eigen::VectorXd& q) {
   std::vector<std::string> items;
@@ -252,6 +262,14 @@ ModeRun run_mode(const ArmModel& model, const ProblemResult& problem,
   sim.seed = options.seed;
   sim.log_every = 1;
   sim.replan.plan_at_start = mode == Mode::kPlan;
+  sim.goal_influence_cap = options.task.goal_cap;
+  // A real arm's hard stops: about a third of the goals lie on a limit.
+  sim.plant.joint_stops = true;
+  sim.replan.margin = options.task.margin;
+  sim.replan.waypoint_spacing = options.task.spacing;
+  sim.replan.resolution = options.task.resolution;
+  sim.replan.funnel_distance = options.task.funnel_distance;
+  sim.replan.funnel_speed = options.task.funnel_speed;
   PathObserver observer;
   RunResult r;
   try {
@@ -291,6 +309,15 @@ ProblemResult run_problem(const ArmModel& model, const MbmProblemFiles& files,
   } catch (const MbmError& e) {
     result.error = e.what();
     return result;
+  }
+  if (!options.tasks_dir.empty()) {
+    // The task as natmo source, to rerun one problem with `natmo run`.
+    const fs::path file =
+        fs::path(options.tasks_dir) /
+        fmt::format("{}_{:04d}.natmo", files.family, files.number);
+    std::ofstream out(file);
+    out << task_source(fs::absolute(files.scene).string(), start, goal,
+                       options.task, /*replan=*/true);
   }
   // The natural-motion task, compiled first: the compiler rejects a start in
   // collision or outside the limits, which makes the problem invalid.
@@ -692,6 +719,10 @@ Command add_bench_command(CLI::App& natmo) {
                   "Write the results here (default bench_mbm.json, in --out "
                   "when given)");
   app->add_option("--out", options->out, "Folder for the JSON results");
+  app->add_option("--write-tasks", options->tasks_dir,
+                  "Folder to write each problem's task file into (the hybrid "
+                  "task; rerun one with natmo run)")
+      ->check(CLI::ExistingDirectory);
   app->add_flag("--progress", options->progress,
                 "Progress bar even when stderr is not a terminal");
   app->add_flag("--quiet", options->quiet, "No progress bar and no table");
@@ -722,6 +753,19 @@ Command add_bench_command(CLI::App& natmo) {
       ->capture_default_str();
   app->add_option("--plan-time", t.plan_time, "Planning time per attempt [s]")
       ->capture_default_str();
+  app->add_option("--goal-cap", t.goal_cap,
+                  "Cap each obstacle pair's influence at this fraction of its "
+                  "clearance at the goal (0: off)");
+  app->add_option("--margin", t.margin, "Planner clearance to objects [m]");
+  app->add_option("--resolution", t.resolution,
+                  "Planner motion check step [rad]");
+  app->add_option("--funnel-distance", t.funnel_distance,
+                  "Distance to a waypoint that switches to the next [rad]");
+  app->add_option("--funnel-speed", t.funnel_speed,
+                  "Joint speed below which a waypoint may switch [rad/s]");
+  app->add_option("--spacing", t.spacing,
+                  "Largest joint-space step between waypoints [rad] (0: as "
+                  "planned)");
   app->add_option("--attempts", t.attempts, "Replans allowed per run")
       ->capture_default_str();
   return {bench, [options, app] {

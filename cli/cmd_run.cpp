@@ -49,6 +49,12 @@ struct RunOptions {
   double encoder_resolution = 0.0;
   double velocity_noise = 0.0;
   bool delay = false;
+  bool joint_stops = false;
+  // Replanning (`on stall replan`) and the obstacle terms near the goal.
+  bool plan_first = false;
+  double planner_margin = -1;    // m; < 0: ReplanOptions' default
+  double waypoint_spacing = -1;  // rad; < 0: the default
+  double goal_influence_cap = -1;
 };
 
 // The trajectory's columns: one per term, except that the obstacle terms
@@ -246,6 +252,7 @@ nlohmann::ordered_json summary_json(const std::string& file,
            {"plan_status", std::string(to_string(p.status))},
            {"planning_time", p.planning_time},
            {"ik_time", p.ik_time},
+           {"simplify_time", p.simplify_time},
            {"ik_solutions", p.ik_solutions},
            {"path_length", p.path_length},
            {"waypoints", p.waypoints},
@@ -269,6 +276,7 @@ nlohmann::ordered_json summary_json(const std::string& file,
   j["steps"] = r.steps;
   j["control_samples"] = r.control_samples;
   j["saturated_samples"] = r.saturated_samples;
+  j["stop_hits"] = r.stop_hits;
   j["wall_seconds"] = r.wall_seconds;
   j["real_time_factor"] = r.real_time_factor();
   j["settings"] = {{"duration", sim.duration},
@@ -282,6 +290,7 @@ nlohmann::ordered_json summary_json(const std::string& file,
                    {"encoder_resolution", sim.plant.encoder_resolution},
                    {"velocity_noise", sim.plant.velocity_noise},
                    {"delay", sim.plant.delay},
+                   {"joint_stops", sim.plant.joint_stops},
                    {"gravity", std::string(ir::to_string(task.gravity))}};
   if (task.replan.enabled) {
     j["settings"]["replan"] = {
@@ -293,8 +302,11 @@ nlohmann::ordered_json summary_json(const std::string& file,
         {"final_distance", sim.replan.final_distance},
         {"waypoint_timeout", sim.replan.waypoint_timeout},
         {"margin", sim.replan.margin},
-        {"resolution", sim.replan.resolution}};
+        {"resolution", sim.replan.resolution},
+        {"waypoint_spacing", sim.replan.waypoint_spacing}};
   }
+  j["settings"]["goal_influence_cap"] = sim.goal_influence_cap;
+  j["settings"]["no_progress_window"] = sim.no_progress_window;
   return j;
 }
 
@@ -396,6 +408,13 @@ int run_task(const RunOptions& options) {
   sim.plant.encoder_resolution = options.encoder_resolution;
   sim.plant.velocity_noise = options.velocity_noise;
   sim.plant.delay = options.delay;
+  sim.plant.joint_stops = options.joint_stops;
+  sim.replan.plan_at_start = options.plan_first;
+  if (options.planner_margin >= 0) sim.replan.margin = options.planner_margin;
+  if (options.waypoint_spacing >= 0)
+    sim.replan.waypoint_spacing = options.waypoint_spacing;
+  if (options.goal_influence_cap >= 0)
+    sim.goal_influence_cap = options.goal_influence_cap;
 
   // A payload the controller knows: its model carries it, and the plant is
   // that model exactly.
@@ -477,6 +496,18 @@ Command add_run_command(CLI::App& natmo) {
                   "Gaussian noise on sensed velocities, std dev [rad/s]");
   app->add_flag("--delay", options->delay,
                 "One control sample of sensing delay");
+  app->add_flag("--joint-stops", options->joint_stops,
+                "Plant with hard stops at the joint limits");
+  app->add_flag("--plan-first", options->plan_first,
+                "With `on stall replan`: plan from the start before moving");
+  app->add_option("--planner-margin", options->planner_margin,
+                  "Clearance the replanner keeps from the objects [m]");
+  app->add_option("--waypoint-spacing", options->waypoint_spacing,
+                  "Largest step between waypoints of a plan [rad] (0: as "
+                  "planned)");
+  app->add_option("--goal-influence-cap", options->goal_influence_cap,
+                  "Cap each obstacle pair's influence at this fraction of its "
+                  "clearance at the joint goal (0: off)");
   return {app, [options] { return run_task(*options); }};
 }
 

@@ -269,13 +269,13 @@ Run run_natmo(const std::string& args) {
   return run;
 }
 
-TEST_CASE("mbm: natmo bench mbm runs the mini problems by natural motion",
+TEST_CASE("mbm: natmo bench mbm runs the mini problems, hybrid reaches all",
           "[mbm][cli]") {
   const fs::path dir = temp_dir("bench");
   const fs::path json_path = dir / "result.json";
-  const Run run =
-      run_natmo(fmt::format("bench mbm '{}' --mode potential --json '{}'",
-                            kMini.string(), json_path.string()));
+  const Run run = run_natmo(
+      fmt::format("bench mbm '{}' --mode potential --mode hybrid --json '{}'",
+                  kMini.string(), json_path.string()));
   INFO(run.out << run.err);
   REQUIRE(run.status == 0);
   CHECK(run.out.find("potential") != std::string::npos);
@@ -283,14 +283,18 @@ TEST_CASE("mbm: natmo bench mbm runs the mini problems by natural motion",
   CHECK(j["problems"] == 3);
   CHECK(j["valid"] == 3);
   CHECK(j["invalid"] == 0);
-  const nlohmann::json& m = j["modes"]["potential"];
+  const nlohmann::json& p = j["modes"]["potential"];
+  CHECK(p["problems"] == 3);
+  CHECK(p["runs"].size() == 3);
+  CHECK(p["replanned"] == 0);  // natural motion alone never plans
+  const nlohmann::json& m = j["modes"]["hybrid"];
   CHECK(m["problems"] == 3);
   REQUIRE(m["runs"].size() == 3);
-  // Open problems: natural motion alone reaches every goal, without a
-  // replan, and the arm really travels (at least the straight-line
-  // distance in joint space).
+  // Hybrid reaches every goal, replanning where natural motion stalls (in
+  // 0001 the soft goal pull meets the barrier of the shelf), and the arm
+  // really travels (at least the straight-line distance in joint space).
   CHECK(m["successes"] == 3);
-  CHECK(m["replanned"] == 0);
+  CHECK(m["successes"].get<int>() > p["successes"].get<int>());
   const natmo::ArmModel model = natmo::builtin_robot("panda");
   for (const nlohmann::json& r : m["runs"]) {
     INFO(r.dump());

@@ -6,6 +6,8 @@
 #include <vector>
 
 #include "natmo/runtime/dynamics.hpp"
+#include "natmo/runtime/kinematics.hpp"
+#include "natmo/runtime/law.hpp"
 #include "natmo/runtime/planning.hpp"
 #include "natmo/runtime/replan.hpp"
 #include "natmo/runtime/robots.hpp"
@@ -81,8 +83,16 @@ TEST_CASE("waypoint laws: the task's goals replaced by one joint attractor") {
   const Eigen::Vector2d waypoint(0.3, -0.2);
   const Eigen::MatrixXd k =
       natmo::waypoint_stiffness(model, task, Eigen::Vector2d(0.1, 0.2));
-  // The task's full joint goal gives its stiffness.
-  CHECK((k - 10.0 * Eigen::Matrix2d::Identity()).norm() < 1e-12);
+  // The task's own goal stiffness does not enter: the same rule as without
+  // the goal (below).
+  {
+    natmo::ir::Task no_goal = task;
+    no_goal.terms.erase(no_goal.terms.begin());
+    CHECK((k -
+           natmo::waypoint_stiffness(model, no_goal, Eigen::Vector2d(0.1, 0.2)))
+              .norm() < 1e-12);
+    CHECK((k - 10.0 * Eigen::Matrix2d::Identity()).norm() > 1e-6);
+  }
   const natmo::ir::Task copy =
       natmo::waypoint_task(task, waypoint, k, &term_of);
   REQUIRE(copy.terms.size() == task.terms.size());  // goal out, waypoint in
@@ -279,10 +289,81 @@ TEST_CASE("planner_timeout: no path exists around the ball") {
   const natmo::RunResult result = run(model, task, fast_options(10));
   INFO(describe(result));
   REQUIRE(result.status == RunStatus::kPlannerTimeout);
-  REQUIRE(result.replans.size() == 1);
-  CHECK(result.replans[0].outcome == "planner_timeout");
-  CHECK(result.replans[0].status == natmo::PlanStatus::kTimeout);
-  CHECK_FALSE(result.failure.empty());
+  // Each attempt draws a new seed; when all of them time out, so does the
+  // run.
+  REQUIRE(static_cast<int>(result.replans.size()) == task.replan.attempts);
+  for (const natmo::ReplanEvent& e : result.replans) {
+    CHECK(e.outcome == "planner_timeout");
+    CHECK(e.status == natmo::PlanStatus::kTimeout);
+  }
+  CHECK(result.failure.find("(all 3 attempts timed out)") != std::string::npos);
+}
+
+TEST_CASE("densify_path: evenly spaced points on each segment, ends kept") {
+  const std::vector<Eigen::VectorXd> path = {Eigen::Vector2d(0, 0),
+                                             Eigen::Vector2d(1.0, 0.0),
+                                             Eigen::Vector2d(1.0, 0.05)};
+  const std::vector<Eigen::VectorXd> dense = natmo::densify_path(path, 0.3);
+  // 1.0 rad needs 4 pieces of 0.25; 0.05 rad stays one piece.
+  REQUIRE(dense.size() == 6);
+  CHECK(dense.front() == path.front());
+  CHECK(dense.back() == path.back());
+  CHECK(dense[4] == path[1]);
+  for (size_t k = 1; k < dense.size(); ++k) {
+    CHECK((dense[k] - dense[k - 1]).norm() <= 0.3 + 1e-12);
+  }
+  CHECK(dense[2].isApprox(Eigen::Vector2d(0.5, 0.0), 1e-12));
+  CHECK(natmo::densify_path(path, 0.0).size() == path.size());
+}
+
+TEST_CASE(
+    "the goal influence cap keeps a joint goal near an obstacle the "
+    "minimum") {
+  const natmo::ArmModel model = natmo::builtin_robot("planar2r");
+  // The goal puts the tip 2 cm (surface to surface) from a ball, well
+  // inside the 15 cm influence: uncapped, the barrier pushes at the goal.
+  const Eigen::Vector2d goal(0.4, 0.3);
+  natmo::ArmData data(model);
+  natmo::forward_kinematics(model, data, goal);
+  natmo::ir::Task task = sim_test::make_task(model, Eigen::Vector2d(0, 0), 5);
+  task.terms.push_back(sim_test::joint_goal(model, goal, 10));
+  // Link 2's capsule (radius 5 cm) ends 1.05 m along its x axis.
+  const Eigen::Vector3d ball = data.body_pose[1] * Eigen::Vector3d(1.17, 0, 0);
+  task.objects.push_back(
+      sim_test::sphere("ball", {ball.x(), ball.y(), ball.z()}, 0.1));
+  sim_test::add_avoid(task, model, 1e-3, 0.15);
+  natmo::CollisionChecker checker(model, task.objects);
+  const double clearance = checker.min_object_clearance(goal);
+  INFO("goal clearance " << clearance);
+  REQUIRE(clearance > 0.0);
+  REQUIRE(clearance < 0.15);
+
+  natmo::Law law(model, task);
+  law.evaluate(goal);
+  const double pushed = law.gradient().norm();
+  CHECK(pushed > 1e-6);  // the uncapped barrier acts at the goal
+  const Eigen::Vector2d far(-0.5, -0.4);
+  const double far_before = law.evaluate(far);
+
+  const int narrowed = law.cap_influence_at(goal, 0.5);
+  CHECK(narrowed > 0);
+  law.evaluate(goal);
+  CHECK(law.potential() == 0.0);
+  CHECK(law.gradient().norm() == 0.0);  // every obstacle term is off there
+  // Far from the ball nothing changed.
+  CHECK(law.evaluate(far) == Approx(far_before).epsilon(1e-12));
+
+  // And the runs: capped, the arm settles on the goal itself.
+  natmo::SimulationOptions options = fast_options(20);
+  options.goal_influence_cap = 0.5;
+  const natmo::RunResult capped = run(model, task, options);
+  INFO(describe(capped));
+  CHECK(capped.status == RunStatus::kConverged);
+  CHECK((capped.final_q - goal).norm() < 0.02);
+  options.goal_influence_cap = 0.0;
+  const natmo::RunResult uncapped = run(model, task, options);
+  INFO(describe(uncapped));
+  CHECK(uncapped.status != RunStatus::kConverged);
 }
 
 TEST_CASE("no_ik_solution: a tip target out of reach") {

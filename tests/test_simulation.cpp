@@ -290,6 +290,42 @@ TEST_CASE(
   CHECK_FALSE(natmo::parse_integrator("rk45"));
 }
 
+TEST_CASE("the plant's hard stops hold a joint at its limit") {
+  const natmo::ArmModel model = natmo::builtin_robot("planar2r");
+  // A lightly damped swing to 0.1 rad inside the shoulder's upper limit
+  // overshoots it by far.
+  const double upper = model.joints[0].upper;
+  natmo::ir::Task task =
+      sim_test::make_task(model, Eigen::Vector2d(0.0, 0.0), 0.5);
+  task.terms.push_back(
+      sim_test::joint_goal(model, Eigen::Vector2d(upper - 0.1, 0.0), 20));
+  natmo::SimulationOptions options;
+  options.duration = 3.0;
+  options.stop_at_convergence = false;
+  options.stop_on_stall = false;
+  double highest = -1e9, highest_free = -1e9;
+  options.plant.joint_stops = true;
+  natmo::Simulator stopped(model, task, options);
+  const natmo::RunResult with_stops = stopped.run([&](const natmo::Sample& s) {
+    highest = std::max(highest, s.q[0]);
+    return true;
+  });
+  options.plant.joint_stops = false;
+  natmo::Simulator free(model, task, options);
+  const natmo::RunResult without = free.run([&](const natmo::Sample& s) {
+    highest_free = std::max(highest_free, s.q[0]);
+    return true;
+  });
+  CHECK(highest_free > upper + 0.05);  // the swing does pass the limit
+  CHECK(without.stop_hits == 0);
+  CHECK(highest <= upper);
+  CHECK(with_stops.stop_hits > 0);
+  CHECK_FALSE(with_stops.energy.exact);
+  CHECK(with_stops.energy.note.find("hard stop") != std::string::npos);
+  // A stop only takes energy away.
+  CHECK(with_stops.energy.final < with_stops.energy.initial);
+}
+
 TEST_CASE("plant options: payload, friction, quantisation, noise, delay") {
   const natmo::ArmModel model = natmo::builtin_robot("panda");
   const natmo::ir::Task task = panda_reach(model, 5.0);

@@ -291,3 +291,39 @@ TEST_CASE("a run with no goal converges when it settles") {
   CHECK(result.stalls.empty());
   CHECK(result.final_q[0] < M_PI - 1.5 + 1e-2);
 }
+
+TEST_CASE("no-progress watch: a moving arm that gets nowhere has stalled") {
+  natmo::ir::StallSettings settings;  // progress 1e-3, at rest below 1e-3
+  const double dt = 1e-3;
+  // Chattering: fast (1 rad/s), phi oscillating about a level it never
+  // goes below.
+  natmo::StallDetector chatter(settings, 3.0);
+  double declared = -1.0;
+  for (int k = 0; k <= 10000 && declared < 0; ++k) {
+    const double t = k * dt;
+    const double phi = 2.0 + 0.01 * std::abs(std::sin(40.0 * t));
+    if (chatter.update(t, 1.0, phi, false)) declared = t;
+  }
+  CHECK(declared == Approx(3.0).margin(0.01));
+  CHECK(chatter.last_was_no_progress());
+  // Slow but steady progress (1% per 0.1 s): never a stall.
+  natmo::StallDetector steady(settings, 3.0);
+  bool stalled = false;
+  for (int k = 0; k <= 10000; ++k) {
+    const double t = k * dt;
+    stalled = stalled || steady.update(t, 0.5, 5.0 * std::exp(-0.1 * t), false);
+  }
+  CHECK_FALSE(stalled);
+  // Off (0 s): only the at-rest window declares stalls.
+  natmo::StallDetector off(settings, 0.0);
+  for (int k = 0; k <= 10000; ++k) {
+    stalled = stalled || off.update(k * dt, 1.0, 2.0, false);
+  }
+  CHECK_FALSE(stalled);
+  // Goals met: no stall, however long.
+  natmo::StallDetector done(settings, 3.0);
+  for (int k = 0; k <= 10000; ++k) {
+    stalled = stalled || done.update(k * dt, 1.0, 2.0, true);
+  }
+  CHECK_FALSE(stalled);
+}

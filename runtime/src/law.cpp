@@ -304,6 +304,47 @@ double Law::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
   return potential_;
 }
 
+int Law::cap_influence_at(const Eigen::Ref<const Eigen::VectorXd>& q_ref,
+                          double fraction) {
+  if (q_ref.size() != dof_) {
+    throw std::invalid_argument(
+        fmt::format("Law::cap_influence_at: q has {} values, expected {}",
+                    q_ref.size(), dof_));
+  }
+  if (!(fraction >= 0.0)) {
+    throw std::invalid_argument(fmt::format(
+        "Law::cap_influence_at: fraction {} must be >= 0", fraction));
+  }
+  forward_kinematics(model_, data_, q_ref);
+  static const Eigen::Isometry3d kBasePose = Eigen::Isometry3d::Identity();
+  int narrowed = 0;
+  for (ObstacleGroup& group : groups_) {
+    const PreparedSolid& object = objects_[group.object];
+    const Eigen::Isometry3d& pose =
+        group.body < 0 ? kBasePose : data_.body_pose[group.body];
+    double rho0 = 0.0;
+    for (ObstaclePair& pair : group.pairs) {
+      const DistanceResult r =
+          object.sphere_distance(pose * pair.center, pair.radius);
+      const double cap = fraction * std::max(0.0, r.distance);
+      if (cap < pair.rho0) {
+        // The barrier keeps its shape, scaled to the narrower range:
+        // phi = eta / (2 rho0^2) (rho0 / rho - 1)^2 keeps eta / rho0^2, so a
+        // narrow barrier is not also a far stiffer one (which the sampled
+        // controller would chatter against).
+        const double scale = cap / pair.rho0;
+        pair.eta *= scale * scale;
+        pair.rho0 = cap;
+        ++narrowed;
+      }
+      rho0 = std::max(rho0, pair.rho0);
+    }
+    group.rho0 = rho0;
+    group.reach = group.bound_radius + rho0 + object.bounding_radius();
+  }
+  return narrowed;
+}
+
 const Eigen::VectorXd& Law::torque(
     const Eigen::Ref<const Eigen::VectorXd>& q,
     const Eigen::Ref<const Eigen::VectorXd>& qd) {

@@ -42,22 +42,39 @@ int full_joint_goal_term(const ArmModel& model, const ir::Task& task) {
   return found;
 }
 
+Eigen::VectorXd full_joint_goal(const ArmModel& model, const ir::Task& task) {
+  const int term = full_joint_goal_term(model, task);
+  if (term < 0) return {};
+  const ir::Term& goal = task.terms[term];
+  Eigen::VectorXd q(model.dof());
+  for (size_t a = 0; a < goal.map.joints.size(); ++a) {
+    q[goal.map.joints[a]] = goal.potential.target[a];
+  }
+  return q;
+}
+
+std::vector<Eigen::VectorXd> densify_path(
+    const std::vector<Eigen::VectorXd>& path, double spacing) {
+  if (!(spacing > 0.0) || path.size() < 2) return path;
+  std::vector<Eigen::VectorXd> out;
+  out.push_back(path.front());
+  for (size_t k = 1; k < path.size(); ++k) {
+    const Eigen::VectorXd& a = path[k - 1];
+    const Eigen::VectorXd& b = path[k];
+    const int pieces =
+        std::max(1, static_cast<int>(std::ceil((b - a).norm() / spacing)));
+    for (int i = 1; i < pieces; ++i) {
+      const double s = static_cast<double>(i) / pieces;
+      out.push_back(a + s * (b - a));
+    }
+    out.push_back(b);
+  }
+  return out;
+}
+
 Eigen::MatrixXd waypoint_stiffness(const ArmModel& model, const ir::Task& task,
                                    const Eigen::VectorXd& q) {
   const int n = model.dof();
-  const int goal = full_joint_goal_term(model, task);
-  if (goal >= 0) {
-    // The task's own joint stiffness, reordered to joint order.
-    const ir::Term& term = task.terms[goal];
-    Eigen::MatrixXd k = Eigen::MatrixXd::Zero(n, n);
-    const std::vector<int>& joints = term.map.joints;
-    for (size_t a = 0; a < joints.size(); ++a) {
-      for (size_t b = 0; b < joints.size(); ++b) {
-        k(joints[a], joints[b]) = term.weight * term.potential.stiffness(a, b);
-      }
-    }
-    return k;
-  }
   ArmData data(model);
   const Eigen::MatrixXd& mass = mass_matrix(model, data, q);
   Eigen::MatrixXd k = Eigen::MatrixXd::Zero(n, n);
@@ -207,6 +224,7 @@ ReplanPlan plan_from_stall(const ArmModel& model, const ir::Task& task,
   }
   plan.status = result.status;
   plan.message = result.message;
+  plan.simplify_time = result.simplify_time;
   if (result.status == PlanStatus::kSolved) {
     plan.path = std::move(result.path);
     plan.length = path_length(plan.path);
@@ -232,6 +250,12 @@ WaypointFollower::WaypointFollower(
         waypoint_task(task, waypoints_[k], stiffness, &term_of_, guard)));
     laws_.push_back(std::make_unique<Law>(model, *tasks_.back()));
     modes_.push_back(fmt::format("plan {} waypoint {}", plan, k + 1));
+  }
+}
+
+void WaypointFollower::cap_influence(double fraction) {
+  for (size_t k = 0; k < laws_.size(); ++k) {
+    laws_[k]->cap_influence_at(waypoints_[k], fraction);
   }
 }
 

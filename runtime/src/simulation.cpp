@@ -106,10 +106,11 @@ ArmModel with_payload(const ArmModel& model, const Payload& payload) {
 
 // Everything the run loop needs, sized once.
 struct Simulator::State {
-  State(const ArmModel& model, const ir::Task& task, const ArmModel& plant)
+  State(const ArmModel& model, const ir::Task& task, const ArmModel& plant,
+        double no_progress_window)
       : law(model, task),
         goals(model, task),
-        stall(task.stall),
+        stall(task.stall, no_progress_window),
         plant_data(plant),
         rng(1) {}
 
@@ -230,7 +231,12 @@ Simulator::Simulator(const ArmModel& model, const ir::Task& task,
                     task.name, vector_text(task.start)));
   }
   plant_model_ = with_payload(model, o.plant.payload);
-  state_ = std::make_unique<State>(model, task, plant_model_);
+  // The no-progress watch serves replanning: without `on stall replan` a
+  // stall ends the run, and it should be declared at rest, where it is
+  // classified best.
+  state_ =
+      std::make_unique<State>(model, task, plant_model_,
+                              task.replan.enabled ? o.no_progress_window : 0.0);
   State& s = *state_;
 
   const int n = model.dof();
@@ -281,6 +287,10 @@ Simulator::Simulator(const ArmModel& model, const ir::Task& task,
   s.open_event.assign(model.collisions.size() * task.objects.size(), -1);
   s.touched.assign(s.open_event.size(), 0);
   s.term_values.setZero(static_cast<Eigen::Index>(task.terms.size()));
+  if (o.goal_influence_cap > 0.0) {
+    const Eigen::VectorXd goal = full_joint_goal(model, task);
+    if (goal.size() == n) s.law.cap_influence_at(goal, o.goal_influence_cap);
+  }
 }
 
 Simulator::~Simulator() = default;
@@ -549,7 +559,9 @@ RunResult Simulator::run(RunObserver* observer) {
   // whose waypoint was not reached in time, plans again from the current q
   // while replans remain; a planning failure ends the run with its status.
   // Allocates (once per replan), never between replans.
-  auto replan = [&](StallClass cause, const std::string& why) {
+  // A std::function: a planner time-out tries again by calling it anew.
+  std::function<void(StallClass, const std::string&)> replan;
+  replan = [&](StallClass cause, const std::string& why) {
     const int index = static_cast<int>(result.replans.size()) + 1;
     const ir::ReplanSettings& settings = task_.replan;
     if (index > settings.attempts) {
@@ -574,10 +586,12 @@ RunResult Simulator::run(RunObserver* observer) {
     event.status = plan.status;
     event.planning_time = plan.planning_time;
     event.ik_time = plan.ik_time;
+    event.simplify_time = plan.simplify_time;
     event.ik_solutions = plan.ik_solutions;
     if (plan.status == PlanStatus::kSolved) {
-      std::vector<Eigen::VectorXd> waypoints(plan.path.begin() + 1,
-                                             plan.path.end());
+      const std::vector<Eigen::VectorXd> dense =
+          densify_path(plan.path, o.replan.waypoint_spacing);
+      std::vector<Eigen::VectorXd> waypoints(dense.begin() + 1, dense.end());
       if (waypoints.empty()) waypoints.push_back(plan.path.back());
       event.path_length = plan.length;
       event.waypoints = static_cast<int>(waypoints.size());
@@ -589,9 +603,21 @@ RunResult Simulator::run(RunObserver* observer) {
       s.plan = std::make_unique<WaypointFollower>(
           model_, task_, waypoints, waypoint_stiffness(model_, task_, s.q),
           index, o.replan, t, plan.guard);
+      if (o.goal_influence_cap > 0.0)
+        s.plan->cap_influence(o.goal_influence_cap);
       law = &s.plan->law();
       law_switched = true;
       result.replans.push_back(std::move(event));
+      return;
+    }
+    if (plan.status == PlanStatus::kTimeout && index < settings.attempts) {
+      // Another attempt, with the next seed: a sampling planner that timed
+      // out once may well succeed on a second draw.
+      event.outcome = "planner_timeout";
+      event.end_time = t;
+      event.message = plan.message;
+      result.replans.push_back(std::move(event));
+      replan(cause, why);
       return;
     }
     RunStatus status = RunStatus::kFailed;
@@ -616,6 +642,8 @@ RunResult Simulator::run(RunObserver* observer) {
     event.message = plan.message;
     result.failure = fmt::format("replan {} at t = {:.3f} s ({}): {}", index, t,
                                  settings.planner, plan.message);
+    if (plan.status == PlanStatus::kTimeout && index > 1)
+      result.failure += fmt::format(" (all {} attempts timed out)", index);
     result.replans.push_back(std::move(event));
     end_run(status);
   };
@@ -735,6 +763,25 @@ RunResult Simulator::run(RunObserver* observer) {
     return false;
   };
 
+  // The plant's hard stops: a joint past a limit is put back on it, and its
+  // velocity into the stop is removed. Returns whether any joint was held.
+  auto hold_at_stops = [&]() {
+    bool held = false;
+    for (int j = 0; j < n; ++j) {
+      const Joint& joint = plant.joints[j];
+      if (s.q[j] < joint.lower) {
+        s.q[j] = joint.lower;
+        s.qd[j] = std::max(s.qd[j], 0.0);
+        held = true;
+      } else if (s.q[j] > joint.upper) {
+        s.q[j] = joint.upper;
+        s.qd[j] = std::min(s.qd[j], 0.0);
+        held = true;
+      }
+    }
+    return held;
+  };
+
   long step = 0;
   try {
     // t = 0.
@@ -778,6 +825,7 @@ RunResult Simulator::run(RunObserver* observer) {
       t = static_cast<double>(step + 1) * dt;
       ++result.steps;
       if (state_trouble()) break;
+      if (o.plant.joint_stops && hold_at_stops()) ++result.stop_hits;
 
       const bool sample_due =
           continuous || (step + 1) % substeps == 0 || step + 1 == total_steps;
@@ -849,6 +897,8 @@ RunResult Simulator::run(RunObserver* observer) {
   }
   if (result.saturated_samples > 0)
     why.push_back("the command saturated at effort limits");
+  if (result.stop_hits > 0)
+    why.push_back("a joint was held at a hard stop (its limit)");
   if (!result.replans.empty())
     why.push_back(
         "replanning switched the potential between waypoint laws (the jumps "

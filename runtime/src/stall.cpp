@@ -162,13 +162,38 @@ bool GoalMonitor::all_met() const {
 
 // ---- StallDetector ----
 
-StallDetector::StallDetector(const ir::StallSettings& settings)
-    : settings_(settings) {}
+StallDetector::StallDetector(const ir::StallSettings& settings,
+                             double no_progress_window)
+    : settings_(settings), no_progress_window_(no_progress_window) {}
 
 bool StallDetector::update(double t, double speed, double potential,
                            bool goals_met) {
   peak_potential_ = std::max(peak_potential_, std::abs(potential));
-  if (goals_met || !(speed < settings_.velocity)) {
+  if (goals_met) {
+    armed_ = false;
+    tracking_low_ = false;
+    return false;
+  }
+  if (no_progress_window_ > 0.0) {
+    const double floor = std::max(1e-6 * peak_potential_, 1e-12);
+    if (!tracking_low_ ||
+        potential <
+            low_potential_ - settings_.progress *
+                                 std::max(std::abs(low_potential_), floor)) {
+      tracking_low_ = true;
+      low_potential_ = potential;
+      low_time_ = t;
+    } else if (t - low_time_ >= no_progress_window_) {
+      start_time_ = low_time_;
+      start_potential_ = low_potential_;
+      last_progress_ = 0.0;
+      armed_ = false;
+      tracking_low_ = false;
+      last_no_progress_ = true;
+      return true;
+    }
+  }
+  if (!(speed < settings_.velocity)) {
     armed_ = false;
     return false;
   }
@@ -188,6 +213,8 @@ bool StallDetector::update(double t, double speed, double potential,
   last_progress_ = (start_potential_ - potential) / scale;
   if (last_progress_ < settings_.progress) {
     armed_ = false;
+    tracking_low_ = false;
+    last_no_progress_ = false;
     return true;
   }
   start_time_ = t;  // still making progress: a new window starts here

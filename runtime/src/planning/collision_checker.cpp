@@ -121,6 +121,7 @@ CollisionChecker::CollisionChecker(const ArmModel& model,
   primitive_bound_.assign(count, 0.0);
   for (const Solid& object : objects_) {
     object_bound_.push_back(object.bounding_radius());
+    prepared_.emplace_back(object);
   }
 
   // Group the primitives by URDF link (a body may carry several merged
@@ -252,6 +253,15 @@ Contact CollisionChecker::first_contact(
         if (!near(solid.center(), object_center,
                   primitive.bound + object_bound_[k] + cull_margin))
           continue;
+        // A sphere by its centre's distance in the object's frame; the
+        // exact distance only for the contact's report.
+        if (solid.kind == ShapeKind::kSphere &&
+            prepared_[k].outside_distance(
+                prepared_[k].to_local(solid.center())) -
+                    solid.radius >=
+                margin) {
+          continue;
+        }
         const double d = natmo::distance(solid, objects_[k]).distance;
         if (d < margin) {
           contact.kind = Contact::Kind::kObject;

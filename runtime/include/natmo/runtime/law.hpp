@@ -57,6 +57,19 @@ class Law {
   const ArmModel& model() const { return model_; }
   const ir::Task& task() const { return task_; }
 
+  // Caps each obstacle pair's influence distance at `fraction` of that
+  // pair's clearance at q_ref (a pair touching there gets no influence), and
+  // returns how many pairs it narrowed; a narrowed pair's eta is scaled by
+  // (new rho0 / old rho0)^2, which keeps the barrier's shape (see law.cpp).
+  // With q_ref the task's joint goal,
+  // every obstacle term is exactly zero near the goal, so the goal stays the
+  // minimum of phi: the obstacle terms cannot move it, however strong eta is
+  // (a grasp goal 1 cm from a shelf otherwise becomes a stall 1 cm short of
+  // it). Pairs far from the goal keep their full influence. Allocates
+  // nothing; call before the run.
+  int cap_influence_at(const Eigen::Ref<const Eigen::VectorXd>& q_ref,
+                       double fraction);
+
   // How many obstacle pairs the last evaluate() measured exactly (the rest
   // were culled: they are farther than their influence distance), for
   // benchmarks and tests.

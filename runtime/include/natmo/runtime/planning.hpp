@@ -108,6 +108,9 @@ class CollisionChecker {
   std::vector<GroupPair> group_pairs_;
   std::vector<Eigen::Vector3d> group_center_;  // world, at the current q
   std::vector<double> object_bound_;
+  // The objects with their inverse poses: a robot sphere is tested by its
+  // centre's distance in the object's frame (no witness points).
+  std::vector<PreparedSolid> prepared_;
   std::vector<double> primitive_bound_;    // per collision index
   std::vector<std::string> object_names_;  // IR constructor only
   long checks_ = 0;

@@ -12,8 +12,9 @@
 // ||qd|| < funnel_speed. After the last waypoint the task's own law takes
 // over again.
 //
-// The waypoint stiffness K (diagonal unless the task has a full joint goal,
-// whose stiffness is used as it is): K_jj = M_jj(q) w_j^2, with w_j =
+// The waypoint stiffness K, diagonal and independent of the task's own goal
+// stiffness (a task may use a soft goal to move slowly in clutter, and its
+// waypoints must still be reached): K_jj = M_jj(q) w_j^2, with w_j =
 // D_jj / (2 M_jj) the frequency at which the task's damping D makes joint j
 // critically damped, clamped to [kMinFrequency, kMaxFrequency]. Critical
 // damping means the arm does not overshoot a waypoint (the planner checked
@@ -54,6 +55,15 @@ inline constexpr double kMaxWaypointFrequency = 20.0;
 // selects every joint and is the task's only goal term, else -1.
 int full_joint_goal_term(const ArmModel& model, const ir::Task& task);
 
+// The configuration of the task's full joint goal (full_joint_goal_term),
+// in joint order; empty when the task has none.
+Eigen::VectorXd full_joint_goal(const ArmModel& model, const ir::Task& task);
+
+// `path` with points added on each segment (evenly) so that consecutive
+// points are at most `spacing` apart; spacing <= 0 returns it unchanged.
+std::vector<Eigen::VectorXd> densify_path(
+    const std::vector<Eigen::VectorXd>& path, double spacing);
+
 // The attractor stiffness (dof x dof) of the waypoint laws, see above.
 Eigen::MatrixXd waypoint_stiffness(const ArmModel& model, const ir::Task& task,
                                    const Eigen::VectorXd& q);
@@ -76,6 +86,7 @@ struct ReplanPlan {
   std::vector<Eigen::VectorXd> path;  // start ... goal (solved only)
   double planning_time = 0.0;         // s, wall clock, IK included
   double ik_time = 0.0;               // s, wall clock
+  double simplify_time = 0.0;         // s, wall clock, of planning_time
   int ik_solutions = 0;
   double length = 0.0;  // rad, joint space
   double margin = 0.0;  // m, the clearance the planner kept
@@ -122,6 +133,8 @@ class WaypointFollower {
 
   // The law driving the arm now (the current waypoint's).
   Law& law() { return *laws_[current_]; }
+  // Law::cap_influence_at(waypoint k, fraction) for each waypoint's law.
+  void cap_influence(double fraction);
   int current() const { return current_; }  // 0-based waypoint index
   int size() const { return static_cast<int>(laws_.size()); }
   const Eigen::VectorXd& waypoint(int k) const { return waypoints_[k]; }

@@ -41,7 +41,14 @@
 //  - encoder_resolution: the controller sees q rounded to multiples of it;
 //  - velocity_noise: Gaussian noise (std dev, rad/s) added to the sensed qd,
 //    from std::mt19937_64 seeded with `seed`;
-//  - delay: the controller sees the measurement of the previous sample.
+//  - delay: the controller sees the measurement of the previous sample;
+//  - joint_stops: hard mechanical stops at the position limits, as on a
+//    real arm (off by default: the theorems are about the arm without
+//    them, and a task keeps inside its limits with a `limits` barrier). A joint
+//    that passes a limit in a step is put back on it and loses its velocity
+//    into the stop (an inelastic stop: kinetic energy is only removed). Without
+//    them an arm whose goal lies on a limit drifts past it, into states no
+//    planner accepts.
 // Sensing options and delay need sampled control (not continuous_control).
 //
 // The energy watch. E = 1/2 qd^T M qd + phi(q), plus the gravity potential
@@ -111,6 +118,7 @@ struct PlantOptions {
   double encoder_resolution = 0.0;   // rad (or m); 0: exact positions
   double velocity_noise = 0.0;       // std dev [rad/s]; 0: exact velocities
   bool delay = false;                // one control sample of sensing delay
+  bool joint_stops = false;          // hard stops at the position limits
   bool exact() const {
     return payload.mass == 0.0 && !friction && encoder_resolution == 0.0 &&
            velocity_noise == 0.0 && !delay;
@@ -122,12 +130,20 @@ struct PlantOptions {
 // the arm is inside the waypoint's funnel; the task's own law takes over
 // after the last waypoint.
 struct ReplanOptions {
-  double funnel_distance = 0.05;  // rad: ||q - q_k|| to switch
-  double funnel_speed = 0.5;      // rad/s: ||qd|| to switch
+  // Intermediate waypoints switch early (about one waypoint spacing ahead),
+  // so that the arm flows along the path instead of stopping at each one.
+  double funnel_distance = 0.2;   // rad: ||q - q_k|| to switch
+  double funnel_speed = 3.0;      // rad/s: ||qd|| to switch
   double final_distance = 0.02;   // rad: at the last waypoint
   double waypoint_timeout = 5.0;  // s at one waypoint counts as a stall
-  double margin = 0.01;           // m: planner clearance to scene objects
-  double resolution = 0.01;       // rad: motion check step
+  // The planner's clearance to scene objects; it is raised towards the
+  // stall's clearance (see plan_from_stall). Touching is valid at 0.
+  double margin = 0.0;       // m
+  double resolution = 0.03;  // rad: motion check step
+  // > 0: waypoints are added on the planned segments so that consecutive
+  // waypoints are at most this far apart [rad]: the arm then stays closer to
+  // the straight segments the planner checked. 0: the simplified path as is.
+  double waypoint_spacing = 0.2;
   IkOptions ik;
   // Plan from task.start at t = 0, as if the arm had stalled there, and
   // follow that path (the `plan` mode of `natmo bench mbm`: plan first, then
@@ -154,6 +170,16 @@ struct SimulationOptions {
   StallClassifierSettings classifier;
   // Replanning (used when the task has `on stall replan`).
   ReplanOptions replan;
+  // > 0: each obstacle pair's influence is capped at this fraction of its
+  // clearance at the task's full joint goal (Law::cap_influence_at), and each
+  // waypoint law's at its waypoint, so that no obstacle term moves the
+  // minimum off the goal: the goal is then the global minimum of phi.
+  // 0: the influence distances as written.
+  double goal_influence_cap = 0.5;
+  // With `on stall replan`, a stall is also declared when phi has not
+  // reached a new low for this long [s], even if the arm is not at rest
+  // (StallDetector); 0: off.
+  double no_progress_window = 3.0;
 };
 
 // One control sample, handed to the observer. References are valid during
@@ -226,6 +252,7 @@ struct ReplanEvent {
   PlanStatus status = PlanStatus::kError;
   double planning_time = 0.0;  // s, wall clock (IK included)
   double ik_time = 0.0;        // s, wall clock
+  double simplify_time = 0.0;  // s, wall clock (part of planning_time)
   int ik_solutions = 0;        // task-space goal: goal configurations found
   double path_length = 0.0;    // rad, joint space, simplified path
   int waypoints = 0;
@@ -256,10 +283,11 @@ struct RunResult {
   std::string failure;  // kFailed and the planner statuses: why, one sentence
   EnergyWatch energy;
   std::optional<Divergence> divergence;
-  long steps = 0;                      // integration steps
-  long control_samples = 0;            // law samples (not counting RK4 stages)
-  long logged_samples = 0;             // samples handed to the observer
-  long saturated_samples = 0;          // samples where the command hit a limit
+  long steps = 0;              // integration steps
+  long control_samples = 0;    // law samples (not counting RK4 stages)
+  long logged_samples = 0;     // samples handed to the observer
+  long saturated_samples = 0;  // samples where the command hit a limit
+  long stop_hits = 0;          // steps where a joint was held at a hard stop
   Eigen::VectorXd friction_smoothing;  // v_s per joint (empty: no friction)
   double wall_seconds = 0.0;
   double real_time_factor() const {

@@ -85,9 +85,15 @@ class GoalMonitor {
   std::vector<GoalError> errors_;
 };
 
+// Besides the task's window (at rest, no progress), a stall is declared
+// when phi has not reached a new low (by the task's progress fraction) for
+// `no_progress_window` seconds, however fast the arm moves: an arm that
+// chatters against an obstacle's barrier, or circles, is not at rest but
+// gets nowhere. 0 turns this off.
 class StallDetector {
  public:
-  explicit StallDetector(const ir::StallSettings& settings);
+  explicit StallDetector(const ir::StallSettings& settings,
+                         double no_progress_window = 0.0);
 
   // One sample at time t; returns true when a stall is declared (the window
   // then restarts). `goals_met`: the convergence expectation holds.
@@ -95,7 +101,10 @@ class StallDetector {
   void reset() {
     armed_ = false;
     peak_potential_ = 0.0;
+    tracking_low_ = false;
   }
+  // Whether the last declared stall came from the no-progress watch.
+  bool last_was_no_progress() const { return last_no_progress_; }
 
   // The window that declared the last stall.
   double window_start() const { return start_time_; }
@@ -108,6 +117,10 @@ class StallDetector {
   bool armed_ = false;
   double start_time_ = 0.0, start_potential_ = 0.0, last_progress_ = 0.0;
   double peak_potential_ = 0.0;  // largest |phi| since reset
+  double no_progress_window_ = 0.0;
+  bool tracking_low_ = false;
+  double low_potential_ = 0.0, low_time_ = 0.0;  // the lowest phi and when
+  bool last_no_progress_ = false;
 };
 
 enum class StallClass {
