@@ -20,12 +20,6 @@ using Eigen::Matrix3d;
 using Eigen::Vector3d;
 using ConstVectorRef = Eigen::Ref<const Eigen::VectorXd>;
 
-Matrix3d skew(const Vector3d& v) {
-  Matrix3d m;
-  m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
-  return m;
-}
-
 // Adds body i's force, moved to the parent frame, to the parent's force.
 inline void add_force_to_parent(ArmData& data, int i) {
   const Vector6d& f = data.force[i];
@@ -120,13 +114,15 @@ inline void world_inertia_and_axis(ArmData& data, int i, BodyInertia& world) {
   // From the com: I_0 = R I_c R^T + m (|c|^2 1 - c c^T), c the com in the
   // base frame; R I_c R^T is symmetric, so only its upper triangle is formed.
   const Vector3d com = rotation * data.body_com[i] + p;
-  const Matrix3d rotated = rotation * data.body_com_inertia[i];
+  const Matrix3d rows = rotation.transpose();
+  Matrix3d y;
+  y.noalias() = data.body_com_inertia[i] * rows;
   const Vector3d mass_com = m * com;
   const double mass_com_squared = mass_com.dot(com);
   Matrix3d& inertia = world.rotational;
   auto entry = [&](int a, int b) {
-    return rotated(a, 0) * rotation(b, 0) + rotated(a, 1) * rotation(b, 1) +
-           rotated(a, 2) * rotation(b, 2) - mass_com[a] * com[b];
+    return rows(0, a) * y(0, b) + rows(1, a) * y(1, b) + rows(2, a) * y(2, b) -
+           mass_com[a] * com[b];
   };
   inertia(0, 0) = entry(0, 0) + mass_com_squared;
   inertia(1, 1) = entry(1, 1) + mass_com_squared;
@@ -372,7 +368,6 @@ const Eigen::VectorXd& forward_dynamics_aba(const ArmModel& model,
     const Vector6d& axis = data.motion_axis[i];
     const Vector6d joint_velocity = axis * qd[i];
     velocity += joint_velocity;
-    data.velocity[i] = velocity;
     const auto v_lin = velocity.head<3>();
     const auto v_ang = velocity.tail<3>();
     Vector6d& bias = data.bias_acceleration[i];  // v x (S qd)
@@ -385,10 +380,15 @@ const Eigen::VectorXd& forward_dynamics_aba(const ArmModel& model,
     bias_force.tail<3>() =
         v_ang.cross(momentum.tail<3>()) + v_lin.cross(momentum.head<3>());
     Matrix6d& articulated = data.articulated_inertia[i];
-    articulated.topLeftCorner<3, 3>() = inertia.mass * Matrix3d::Identity();
-    articulated.topRightCorner<3, 3>() = -skew(inertia.first_moment);
-    articulated.bottomLeftCorner<3, 3>() = skew(inertia.first_moment);
-    articulated.bottomRightCorner<3, 3>() = inertia.rotational;
+    const double m = inertia.mass;
+    const Vector3d& h = inertia.first_moment;
+    const Matrix3d& r = inertia.rotational;
+    articulated.col(0) << m, 0.0, 0.0, 0.0, h.z(), -h.y();
+    articulated.col(1) << 0.0, m, 0.0, -h.z(), 0.0, h.x();
+    articulated.col(2) << 0.0, 0.0, m, h.y(), -h.x(), 0.0;
+    articulated.col(3) << 0.0, -h.z(), h.y(), r(0, 0), r(1, 0), r(2, 0);
+    articulated.col(4) << h.z(), 0.0, -h.x(), r(0, 1), r(1, 1), r(2, 1);
+    articulated.col(5) << -h.y(), h.x(), 0.0, r(0, 2), r(1, 2), r(2, 2);
   }
 
   // Pass 2: articulated inertias, tip to base. In base coordinates the

@@ -36,7 +36,7 @@ const Eigen::VectorXd& forward_dynamics(
     const Eigen::Ref<const Eigen::VectorXd>& tau);
 
 // The two ways to compute forward dynamics; forward_dynamics() is ABA, the
-// one measured faster on 6-7 dof arms (Panda: ~0.56 us against ~0.65 us).
+// one measured faster on 6-7 dof arms (docs/benchmarks.md).
 // ABA: articulated-body algorithm in base coordinates, O(n).
 // CRBA: nonlinear_effects + mass_matrix + Cholesky, O(n^3); it also leaves
 // data.nonlinear, data.mass_matrix and data.mass_cholesky filled. Both throw
