@@ -391,6 +391,9 @@ int run_task(const RunOptions& options) {
       sim.plant.payload.com = Eigen::Vector3d(
           options.payload[1], options.payload[2], options.payload[3]);
     }
+  } else {
+    // The task's own `plant payload`, unless --payload replaced it above.
+    sim.plant.payload = task_payload(task);
   }
   sim.plant.friction = options.friction;
   sim.plant.encoder_resolution = options.encoder_resolution;
@@ -464,7 +467,7 @@ Command add_run_command(CLI::App& natmo) {
   app->add_flag("--json", options->json, "Print the summary as JSON");
   app->add_option("--payload", options->payload,
                   "Tip payload unknown to the controller: MASS[,X,Y,Z] (kg, m "
-                  "in the tip frame)")
+                  "in the tip frame); replaces the task's `plant payload`")
       ->delimiter(',');
   app->add_flag(
       "--payload-known", options->payload_known,

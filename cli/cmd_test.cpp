@@ -7,7 +7,9 @@
 // fail_*.natmo must not compile: each `# expect-error: [LINE:COL: ]TEXT`
 // comment in them is one expectation on the compiler's errors, and errors
 // that no comment expects fail too. Exit 0 when nothing failed, 1 when
-// something did, 2 on bad usage. See docs/cli.md.
+// something did, 2 on bad usage. Other files that declare no task (the
+// scenes, robots or partners that task files import) have nothing to test
+// and are left out. See docs/cli.md.
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -31,6 +33,7 @@
 #include "command.hpp"
 #include "natmo/compiler/driver.hpp"
 #include "natmo/compiler/lower.hpp"
+#include "natmo/compiler/parser.hpp"
 #include "natmo/compiler/sema.hpp"
 #include "natmo/runtime/expectations.hpp"
 
@@ -70,6 +73,7 @@ struct TaskJob {
 struct FileJob {
   std::string path;
   bool expect_failure = false;  // fail_*.natmo
+  bool imported_part = false;   // no task of its own (see declares_task)
   std::unique_ptr<compiler::Compilation> compilation;
   ir::Program program;
   std::shared_ptr<const ArmModel> arm;
@@ -273,6 +277,25 @@ void check_fail_file(FileJob& job) {
   }
 }
 
+// Whether the file itself (its imports not followed) has a `task` block.
+// One without is a part that task files import: compiled on its own it may
+// not even make sense (half of an import cycle, a scene without a robot).
+// A file that does not parse counts as a task file, so that its errors are
+// reported.
+bool declares_task(const std::string& path) {
+  std::string text, error;
+  if (!compiler::read_text_file(path, &text, &error)) return true;
+  compiler::SourceManager sources;
+  compiler::DiagnosticEngine diags(sources);
+  const int id = sources.add(path, std::move(text));
+  const ast::File file = compiler::parse(sources, id, diags);
+  if (diags.has_errors()) return true;
+  return std::any_of(file.items.begin(), file.items.end(),
+                     [](const ast::Item& item) {
+                       return std::holds_alternative<ast::TaskDecl>(item);
+                     });
+}
+
 bool contains(const std::string& text, const std::string& part) {
   return part.empty() || text.find(part) != std::string::npos;
 }
@@ -283,6 +306,8 @@ void prepare_file(FileJob& job, const TestOptions& options,
   const auto begin = std::chrono::steady_clock::now();
   if (job.expect_failure) {
     check_fail_file(job);
+  } else if (!declares_task(job.path)) {
+    job.imported_part = true;
   } else {
     const std::vector<CompileError> errors = compile_file(job);
     if (!errors.empty()) {
@@ -486,6 +511,7 @@ int run_tests(const TestOptions& options) {
   // does; a file that fails to compile is kept only by its path.
   std::vector<FileJob*> kept;
   for (const auto& job : files) {
+    if (job->imported_part) continue;
     if (contains(job->path, options.filter) || !job->tasks.empty())
       kept.push_back(job.get());
   }

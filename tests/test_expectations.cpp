@@ -194,6 +194,30 @@ TEST_CASE("expect energy nonincreasing: the energy watch against a bound") {
         (run.energy.max_increase <= relative.bound));
 }
 
+TEST_CASE("a task's plant payload is simulated unless the options give one") {
+  const natmo::ArmModel model = natmo::builtin_robot("planar2r");
+  natmo::ir::Task task = joint_goal_task(model);
+  Expectation stalled = expect(ExpectKind::kStalled);
+  stalled.stall_class = "plant_mismatch";
+  // The exact plant reaches the goal: the expectation fails.
+  CHECK(evaluate_one(model, task, stalled).verdict == Verdict::kFail);
+
+  // 0.5 kg at the tip that the law does not know holds the arm 0.26 rad
+  // off the goal.
+  natmo::ir::PlantPayload payload;
+  payload.mass = 0.5;
+  task.plant_payload = payload;
+  CHECK(natmo::plan_expectations(model, task)
+            .options.simulation.plant.payload.mass == 0.5);
+  CHECK(evaluate_one(model, task, stalled).verdict == Verdict::kPass);
+
+  // A payload in the options replaces the task's.
+  natmo::ExpectationOptions options;
+  options.simulation.plant.payload.mass = 2.0;
+  CHECK(natmo::plan_expectations(model, task, options)
+            .options.simulation.plant.payload.mass == 2.0);
+}
+
 TEST_CASE("expect final q near, max torque and replans") {
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
   const natmo::ir::Task task = joint_goal_task(model);
@@ -528,6 +552,28 @@ std::string first_error(const std::string& text) {
 }
 
 }  // namespace
+
+TEST_CASE("natmo test leaves out files without a task of their own") {
+  TempDir dir;
+  dir.write("reach.natmo", kReachTasks);
+  // Parts that task files import: a scene, and one half of an import
+  // cycle, which compiled on its own would fail.
+  dir.write("parts/shelf.natmo",
+            "scene shelf {\n  sphere ball at [2, 2, 0] radius 0.1\n}\n");
+  dir.write("parts/partner.natmo", "import \"../fail_cycle.natmo\"\n");
+  dir.write("fail_cycle.natmo",
+            "# expect-error: import cycle: '../fail_cycle.natmo' is already "
+            "being imported (it imports this file, directly or through its "
+            "imports); remove one of the imports\n"
+            "import \"parts/partner.natmo\"\n");
+  const Exec r = run_natmo({"test", dir.path.string(), "--jobs", "1"});
+  INFO(r.out << r.err);
+  const std::vector<std::string> lines = lines_of(r.out);
+  CHECK(r.out.find("parts/") == std::string::npos);
+  CHECK_THAT(r.out, Catch::Contains("fail_cycle.natmo:1  compile"));
+  CHECK(lines.back() == "3 passed, 1 failed");  // slow fails, as above
+  CHECK_THAT(r.err, Catch::Contains("natmo test: 2 files"));
+}
 
 TEST_CASE("natmo test: one line per expectation, in order, and the total") {
   TempDir dir;

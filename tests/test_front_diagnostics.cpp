@@ -134,6 +134,9 @@ std::map<DK, Maker> triggers() {
   t[DK::kStartInCollision] =
       text(scene_task("  sphere blob at [0, 0, 0.3] radius 0.2\n"));
   t[DK::kNotPositive] = text(task("  expect converged within 0 s\n"));
+  t[DK::kPayloadOnFixedBase] = text(
+      "use robot panda_arm tip panda_link0\ntask t {\n  start q []\n"
+      "  damping 1\n  plant payload 2 kg\n}\n");
   t[DK::kLimitsReversed] = text(
       "robot r {\n  joint revolute a 1 {\n    mass 1\n    limits 1 to -1\n  "
       "}\n}\n"

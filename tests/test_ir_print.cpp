@@ -331,3 +331,48 @@ TEST_CASE("IR JSON without the newer expectation fields still reads",
   CHECK(back.tasks[0].expectations[0].random_starts == 0);
   CHECK(back.tasks[0].expectations[0].text.empty());
 }
+
+TEST_CASE("a plant payload prints, round-trips and is validated",
+          "[ir][print][payload]") {
+  ir::Program p = sample_program();
+  // Without one, the JSON has no field for it (older IR reads the same).
+  CHECK(ir::to_json(p).find("plant_payload") == std::string::npos);
+  CHECK_FALSE(ir::from_json(ir::to_json(p)).tasks[0].plant_payload);
+
+  ir::PlantPayload payload;
+  payload.mass = 2.5;
+  payload.com = Eigen::Vector3d(0.0, 0.01, 0.05);
+  payload.inertia = Eigen::Vector3d(0.004, 0.004, 0.002).asDiagonal();
+  payload.loc = {"reach.natmo", 12, 3};
+  p.tasks[0].plant_payload = payload;
+  const std::string text = ir::to_text(p);
+  CHECK(text.find("plant payload mass 2.5 com [0, 0.01, 0.05] inertia "
+                  "diag(0.004, 0.004, 0.002)  @ reach.natmo:12:3") !=
+        std::string::npos);
+
+  const std::string json = ir::to_json(p);
+  const ir::Program back = ir::from_json(json);
+  CHECK(ir::to_json(back) == json);
+  REQUIRE(back.tasks[0].plant_payload);
+  CHECK(back.tasks[0].plant_payload->mass == 2.5);
+  CHECK(back.tasks[0].plant_payload->com == payload.com);
+  CHECK(back.tasks[0].plant_payload->inertia == payload.inertia);
+  CHECK(back.tasks[0].plant_payload->loc.str() == "reach.natmo:12:3");
+  CHECK(ir::validate(back).empty());
+
+  nlohmann::json j = nlohmann::json::parse(json);
+  j["tasks"][0]["plant_payload"]["mass"] = -1.0;
+  CHECK_THROWS_WITH(ir::from_json(j.dump()),
+                    Catch::Contains("tasks[0].plant_payload.mass") &&
+                        Catch::Contains("must be positive"));
+  j["tasks"][0]["plant_payload"]["mass"] = 1.0;
+  j["tasks"][0]["plant_payload"]["inertia"] = {{1.0, 0.0}, {0.0, 1.0}};
+  CHECK_THROWS_WITH(ir::from_json(j.dump()),
+                    Catch::Contains("plant_payload.inertia must be 3x3"));
+
+  p.tasks[0].plant_payload->mass = 0.0;
+  const std::vector<std::string> problems = ir::validate(p);
+  REQUIRE(problems.size() == 1);
+  CHECK(problems[0].find("plant payload mass 0 must be positive") !=
+        std::string::npos);
+}

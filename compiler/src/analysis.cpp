@@ -10,6 +10,7 @@
 #include "natmo/ir/potentials.hpp"
 #include "natmo/runtime/arm_data.hpp"
 #include "natmo/runtime/dynamics.hpp"
+#include "natmo/runtime/simulation.hpp"
 
 namespace natmo::compiler {
 
@@ -139,12 +140,15 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model) {
     report.summary =
         "no goal term (goal, orient or potential): the arm settles wherever "
         "the remaining terms balance";
-  } else if (!damping_spd || !compensated) {
+  } else if (!damping_spd || !compensated || task.plant_payload) {
+    // A payload the law does not model breaks exact compensation of the
+    // plant's gravity as much as `gravity none` does.
     report.result = StabilityResult::kNone;
     report.summary =
         fmt::format("no theorem applies: {} ({} would apply otherwise)",
-                    !damping_spd ? "the damping K2 is not positive definite"
-                                 : "gravity is not compensated",
+                    !damping_spd   ? "the damping K2 is not positive definite"
+                    : !compensated ? "gravity is not compensated"
+                                   : "the plant's payload is not compensated",
                     convex_only ? "Theorem 1" : "Theorem 2");
   } else if (convex_only) {
     report.result = StabilityResult::kTheorem1;
@@ -240,6 +244,56 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model) {
           deg(sag.cwiseAbs().maxCoeff()));
     }
     add(Level::kWarning, "sag", message + "; write `gravity compensate`");
+  }
+
+  // ---- The plant's payload ----
+  if (task.plant_payload) {
+    const ir::PlantPayload& payload = *task.plant_payload;
+    const double weight = payload.mass * (model ? model->gravity.norm() : 9.81);
+    std::string message = fmt::format(
+        "`plant payload`: the simulated arm carries {:.4g} kg at the tip "
+        "that the law does not model, so gravity compensation misses its "
+        "weight ({:.3g} N) and the arm settles where the goal's pull holds "
+        "it: a steady-state error under gravity (a stall classified "
+        "plant_mismatch), not the goal",
+        payload.mass, weight);
+    if (model && k1_spd && roles.point_goals.empty() &&
+        roles.orientations.empty()) {
+      try {
+        // K1 (q - q*) = -(g_plant - g)(q), to first order at q*.
+        Payload plant_payload;
+        plant_payload.mass = payload.mass;
+        plant_payload.com = payload.com;
+        plant_payload.inertia = payload.inertia;
+        const ArmModel plant = with_payload(*model, plant_payload);
+        ArmData data(*model), plant_data(plant);
+        const Eigen::VectorXd extra =
+            natmo::gravity(plant, plant_data, k1_goal) -
+            natmo::gravity(*model, data, k1_goal);
+        const Eigen::VectorXd offset = k1.llt().solve(-extra);
+        message += fmt::format(
+            "; at the goal the offset is about {} (largest joint offset, "
+            "K1^-1 g_payload(q*))",
+            deg(offset.cwiseAbs().maxCoeff()));
+      } catch (const SimulationError&) {
+        // A tip on the fixed base: sema reports it.
+      }
+    } else if (!roles.point_goals.empty()) {
+      const ir::Term& goal = *roles.point_goals.front();
+      const Eigen::Vector3d g =
+          model ? model->gravity : Eigen::Vector3d(0.0, 0.0, -9.81);
+      const Eigen::Vector3d offset =
+          goal.potential.stiffness.llt().solve(payload.mass * g);
+      message += fmt::format(
+          "; the goal on '{}' alone would hold it about {:.3g} m off "
+          "(K^-1 m g)",
+          goal.map.frame, offset.norm() / goal.weight);
+    }
+    add(Level::kWarning, "payload",
+        message +
+            "; the law cannot remove it (integral action or a model "
+            "that includes the payload would)",
+        payload.loc);
   }
 
   // ---- Damping ----
@@ -357,6 +411,13 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model) {
                         e.text, e.random_starts),
             e.loc);
       }
+    } else if (e.kind == ir::ExpectKind::kConverged && task.plant_payload) {
+      add(Level::kWarning, "expect_converged_payload",
+          fmt::format("`{}`: the plant's payload leaves a steady-state "
+                      "error, so the arm settles off the goal unless the "
+                      "tolerance is above that error",
+                      e.text),
+          e.loc);
     } else if (e.kind == ir::ExpectKind::kStalled && theorem1 &&
                !task.replan.enabled) {
       add(Level::kWarning, "expect_stalled",

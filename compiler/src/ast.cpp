@@ -28,6 +28,8 @@ const char* unit_name(Unit unit) {
       return "Nm";
     case Unit::kN:
       return "N";
+    case Unit::kKg:
+      return "kg";
   }
   return "";
 }
@@ -52,6 +54,8 @@ Dimension unit_dimension(Unit unit) {
       return Dimension::kTorque;
     case Unit::kN:
       return Dimension::kForce;
+    case Unit::kKg:
+      return Dimension::kMass;
   }
   return Dimension::kNone;
 }
@@ -72,6 +76,8 @@ const char* dimension_name(Dimension dimension) {
       return "a torque";
     case Dimension::kForce:
       return "a force";
+    case Dimension::kMass:
+      return "a mass";
   }
   return "a plain number";
 }
@@ -85,6 +91,7 @@ double unit_to_si(Unit unit) {
     case Unit::kJ:
     case Unit::kNm:
     case Unit::kN:
+    case Unit::kKg:
       return 1.0;
     case Unit::kDeg:
       return std::numbers::pi / 180.0;
@@ -98,8 +105,9 @@ double unit_to_si(Unit unit) {
 }
 
 std::optional<Unit> unit_from_name(const std::string& name) {
-  for (Unit unit : {Unit::kRad, Unit::kDeg, Unit::kM, Unit::kCm, Unit::kMm,
-                    Unit::kS, Unit::kMs, Unit::kJ, Unit::kNm, Unit::kN}) {
+  for (Unit unit :
+       {Unit::kRad, Unit::kDeg, Unit::kM, Unit::kCm, Unit::kMm, Unit::kS,
+        Unit::kMs, Unit::kJ, Unit::kNm, Unit::kN, Unit::kKg}) {
     if (name == unit_name(unit)) return unit;
   }
   return std::nullopt;

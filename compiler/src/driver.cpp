@@ -47,14 +47,24 @@ void parse_with_imports(Compilation& c, int id,
     std::error_code error;
     std::string key = std::filesystem::weakly_canonical(path, error).string();
     if (error) key = name;
+    // Messages name the file as the import wrote it: the resolved path
+    // depends on the folder natmo runs in, and the message's location
+    // already names the importing file.
+    const std::string& written = import.path.text;
     if (std::find(active.begin(), active.end(), key) != active.end()) {
-      c.diags.report(DiagnosticKind::kImportCycle, import.path.range, name);
+      c.diags.report(DiagnosticKind::kImportCycle, import.path.range, written);
       continue;
     }
     if (loaded.count(key)) continue;  // imported twice: once is enough
     std::string text, why;
+    if (!std::filesystem::exists(path, error)) {
+      c.diags.report(DiagnosticKind::kImportNotFound, import.path.range,
+                     written);
+      continue;
+    }
     if (!read_text_file(name, &text, &why)) {
-      c.diags.report(DiagnosticKind::kImportNotFound, import.path.range, name);
+      c.diags.report(DiagnosticKind::kCannotOpenFile, import.path.range,
+                     written, why);
       continue;
     }
     loaded.insert(key);

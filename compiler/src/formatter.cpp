@@ -3,6 +3,8 @@
 #include <fmt/core.h>
 
 #include <algorithm>
+#include <iterator>
+#include <variant>
 
 namespace natmo::compiler {
 
@@ -131,6 +133,12 @@ std::string format_task_stmt(const ast::TaskStmt& stmt) {
     }
     std::string operator()(const ast::GravityMode& g) {
       return std::string("gravity ") + (g.compensate ? "compensate" : "none");
+    }
+    std::string operator()(const ast::PlantPayload& p) {
+      std::string out = "plant payload " + format_quantity(p.mass);
+      if (p.com) out += " com " + format_vector(*p.com);
+      if (p.inertia) out += " inertia " + format_gain(*p.inertia);
+      return out;
     }
     std::string operator()(const ast::OnStall& s) {
       std::string out = "on stall replan";
@@ -523,9 +531,11 @@ std::string dump_ast(const ast::File& file, const SourceManager& sources) {
       line(1, "TaskDecl " + task->name.text, task->range);
       for (const ast::TaskStmt& stmt : task->body) {
         static const char* kNames[] = {
-            "SceneRef", "Start",       "JointGoal",     "PointGoal",
-            "Orient",   "Avoid",       "LimitsBarrier", "Potential",
-            "Damping",  "GravityMode", "OnStall",       "Expect"};
+            "SceneRef",    "Start",       "JointGoal",     "PointGoal",
+            "Orient",      "Avoid",       "LimitsBarrier", "Potential",
+            "Damping",     "GravityMode", "OnStall",       "Expect",
+            "PlantPayload"};
+        static_assert(std::size(kNames) == std::variant_size_v<ast::TaskStmt>);
         std::string text = std::string(kNames[stmt.index()]) + " ";
         if (const auto* p = std::get_if<ast::Potential>(&stmt)) {
           text += p->name.text + " = " + sexpr(p->body);

@@ -26,6 +26,7 @@ const std::vector<Keyword>& keywords() {
       {"gravity", K::kStatement},
       {"on", K::kStatement},
       {"expect", K::kStatement},
+      {"plant", K::kStatement},
       // Robot blocks.
       {"dh", K::kStatement},
       {"tool", K::kStatement},
@@ -73,6 +74,7 @@ const std::vector<Keyword>& keywords() {
       {"with", K::kClause},
       {"within", K::kClause},
       {"attempts", K::kClause},
+      {"payload", K::kClause},
       // Expectations.
       {"converged", K::kClause},
       {"tolerance", K::kClause},

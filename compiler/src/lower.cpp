@@ -398,6 +398,20 @@ void pass_build(LowerState& s) {
       } else if (const auto* gravity = std::get_if<ast::GravityMode>(&stmt)) {
         t.gravity = gravity->compensate ? ir::GravityMode::kCompensate
                                         : ir::GravityMode::kNone;
+      } else if (const auto* payload = std::get_if<ast::PlantPayload>(&stmt)) {
+        ir::PlantPayload plant;
+        plant.mass = payload->mass.si();
+        if (payload->com) {
+          for (int i = 0; i < 3; ++i) {
+            plant.com[i] = payload->com->elements[i].si();
+          }
+        }
+        if (payload->inertia) {
+          plant.inertia =
+              si_gain(s, *payload->inertia, 3, "the payload inertia");
+        }
+        plant.loc = loc(s, payload->range);
+        t.plant_payload = plant;
       } else if (const auto* stall = std::get_if<ast::OnStall>(&stmt)) {
         t.replan.enabled = true;
         t.replan.planner =

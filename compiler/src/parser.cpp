@@ -21,7 +21,7 @@ const std::vector<std::string> kTopLevelWords = {"use", "robot", "scene",
                                                  "task", "import"};
 const std::vector<std::string> kTaskWords = {
     "scene",     "start",   "goal",    "orient", "avoid", "limits",
-    "potential", "damping", "gravity", "on",     "expect"};
+    "potential", "damping", "gravity", "plant",  "on",    "expect"};
 const std::vector<std::string> kRobotWords = {"dh", "gravity", "tool", "joint"};
 const std::vector<std::string> kLinkWords = {
     "mass",   "com",      "inertia", "limits", "velocity",
@@ -507,7 +507,7 @@ class Parser {
   }
 
   // task_stmt = scene_ref | start | goal | orient | avoid | limits
-  //           | potential | damping | gravity | on_stall | expect ;
+  //           | potential | damping | gravity | plant | on_stall | expect ;
   ast::TaskStmt parse_task_stmt() {
     const Token& key = peek();
     if (key.is_word("scene")) return parse_scene_ref();
@@ -519,6 +519,7 @@ class Parser {
     if (key.is_word("potential")) return parse_potential();
     if (key.is_word("damping")) return parse_damping();
     if (key.is_word("gravity")) return parse_gravity();
+    if (key.is_word("plant")) return parse_plant();
     if (key.is_word("on")) return parse_on_stall();
     return parse_expect();
   }
@@ -647,6 +648,32 @@ class Parser {
         expect_one_of({"compensate", "none"}).text == "compensate";
     mode.range = from(begin);
     return mode;
+  }
+
+  // plant = "plant" "payload" quantity [ "com" vector ] [ "inertia" gain ] ;
+  ast::PlantPayload parse_plant() {
+    const ast::SourceLoc begin = advance().range.begin;
+    expect_word("payload");
+    ast::PlantPayload payload;
+    payload.mass = parse_quantity();
+    if (at_word("com")) {
+      advance();
+      payload.com = parse_vector();
+    }
+    if (at_word("inertia")) {
+      advance();
+      payload.inertia = parse_gain();
+    }
+    if (!payload.inertia && at(TokenKind::kIdentifier)) {
+      std::vector<std::string> words = {"inertia"};
+      if (!payload.com) words.insert(words.begin(), "com");
+      const std::string near = closest_match(std::string(peek().text), words);
+      expected(payload.com ? "`inertia` or a new line"
+                           : "`com`, `inertia` or a new line",
+               near);
+    }
+    payload.range = from(begin);
+    return payload;
   }
 
   // on_stall = "on" "stall" "replan" [ "with" IDENT ] [ "within" quantity ]

@@ -11,10 +11,12 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <sstream>
 
 #include "natmo/compiler/scene_yaml.hpp"
 #include "natmo/runtime/arm_data.hpp"
@@ -205,6 +207,18 @@ class Checker {
     return (std::filesystem::path(dir) / path).lexically_normal().string();
   }
 
+  // A whole file, or false when it is missing, a folder or unreadable.
+  static bool read_file(const std::string& path, std::string& text) {
+    std::error_code error;
+    if (std::filesystem::is_directory(path, error)) return false;
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return false;
+    std::ostringstream buffer;
+    buffer << in.rdbuf();
+    text = buffer.str();
+    return true;
+  }
+
   // ---- The robot ----
 
   void resolve_robot() {
@@ -228,11 +242,20 @@ class Checker {
     try {
       if (is_path) {
         c_.robot_source = relative_to(use->robot.range, name);
-        c_.arm = std::make_shared<ArmModel>(load_urdf_file(c_.robot_source));
+        // Read here, so that messages name the file as written: the
+        // resolved path depends on the folder natmo runs in.
+        std::string urdf;
+        if (!read_file(c_.robot_source, urdf)) {
+          d_.report(DK::kRobotLoadFailed, use->robot.range, name,
+                    "there is no such file or it cannot be read (a relative "
+                    "path starts from the task file's folder)");
+          return;
+        }
+        c_.arm = std::make_shared<ArmModel>(load_urdf_string(urdf, name));
         if (use->tip) set_tip(*use->tip);
         if (c_.arm && use->tip) {
-          c_.arm = std::make_shared<ArmModel>(
-              load_urdf_file(c_.robot_source, "", tip));
+          c_.arm =
+              std::make_shared<ArmModel>(load_urdf_string(urdf, name, "", tip));
         }
       } else if (is_builtin_robot(name)) {
         c_.robot_source = name;
@@ -383,7 +406,7 @@ class Checker {
     for (const ast::LinkProperty& p : joint.properties) {
       if (!once(p.key, p.key_range)) continue;
       if (p.key == "mass") {
-        ok = quantity_ok(*p.quantity, Dimension::kNone, "the mass") &&
+        ok = quantity_ok(*p.quantity, Dimension::kMass, "the mass") &&
              positive(*p.quantity, "the mass") && ok;
         row.inertial.mass = p.quantity->si();
       } else if (p.key == "com") {
@@ -632,6 +655,9 @@ class Checker {
   // smallest eigenvalue, which says how far off the matrix is.
   bool spd(const Eigen::MatrixXd& m, const std::string& what,
            const ast::SourceRange& range) {
+    // A 0x0 gain (an arm whose tip is its base has no joints) has no
+    // eigenvalue to check; the size checks report the real mistake.
+    if (m.size() == 0) return true;
     Eigen::LLT<Eigen::MatrixXd> llt(m);
     const double smallest = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(
                                 m, Eigen::EigenvaluesOnly)
@@ -759,13 +785,16 @@ class Checker {
       const std::string path =
           relative_to(scene.from_file->range, scene.from_file->text);
       SceneYamlResult read = read_scene_yaml(path, scene.from_file->range);
+      // The path as written: the resolved one depends on the folder natmo
+      // runs in.
+      const std::string& written = scene.from_file->text;
       if (!read.error.empty()) {
-        d_.report(DK::kSceneFileError, scene.from_file->range, path,
+        d_.report(DK::kSceneFileError, scene.from_file->range, written,
                   read.error);
         return;
       }
       for (const auto& [id, type] : read.skipped) {
-        d_.report(DK::kSceneFileSkipped, scene.from_file->range, path, id,
+        d_.report(DK::kSceneFileSkipped, scene.from_file->range, written, id,
                   type);
       }
       scene.objects = std::move(read.objects);
@@ -890,6 +919,9 @@ class Checker {
         }
       } else if (auto* gravity = std::get_if<ast::GravityMode>(&stmt)) {
         single("gravity", gravity->range);
+      } else if (auto* payload = std::get_if<ast::PlantPayload>(&stmt)) {
+        if (!single("plant payload", payload->range)) continue;
+        check_plant_payload(*payload);
       } else if (auto* stall = std::get_if<ast::OnStall>(&stmt)) {
         if (!single("on stall", stall->range)) continue;
         check_on_stall(*stall);
@@ -902,6 +934,41 @@ class Checker {
     }
     if (!has_terms) d_.report(DK::kNoTerms, task.name.range, name);
     if (!has_damping) d_.report(DK::kMissingDamping, task.name.range, name);
+  }
+
+  // The plant's payload is rigidly attached to the tip body (the simulator's
+  // with_payload), so the tip must move; its inertia, when given, is a
+  // physical one: symmetric positive definite.
+  void check_plant_payload(const ast::PlantPayload& payload) {
+    const std::string what = "the payload mass";
+    if (quantity_ok(payload.mass, Dimension::kMass, what)) {
+      positive(payload.mass, what);
+    }
+    if (payload.com) {
+      vector3(*payload.com, Dimension::kLength, "the payload's centre of mass",
+              "a position has 3");
+    }
+    if (payload.inertia) {
+      const std::string inertia_what = "the payload inertia";
+      if (auto m =
+              gain(*payload.inertia, 3, inertia_what, "an inertia is 3x3")) {
+        spd(*m, inertia_what, payload.inertia->range);
+      }
+    }
+    const ArmModel& arm = *c_.arm;
+    const bool tip_moves =
+        arm.tip_frame >= 0 &&
+        arm.tip_frame < static_cast<int>(arm.frames.size()) &&
+        arm.frames[arm.tip_frame].body >= 0;
+    if (!tip_moves) {
+      const std::string tip =
+          arm.tip_frame >= 0 &&
+                  arm.tip_frame < static_cast<int>(arm.frames.size())
+              ? arm.frames[arm.tip_frame].name
+              : arm.tip_link;
+      d_.report(DK::kPayloadOnFixedBase, payload.range, tip, c_.robot_name,
+                c_.robot_name);
+    }
   }
 
   void check_on_stall(const ast::OnStall& stall) {

@@ -526,6 +526,11 @@ ExpectationPlan plan_expectations(const ArmModel& model, const ir::Task& task,
                                   const ExpectationOptions& options) {
   ExpectationPlan plan;
   plan.options = options;
+  // The task's `plant payload` is part of what it tests, unless the caller
+  // simulates a payload of its own.
+  if (plan.options.simulation.plant.payload.mass == 0.0) {
+    plan.options.simulation.plant.payload = task_payload(task);
+  }
   const double duration = nominal_duration(task, options);
   bool torque = false, nominal = false;
   for (const ir::Expectation& e : task.expectations) {

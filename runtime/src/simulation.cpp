@@ -76,6 +76,15 @@ std::string_view to_string(RunStatus status) {
   return "?";
 }
 
+Payload task_payload(const ir::Task& task) {
+  Payload payload;
+  if (!task.plant_payload) return payload;
+  payload.mass = task.plant_payload->mass;
+  payload.com = task.plant_payload->com;
+  payload.inertia = task.plant_payload->inertia;
+  return payload;
+}
+
 ArmModel with_payload(const ArmModel& model, const Payload& payload) {
   ArmModel plant = model;
   if (payload.mass == 0.0) return plant;

@@ -3,6 +3,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <cmath>
 
 #include "natmo/ir/ir.hpp"
 
@@ -227,6 +228,16 @@ std::vector<std::string> validate(const Program& program) {
       out.push_back(fmt::format("{}: damping is {}x{}, not {}x{}", t,
                                 task.damping.rows(), task.damping.cols(), dof,
                                 dof));
+    }
+    if (task.plant_payload) {
+      const PlantPayload& payload = *task.plant_payload;
+      if (!(payload.mass > 0.0) || !std::isfinite(payload.mass) ||
+          !payload.com.allFinite() || !payload.inertia.allFinite()) {
+        out.push_back(fmt::format(
+            "{}: plant payload mass {} must be positive and finite, its COM "
+            "and inertia finite",
+            t, payload.mass));
+      }
     }
     const int objects = static_cast<int>(task.objects.size());
     for (const Term& term : task.terms) {

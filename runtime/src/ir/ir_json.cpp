@@ -206,28 +206,37 @@ json task_json(const Task& t) {
                             {"seed", e.seed},
                             {"text", e.text}});
   }
-  return {{"name", t.name},
-          {"loc", loc_json(t.loc)},
-          {"scene", t.scene},
-          {"objects", objects},
-          {"start", vec_json(t.start)},
-          {"terms", terms},
-          {"damping", mat_json(t.damping)},
-          {"damping_loc", loc_json(t.damping_loc)},
-          {"gravity", to_string(t.gravity)},
-          {"effort_limits", vec_json(t.effort_limits)},
-          {"stall",
-           {{"velocity", t.stall.velocity},
-            {"window", t.stall.window},
-            {"progress", t.stall.progress}}},
-          {"replan",
-           {{"enabled", t.replan.enabled},
-            {"planner", t.replan.planner},
-            {"time", t.replan.time},
-            {"attempts", t.replan.attempts},
-            {"loc", loc_json(t.replan.loc)}}},
-          {"expectations", expectations},
-          {"notes", t.notes}};
+  json task = {{"name", t.name},
+               {"loc", loc_json(t.loc)},
+               {"scene", t.scene},
+               {"objects", objects},
+               {"start", vec_json(t.start)},
+               {"terms", terms},
+               {"damping", mat_json(t.damping)},
+               {"damping_loc", loc_json(t.damping_loc)},
+               {"gravity", to_string(t.gravity)},
+               {"effort_limits", vec_json(t.effort_limits)},
+               {"stall",
+                {{"velocity", t.stall.velocity},
+                 {"window", t.stall.window},
+                 {"progress", t.stall.progress}}},
+               {"replan",
+                {{"enabled", t.replan.enabled},
+                 {"planner", t.replan.planner},
+                 {"time", t.replan.time},
+                 {"attempts", t.replan.attempts},
+                 {"loc", loc_json(t.replan.loc)}}},
+               {"expectations", expectations},
+               {"notes", t.notes}};
+  // Only when stated, so that the IR of every other task reads as before.
+  if (t.plant_payload) {
+    const PlantPayload& payload = *t.plant_payload;
+    task["plant_payload"] = {{"mass", payload.mass},
+                             {"com", vec_json(payload.com)},
+                             {"inertia", mat_json(payload.inertia)},
+                             {"loc", loc_json(payload.loc)}};
+  }
+  return task;
 }
 
 // ---- Reading ----
@@ -563,6 +572,26 @@ Task read_task(const json& j, const std::string& path) {
   t.damping_loc = read_loc(j, "damping_loc", path);
   t.gravity =
       read_enum<GravityMode>(j, "gravity", path, enum_names(kGravityModes));
+  if (j.contains("plant_payload")) {
+    const json& payload = field(j, "plant_payload", path);
+    const std::string sub = path + ".plant_payload";
+    PlantPayload plant;
+    plant.mass = get<double>(payload, "mass", sub);
+    if (!(plant.mass > 0.0)) {
+      throw std::runtime_error(fmt::format(
+          "IR JSON: {}.mass must be positive, but is {}", sub, plant.mass));
+    }
+    plant.com = read_vec3(payload, "com", sub);
+    const Eigen::MatrixXd inertia = read_mat(payload, "inertia", sub);
+    if (inertia.rows() != 3 || inertia.cols() != 3) {
+      throw std::runtime_error(
+          fmt::format("IR JSON: {}.inertia must be 3x3, but is {}x{}", sub,
+                      inertia.rows(), inertia.cols()));
+    }
+    plant.inertia = inertia;
+    plant.loc = read_loc(payload, "loc", sub);
+    t.plant_payload = plant;
+  }
   t.effort_limits = read_vec(j, "effort_limits", path);
   const json& stall = field(j, "stall", path);
   t.stall.velocity = get<double>(stall, "velocity", path + ".stall");

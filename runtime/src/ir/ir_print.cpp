@@ -220,6 +220,12 @@ void task_text(const Task& task, int dof, bool with_objects, std::string& out) {
   }
   out += "  damping " + mat(task.damping) + at(task.damping_loc) + "\n";
   out += fmt::format("  gravity {}\n", to_string(task.gravity));
+  if (task.plant_payload) {
+    const PlantPayload& payload = *task.plant_payload;
+    out += fmt::format("  plant payload mass {} com {} inertia {}{}\n",
+                       num(payload.mass), vec(payload.com),
+                       mat(payload.inertia), at(payload.loc));
+  }
   if (task.effort_limits.size() > 0 &&
       (task.effort_limits.array() < 1e299).any()) {
     out += "  effort limits " + vec(task.effort_limits) + "\n";

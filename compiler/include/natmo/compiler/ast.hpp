@@ -31,8 +31,9 @@ struct SourceRange {
 
 // ---- Values ----
 
-// J, Nm and N only bound expectations (`expect max torque <= 87 Nm`).
-enum class Unit { kNone, kRad, kDeg, kM, kCm, kMm, kS, kMs, kJ, kNm, kN };
+// J, Nm and N only bound expectations (`expect max torque <= 87 Nm`); kg
+// weighs a payload (`plant payload 2 kg`) or a link (`mass 2 kg`).
+enum class Unit { kNone, kRad, kDeg, kM, kCm, kMm, kS, kMs, kJ, kNm, kN, kKg };
 // What a unit measures. kNone: a bare number, taken as SI of whatever the
 // place expects ("dimensionless numbers are SI").
 enum class Dimension {
@@ -42,7 +43,8 @@ enum class Dimension {
   kTime,
   kEnergy,
   kTorque,
-  kForce
+  kForce,
+  kMass
 };
 
 const char* unit_name(Unit unit);  // "deg", ... ("" for kNone)
@@ -318,9 +320,19 @@ struct Expect {
   SourceRange range;
 };
 
+// `plant payload 2 kg com [0, 0, 0.05] inertia diag(...)`: a mass the
+// simulated plant carries at the tip and the law does not know (a model
+// mismatch on purpose: gravity compensation misses it).
+struct PlantPayload {
+  Quantity mass;
+  std::optional<Vector> com;    // in the tip frame
+  std::optional<Gain> inertia;  // about the COM, in the tip frame [kg m^2]
+  SourceRange range;
+};
+
 using TaskStmt = std::variant<SceneRef, Start, JointGoal, PointGoal, Orient,
                               Avoid, LimitsBarrier, Potential, Damping,
-                              GravityMode, OnStall, Expect>;
+                              GravityMode, OnStall, Expect, PlantPayload>;
 
 struct TaskDecl {
   Name name;

@@ -212,6 +212,16 @@ struct Expectation {
   std::string text;  // the expectation as written, for reports
 };
 
+// `plant payload ...`: a rigid mass the simulated plant carries at the tip
+// and the law does not know (its gravity compensation misses it); the
+// runtime simulates with it unless told otherwise (natmo run --payload).
+struct PlantPayload {
+  double mass = 0.0;                                  // kg, > 0
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();      // m, in the tip frame
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  // kg m^2, about the COM
+  SourceLoc loc;
+};
+
 struct Task {
   std::string name;
   SourceLoc loc;
@@ -222,6 +232,8 @@ struct Task {
   Eigen::MatrixXd damping;  // K2, dof x dof (zero when not given)
   SourceLoc damping_loc;
   GravityMode gravity = GravityMode::kCompensate;
+  // The simulated plant's payload (none: the plant is the law's model).
+  std::optional<PlantPayload> plant_payload;
   // The arm's effort limits (1e300: none, as in ArmModel), for the analysis.
   Eigen::VectorXd effort_limits;
   StallSettings stall;

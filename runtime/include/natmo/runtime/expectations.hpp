@@ -22,6 +22,8 @@
 // limits. A start where a robot collision primitive penetrates a scene object
 // is drawn again (counted and reported).
 //
+// The plant: the task's `plant payload` (task_payload) when the options'
+// plant carries none, else the options' payload.
 // Every run keeps the simulator's stop criteria (stop at convergence, stop
 // on stall, stop on collision) and the task's own control (zero-order hold
 // at the control period, not continuous control). Durations: `duration`

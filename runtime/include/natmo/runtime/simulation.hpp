@@ -296,6 +296,11 @@ class Simulator {
   std::unique_ptr<State> state_;
 };
 
+// The payload a task states for its plant (`plant payload`, ir::Task::
+// plant_payload); mass 0 (none) when it states none. `natmo run` and
+// `natmo test` simulate with it unless a payload is given to them.
+Payload task_payload(const ir::Task& task);
+
 // The controller's model with `payload` rigidly added to the tip body.
 // Throws SimulationError when the tip is on the fixed base.
 ArmModel with_payload(const ArmModel& model, const Payload& payload);
