@@ -9,7 +9,7 @@
 // that no comment expects fail too. Exit 0 when nothing failed, 1 when
 // something did, 2 on bad usage. Other files that declare no task (the
 // scenes, robots or partners that task files import) have nothing to test
-// and are left out. See docs/cli.md.
+// and are left out, unless they have errors of their own. See docs/cli.md.
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -74,6 +74,7 @@ struct FileJob {
   std::string path;
   bool expect_failure = false;  // fail_*.natmo
   bool imported_part = false;   // no task of its own (see declares_task)
+  int own_errors = 0;           // errors located in the file itself
   std::unique_ptr<compiler::Compilation> compilation;
   ir::Program program;
   std::shared_ptr<const ArmModel> arm;
@@ -168,6 +169,9 @@ std::vector<CompileError> compile_file(FileJob& job) {
       error.line = d.range.begin.line;
       error.column = d.range.begin.column;
     }
+    // The file itself is the first source loaded; errors without a place
+    // (it cannot be opened) are its own too.
+    if (d.range.begin.file <= 0) ++job.own_errors;
     error.message = first_line(d.message);
     errors.push_back(std::move(error));
   }
@@ -279,9 +283,9 @@ void check_fail_file(FileJob& job) {
 
 // Whether the file itself (its imports not followed) has a `task` block.
 // One without is a part that task files import: compiled on its own it may
-// not even make sense (half of an import cycle, a scene without a robot).
-// A file that does not parse counts as a task file, so that its errors are
-// reported.
+// not even make sense (half of an import cycle, a scene without a robot),
+// so only its own errors count. A file that does not parse counts as a
+// task file, so that its errors are reported.
 bool declares_task(const std::string& path) {
   std::string text, error;
   if (!compiler::read_text_file(path, &text, &error)) return true;
@@ -306,11 +310,11 @@ void prepare_file(FileJob& job, const TestOptions& options,
   const auto begin = std::chrono::steady_clock::now();
   if (job.expect_failure) {
     check_fail_file(job);
-  } else if (!declares_task(job.path)) {
-    job.imported_part = true;
   } else {
     const std::vector<CompileError> errors = compile_file(job);
-    if (!errors.empty()) {
+    if (job.own_errors == 0 && !declares_task(job.path)) {
+      job.imported_part = true;
+    } else if (!errors.empty()) {
       job.lines.push_back(
           {Verdict::kFail, errors.front().line, "compile", "compiles",
            fmt::format("does not compile: {}{}{}", errors.front().where(),

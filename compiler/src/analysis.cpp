@@ -260,21 +260,40 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model) {
     if (model && k1_spd && roles.point_goals.empty() &&
         roles.orientations.empty()) {
       try {
-        // K1 (q - q*) = -(g_plant - g)(q), to first order at q*.
+        // The rest configuration solves K1 (q - q*) = -g_payload(q),
+        // g_payload = g_plant - g: fixed-point iteration from q*, whose first
+        // step is the first-order estimate, kept if the iteration does not
+        // settle.
         Payload plant_payload;
         plant_payload.mass = payload.mass;
         plant_payload.com = payload.com;
         plant_payload.inertia = payload.inertia;
         const ArmModel plant = with_payload(*model, plant_payload);
         ArmData data(*model), plant_data(plant);
-        const Eigen::VectorXd extra =
-            natmo::gravity(plant, plant_data, k1_goal) -
-            natmo::gravity(*model, data, k1_goal);
-        const Eigen::VectorXd offset = k1.llt().solve(-extra);
-        message += fmt::format(
-            "; at the goal the offset is about {} (largest joint offset, "
-            "K1^-1 g_payload(q*))",
-            deg(offset.cwiseAbs().maxCoeff()));
+        const Eigen::LLT<Eigen::MatrixXd> k1_llt(k1);
+        auto rest_step = [&](const Eigen::VectorXd& q) -> Eigen::VectorXd {
+          return k1_goal - k1_llt.solve(natmo::gravity(plant, plant_data, q) -
+                                        natmo::gravity(*model, data, q));
+        };
+        const Eigen::VectorXd first_order = rest_step(k1_goal);
+        Eigen::VectorXd q = first_order;
+        bool settled = false;
+        for (int step = 0; step < 200 && !settled; ++step) {
+          const Eigen::VectorXd next = rest_step(q);
+          settled = (next - q).cwiseAbs().maxCoeff() < 1e-10;
+          q = next;
+        }
+        if (settled && q.allFinite()) {
+          message += fmt::format(
+              "; it rests where K1 (q - q*) = -g_payload(q), {} from the goal "
+              "(largest joint offset)",
+              deg((q - k1_goal).cwiseAbs().maxCoeff()));
+        } else {
+          message += fmt::format(
+              "; at the goal the offset is about {} (largest joint offset, "
+              "to first order: K1^-1 g_payload(q*))",
+              deg((first_order - k1_goal).cwiseAbs().maxCoeff()));
+        }
       } catch (const SimulationError&) {
         // A tip on the fixed base: sema reports it.
       }
