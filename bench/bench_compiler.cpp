@@ -6,10 +6,10 @@
 // spheres), one scene of 50 objects (boxes, spheres and cylinders, some
 // tilted) around the workspace, and 40 tasks, each with a point or joint
 // goal, a goal on a point of link 4, an orientation goal, `avoid scene`
-// (58 moving spheres x 50 objects = 2,900 distance terms after
-// expand_avoid), joint-limit barriers, seven expression potentials,
-// damping, gravity, replanning and expectations. The target: check
-// plus lower under 5 ms.
+// (one distance term selecting 58 moving spheres x 50 objects = 2,900 pairs,
+// which the runtime expands), joint-limit barriers, seven expression
+// potentials, damping, gravity, replanning and expectations. The issue's
+// target: check plus lower under 5 ms.
 
 //
 // Before timing, the benchmark checks that the file compiles without errors
@@ -320,21 +320,23 @@ int main(int argc, char** argv) {
       return 1;
     }
     const natmo::ir::Program program = nc::lower(*c);
-    std::size_t terms = 0, distance_terms = 0;
+    std::size_t terms = 0, distance_terms = 0, pairs = 0;
     for (const auto& task : program.tasks) {
       terms += task.terms.size();
       for (const auto& term : task.terms) {
-        distance_terms += term.map.kind == natmo::ir::MapKind::kDistance;
+        if (term.map.kind != natmo::ir::MapKind::kDistance) continue;
+        ++distance_terms;
+        pairs += term.map.is_selection() ? term.map.pair_count : 1;
       }
     }
     std::printf(
         "%s: %d lines, %zu bytes; %zu tasks, %zu scene objects; IR: %zu "
-        "terms (%zu distance terms)\n",
+        "terms (%zu distance terms, %zu sphere-object pairs)\n",
         kFileName, count_lines(bench.text), bench.text.size(),
         program.tasks.size(),
         program.scenes.empty() ? std::size_t{0}
                                : program.scenes[0].objects.size(),
-        terms, distance_terms);
+        terms, distance_terms, pairs);
     std::printf("lowering passes (mean of 20 lowerings, CPU ms):");
     for (const auto& [pass, ms] : pass_times(*c, 20)) {
       std::printf(" %s %.3f", pass.c_str(), ms);

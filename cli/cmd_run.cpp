@@ -52,20 +52,36 @@ struct RunOptions {
 };
 
 // The trajectory's columns: one per term, except that the obstacle terms
-// the lowering expanded from `avoid` (one per robot sphere and object) are
-// summed into one column per scene object, "avoid_OBJECT".
+// (one per `avoid` statement, each a selection of robot spheres and scene
+// objects) give one column per scene object they reach, "avoid_OBJECT", the
+// sum of every obstacle pair on that object.
 struct TermColumns {
   std::vector<std::string> names;
-  std::vector<int> column_of_term;
-  explicit TermColumns(const ir::Task& task) {
+  std::vector<int> column_of_term;    // -1: an obstacle term
+  std::vector<int> column_of_object;  // -1: no obstacle pair on it
+  explicit TermColumns(const ir::Task& task)
+      : column_of_object(task.objects.size(), -1) {
     std::map<std::string, int> index;
-    for (const ir::Term& term : task.terms) {
-      const std::string name = term.map.kind == ir::MapKind::kDistance
-                                   ? "avoid_" + term.map.object_name
-                                   : term.name;
+    auto column = [&](const std::string& name) {
       auto [it, added] = index.emplace(name, static_cast<int>(names.size()));
       if (added) names.push_back(name);
-      column_of_term.push_back(it->second);
+      return it->second;
+    };
+    for (const ir::Term& term : task.terms) {
+      const ir::TaskMap& map = term.map;
+      if (map.kind != ir::MapKind::kDistance ||
+          term.potential.kind != ir::PotentialKind::kFiras) {
+        column_of_term.push_back(column(term.name));
+        continue;
+      }
+      column_of_term.push_back(-1);
+      if (map.is_selection() && map.pair_count <= 0) continue;
+      for (int k :
+           ir::selected_objects(map, static_cast<int>(task.objects.size()))) {
+        if (column_of_object[k] < 0) {
+          column_of_object[k] = column("avoid_" + task.objects[k].name);
+        }
+      }
     }
   }
 };
@@ -113,7 +129,12 @@ class RunWriter : public RunObserver {
                      s.kinetic, s.energy, s.mode);
       std::fill(column_values_.begin(), column_values_.end(), 0.0);
       for (Eigen::Index i = 0; i < s.term_values.size(); ++i) {
-        column_values_[columns_.column_of_term[i]] += s.term_values[i];
+        const int column = columns_.column_of_term[i];
+        if (column >= 0) column_values_[column] += s.term_values[i];
+      }
+      for (Eigen::Index k = 0; k < s.object_values.size(); ++k) {
+        const int column = columns_.column_of_object[k];
+        if (column >= 0) column_values_[column] += s.object_values[k];
       }
       for (double v : column_values_)
         fmt::format_to(std::back_inserter(line_), ",{}", v);

@@ -105,34 +105,22 @@ inline natmo::ir::SceneObject box(const std::string& name,
   return object;
 }
 
-// FIRAS terms: the sphere cover of every moving collision primitive against
-// every scene object of the task.
+// One FIRAS term, as `avoid scene` lowers: the sphere cover of every moving
+// collision primitive against every scene object of the task.
 inline void add_avoid(natmo::ir::Task& task, const natmo::ArmModel& model,
                       double eta, double rho0) {
-  for (size_t c = 0; c < model.collisions.size(); ++c) {
-    if (model.collisions[c].body < 0) continue;
-    const auto cover = natmo::ir::sphere_cover(model.collisions[c]);
-    for (size_t s = 0; s < cover.size(); ++s) {
-      for (size_t o = 0; o < task.objects.size(); ++o) {
-        natmo::ir::Term avoid;
-        avoid.name = "avoid_" + task.objects[o].name;
-        avoid.statement = "avoid";
-        avoid.map.kind = natmo::ir::MapKind::kDistance;
-        avoid.map.body = model.collisions[c].body;
-        avoid.map.collision = static_cast<int>(c);
-        avoid.map.sphere = static_cast<int>(s);
-        avoid.map.point = cover[s].center;  // already in the body frame
-        avoid.map.radius = cover[s].radius;
-        avoid.map.link = model.collisions[c].link;
-        avoid.map.object = static_cast<int>(o);
-        avoid.map.object_name = task.objects[o].name;
-        avoid.potential.kind = natmo::ir::PotentialKind::kFiras;
-        avoid.potential.eta = eta;
-        avoid.potential.rho0 = rho0;
-        task.terms.push_back(avoid);
-      }
-    }
-  }
+  natmo::ir::Term avoid;
+  avoid.name = "avoid_scene";
+  avoid.statement = "avoid";
+  avoid.map.kind = natmo::ir::MapKind::kDistance;
+  avoid.map.collision = natmo::ir::kAll;
+  avoid.map.object = natmo::ir::kAll;
+  avoid.map.pair_count = natmo::ir::distance_pair_count(
+      model, avoid.map, static_cast<int>(task.objects.size()));
+  avoid.potential.kind = natmo::ir::PotentialKind::kFiras;
+  avoid.potential.eta = eta;
+  avoid.potential.rho0 = rho0;
+  task.terms.push_back(avoid);
 }
 
 }  // namespace sim_test

@@ -85,8 +85,9 @@ natmo::ir::SceneObject scene_object(natmo::ir::ObjectShape shape,
   return o;
 }
 
-// Obstacle terms of every collision sphere of `model` against a few tilted
-// objects of each kind around the arm, plus a joint goal.
+// One obstacle term, as `avoid scene` lowers: every collision sphere of a
+// moving link of `model` against a few tilted objects of each kind around
+// the arm; plus a joint goal.
 natmo::ir::Task obstacle_task(const natmo::ArmModel& model, double rho0) {
   using namespace natmo::ir;
   const int n = model.dof();
@@ -112,26 +113,17 @@ natmo::ir::Task obstacle_task(const natmo::ArmModel& model, double rho0) {
   goal.potential.target = Eigen::VectorXd::Zero(n);
   goal.potential.stiffness = Eigen::MatrixXd::Identity(n, n);
   task.terms.push_back(goal);
-  for (size_t c = 0; c < model.collisions.size(); ++c) {
-    const auto cover = sphere_cover(model.collisions[c]);
-    for (size_t s = 0; s < cover.size(); ++s) {
-      for (size_t o = 0; o < task.objects.size(); ++o) {
-        Term avoid;
-        avoid.name = "avoid";
-        avoid.map.kind = MapKind::kDistance;
-        avoid.map.body = model.collisions[c].body;
-        avoid.map.collision = static_cast<int>(c);
-        avoid.map.sphere = static_cast<int>(s);
-        avoid.map.point = cover[s].center;
-        avoid.map.radius = cover[s].radius;
-        avoid.map.object = static_cast<int>(o);
-        avoid.potential.kind = PotentialKind::kFiras;
-        avoid.potential.eta = 0.01;
-        avoid.potential.rho0 = rho0;
-        task.terms.push_back(avoid);
-      }
-    }
-  }
+  Term avoid;
+  avoid.name = "avoid_scene";
+  avoid.map.kind = MapKind::kDistance;
+  avoid.map.collision = kAll;
+  avoid.map.object = kAll;
+  avoid.map.pair_count = distance_pair_count(
+      model, avoid.map, static_cast<int>(task.objects.size()));
+  avoid.potential.kind = PotentialKind::kFiras;
+  avoid.potential.eta = 0.01;
+  avoid.potential.rho0 = rho0;
+  task.terms.push_back(avoid);
   return task;
 }
 
@@ -162,33 +154,42 @@ TEST_CASE(
     law.evaluate(q);
     natmo::forward_kinematics(model, data, q);
     // Brute force: every pair's exact distance and FIRAS gradient, pulled
-    // back through the point Jacobian.
-    int within = 0, near_border = 0;
+    // back through the point Jacobian; the pairs taken from the model here,
+    // not from the runtime's expansion.
+    int within = 0, near_border = 0, pairs = 0;
+    double value = 0.0;
     Eigen::VectorXd gradient = Eigen::VectorXd::Zero(model.dof());
     Eigen::MatrixXd jacobian(3, model.dof());
-    for (const natmo::ir::Term& term : task.terms) {
-      if (term.map.kind != natmo::ir::MapKind::kDistance) continue;
-      const Eigen::Vector3d c =
-          term.map.body < 0
-              ? term.map.point
-              : Eigen::Vector3d(data.body_pose[term.map.body] * term.map.point);
-      const natmo::DistanceResult r =
-          natmo::sphere_distance(c, term.map.radius, solids[term.map.object]);
-      if (r.distance < rho0) ++within;
-      if (std::abs(r.distance - rho0) < 1e-9) ++near_border;
-      double d = 0.0;
-      natmo::ir::firas_potential(r.distance, term.potential.eta, rho0, &d);
-      if (d == 0.0 || term.map.body < 0) continue;
-      natmo::point_jacobian(model, data, term.map.body, term.map.point,
-                            jacobian);
-      gradient += jacobian.transpose() * (d * r.normal);
+    const natmo::ir::Term& avoid = task.terms[1];
+    for (const natmo::CollisionShape& shape : model.collisions) {
+      if (shape.body < 0) continue;  // fixed to the base: not selected
+      for (const auto& sphere : natmo::ir::sphere_cover(shape)) {
+        const Eigen::Vector3d c = data.body_pose[shape.body] * sphere.center;
+        for (const Solid& solid : solids) {
+          ++pairs;
+          const natmo::DistanceResult r =
+              natmo::sphere_distance(c, sphere.radius, solid);
+          if (r.distance < rho0) ++within;
+          if (std::abs(r.distance - rho0) < 1e-9) ++near_border;
+          double d = 0.0;
+          value += natmo::ir::firas_potential(r.distance, avoid.potential.eta,
+                                              rho0, &d);
+          if (d == 0.0) continue;
+          natmo::point_jacobian(model, data, shape.body, sphere.center,
+                                jacobian);
+          gradient += jacobian.transpose() * (d * r.normal);
+        }
+      }
     }
+    REQUIRE(pairs == avoid.map.pair_count);
     INFO(robot << " trial " << trial);
     CHECK(law.measured_pairs() >= within);
     CHECK(law.measured_pairs() <= within + near_border);
     Eigen::VectorXd goal_gradient = q;  // the joint goal: K = I, target 0
     CHECK((law.gradient() - goal_gradient - gradient).norm() <=
           1e-9 * (1.0 + gradient.norm()));
+    // The one term's value is the sum over its pairs.
+    CHECK(law.term_values()[1] == Approx(value).epsilon(1e-12).margin(1e-15));
     measured_total += law.measured_pairs();
   }
   CHECK(measured_total > 0);  // the scene does reach the arm

@@ -112,7 +112,8 @@ TEST_CASE("the issue's example lowers to the expected IR", "[ir][lower]") {
   CHECK(ir::to_infix(wrist->map.expr, wrist->map.expr.gradient[0], 6) ==
         "4 * (q[6] - 0.785398)");
 
-  // avoid scene: one distance term per (moving collision sphere, object).
+  // avoid scene: one distance term, a selection of every moving collision
+  // sphere against every object, that counts its pairs.
   int moving_spheres = 0;
   for (const natmo::CollisionShape& s : c->arm->collisions) {
     if (s.body >= 0)
@@ -123,12 +124,14 @@ TEST_CASE("the issue's example lowers to the expected IR", "[ir][lower]") {
   for (const ir::Term& term : t.terms) {
     if (term.statement != "avoid") continue;
     ++avoid;
+    CHECK(term.name == "avoid_scene");
     CHECK(term.map.kind == ir::MapKind::kDistance);
-    CHECK(term.map.object >= 0);
-    CHECK(term.map.collision >= 0);
+    CHECK(term.map.object == ir::kAll);
+    CHECK(term.map.collision == ir::kAll);
+    CHECK(term.map.pair_count == 3 * moving_spheres);
     CHECK(term.potential.rho0 == Approx(0.12));
   }
-  CHECK(avoid == 3 * moving_spheres);
+  CHECK(avoid == 1);
   CHECK(t.effort_limits.size() == 7);
 
   const ir::Task& home = p.tasks[1];
@@ -136,10 +139,50 @@ TEST_CASE("the issue's example lowers to the expected IR", "[ir][lower]") {
   CHECK(home.damping.isApprox(10 * Eigen::MatrixXd::Identity(7, 7)));
 }
 
+TEST_CASE("an avoid statement names its object, or says it has no pairs",
+          "[ir][lower]") {
+  auto c = checked(R"(robot bare {
+  dh standard
+  joint revolute a 1 alpha 0 d 0 theta 0 {
+    mass 1
+    com [-0.5, 0, 0]
+    inertia [0.01, 0.01, 0.01, 0, 0, 0]
+    limits -180 deg to 180 deg
+  }
+}
+use robot bare
+scene s {
+  sphere ball at [1.2, 0.9, 0] radius 0.2
+  box wall at [0, 1, 0] size [1, 0.1, 1]
+}
+task t {
+  scene s
+  start q [0]
+  goal q [1] stiffness 2
+  avoid wall influence 20 cm gain 0.5
+  damping 2
+}
+)");
+  const ir::Program p = nc::lower(*c);
+  CHECK(ir::validate(p).empty());
+  const ir::Term* avoid = find_term(p.tasks[0], "avoid_wall");
+  REQUIRE(avoid);
+  CHECK(avoid->map.collision == ir::kAll);
+  CHECK(avoid->map.object == 1);
+  CHECK(avoid->map.object_name == "wall");
+  CHECK(avoid->map.pair_count == 0);
+  REQUIRE(p.tasks[0].notes.size() == 1);
+  CHECK(p.tasks[0].notes[0].find("`avoid` has no effect: the robot has no "
+                                 "collision primitives on its moving links") !=
+        std::string::npos);
+  CHECK(ir::to_text(p).find("map distance every collision sphere to object "
+                            "wall (#1): 0 pairs\n") != std::string::npos);
+}
+
 TEST_CASE("lowering runs named passes and can stop after each", "[ir][lower]") {
   auto c = checked(kReach);
   const std::vector<std::string> expected = {
-      "build", "terms", "resolve", "expand_avoid", "differentiate", "validate"};
+      "build", "terms", "resolve", "avoid_pairs", "differentiate", "validate"};
   CHECK(nc::lowering_passes() == expected);
   std::vector<std::string> seen;
   nc::LowerOptions options;
@@ -155,14 +198,17 @@ TEST_CASE("lowering runs named passes and can stop after each", "[ir][lower]") {
   CHECK(after_terms.find("every collision sphere to every scene object") !=
         std::string::npos);
   CHECK(after_terms.find("d/dq[6]") == std::string::npos);
-  const std::string after_expand = nc::dump_after(*c, "expand_avoid", "reach");
-  CHECK(after_expand.find("every collision sphere") == std::string::npos);
+  CHECK(after_terms.find("pairs") == std::string::npos);  // not counted yet
+  const std::string after_pairs = nc::dump_after(*c, "avoid_pairs", "reach");
+  CHECK(after_pairs.find(
+            "every collision sphere to every scene object: 174 pairs\n") !=
+        std::string::npos);
   const std::string last = nc::dump_after(*c, "validate", "reach");
   CHECK(last.find("d/dq[6] = 4 * (q[6] - 0.7853981634)") != std::string::npos);
   CHECK(last == ir::to_text(nc::lower(*c, {"reach", {}, ""})));
   CHECK_THROWS_WITH(nc::dump_after(*c, "optimize"),
                     Catch::Contains("unknown pass 'optimize'") &&
-                        Catch::Contains("expand_avoid"));
+                        Catch::Contains("avoid_pairs"));
   CHECK_THROWS_WITH(nc::lower(*c, {"rech", {}, ""}),
                     Catch::Contains("no task named 'rech'") &&
                         Catch::Contains("reach, home"));

@@ -338,7 +338,26 @@ natmo::ArmModel test_arm() {
 
 TEST_CASE("every term kind's joint-space gradient matches differences",
           "[ir][potentials][kinematics]") {
-  const natmo::ArmModel model = test_arm();
+  natmo::ArmModel model = test_arm();
+  // Collision geometry for the distance selections: a capsule and a sphere
+  // on moving links, a box on the base (which no selection takes).
+  {
+    natmo::CollisionShape capsule, sphere, base;
+    capsule.kind = natmo::ShapeKind::kCapsule;
+    capsule.body = 2;
+    capsule.link = "l3";
+    capsule.radius = 0.03;
+    capsule.length = 0.2;
+    capsule.origin.translation() = Eigen::Vector3d(0.0, 0.01, 0.1);
+    sphere.kind = natmo::ShapeKind::kSphere;
+    sphere.body = 3;
+    sphere.link = "l4";
+    sphere.radius = 0.04;
+    base.kind = natmo::ShapeKind::kBox;
+    base.link = "base";
+    base.size = Eigen::Vector3d(0.1, 0.1, 0.1);
+    model.collisions = {capsule, base, sphere};
+  }
   natmo::ArmData data(model);
   const int dof = model.dof();
   REQUIRE(dof == 4);
@@ -403,6 +422,38 @@ TEST_CASE("every term kind's joint-space gradient matches differences",
     t.potential.eta = 0.05;
     t.potential.rho0 = 2.0;  // large, so the term is active everywhere tested
     terms.push_back(t);
+  }
+  {  // a selection: every sphere on a moving link (`avoid scene`)
+    ir::Term t;
+    t.name = "avoid_scene";
+    t.map.kind = ir::MapKind::kDistance;
+    t.map.collision = ir::kAll;
+    t.map.object = ir::kAll;
+    t.map.pair_count = ir::distance_pair_count(model, t.map, 1);
+    t.potential.kind = ir::PotentialKind::kFiras;
+    t.potential.eta = 0.02;
+    t.potential.rho0 = 2.0;
+    terms.push_back(t);
+    // The capsule's cover has several spheres, the base box none selected.
+    CHECK(t.map.pair_count ==
+          static_cast<int>(ir::sphere_cover(model.collisions[0]).size() +
+                           ir::sphere_cover(model.collisions[2]).size()));
+    CHECK(t.map.pair_count > 2);
+  }
+  {  // a listed selection: the sphere on l4 against the ball
+    ir::Term t;
+    t.name = "avoid_listed";
+    t.map.kind = ir::MapKind::kDistance;
+    t.map.collision = ir::kListed;
+    t.map.collisions = {2, 1};
+    t.map.object = ir::kListed;
+    t.map.objects = {0};
+    t.map.pair_count = ir::distance_pair_count(model, t.map, 1);
+    t.potential.kind = ir::PotentialKind::kFiras;
+    t.potential.eta = 0.07;
+    t.potential.rho0 = 1.5;
+    terms.push_back(t);
+    CHECK(t.map.pair_count == 1);
   }
   {
     ir::Term t;

@@ -152,6 +152,32 @@ ir::Program sample_program() {
     term.potential.kind = ir::PotentialKind::kExpression;
     t.terms.push_back(term);
   }
+  {  // selections of pairs, one term per avoid statement
+    ir::Term term;
+    term.name = "avoid_scene";
+    term.statement = "avoid";
+    term.map.kind = ir::MapKind::kDistance;
+    term.map.collision = ir::kAll;
+    term.map.object = ir::kAll;
+    term.map.pair_count = 24;
+    term.potential.kind = ir::PotentialKind::kFiras;
+    term.potential.eta = 0.05;
+    term.potential.rho0 = 0.12;
+    t.terms.push_back(term);
+    term.name = "avoid_post";
+    term.map.object = 1;
+    term.map.object_name = "post";
+    term.map.pair_count = 8;
+    t.terms.push_back(term);
+    term.name = "avoid_listed";
+    term.map.collision = ir::kListed;
+    term.map.collisions = {1};
+    term.map.object = ir::kListed;
+    term.map.objects = {0, 2};
+    term.map.object_name.clear();
+    term.map.pair_count = 8;
+    t.terms.push_back(term);
+  }
   t.damping = Eigen::Vector2d(30, 20).asDiagonal();
   t.gravity = ir::GravityMode::kCompensate;
   t.effort_limits = Eigen::Vector2d(87, 1e300);
@@ -190,6 +216,12 @@ TEST_CASE("IR text is stable", "[ir][print]") {
         std::string::npos);
   CHECK(text.find("d/dq[1] = 4 * (q[1] - 0.7853981634)") != std::string::npos);
   CHECK(text.find("@ reach.natmo:10:3") != std::string::npos);
+  CHECK(text.find("map distance every collision sphere to every scene "
+                  "object: 24 pairs\n") != std::string::npos);
+  CHECK(text.find("map distance every collision sphere to object post (#1): "
+                  "8 pairs\n") != std::string::npos);
+  CHECK(text.find("map distance the spheres of collisions [1] to objects "
+                  "[0, 2]: 8 pairs\n") != std::string::npos);
   // Printing what was read back from JSON gives the same text.
   CHECK(ir::to_text(ir::from_json(ir::to_json(p))) == text);
 }
@@ -202,6 +234,13 @@ TEST_CASE("IR JSON round-trips exactly", "[ir][print]") {
   REQUIRE(back.tasks.size() == 1);
   CHECK(back.tasks[0].start == p.tasks[0].start);  // bit-exact numbers
   CHECK(back.tasks[0].terms[4].map.expr == p.tasks[0].terms[4].map.expr);
+  const ir::TaskMap& listed = back.tasks[0].terms[7].map;
+  CHECK(listed.collision == ir::kListed);
+  CHECK(listed.collisions == std::vector<int>{1});
+  CHECK(listed.object == ir::kListed);
+  CHECK(listed.objects == std::vector<int>{0, 2});
+  CHECK(listed.pair_count == 8);
+  CHECK(back.tasks[0].terms[5].map.object == ir::kAll);
   CHECK(
       back.tasks[0].objects[1].pose.isApprox(p.tasks[0].objects[1].pose, 0.0));
   REQUIRE(back.robot.dh.has_value());
@@ -226,13 +265,24 @@ TEST_CASE("validator reports broken IR", "[ir][print]") {
   ir::Program p = sample_program();
   p.tasks[0].start = Eigen::Vector3d::Zero();
   p.tasks[0].terms[0].potential.stiffness(0, 0) = -1.0;
-  p.tasks[0].terms[2].map.object = ir::kAll;
+  p.tasks[0].terms[2].map.object = ir::kAll;    // a pair needs an object
+  p.tasks[0].terms[5].map.pair_count = -1;      // a selection not counted
+  p.tasks[0].terms[7].map.objects = {0, 3};     // object 3 of 3
+  p.tasks[0].terms[7].map.collisions = {1, 1};  // listed twice
   const std::vector<std::string> problems = ir::validate(p);
-  REQUIRE(problems.size() == 3);
+  for (const std::string& problem : problems) UNSCOPED_INFO(problem);
+  REQUIRE(problems.size() == 6);
   CHECK(problems[0].find("start has 3 entries") != std::string::npos);
   CHECK(problems[1].find("term goal: stiffness is not SPD") !=
         std::string::npos);
-  CHECK(problems[2].find("not expanded") != std::string::npos);
+  CHECK(problems[2].find("term avoid_link2_0_ball: object -1 out of range") !=
+        std::string::npos);
+  CHECK(problems[3].find("term avoid_scene: pairs not counted") !=
+        std::string::npos);
+  CHECK(problems[4].find("term avoid_listed: collision 1 listed twice") !=
+        std::string::npos);
+  CHECK(problems[5].find("term avoid_listed: object 3 out of range") !=
+        std::string::npos);
 }
 
 TEST_CASE("every expectation kind prints and round-trips through JSON",

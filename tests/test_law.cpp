@@ -121,28 +121,49 @@ natmo::ir::Task every_kind_task(const natmo::ArmModel& model, double rho0) {
   expression.potential.kind = PotentialKind::kExpression;
   task.terms.push_back(expression);
 
-  // Obstacle terms: the sphere cover of every collision primitive against
-  // every object.
-  for (size_t c = 0; c < model.collisions.size(); ++c) {
-    const auto cover = sphere_cover(model.collisions[c]);
-    for (size_t s = 0; s < cover.size(); ++s) {
-      for (size_t o = 0; o < task.objects.size(); ++o) {
-        Term avoid;
-        avoid.name = "avoid";
-        avoid.weight = 1.0;
-        avoid.map.kind = MapKind::kDistance;
-        avoid.map.body = model.collisions[c].body;
-        avoid.map.collision = static_cast<int>(c);
-        avoid.map.sphere = static_cast<int>(s);
-        avoid.map.point = cover[s].center;  // already in the body frame
-        avoid.map.radius = cover[s].radius;
-        avoid.map.object = static_cast<int>(o);
-        avoid.potential.kind = PotentialKind::kFiras;
-        avoid.potential.eta = 0.05;
-        avoid.potential.rho0 = rho0;
-        task.terms.push_back(avoid);
-      }
-    }
+  // Obstacle terms: a selection of every moving primitive against every
+  // object (`avoid scene`), a listed one (every other primitive against two
+  // objects, its own weight, gain and influence) and one single pair.
+  const int objects = static_cast<int>(task.objects.size());
+  Term avoid;
+  avoid.name = "avoid_scene";
+  avoid.map.kind = MapKind::kDistance;
+  avoid.map.collision = kAll;
+  avoid.map.object = kAll;
+  avoid.map.pair_count = distance_pair_count(model, avoid.map, objects);
+  avoid.potential.kind = PotentialKind::kFiras;
+  avoid.potential.eta = 0.05;
+  avoid.potential.rho0 = rho0;
+  task.terms.push_back(avoid);
+
+  Term listed = avoid;
+  listed.name = "avoid_listed";
+  listed.weight = 0.6;
+  listed.map.collision = kListed;
+  for (int c = 0; c < static_cast<int>(model.collisions.size()); c += 2) {
+    listed.map.collisions.push_back(c);
+  }
+  listed.map.object = kListed;
+  listed.map.objects = {2, 0};
+  listed.map.pair_count = distance_pair_count(model, listed.map, objects);
+  listed.potential.eta = 0.03;
+  listed.potential.rho0 = 1.5 * rho0;
+  task.terms.push_back(listed);
+
+  if (!model.collisions.empty()) {
+    const auto cover = sphere_cover(model.collisions[0]);
+    Term pair;
+    pair.name = "avoid_pair";
+    pair.weight = 1.2;
+    pair.map.kind = MapKind::kDistance;
+    pair.map.body = model.collisions[0].body;
+    pair.map.collision = 0;
+    pair.map.sphere = 0;
+    pair.map.point = cover[0].center;  // already in the body frame
+    pair.map.radius = cover[0].radius;
+    pair.map.object = 1;
+    pair.potential = avoid.potential;
+    task.terms.push_back(pair);
   }
   return task;
 }
@@ -185,6 +206,109 @@ TEST_CASE(
     CHECK((grad - fd).norm() <= 1e-5 * (1.0 + grad.norm()));
   }
   if (!model.collisions.empty()) CHECK(active_pairs > 0);
+}
+
+namespace {
+
+// The task with each selection replaced by its pairs, one single-pair term
+// each (object, then primitive on a moving link, then sphere), and for each
+// term of the result the index of the term it came from.
+natmo::ir::Task expanded_task(const natmo::ArmModel& model,
+                              const natmo::ir::Task& task,
+                              std::vector<int>* origin) {
+  using namespace natmo::ir;
+  Task out = task;
+  out.terms.clear();
+  origin->clear();
+  for (int t = 0; t < static_cast<int>(task.terms.size()); ++t) {
+    const Term& term = task.terms[t];
+    if (term.map.kind != MapKind::kDistance || term.map.collision >= 0) {
+      out.terms.push_back(term);
+      origin->push_back(t);
+      continue;
+    }
+    std::vector<int> objects = term.map.objects, collisions;
+    if (term.map.object == kAll) {
+      objects.clear();
+      for (int o = 0; o < static_cast<int>(task.objects.size()); ++o)
+        objects.push_back(o);
+    }
+    if (term.map.collision == kAll) {
+      for (int c = 0; c < static_cast<int>(model.collisions.size()); ++c)
+        collisions.push_back(c);
+    } else {
+      collisions = term.map.collisions;
+    }
+    for (int o : objects) {
+      for (int c : collisions) {
+        if (model.collisions[c].body < 0) continue;
+        const auto cover = sphere_cover(model.collisions[c]);
+        for (int s = 0; s < static_cast<int>(cover.size()); ++s) {
+          Term pair = term;
+          pair.map.collision = c;
+          pair.map.collisions.clear();
+          pair.map.sphere = s;
+          pair.map.body = model.collisions[c].body;
+          pair.map.point = cover[s].center;
+          pair.map.radius = cover[s].radius;
+          pair.map.object = o;
+          pair.map.objects.clear();
+          out.terms.push_back(pair);
+          origin->push_back(t);
+        }
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("a selection term acts exactly as its pairs written one by one") {
+  const std::string robot =
+      GENERATE(as<std::string>{}, "panda", "iiwa14", "ur5e");
+  const natmo::ArmModel model = natmo::builtin_robot(robot);
+  const natmo::ir::Task task = every_kind_task(model, 0.25);
+  std::vector<int> origin;
+  const natmo::ir::Task pairs = expanded_task(model, task, &origin);
+  REQUIRE(pairs.terms.size() > task.terms.size());
+  natmo::Law compact(model, task), expanded(model, pairs);
+  std::mt19937 rng(17);
+  int measured = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    INFO(robot << " trial " << trial);
+    const Eigen::VectorXd q = random_q(model, rng);
+    const double phi = compact.evaluate(q);
+    CHECK(phi == Approx(expanded.evaluate(q)).epsilon(1e-12).margin(1e-14));
+    CHECK((compact.gradient() - expanded.gradient()).norm() <=
+          1e-12 * (1.0 + expanded.gradient().norm()));
+    CHECK(compact.measured_pairs() == expanded.measured_pairs());
+    measured += compact.measured_pairs();
+    Eigen::VectorXd summed =
+        Eigen::VectorXd::Zero(compact.term_values().size());
+    for (size_t i = 0; i < origin.size(); ++i) {
+      summed[origin[i]] += expanded.term_values()[static_cast<Eigen::Index>(i)];
+    }
+    CHECK((compact.term_values() - summed).norm() <=
+          1e-12 * (1.0 + summed.norm()));
+  }
+  CHECK(measured > 0);
+}
+
+TEST_CASE("a selection that does not fit the arm is refused") {
+  const natmo::ArmModel model = natmo::builtin_robot("panda");
+  natmo::ir::Task task = every_kind_task(model, 0.25);
+  natmo::ir::Term& avoid = task.terms[5];
+  REQUIRE(avoid.name == "avoid_scene");
+  avoid.map.pair_count += 1;  // compiled for other collision geometry
+  CHECK_THROWS_WITH(natmo::Law(model, task),
+                    Catch::Contains("avoid_scene") && Catch::Contains("pairs"));
+  avoid.map.pair_count -= 1;
+  task.terms[6].map.collisions.push_back(
+      static_cast<int>(model.collisions.size()));
+  CHECK_THROWS_WITH(natmo::Law(model, task),
+                    Catch::Contains("avoid_listed") &&
+                        Catch::Contains("collision primitive"));
 }
 
 TEST_CASE("culling far obstacles changes nothing") {

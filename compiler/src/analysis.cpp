@@ -52,7 +52,10 @@ Roles classify(const ir::Task& task) {
         r.orientations.push_back(&t);
         break;
       case ir::PotentialKind::kFiras:
-        r.obstacles.push_back(&t);
+        // An avoid statement that selects no pair does nothing.
+        if (!t.map.is_selection() || t.map.pair_count > 0) {
+          r.obstacles.push_back(&t);
+        }
         break;
       case ir::PotentialKind::kBarrier:
         r.barriers.push_back(&t);
@@ -207,11 +210,15 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model) {
   // ---- Obstacles: stall points ----
   if (!roles.obstacles.empty()) {
     const ir::Term& first = *roles.obstacles.front();
+    long pairs = 0;
+    for (const ir::Term* t : roles.obstacles) {
+      pairs += t->map.is_selection() ? t->map.pair_count : 1;
+    }
     const std::string what = fmt::format(
-        "{} obstacle term(s) (FIRAS, influence {:.3g} m): attraction and "
+        "{} obstacle pair(s) (FIRAS, influence {:.3g} m): attraction and "
         "repulsion can balance away from the goal, so stall points (local "
         "minima) are possible",
-        roles.obstacles.size(), first.potential.rho0);
+        pairs, first.potential.rho0);
     if (task.replan.enabled) {
       add(Level::kNote, "stall",
           what + fmt::format("; `on stall replan` ({}) handles them",

@@ -549,117 +549,44 @@ void pass_resolve(LowerState& s) {
   }
 }
 
-// True when the names expand_avoid gives the pairs of the task's only
-// wildcard term are certainly unique, so that unique_name would return each
-// unchanged: "avoid_{object}_{link}_{ci}_{k}" is injective in (object, ci, k)
-// (read from the end: k, then ci, which fixes the link, then the object), the
-// objects of a checked scene have distinct names, and no other term's name
-// starts with "avoid_".
-bool pair_names_unique(const ir::Task& t, const ir::Term& wildcard) {
-  for (const ir::Term& term : t.terms) {
-    if (&term != &wildcard && term.name.starts_with("avoid_")) return false;
-  }
-  std::set<std::string_view> objects;
-  for (const ir::SceneObject& o : t.objects) {
-    if (!objects.insert(o.name).second) return false;
-  }
-  return true;
-}
-
-void pass_expand_avoid(LowerState& s) {
+// Each avoid term stays one term, a selection of (robot sphere, scene
+// object) pairs that the runtime expands when it builds the law; here it
+// learns how many pairs it stands for on this arm, for the IR text, the
+// analysis and the runtime's check that it runs on the same geometry.
+void pass_avoid_pairs(LowerState& s) {
   const ArmModel& arm = s.arm;
-  // The sphere covers of the primitives on moving bodies, computed once, and
-  // the tail "{link}_{ci}_{k}" of each sphere's pair names.
-  std::vector<std::vector<ir::CoverSphere>> covers(arm.collisions.size());
-  std::vector<std::vector<std::string>> name_tails(arm.collisions.size());
-  std::size_t moving_spheres = 0;
-  for (std::size_t ci = 0; ci < arm.collisions.size(); ++ci) {
-    if (arm.collisions[ci].body < 0) continue;  // fixed to the base
-    covers[ci] = ir::sphere_cover(arm.collisions[ci]);
-    moving_spheres += covers[ci].size();
-    for (std::size_t k = 0; k < covers[ci].size(); ++k) {
-      name_tails[ci].push_back(
-          fmt::format("{}_{}_{}", arm.collisions[ci].link, ci, k));
-    }
-  }
+  // The size of each primitive's sphere cover, computed once for all tasks.
+  std::vector<int> cover_size(arm.collisions.size(), -1);
   for (ir::Task& t : s.program.tasks) {
-    // Reserve the exact count: terms are large and growing the vector
-    // term by term dominated the pass.
-    std::size_t count = 0, wildcards = 0;
-    const ir::Term* wildcard = nullptr;
-    for (const ir::Term& term : t.terms) {
-      const bool is_wildcard =
-          term.map.kind == ir::MapKind::kDistance &&
-          (term.map.collision == ir::kAll || term.map.object == ir::kAll);
-      count += !is_wildcard                  ? 1
-               : term.map.object == ir::kAll ? t.objects.size() * moving_spheres
-                                             : moving_spheres;
-      if (is_wildcard) {
-        ++wildcards;
-        wildcard = &term;
-      }
-    }
-    if (wildcards == 0) continue;
-    // The common case, one avoid statement, skips unique_name's set of every
-    // name (a string compare per level for thousands of pairs).
-    const bool names_unique = wildcards == 1 && pair_names_unique(t, *wildcard);
-    std::vector<ir::Term> terms;
-    terms.reserve(count);
-    std::set<std::string> used;
-    if (!names_unique) {
-      for (const ir::Term& term : t.terms) used.insert(term.name);
-    }
+    const int objects = static_cast<int>(t.objects.size());
     for (ir::Term& term : t.terms) {
-      const ir::TaskMap& map = term.map;
-      if (map.kind != ir::MapKind::kDistance ||
-          (map.collision != ir::kAll && map.object != ir::kAll)) {
-        terms.push_back(std::move(term));
-        continue;
+      ir::TaskMap& map = term.map;
+      if (!map.is_selection()) continue;
+      std::vector<int> collisions, chosen;
+      try {
+        collisions = ir::selected_collisions(arm, map);
+        chosen = ir::selected_objects(map, objects);
+      } catch (const std::invalid_argument& e) {
+        throw LowerError(
+            fmt::format("{}: internal error: {}", term.loc.str(), e.what()));
       }
-      if (!names_unique) used.erase(term.name);
-      std::vector<int> objects;
-      if (map.object == ir::kAll) {
-        for (std::size_t i = 0; i < t.objects.size(); ++i) {
-          objects.push_back(static_cast<int>(i));
+      int spheres = 0;
+      for (int c : collisions) {
+        if (cover_size[c] < 0) {
+          cover_size[c] =
+              static_cast<int>(ir::sphere_cover(arm.collisions[c]).size());
         }
-      } else {
-        objects.push_back(map.object);
+        spheres += cover_size[c];
       }
-      std::size_t added = 0;
-      for (int object : objects) {
-        const std::string& object_name = t.objects[object].name;
-        const std::string head = "avoid_" + object_name + "_";
-        for (std::size_t ci = 0; ci < arm.collisions.size(); ++ci) {
-          const CollisionShape& shape = arm.collisions[ci];
-          const std::vector<ir::CoverSphere>& cover = covers[ci];
-          for (std::size_t k = 0; k < cover.size(); ++k) {
-            // Copy in place: a Term is large and moving it costs as much.
-            ir::Term& pair = terms.emplace_back(term);
-            pair.map.collision = static_cast<int>(ci);
-            pair.map.sphere = static_cast<int>(k);
-            pair.map.body = shape.body;
-            pair.map.point = cover[k].center;
-            pair.map.radius = cover[k].radius;
-            pair.map.link = shape.link;
-            pair.map.object = object;
-            pair.map.object_name = object_name;
-            const std::string& tail = name_tails[ci][k];
-            pair.name.reserve(head.size() + tail.size());
-            pair.name.assign(head).append(tail);
-            if (!names_unique) pair.name = unique_name(used, pair.name);
-            ++added;
-          }
-        }
-      }
-      if (added == 0) {
+      map.pair_count = spheres * static_cast<int>(chosen.size());
+      if (map.pair_count == 0) {
         t.notes.push_back(fmt::format(
             "{}: `avoid` has no effect: {}", term.loc.str(),
-            objects.empty() ? "the scene has no objects"
-                            : "the robot has no collision primitives on its "
-                              "moving links"));
+            chosen.empty() ? "the scene has no objects"
+                           : "the robot has no collision primitives on its "
+                             "moving links"));
       }
     }
-    t.terms = std::move(terms);
   }
 }
 
@@ -691,7 +618,7 @@ constexpr NamedPass kPasses[] = {
     {"build", pass_build},
     {"terms", pass_terms},
     {"resolve", pass_resolve},
-    {"expand_avoid", pass_expand_avoid},
+    {"avoid_pairs", pass_avoid_pairs},
     {"differentiate", pass_differentiate},
     {"validate", pass_validate},
 };

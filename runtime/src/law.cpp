@@ -54,6 +54,11 @@ Law::Law(const ArmModel& model, const ir::Task& task)
     }
   };
 
+  // The obstacle group of each (body, object), by (body + 1) * objects +
+  // object: -1 until its first pair.
+  const int object_count = static_cast<int>(objects_.size());
+  std::vector<int> group_of(static_cast<size_t>(n + 1) * object_count, -1);
+
   for (int t = 0; t < static_cast<int>(task.terms.size()); ++t) {
     const ir::Term& term = task.terms[t];
     const ir::TaskMap& map = term.map;
@@ -95,22 +100,41 @@ Law::Law(const ArmModel& model, const ir::Task& task)
            pot.target_rotation, pot.rotation_stiffness});
     } else if (map.kind == ir::MapKind::kDistance &&
                pot.kind == ir::PotentialKind::kFiras) {
-      check_body(term, map.body);
-      if (map.object < 0 || map.object >= static_cast<int>(objects_.size())) {
+      // A selection (one per `avoid` statement) becomes its pairs here;
+      // each keeps the term's index, gain and influence.
+      std::vector<ir::DistancePair> pairs;
+      try {
+        pairs = ir::distance_pairs(model, map, object_count);
+      } catch (const std::invalid_argument& e) {
+        throw LawError(
+            fmt::format("{}term '{}': {}", where(term), term.name, e.what()));
+      }
+      if (map.is_selection() &&
+          static_cast<int>(pairs.size()) != map.pair_count) {
         throw LawError(fmt::format(
-            "{}term '{}' names scene object {}, but the scene has {}",
-            where(term), term.name, map.object, objects_.size()));
+            "{}term '{}' selects {} pairs of this arm's collision spheres and "
+            "the scene's objects, but it was lowered with {} pairs (for "
+            "another robot?)",
+            where(term), term.name, pairs.size(), map.pair_count));
       }
-      auto group = std::find_if(
-          groups_.begin(), groups_.end(), [&](const ObstacleGroup& g) {
-            return g.body == map.body && g.object == map.object;
-          });
-      if (group == groups_.end()) {
-        groups_.push_back(
-            {map.body, map.object, Eigen::Vector3d::Zero(), 0.0, 0.0, 0.0, {}});
-        group = groups_.end() - 1;
+      for (const ir::DistancePair& pair : pairs) {
+        check_body(term, pair.body);
+        int& group =
+            group_of[static_cast<size_t>(pair.body + 1) * object_count +
+                     pair.object];
+        if (group < 0) {
+          group = static_cast<int>(groups_.size());
+          groups_.push_back({pair.body,
+                             pair.object,
+                             Eigen::Vector3d::Zero(),
+                             0.0,
+                             0.0,
+                             0.0,
+                             {}});
+        }
+        groups_[group].pairs.push_back(
+            {t, pair.center, pair.radius, pot.eta, pot.rho0});
       }
-      group->pairs.push_back({t, map.point, map.radius, pot.eta, pot.rho0});
     } else {
       generic_terms_.push_back(t);
     }
@@ -155,6 +179,7 @@ Law::Law(const ArmModel& model, const ir::Task& task)
   torque_ = Eigen::VectorXd::Zero(n);
   term_values_ =
       Eigen::VectorXd::Zero(static_cast<Eigen::Index>(task.terms.size()));
+  object_values_ = Eigen::VectorXd::Zero(object_count);
 }
 
 void Law::add_point_force(int body, const Eigen::Vector3d& point,
@@ -187,10 +212,12 @@ double Law::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
   }
   forward_kinematics(model_, data_, q);
   gradient_.setZero();
-  // Every term but the obstacle pairs writes its value below; of those,
-  // only the ones measured last time can be non-zero.
+  // Every term but the obstacle terms writes its value below; those sum
+  // their measured pairs, and only the ones measured last time can be
+  // non-zero.
   for (int t : measured_terms_) term_values_[t] = 0.0;
   measured_terms_.clear();
+  object_values_.setZero();
   for (int j = 0; j < dof_; ++j) {
     body_force_[j].setZero();
     body_moment_[j].setZero();
@@ -285,7 +312,8 @@ double Law::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
       const double value =
           ir::firas_potential(r.distance, pair.eta, pair.rho0, &d);
       const double w = terms[pair.term].weight;
-      term_values_[pair.term] = w * value;
+      term_values_[pair.term] += w * value;
+      object_values_[group.object] += w * value;
       measured_terms_.push_back(pair.term);
       if (d != 0.0) add_point_force(group.body, c, (w * d) * r.normal);
     }

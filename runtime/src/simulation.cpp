@@ -463,8 +463,9 @@ RunResult Simulator::run(RunObserver* observer) {
       term_values = &s.term_values;
       mode = s.plan->mode();
     }
-    const Sample sample{t,       s.q,    s.qd, s.tau_hold,  potential,
-                        kinetic, energy, mode, *term_values};
+    const Sample sample{
+        t,       s.q,    s.qd, s.tau_hold,   potential,
+        kinetic, energy, mode, *term_values, law->object_values()};
     try {
       observer->on_sample(sample);
     } catch (...) {

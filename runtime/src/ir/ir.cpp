@@ -3,6 +3,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 
 #include "natmo/ir/ir.hpp"
 
@@ -125,6 +126,62 @@ bool is_spd(const Eigen::MatrixXd& m) {
   return llt.info() == Eigen::Success;
 }
 
+// The indices of a list: each at least 0 (and below `limit` when given),
+// none twice.
+void validate_list(const std::vector<int>& list, int limit, const char* what,
+                   const std::string& where, std::vector<std::string>& out) {
+  if (list.empty()) out.push_back(fmt::format("{}: lists no {}", where, what));
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    if (list[i] < 0 || (limit >= 0 && list[i] >= limit)) {
+      out.push_back(
+          fmt::format("{}: {} {} out of range", where, what, list[i]));
+    } else if (std::find(list.begin(), list.begin() + i, list[i]) !=
+               list.begin() + i) {
+      out.push_back(
+          fmt::format("{}: {} {} listed twice", where, what, list[i]));
+    }
+  }
+}
+
+// One pair names its object; a selection its primitives (checked against
+// the arm by the runtime) and objects, and has been counted.
+void validate_distance(const TaskMap& map, int objects,
+                       const std::string& where, bool nested,
+                       std::vector<std::string>& out) {
+  auto object_index = [&](int object) {
+    if (object < 0 || object >= objects) {
+      out.push_back(fmt::format("{}: object {} out of range", where, object));
+    }
+  };
+  if (!map.is_selection()) {
+    object_index(map.object);
+    return;
+  }
+  if (nested) {
+    out.push_back(where +
+                  ": a distance selection cannot be an expression "
+                  "input (only one pair)");
+  }
+  if (map.collision == kListed) {
+    validate_list(map.collisions, -1, "collision", where, out);
+  } else if (map.collision != kAll) {
+    out.push_back(
+        fmt::format("{}: collision {} is not an index, kAll or "
+                    "kListed",
+                    where, map.collision));
+  }
+  if (map.object == kListed) {
+    validate_list(map.objects, objects, "object", where, out);
+  } else if (map.object != kAll) {
+    object_index(map.object);
+  }
+  if (map.pair_count < 0) {
+    out.push_back(where +
+                  ": pairs not counted (lowered without the avoid_pairs "
+                  "pass?)");
+  }
+}
+
 void validate_map(const TaskMap& map, int dof, int objects,
                   const std::string& where, bool nested,
                   std::vector<std::string>& out) {
@@ -154,15 +211,7 @@ void validate_map(const TaskMap& map, int dof, int objects,
       }
       break;
     case MapKind::kDistance:
-      if (map.collision == kAll || map.object == kAll) {
-        out.push_back(
-            fmt::format("{}: distance map not expanded (wildcard "
-                        "collision or object)",
-                        where));
-      } else if (map.object < 0 || map.object >= objects) {
-        out.push_back(
-            fmt::format("{}: object {} out of range", where, map.object));
-      }
+      validate_distance(map, objects, where, nested, out);
       break;
     case MapKind::kExpression: {
       if (nested) {
@@ -204,7 +253,7 @@ void validate_map(const TaskMap& map, int dof, int objects,
 bool valid_obstacle_pair(const Term& term, int objects) {
   const TaskMap& map = term.map;
   const Potential& p = term.potential;
-  return map.kind == MapKind::kDistance && map.collision != kAll &&
+  return map.kind == MapKind::kDistance && map.collision >= 0 &&
          map.object >= 0 && map.object < objects &&
          p.kind == PotentialKind::kFiras && p.rho0 > 0.0 && p.eta >= 0.0;
 }
@@ -230,9 +279,8 @@ std::vector<std::string> validate(const Program& program) {
     }
     const int objects = static_cast<int>(task.objects.size());
     for (const Term& term : task.terms) {
-      // Most terms of a large task are expanded obstacle pairs: accept the
-      // valid ones without formatting a message prefix for each, which
-      // took most of the time of validating such a task.
+      // Obstacle pairs written one by one can be most terms of a task:
+      // accept the valid ones without formatting a message prefix for each.
       if (valid_obstacle_pair(term, objects)) continue;
       const std::string where = fmt::format("{} term {}", t, term.name);
       validate_map(term.map, dof, objects, where, false, out);

@@ -87,6 +87,14 @@ json map_json(const TaskMap& m) {
       break;
     case MapKind::kDistance:
       out["collision"] = m.collision;
+      if (m.is_selection()) {
+        if (m.collision == kListed) out["collisions"] = m.collisions;
+        out["object"] = m.object;
+        if (m.object == kListed) out["objects"] = m.objects;
+        if (m.object >= 0) out["object_name"] = m.object_name;
+        out["pair_count"] = m.pair_count;
+        break;
+      }
       out["sphere"] = m.sphere;
       out["body"] = m.body;
       out["point"] = vec_json(m.point);
@@ -421,6 +429,20 @@ TaskMap read_map(const json& j, const std::string& path) {
       break;
     case MapKind::kDistance:
       m.collision = get<int>(j, "collision", path);
+      if (m.is_selection()) {
+        if (m.collision == kListed) {
+          m.collisions = get<std::vector<int>>(j, "collisions", path);
+        }
+        m.object = get<int>(j, "object", path);
+        if (m.object == kListed) {
+          m.objects = get<std::vector<int>>(j, "objects", path);
+        }
+        if (m.object >= 0) {
+          m.object_name = get<std::string>(j, "object_name", path);
+        }
+        m.pair_count = get<int>(j, "pair_count", path);
+        break;
+      }
       m.sphere = get<int>(j, "sphere", path);
       m.body = get<int>(j, "body", path);
       m.point = read_vec3(j, "point", path);

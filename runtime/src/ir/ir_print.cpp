@@ -131,6 +131,33 @@ std::string object_text(const SceneObject& o) {
   return out + at(o.loc);
 }
 
+std::string index_list(const std::vector<int>& list) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    out += (i > 0 ? ", " : "") + std::to_string(list[i]);
+  }
+  return out + "]";
+}
+
+// A selection prints what it selects and how many pairs that is, not each
+// pair: `avoid scene` on a large arm and scene is thousands of them.
+std::string selection_text(const TaskMap& m) {
+  const std::string robot =
+      m.collision == kAll ? std::string("every collision sphere")
+      : m.collision == kListed
+          ? "the spheres of collisions " + index_list(m.collisions)
+          : fmt::format("collision {}", m.collision);
+  const std::string object =
+      m.object == kAll ? std::string("every scene object")
+      : m.object == kListed
+          ? "objects " + index_list(m.objects)
+          : fmt::format("object {} (#{})", m.object_name, m.object);
+  const std::string count = m.pair_count < 0
+                                ? std::string()
+                                : fmt::format(": {} pairs", m.pair_count);
+  return fmt::format("distance {} to {}{}", robot, object, count);
+}
+
 std::string map_text(const TaskMap& m, int dof) {
   switch (m.kind) {
     case MapKind::kJoints:
@@ -142,21 +169,13 @@ std::string map_text(const TaskMap& m, int dof) {
     case MapKind::kOrientation:
       return fmt::format("orientation frame {} (#{}) body {}", m.frame,
                          m.frame_index, m.body);
-    case MapKind::kDistance: {
-      const std::string robot =
-          m.collision == kAll
-              ? std::string("every collision sphere")
-              : fmt::format(
-                    "collision {} sphere {} on {} (body {}) centre {} "
-                    "radius {}",
-                    m.collision, m.sphere, m.link, m.body, vec(m.point),
-                    num(m.radius));
-      const std::string object =
-          m.object == kAll
-              ? std::string("every scene object")
-              : fmt::format("object {} (#{})", m.object_name, m.object);
-      return fmt::format("distance {} to {}", robot, object);
-    }
+    case MapKind::kDistance:
+      if (m.is_selection()) return selection_text(m);
+      return fmt::format(
+          "distance collision {} sphere {} on {} (body {}) centre {} radius {} "
+          "to object {} (#{})",
+          m.collision, m.sphere, m.link, m.body, vec(m.point), num(m.radius),
+          m.object_name, m.object);
     case MapKind::kExpression:
       return "expression " + to_infix(m.expr, m.expr.root, 10);
   }

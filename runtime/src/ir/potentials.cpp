@@ -58,12 +58,34 @@ Eigen::Vector3d world_point(const ArmData& data, int body,
 }
 
 void check_object(const TaskMap& map, const std::vector<SceneObject>& objects) {
+  if (map.is_selection()) {
+    throw std::invalid_argument(
+        "natmo::ir: a distance selection has no single value (only a FIRAS "
+        "term on it is evaluated, pair by pair)");
+  }
   if (map.object < 0 || map.object >= static_cast<int>(objects.size())) {
     throw std::invalid_argument(fmt::format(
         "natmo::ir: distance map refers to object {} of a scene with {} "
-        "objects (was the IR lowered through expand_avoid?)",
+        "objects",
         map.object, objects.size()));
   }
+}
+
+// FIRAS of one pair; adds scale * its gradient into grad.
+double pair_firas(const ArmModel& model, const ArmData& data,
+                  const DistancePair& pair, const SceneObject& object,
+                  const Potential& pot, double scale,
+                  Eigen::Ref<Eigen::VectorXd> grad, TermWorkspace& work) {
+  const Eigen::Vector3d c = world_point(data, pair.body, pair.center);
+  Eigen::Vector3d normal;
+  const double rho = object_distance(object, c, &normal) - pair.radius;
+  double d = 0.0;
+  const double value = firas_potential(rho, pot.eta, pot.rho0, &d);
+  if (d != 0.0) {
+    point_jacobian(model, data, pair.body, pair.center, work.jacobian3);
+    grad.noalias() += (scale * d) * (work.jacobian3.transpose() * normal);
+  }
+  return value;
 }
 
 // Value and Jacobian rows of a non-expression, non-orientation map. `jac`
@@ -252,6 +274,115 @@ TermWorkspace::TermWorkspace(int dof)
   values.reserve(256);
 }
 
+std::vector<int> selected_collisions(const ArmModel& model,
+                                     const TaskMap& map) {
+  const int count = static_cast<int>(model.collisions.size());
+  auto check = [&](int c) {
+    if (c < 0 || c >= count) {
+      throw std::invalid_argument(fmt::format(
+          "distance map names collision primitive {}, but the arm has {}", c,
+          count));
+    }
+  };
+  std::vector<int> out;
+  if (map.collision >= 0) {
+    check(map.collision);
+    out.push_back(map.collision);
+  } else if (map.collision == kAll) {
+    for (int c = 0; c < count; ++c) {
+      if (model.collisions[c].body >= 0) out.push_back(c);
+    }
+  } else if (map.collision == kListed) {
+    for (int c : map.collisions) {
+      check(c);
+      if (std::find(out.begin(), out.end(), c) != out.end()) {
+        throw std::invalid_argument(
+            fmt::format("distance map lists collision primitive {} twice", c));
+      }
+      if (model.collisions[c].body >= 0) out.push_back(c);
+    }
+  } else {
+    throw std::invalid_argument(fmt::format(
+        "distance map has collision {}: not an index, kAll or kListed",
+        map.collision));
+  }
+  return out;
+}
+
+std::vector<int> selected_objects(const TaskMap& map, int objects) {
+  auto check = [&](int o) {
+    if (o < 0 || o >= objects) {
+      throw std::invalid_argument(fmt::format(
+          "distance map names scene object {}, but the scene has {}", o,
+          objects));
+    }
+  };
+  std::vector<int> out;
+  if (map.object >= 0) {
+    check(map.object);
+    out.push_back(map.object);
+  } else if (map.object == kAll && map.is_selection()) {
+    for (int o = 0; o < objects; ++o) out.push_back(o);
+  } else if (map.object == kListed && map.is_selection()) {
+    for (int o : map.objects) {
+      check(o);
+      if (std::find(out.begin(), out.end(), o) != out.end()) {
+        throw std::invalid_argument(
+            fmt::format("distance map lists scene object {} twice", o));
+      }
+      out.push_back(o);
+    }
+  } else {
+    throw std::invalid_argument(
+        fmt::format("distance map has object {}: {}", map.object,
+                    map.is_selection() ? "not an index, kAll or kListed"
+                                       : "one pair needs an object index"));
+  }
+  return out;
+}
+
+std::vector<DistancePair> distance_pairs(const ArmModel& model,
+                                         const TaskMap& map, int objects) {
+  std::vector<DistancePair> out;
+  if (!map.is_selection()) {
+    // The pair as written (e.g. by code): its sphere is not recomputed, and
+    // its primitive index is only a name.
+    out.push_back({map.collision, map.sphere, map.body, map.point, map.radius,
+                   selected_objects(map, objects).front()});
+    return out;
+  }
+  const std::vector<int> collisions = selected_collisions(model, map);
+  const std::vector<int> chosen = selected_objects(map, objects);
+  std::vector<std::vector<CoverSphere>> covers;
+  covers.reserve(collisions.size());
+  std::size_t per_object = 0;
+  for (int c : collisions) {
+    covers.push_back(sphere_cover(model.collisions[c]));
+    per_object += covers.back().size();
+  }
+  out.reserve(per_object * chosen.size());
+  for (int object : chosen) {
+    for (std::size_t i = 0; i < collisions.size(); ++i) {
+      const int c = collisions[i];
+      for (std::size_t k = 0; k < covers[i].size(); ++k) {
+        out.push_back({c, static_cast<int>(k), model.collisions[c].body,
+                       covers[i][k].center, covers[i][k].radius, object});
+      }
+    }
+  }
+  return out;
+}
+
+int distance_pair_count(const ArmModel& model, const TaskMap& map,
+                        int objects) {
+  if (!map.is_selection()) return 1;
+  std::size_t spheres = 0;
+  for (int c : selected_collisions(model, map)) {
+    spheres += sphere_cover(model.collisions[c]).size();
+  }
+  return static_cast<int>(spheres * selected_objects(map, objects).size());
+}
+
 void evaluate_map(const ArmModel& model, const ArmData& data,
                   const TaskMap& map, const std::vector<SceneObject>& objects,
                   const Eigen::Ref<const Eigen::VectorXd>& q,
@@ -327,16 +458,12 @@ double term_potential(const ArmModel& model, const ArmData& data,
     }
     case PotentialKind::kFiras: {
       if (map.kind != MapKind::kDistance) throw unsupported();
-      check_object(map, objects);
-      const Eigen::Vector3d c = world_point(data, map.body, map.point);
-      Eigen::Vector3d normal;
-      const double rho =
-          object_distance(objects[map.object], c, &normal) - map.radius;
-      double d = 0.0;
-      const double value = firas_potential(rho, pot.eta, pot.rho0, &d);
-      if (d != 0.0) {
-        point_jacobian(model, data, map.body, map.point, work.jacobian3);
-        grad.noalias() += (scale * d) * (work.jacobian3.transpose() * normal);
+      if (!map.is_selection()) check_object(map, objects);
+      double value = 0.0;
+      for (const DistancePair& pair :
+           distance_pairs(model, map, static_cast<int>(objects.size()))) {
+        value += pair_firas(model, data, pair, objects[pair.object], pot, scale,
+                            grad, work);
       }
       return value;
     }

@@ -10,8 +10,10 @@
 //                  without gradients
 //   resolve        frames -> body + point in body, joint limits of barriers,
 //                  effort limits
-//   expand_avoid   each avoid term -> one distance term per (collision
-//                  sphere of a moving body, scene object) pair
+//   avoid_pairs    each avoid term stays one distance term, a selection of
+//                  (collision sphere of a moving body, scene object) pairs
+//                  that the runtime expands; this counts its pairs on the
+//                  arm and notes an avoid that has none
 //   differentiate  exact symbolic gradients of the expression terms
 //   validate       the IR invariants the runtime relies on (ir::validate)
 #pragma once

@@ -74,13 +74,16 @@ enum class MapKind {
   kPoint,        // y = position of a point on a body    dim 3
   kOrientation,  // y = rotation of a frame, in SO(3)    dim 3 (tangent)
   kDistance,     // y = signed distance robot sphere - object surface, dim 1
+                 // (per pair; a selection of pairs has no single y)
   kExpression,   // y = expr(inputs)                     dim 1
 };
 std::string_view to_string(MapKind kind);
 
-// Wildcards before the `expand_avoid` pass: every collision primitive of the
-// robot, every object of the task's scene.
+// Distance selections (TaskMap::collision and ::object): every collision
+// primitive on a moving link, or every object of the task's scene ...
 inline constexpr int kAll = -1;
+// ... or the ones listed in TaskMap::collisions (::objects).
+inline constexpr int kListed = -2;
 
 struct TaskMap {
   MapKind kind = MapKind::kJoints;
@@ -91,17 +94,33 @@ struct TaskMap {
   int frame_index = -1;  // ArmModel::frames
   int body = -1;         // moving body (-1: base) that carries the point
   // kPoint: the point in the body frame (frame placement * offset).
-  // kDistance: the sphere's centre in the body frame.
+  // kDistance, one pair: the sphere's centre in the body frame.
   Eigen::Vector3d point = Eigen::Vector3d::Zero();
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();  // kPoint: in `frame`
 
-  // kDistance: a sphere of the cover of one collision primitive.
-  int collision = kAll;  // ArmModel::collisions, or kAll
-  int sphere = 0;        // which sphere of that primitive's cover
-  double radius = 0.0;
-  std::string link;   // the primitive's link, for messages
-  int object = kAll;  // Task::objects index, or kAll
-  std::string object_name;
+  // kDistance is either one pair or a selection of pairs, of a robot sphere
+  // and a scene object; a term on it sums the pairs' potentials.
+  //  - One pair (collision >= 0): sphere `sphere` of the cover of primitive
+  //    `collision`, on `body` at `point` with `radius`, and object `object`.
+  //  - A selection (collision kAll or kListed), one term per `avoid`
+  //    statement: each sphere of the cover of each selected primitive on a
+  //    moving link, paired with each selected object (kAll, kListed or one
+  //    index), in the order object, primitive, sphere. The runtime expands
+  //    it (ir::distance_pairs); `pair_count` is how many pairs that gives on
+  //    the compiler's arm (the avoid_pairs pass; -1 before it).
+  int collision = kAll;         // ArmModel::collisions index, kAll, kListed
+  std::vector<int> collisions;  // collision == kListed
+  int sphere = 0;               // one pair: which sphere of the cover
+  double radius = 0.0;          // one pair
+  std::string link;             // one pair: the primitive's link, for messages
+  int object = kAll;            // Task::objects index, kAll or kListed
+  std::vector<int> objects;     // object == kListed
+  std::string object_name;      // object >= 0
+  int pair_count = -1;          // a selection
+
+  bool is_selection() const {
+    return kind == MapKind::kDistance && collision < 0;
+  }
 
   // kExpression: expr's variable v is component vars[v].component of
   // inputs[vars[v].input] (never itself an expression or orientation).

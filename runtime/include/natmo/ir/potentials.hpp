@@ -78,6 +78,33 @@ struct CoverSphere {
 // axis at most one radius apart).
 std::vector<CoverSphere> sphere_cover(const CollisionShape& shape);
 
+// ---- Distance pairs ----
+
+// One (robot sphere, scene object) pair of a distance map.
+struct DistancePair {
+  int collision = 0;  // ArmModel::collisions index
+  int sphere = 0;     // which sphere of that primitive's cover
+  int body = -1;      // the primitive's body (-1: base)
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();  // in the body frame
+  double radius = 0.0;
+  int object = 0;  // Task::objects index
+};
+
+// The primitives a distance selection takes: those selected (every one for
+// kAll, the list for kListed) that are on a moving link; a one-pair map's
+// own. The objects a distance map takes, of a task with `objects` objects.
+// Both throw std::invalid_argument naming an index outside the model or the
+// objects (or a list entry given twice).
+std::vector<int> selected_collisions(const ArmModel& model, const TaskMap& map);
+std::vector<int> selected_objects(const TaskMap& map, int objects);
+
+// The pairs of a distance map: the map itself for one pair; for a
+// selection, per selected object, per selected primitive, per sphere of its
+// cover. How many there are (TaskMap::pair_count of a lowered selection).
+std::vector<DistancePair> distance_pairs(const ArmModel& model,
+                                         const TaskMap& map, int objects);
+int distance_pair_count(const ArmModel& model, const TaskMap& map, int objects);
+
 // ---- Joint space ----
 
 // Scratch for term evaluation, sized for one model; reused across calls.
@@ -92,9 +119,9 @@ struct TermWorkspace {
   std::vector<double> values;  // expression node values
 };
 
-// Output y and Jacobian dy/dq (rows = dim) of a non-orientation map, after
-// forward_kinematics at q. Used for expression inputs and by the runtime's
-// monitors.
+// Output y and Jacobian dy/dq (rows = dim) of a non-orientation map (a
+// distance map: one pair), after forward_kinematics at q. Used for
+// expression inputs and by the runtime's monitors.
 void evaluate_map(const ArmModel& model, const ArmData& data,
                   const TaskMap& map, const std::vector<SceneObject>& objects,
                   const Eigen::Ref<const Eigen::VectorXd>& q,
@@ -102,7 +129,8 @@ void evaluate_map(const ArmModel& model, const ArmData& data,
                   Eigen::Ref<Eigen::MatrixXd> jacobian, TermWorkspace& work);
 
 // phi_i(y_i(q)) of one term (weight not applied), after forward_kinematics
-// at q; adds scale * d phi_i / dq into grad.
+// at q; adds scale * d phi_i / dq into grad. A distance selection is
+// expanded here, pair by pair (the reference for the runtime's law).
 double term_potential(const ArmModel& model, const ArmData& data,
                       const Term& term, const std::vector<SceneObject>& objects,
                       const Eigen::Ref<const Eigen::VectorXd>& q, double scale,

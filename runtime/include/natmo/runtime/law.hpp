@@ -1,6 +1,8 @@
 // The compiled feedback law of one task:
 //   tau = g(q) - K2 qd - sum_i w_i J_i(q)^T grad phi_i(y_i(q)),
 // evaluated from the IR with one forward-kinematics pass shared by all terms.
+// An obstacle term (one per `avoid` statement, a selection of robot spheres
+// and scene objects) is expanded into its pairs when the law is built.
 // Point terms (point goals, obstacle distances) and orientation terms become
 // forces and moments on their bodies, pulled back to joint torques in one
 // backward sweep (z_j . ((p - o_j) x f) for a revolute joint, z_j . f for a
@@ -42,8 +44,13 @@ class Law {
   double evaluate(const Eigen::Ref<const Eigen::VectorXd>& q);
   const Eigen::VectorXd& gradient() const { return gradient_; }
   double potential() const { return potential_; }
-  // w_i phi_i of each IR term at the last evaluate().
+  // w_i phi_i of each IR term at the last evaluate() (an obstacle term's
+  // is the sum over its pairs).
   const Eigen::VectorXd& term_values() const { return term_values_; }
+  // The weighted obstacle potential on each scene object at the last
+  // evaluate(): every obstacle pair on it, of any term, in Task::objects
+  // order.
+  const Eigen::VectorXd& object_values() const { return object_values_; }
 
   // The command: gravity (when compensated) minus damping minus the
   // potential's gradient, clamped at the joints' effort limits.
@@ -86,8 +93,8 @@ class Law {
     Eigen::VectorXd lower, upper;
     double margin, gain;
   };
-  struct ObstaclePair {  // one robot sphere against the group's object
-    int term;
+  struct ObstaclePair {      // one robot sphere against the group's object
+    int term;                // the IR term it belongs to (one of its pairs)
     Eigen::Vector3d center;  // in the body frame
     double radius, eta, rho0;
   };
@@ -117,7 +124,8 @@ class Law {
   std::vector<ObstacleGroup> groups_;
   std::vector<PreparedSolid> objects_;
   std::vector<int> generic_terms_;   // evaluated by ir::term_potential
-  std::vector<int> measured_terms_;  // obstacle terms set by evaluate()
+  std::vector<int> measured_terms_;  // obstacle terms set by evaluate(),
+                                     // once per measured pair
 
   Eigen::MatrixXd damping_;
   bool compensate_gravity_ = true;
@@ -125,7 +133,7 @@ class Law {
 
   // Per-body force and moment (about the base origin), base frame.
   std::vector<Eigen::Vector3d> body_force_, body_moment_;
-  Eigen::VectorXd gradient_, term_values_, torque_;
+  Eigen::VectorXd gradient_, term_values_, object_values_, torque_;
   double potential_ = 0.0;
   bool saturated_ = false;
   int measured_pairs_ = 0;

@@ -170,6 +170,9 @@ struct Sample {
   // replan k (1-based) towards its waypoint j (1-based).
   std::string_view mode;
   const Eigen::VectorXd& term_values;  // w_i phi_i(q), in Task::terms order
+  // The weighted obstacle potential on each scene object (all its pairs, of
+  // every obstacle term), in Task::objects order (Law::object_values).
+  const Eigen::VectorXd& object_values;
 };
 
 class RunObserver {
