@@ -22,13 +22,40 @@ std::string format_vector(const ast::Vector& v) {
 
 namespace {
 
-std::string format_matrix(const ast::Matrix& m) {
+// Layout marks in a statement's text, resolved by Emitter::entry: the
+// column to align continuation rows at, and a new line aligned there.
+constexpr char kAlignColumn = '\x01';
+constexpr char kAlignedLine = '\x02';
+
+// Whether each row of a matrix starts on a later line than the previous
+// row ends: the source wrote it one row per line.
+bool one_row_per_line(const ast::Matrix& m) {
+  if (m.rows.size() < 2) return false;
+  for (std::size_t i = 1; i < m.rows.size(); ++i) {
+    if (m.rows[i].range.begin.line <= m.rows[i - 1].range.end.line) {
+      return false;
+    }
+  }
+  return true;
+}
+
+// `[[a, b], [c, d]]` on one line, or with `keep_rows` and a source written
+// one row per line, each row on its own line under the first.
+std::string format_matrix(const ast::Matrix& m, bool keep_rows = false) {
+  const bool rows = keep_rows && one_row_per_line(m);
   std::string out = "[";
+  if (rows) out += kAlignColumn;
   for (std::size_t i = 0; i < m.rows.size(); ++i) {
-    if (i > 0) out += ", ";
+    if (i > 0) out += rows ? std::string(",\n") + kAlignedLine : ", ";
     out += format_vector(m.rows[i]);
   }
   return out + "]";
+}
+
+// A gain in a statement: a matrix keeps its rows on their own lines.
+std::string format_statement_gain(const ast::Gain& g) {
+  if (g.kind == ast::Gain::Kind::kMatrix) return format_matrix(g.matrix, true);
+  return format_gain(g);
 }
 
 // Binding strength of an expression's top operator.
@@ -99,7 +126,7 @@ std::string format_task_stmt(const ast::TaskStmt& stmt) {
     }
     std::string operator()(const ast::JointGoal& g) {
       return "goal q " + format_vector(g.q) + " stiffness " +
-             format_gain(g.stiffness);
+             format_statement_gain(g.stiffness);
     }
     std::string operator()(const ast::PointGoal& g) {
       std::string point = g.point.frame.text;
@@ -109,11 +136,11 @@ std::string format_task_stmt(const ast::TaskStmt& stmt) {
           point += " offset " + format_vector(*g.point.offset);
       }
       return "goal " + point + " at " + format_vector(g.target) +
-             " stiffness " + format_gain(g.stiffness);
+             " stiffness " + format_statement_gain(g.stiffness);
     }
     std::string operator()(const ast::Orient& o) {
       return "orient " + o.frame.text + " to rpy " + format_vector(o.rpy) +
-             " stiffness " + format_gain(o.stiffness);
+             " stiffness " + format_statement_gain(o.stiffness);
     }
     std::string operator()(const ast::Avoid& a) {
       return "avoid " + a.target.text + " influence " +
@@ -127,7 +154,7 @@ std::string format_task_stmt(const ast::TaskStmt& stmt) {
       return "potential " + p.name.text + " = " + format_expr(p.body);
     }
     std::string operator()(const ast::Damping& d) {
-      return "damping " + format_gain(d.gain);
+      return "damping " + format_statement_gain(d.gain);
     }
     std::string operator()(const ast::GravityMode& g) {
       return std::string("gravity ") + (g.compensate ? "compensate" : "none");
@@ -213,8 +240,7 @@ class Emitter {
         !at_block_start_ && !out_.empty()) {
       blank();
     }
-    out_.append(indent * 2, ' ');
-    out_ += text;
+    append_text(indent * 2, text);
     last_line_ = end.line;
     at_block_start_ = false;
     // A trailing comment on the entry's last line.
@@ -225,6 +251,23 @@ class Emitter {
       ++next_;
     }
     out_ += '\n';
+  }
+
+  // Indents and writes one entry's text, resolving its layout marks.
+  void append_text(int column, const std::string& text) {
+    out_.append(column, ' ');
+    int align = column;
+    for (char c : text) {
+      if (c == kAlignColumn) {
+        align = column;
+      } else if (c == kAlignedLine) {
+        out_.append(align, ' ');
+        column = align;
+      } else {
+        out_ += c;
+        column = c == '\n' ? 0 : column + 1;
+      }
+    }
   }
 
   void open_block() { at_block_start_ = true; }

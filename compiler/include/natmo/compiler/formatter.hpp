@@ -10,7 +10,8 @@
 namespace natmo::compiler {
 
 // Canonical formatting: two-space indentation, one statement per line,
-// single spaces between words, `[a, b]` vectors, comments kept where they
+// single spaces between words, `[a, b]` vectors, matrices on one line unless
+// written one row per line (then aligned rows), comments kept where they
 // were (own line or trailing), at most one blank line in a row. Formatting
 // is idempotent: format(parse(format(x))) == format(x).
 std::string format(const ast::File& file, const SourceManager& sources);
