@@ -71,7 +71,7 @@ std::string_view mode_name(Mode mode) {
 // stops hold the arm inside its limits).
 struct TaskSettings {
   std::string stiffness = "diag(8, 8, 8, 8, 0.75, 0.75, 0.75)";
-  std::string damping = "diag(10, 10, 8, 6, 1.5, 1.5, 1)";
+  std::string damping = "diag(10, 10, 8, 6, 3, 3, 2)";
   double influence = 0.05;   // m
   double avoid_gain = 1e-2;  // FIRAS eta
   double limit_margin = 0;   // rad; 0: no `limits` statement
@@ -80,7 +80,7 @@ struct TaskSettings {
   std::string planner = "rrtconnect";
   double plan_time = 1.0;  // s per attempt
   int attempts = 3;
-  double duration = 60.0;  // s simulated (stops at convergence)
+  double duration = 120.0;  // s simulated (stops at convergence)
   // The runtime's defaults (SimulationOptions, ReplanOptions), as options.
   double goal_cap = SimulationOptions{}.goal_influence_cap;
   double margin = ReplanOptions{}.margin;
@@ -88,6 +88,7 @@ struct TaskSettings {
   double resolution = ReplanOptions{}.resolution;
   double funnel_distance = ReplanOptions{}.funnel_distance;
   double funnel_speed = ReplanOptions{}.funnel_speed;
+  bool scaled_saturation = false;  // SimulationOptions::scaled_saturation
 };
 
 struct BenchOptions {
@@ -268,6 +269,7 @@ ModeRun run_mode(const ArmModel& model, const ProblemResult& problem,
   sim.replan.margin = options.task.margin;
   sim.replan.waypoint_spacing = options.task.spacing;
   sim.replan.resolution = options.task.resolution;
+  sim.scaled_saturation = options.task.scaled_saturation;
   sim.replan.funnel_distance = options.task.funnel_distance;
   sim.replan.funnel_speed = options.task.funnel_speed;
   PathObserver observer;
@@ -759,6 +761,9 @@ Command add_bench_command(CLI::App& natmo) {
   app->add_option("--margin", t.margin, "Planner clearance to objects [m]");
   app->add_option("--resolution", t.resolution,
                   "Planner motion check step [rad]");
+  app->add_flag("--scaled-saturation", t.scaled_saturation,
+                "Meet the effort limits by scaling the whole feedback torque "
+                "(keeps its direction) instead of clipping each joint");
   app->add_option("--funnel-distance", t.funnel_distance,
                   "Distance to a waypoint that switches to the next [rad]");
   app->add_option("--funnel-speed", t.funnel_speed,

@@ -371,3 +371,56 @@ TEST_CASE("a task that does not fit the arm is refused with a clear message") {
       natmo::Law(model, task),
       "task 'every_kind' starts from 6 joint values, but the arm has 7 joints");
 }
+
+TEST_CASE("scaled saturation keeps the feedback torque's direction") {
+  const natmo::ArmModel model = natmo::builtin_robot("panda_arm");
+  // A joint goal far away with a stiff gain: the raw command exceeds the
+  // effort limits (87 N m, 12 N m for joints 5-7) on several joints.
+  natmo::ir::Task task;
+  task.name = "saturate";
+  task.start = Eigen::VectorXd::Zero(7);
+  task.damping = Eigen::MatrixXd::Identity(7, 7) * 5.0;
+  natmo::ir::Term goal;
+  goal.name = "goal";
+  goal.statement = "goal";
+  goal.map.kind = natmo::ir::MapKind::kJoints;
+  for (int j = 0; j < 7; ++j) goal.map.joints.push_back(j);
+  goal.potential.kind = natmo::ir::PotentialKind::kQuadratic;
+  goal.potential.target = Eigen::VectorXd::Constant(7, 1.0);
+  goal.potential.target[3] = -1.5;
+  goal.potential.stiffness = Eigen::MatrixXd::Identity(7, 7) * 200.0;
+  task.terms.push_back(goal);
+
+  Eigen::VectorXd q(7), qd(7);
+  q << 0.1, -0.4, 0.2, -2.0, 0.3, 1.5, 0.2;
+  qd << 0.3, -0.2, 0.1, 0.4, -0.5, 0.2, 0.1;
+  natmo::Law clipped(model, task);
+  natmo::Law scaled(model, task);
+  scaled.set_scaled_saturation(true);
+  const Eigen::VectorXd tau_clip = clipped.torque(q, qd);
+  const Eigen::VectorXd tau_scale = scaled.torque(q, qd);
+  REQUIRE(clipped.saturated());
+  REQUIRE(scaled.saturated());
+  natmo::ArmData data(model);
+  const Eigen::VectorXd g = natmo::gravity(model, data, q);
+  const Eigen::VectorXd raw = -(scaled.gradient() + task.damping * qd);
+  const Eigen::VectorXd feedback = tau_scale - g;
+  // Parallel to the raw feedback, shorter, and within every limit, with
+  // at least one joint exactly at its limit.
+  const double s = feedback.dot(raw) / raw.squaredNorm();
+  CHECK(s > 0.0);
+  CHECK(s < 1.0);
+  CHECK((feedback - s * raw).norm() < 1e-9 * raw.norm());
+  bool at_limit = false;
+  for (int j = 0; j < 7; ++j) {
+    const double limit = model.joints[j].effort_limit;
+    CHECK(std::abs(tau_scale[j]) <= limit * (1 + 1e-12));
+    at_limit = at_limit || std::abs(std::abs(tau_scale[j]) - limit) < 1e-9;
+  }
+  CHECK(at_limit);
+  // Clipping changes the direction.
+  const Eigen::VectorXd clipped_feedback = tau_clip - g;
+  const double cosine =
+      clipped_feedback.dot(raw) / (clipped_feedback.norm() * raw.norm());
+  CHECK(cosine < 1.0 - 1e-6);
+}

@@ -18,6 +18,8 @@ natmo::RunResult run_task(const natmo::ArmModel& model,
                           const natmo::ir::Task& task, double duration = 20.0) {
   natmo::SimulationOptions options;
   options.duration = duration;
+  // The stall classes of the potentials as written: no influence caps.
+  options.goal_influence_cap = 0.0;
   natmo::Simulator sim(model, task, options);
   return sim.run();
 }

@@ -383,8 +383,28 @@ const Eigen::VectorXd& Law::torque(
   evaluate(q);
   torque_.noalias() = -damping_ * qd;
   torque_ -= gradient_;
-  if (compensate_gravity_) torque_ += gravity(model_, data_, q);
   saturated_ = false;
+  if (scaled_saturation_) {
+    // The largest s in [0, 1] with |g_j + s u_j| <= limit_j for every j.
+    const Eigen::VectorXd* g =
+        compensate_gravity_ ? &gravity(model_, data_, q) : nullptr;
+    double s = 1.0;
+    for (int j = 0; j < dof_; ++j) {
+      const double g_j = g ? (*g)[j] : 0.0;
+      const double u_j = torque_[j];
+      const double limit = effort_limit_[j];
+      if (std::abs(g_j + u_j) <= limit) continue;
+      const double bound = (u_j > 0.0 ? limit : -limit) - g_j;
+      s = std::min(s, std::max(0.0, bound / u_j));
+    }
+    if (s < 1.0) {
+      torque_ *= s;
+      saturated_ = true;
+    }
+    if (g) torque_ += *g;
+  } else if (compensate_gravity_) {
+    torque_ += gravity(model_, data_, q);
+  }
   for (int j = 0; j < dof_; ++j) {
     const double limit = effort_limit_[j];
     if (torque_[j] > limit) {

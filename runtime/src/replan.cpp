@@ -253,9 +253,11 @@ WaypointFollower::WaypointFollower(
   }
 }
 
-void WaypointFollower::cap_influence(double fraction) {
+void WaypointFollower::cap_influence(const Eigen::VectorXd& start,
+                                     double fraction) {
   for (size_t k = 0; k < laws_.size(); ++k) {
     laws_[k]->cap_influence_at(waypoints_[k], fraction);
+    laws_[k]->cap_influence_at(k == 0 ? start : waypoints_[k - 1], fraction);
   }
 }
 

@@ -296,9 +296,14 @@ Simulator::Simulator(const ArmModel& model, const ir::Task& task,
   s.open_event.assign(model.collisions.size() * task.objects.size(), -1);
   s.touched.assign(s.open_event.size(), 0);
   s.term_values.setZero(static_cast<Eigen::Index>(task.terms.size()));
+  s.law.set_scaled_saturation(o.scaled_saturation);
   if (o.goal_influence_cap > 0.0) {
     const Eigen::VectorXd goal = full_joint_goal(model, task);
     if (goal.size() == n) s.law.cap_influence_at(goal, o.goal_influence_cap);
+    // And at the start: a barrier already pushing at t = 0 kicks the light
+    // wrist links before the goal's pull has built up any motion.
+    if (task.start.size() == n)
+      s.law.cap_influence_at(task.start, o.goal_influence_cap);
   }
 }
 
@@ -614,7 +619,8 @@ RunResult Simulator::run(RunObserver* observer) {
           model_, task_, waypoints, waypoint_stiffness(model_, task_, s.q),
           index, o.replan, t, plan.guard);
       if (o.goal_influence_cap > 0.0)
-        s.plan->cap_influence(o.goal_influence_cap);
+        s.plan->cap_influence(s.q, o.goal_influence_cap);
+      s.plan->set_scaled_saturation(o.scaled_saturation);
       law = &s.plan->law();
       law_switched = true;
       result.replans.push_back(std::move(event));

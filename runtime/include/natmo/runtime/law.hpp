@@ -58,6 +58,13 @@ class Law {
                                 const Eigen::Ref<const Eigen::VectorXd>& qd);
   // Whether the last torque() hit an effort limit.
   bool saturated() const { return saturated_; }
+  // How torque() meets the effort limits: false (default) clips each joint
+  // on its own; true scales the whole feedback part -(grad phi + K2 qd) by
+  // the largest factor in [0, 1] that keeps gravity plus it within every
+  // limit, so that the command keeps its direction (a barrier's push stays
+  // a push away from the object instead of whatever the clipped joints
+  // leave of it). Where gravity alone exceeds a limit it is clipped.
+  void set_scaled_saturation(bool scaled) { scaled_saturation_ = scaled; }
 
   // The workspace after the last evaluate() (body poses at that q).
   const ArmData& data() const { return data_; }
@@ -149,6 +156,7 @@ class Law {
   Eigen::VectorXd gradient_, term_values_, object_values_, torque_;
   double potential_ = 0.0;
   bool saturated_ = false;
+  bool scaled_saturation_ = false;
   int measured_pairs_ = 0;
 };
 

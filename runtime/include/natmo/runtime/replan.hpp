@@ -133,8 +133,13 @@ class WaypointFollower {
 
   // The law driving the arm now (the current waypoint's).
   Law& law() { return *laws_[current_]; }
-  // Law::cap_influence_at(waypoint k, fraction) for each waypoint's law.
-  void cap_influence(double fraction);
+  // Law::cap_influence_at for each waypoint's law, at both ends of its
+  // segment: waypoint k and the one before it (`start` for the first).
+  void cap_influence(const Eigen::VectorXd& start, double fraction);
+  // Law::set_scaled_saturation for each waypoint's law.
+  void set_scaled_saturation(bool scaled) {
+    for (auto& law : laws_) law->set_scaled_saturation(scaled);
+  }
   int current() const { return current_; }  // 0-based waypoint index
   int size() const { return static_cast<int>(laws_.size()); }
   const Eigen::VectorXd& waypoint(int k) const { return waypoints_[k]; }

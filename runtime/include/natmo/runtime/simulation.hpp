@@ -173,9 +173,13 @@ struct SimulationOptions {
   // > 0: each obstacle pair's influence is capped at this fraction of its
   // clearance at the task's full joint goal (Law::cap_influence_at), and each
   // waypoint law's at its waypoint, so that no obstacle term moves the
-  // minimum off the goal: the goal is then the global minimum of phi.
+  // minimum off the goal: the goal is then the global minimum of phi. The
+  // same cap at the start (and at the start of each waypoint's segment):
+  // no barrier pushes where the motion begins.
   // 0: the influence distances as written.
   double goal_influence_cap = 0.5;
+  // Law::set_scaled_saturation for every law of the run.
+  bool scaled_saturation = false;
   // With `on stall replan`, a stall is also declared when phi has not
   // reached a new low for this long [s], even if the arm is not at rest
   // (StallDetector); 0: off.
