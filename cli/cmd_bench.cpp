@@ -64,16 +64,16 @@ std::string_view mode_name(Mode mode) {
 // (docs/benchmarks.md explains them): a soft joint stiffness, overdamped
 // with the damping below, so that the arm starts slowly (speed about K e / D)
 // and an obstacle barrier can still stop it within the effort limits; a
-// strong barrier (5 cm, 1e-2), which the runtime narrows near the goal so
+// strong barrier (10 cm, 2e-2), which the runtime narrows near the goal so
 // that grasp poses 1-3 cm from a shelf stay the minimum; and no joint-limit
 // barrier: a third of MotionBenchMaker's goals lie exactly on a joint limit,
 // where a barrier is infinite (--limit-margin adds one; the plant's hard
 // stops hold the arm inside its limits).
 struct TaskSettings {
   std::string stiffness = "diag(8, 8, 8, 8, 0.75, 0.75, 0.75)";
-  std::string damping = "diag(10, 10, 8, 6, 3, 3, 2)";
-  double influence = 0.05;   // m
-  double avoid_gain = 1e-2;  // FIRAS eta
+  std::string damping = "diag(12, 12, 10, 8, 4, 4, 3)";
+  double influence = 0.1;    // m
+  double avoid_gain = 2e-2;  // FIRAS eta
   double limit_margin = 0;   // rad; 0: no `limits` statement
   double limit_gain = 1e-3;
   double tolerance = 0.01;  // rad, ||q - q*||
