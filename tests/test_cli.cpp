@@ -23,66 +23,19 @@
 #include "natmo/runtime/dynamics.hpp"
 #include "natmo/runtime/kinematics.hpp"
 #include "natmo/runtime/robots.hpp"
+#include "natmo_process.hpp"
 
 namespace {
 
 using Json = nlohmann::json;
 namespace fs = std::filesystem;
-
-struct RunResult {
-  int status = -1;  // exit status; -1 if killed by a signal
-  std::string out, err;
-};
-
-std::string shell_quote(const std::string& text) {
-  std::string quoted = "'";
-  for (char c : text) {
-    if (c == '\'') {
-      quoted += "'\\''";
-    } else {
-      quoted += c;
-    }
-  }
-  return quoted + "'";
-}
+using RunResult = natmo_test::NatmoRun;
+using natmo_test::run_natmo;
 
 fs::path temp_path(const std::string& suffix) {
   static int counter = 0;
   return fs::temp_directory_path() /
          fmt::format("natmo_test_cli_{}_{}{}", getpid(), counter++, suffix);
-}
-
-std::string read_file(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-// Runs natmo with `args`; stdout through the pipe, stderr through a file.
-RunResult run_natmo(const std::vector<std::string>& args) {
-  const fs::path err_path = temp_path(".err");
-  std::string command = shell_quote(NATMO_EXE);
-  for (const std::string& arg : args) {
-    command += ' ';
-    command += shell_quote(arg);
-  }
-  command += " 2>";
-  command += shell_quote(err_path.string());
-
-  RunResult result;
-  std::FILE* pipe = popen(command.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  char buffer[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) {
-    result.out.append(buffer, n);
-  }
-  const int wait_status = pclose(pipe);
-  result.status = WIFEXITED(wait_status) ? WEXITSTATUS(wait_status) : -1;
-  result.err = read_file(err_path);
-  fs::remove(err_path);
-  return result;
 }
 
 std::string join_numbers(const Eigen::VectorXd& v) {

@@ -22,6 +22,7 @@
 #include "natmo/runtime/expectations.hpp"
 #include "natmo/runtime/robots.hpp"
 #include "natmo/runtime/simulation.hpp"
+#include "natmo_process.hpp"
 #include "sim_test_tasks.hpp"
 
 namespace {
@@ -442,50 +443,9 @@ TEST_CASE("URDF models load from several threads at once") {
 
 namespace {
 
-struct Exec {
-  int status = -1;
-  std::string out, err;
-};
-
-std::string shell_quote(const std::string& text) {
-  std::string quoted = "'";
-  for (char ch : text)
-    quoted += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
-  return quoted + "'";
-}
-
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-Exec run_natmo(const std::vector<std::string>& args) {
-  static int counter = 0;
-  const fs::path err_path =
-      fs::temp_directory_path() /
-      fmt::format("natmo_test_expect_{}_{}.err", getpid(), counter++);
-  std::string command = shell_quote(NATMO_EXE);
-  for (const std::string& arg : args) {
-    command += ' ';
-    command += shell_quote(arg);
-  }
-  command += " 2>";
-  command += shell_quote(err_path.string());
-  Exec result;
-  std::FILE* pipe = popen(command.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  char buffer[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0)
-    result.out.append(buffer, n);
-  const int wait_status = pclose(pipe);
-  result.status = WIFEXITED(wait_status) ? WEXITSTATUS(wait_status) : -1;
-  result.err = read_text(err_path);
-  fs::remove(err_path);
-  return result;
-}
+using Exec = natmo_test::NatmoRun;
+using natmo_test::read_text;
+using natmo_test::run_natmo;
 
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> lines;

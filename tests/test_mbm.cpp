@@ -21,6 +21,7 @@
 #include "natmo/compiler/sema.hpp"
 #include "natmo/runtime/planning.hpp"
 #include "natmo/runtime/robots.hpp"
+#include "natmo_process.hpp"
 
 namespace {
 
@@ -44,12 +45,9 @@ void write(const fs::path& path, const std::string& text) {
   REQUIRE(out.good());
 }
 
-std::string read(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using Run = natmo_test::NatmoRun;
+using natmo_test::read_text;
+using natmo_test::run_natmo;
 
 std::string request_yaml(const std::vector<std::string>& start_names,
                          const std::vector<double>& start,
@@ -245,41 +243,17 @@ TEST_CASE("mbm: the mini problems compile and their states are valid",
   }
 }
 
-struct Run {
-  int status = -1;
-  std::string out, err;
-};
-
-Run run_natmo(const std::string& args) {
-  const fs::path err = fs::temp_directory_path() /
-                       fmt::format("natmo_test_mbm_{}.err", getpid());
-  const std::string command =
-      fmt::format("'{}' {} 2>'{}'", NATMO_EXE, args, err.string());
-  Run run;
-  std::FILE* pipe = popen(command.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  char buffer[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0)
-    run.out.append(buffer, n);
-  const int status = pclose(pipe);
-  run.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  run.err = read(err);
-  fs::remove(err);
-  return run;
-}
-
 TEST_CASE("mbm: natmo bench mbm runs the mini problems, hybrid reaches all",
           "[mbm][cli]") {
   const fs::path dir = temp_dir("bench");
   const fs::path json_path = dir / "result.json";
-  const Run run = run_natmo(
-      fmt::format("bench mbm '{}' --mode potential --mode hybrid --json '{}'",
-                  kMini.string(), json_path.string()));
+  const Run run =
+      run_natmo({"bench", "mbm", kMini.string(), "--mode", "potential",
+                 "--mode", "hybrid", "--json", json_path.string()});
   INFO(run.out << run.err);
   REQUIRE(run.status == 0);
   CHECK(run.out.find("potential") != std::string::npos);
-  const nlohmann::json j = nlohmann::json::parse(read(json_path));
+  const nlohmann::json j = nlohmann::json::parse(read_text(json_path));
   CHECK(j["problems"] == 3);
   CHECK(j["valid"] == 3);
   CHECK(j["invalid"] == 0);
@@ -319,16 +293,14 @@ TEST_CASE("mbm: natmo bench mbm runs the mini problems, hybrid reaches all",
 
 TEST_CASE("mbm: natmo bench mbm rejects bad options with a message",
           "[mbm][cli]") {
-  Run run =
-      run_natmo(fmt::format("bench mbm '{}' --mode fastest", kMini.string()));
+  Run run = run_natmo({"bench", "mbm", kMini.string(), "--mode", "fastest"});
   CHECK(run.status == 2);
   CHECK(run.err.find("--mode: 'fastest' is not one of potential, hybrid, "
                      "plan") != std::string::npos);
-  run =
-      run_natmo(fmt::format("bench mbm '{}' --family kitchen", kMini.string()));
+  run = run_natmo({"bench", "mbm", kMini.string(), "--family", "kitchen"});
   CHECK(run.status == 2);
   CHECK(run.err.find("no family 'kitchen'") != std::string::npos);
-  run = run_natmo("bench mbm /nonexistent/folder");
+  run = run_natmo({"bench", "mbm", "/nonexistent/folder"});
   CHECK(run.status == 2);
   CHECK(run.err.find("is not a folder") != std::string::npos);
 }
