@@ -332,7 +332,8 @@ ProblemResult run_problem(const ArmModel& model, const MbmProblemFiles& files,
       std::chrono::duration<double>(Clock::now() - begin).count();
   if (!potential.task) {
     if (potential.invalid_state) {
-      result.invalid = "start: " + first_line(potential.errors);
+      // The diagnostic names the start or the goal itself.
+      result.invalid = "compiler: " + first_line(potential.errors);
     } else {
       result.error = first_line(potential.errors);
     }

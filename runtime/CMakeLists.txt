@@ -29,6 +29,7 @@ add_library(natmo_runtime
   src/fcl_adapter.cpp
   src/law.cpp
   src/simulation.cpp
+  src/joint_stops.cpp
   src/replan.cpp
   src/stall.cpp
   src/expectations.cpp

@@ -4,9 +4,11 @@
 #include <cmath>
 #include <ctime>
 #include <ios>
+#include <random>
 #include <vector>
 
 #include "natmo/runtime/dynamics.hpp"
+#include "natmo/runtime/joint_stops.hpp"
 #include "natmo/runtime/kinematics.hpp"
 #include "natmo/runtime/robots.hpp"
 #include "natmo/runtime/simulation.hpp"
@@ -324,6 +326,123 @@ TEST_CASE("the plant's hard stops hold a joint at its limit") {
   CHECK(with_stops.energy.note.find("hard stop") != std::string::npos);
   // A stop only takes energy away.
   CHECK(with_stops.energy.final < with_stops.energy.initial);
+}
+
+TEST_CASE("hard stops: the reaction acts through the mass matrix") {
+  const natmo::ArmModel model = natmo::builtin_robot("panda_arm");
+  const int n = model.dof();
+  natmo::ArmData data(model);
+  natmo::JointStops stops(model);
+  std::mt19937 rng(4242);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    Eigen::VectorXd q(n), qd(n), a(n);
+    for (int j = 0; j < n; ++j) {
+      const natmo::Joint& joint = model.joints[j];
+      q[j] = 0.5 * (joint.lower + joint.upper) +
+             0.4 * (joint.upper - joint.lower) * unit(rng);
+      qd[j] = unit(rng);
+      a[j] = 3.0 * unit(rng);
+    }
+    // Joint 1 rests on its lower stop and the free dynamics drive it into
+    // it; joint 3 rests on its upper stop, driven into it or away at random.
+    // The torque is chosen through inverse dynamics so that the free
+    // acceleration is `a`.
+    q[1] = model.joints[1].lower;
+    qd[1] = 0.0;
+    a[1] = -2.0 - std::abs(a[1]);
+    q[3] = model.joints[3].upper;
+    qd[3] = 0.0;
+    Eigen::VectorXd tau = natmo::rnea(model, data, q, qd, a);
+    const Eigen::VectorXd free =
+        natmo::forward_dynamics(model, data, q, qd, tau);
+    Eigen::VectorXd qdd = free;
+    REQUIRE(stops.constrain_acceleration(model, data, q, qd, qdd));
+    // M qdd + C qd + g - tau is the stops' reaction: zero on the free joints,
+    // pushing out of the stop on the held ones, which do not accelerate.
+    const Eigen::VectorXd reaction = natmo::rnea(model, data, q, qd, qdd) - tau;
+    std::vector<bool> held(n, false);
+    for (size_t k = 0; k < stops.held().size(); ++k) {
+      const int j = stops.held()[k];
+      held[j] = true;
+      CHECK(qdd[j] == 0.0);
+      CHECK(reaction[j] == Approx(stops.reaction(k)).margin(1e-8));
+    }
+    CHECK(held[1]);
+    CHECK(reaction[1] > 0.0);
+    for (int j = 0; j < n; ++j) {
+      if (!held[j]) CHECK(std::abs(reaction[j]) < 1e-8);
+    }
+    // Complementarity on joint 3: held with a reaction that pushes down, or
+    // free and accelerating away from its stop.
+    if (held[3]) {
+      CHECK(reaction[3] < 0.0);
+    } else {
+      CHECK(qdd[3] <= 0.0);
+    }
+    // Driven away from both stops: nothing is held, nothing changes.
+    a[1] = 1.0;
+    a[3] = -1.0;
+    tau = natmo::rnea(model, data, q, qd, a);
+    const Eigen::VectorXd away =
+        natmo::forward_dynamics(model, data, q, qd, tau);
+    Eigen::VectorXd unchanged = away;
+    CHECK_FALSE(stops.constrain_acceleration(model, data, q, qd, unchanged));
+    CHECK(unchanged == away);
+  }
+}
+
+TEST_CASE(
+    "hard stops: an impact is inelastic and acts through the mass matrix") {
+  const natmo::ArmModel model = natmo::builtin_robot("panda_arm");
+  const int n = model.dof();
+  natmo::ArmData data(model);
+  natmo::JointStops stops(model);
+  std::mt19937 rng(777);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    Eigen::VectorXd q(n), qd(n);
+    for (int j = 0; j < n; ++j) {
+      const natmo::Joint& joint = model.joints[j];
+      q[j] = 0.5 * (joint.lower + joint.upper) +
+             0.4 * (joint.upper - joint.lower) * unit(rng);
+      qd[j] = unit(rng);
+    }
+    // Joint 2 arrives past its lower limit.
+    q[2] = model.joints[2].lower - 1e-4;
+    qd[2] = -1.5;
+    const Eigen::VectorXd before = qd;
+    const double kinetic_before = natmo::kinetic_energy(model, data, q, before);
+    REQUIRE(stops.clamp_and_impact(model, data, q, qd));
+    CHECK(q[2] == model.joints[2].lower);
+    CHECK(qd[2] == 0.0);
+    REQUIRE(stops.held().size() == 1);
+    CHECK(stops.held()[0] == 2);
+    CHECK(stops.reaction(0) > 0.0);  // the impulse pushes out of the stop
+    // The impulse M (qd+ - qd-) acts on joint 2 alone.
+    const Eigen::MatrixXd mass = natmo::mass_matrix(model, data, q);
+    const Eigen::VectorXd impulse = mass * (qd - before);
+    for (int j = 0; j < n; ++j) {
+      if (j == 2) {
+        CHECK(impulse[j] == Approx(stops.reaction(0)).epsilon(1e-9));
+      } else {
+        CHECK(std::abs(impulse[j]) < 1e-9);
+      }
+    }
+    CHECK(natmo::kinetic_energy(model, data, q, qd) < kinetic_before);
+  }
+  // A joint leaving its stop keeps its velocity.
+  Eigen::VectorXd q(n), qd = Eigen::VectorXd::Zero(n);
+  for (int j = 0; j < n; ++j) {
+    q[j] = 0.5 * (model.joints[j].lower + model.joints[j].upper);
+  }
+  q[2] = model.joints[2].lower;
+  qd[2] = 0.5;
+  qd[4] = -0.3;
+  const Eigen::VectorXd before = qd;
+  CHECK(stops.clamp_and_impact(model, data, q, qd));
+  CHECK(stops.held().empty());
+  CHECK(qd == before);
 }
 
 TEST_CASE("plant options: payload, friction, quantisation, noise, delay") {

@@ -218,6 +218,32 @@ TEST_CASE("a joint goal beyond the limit barrier: a joint-limit trap") {
         Approx(0.2).margin(2e-3));  // the free joint converged
 }
 
+TEST_CASE("a joint goal beyond a hard stop: the stop holds it, a joint limit") {
+  // No barrier: the plant's stop holds joint 1 at pi while the goal pulls it
+  // on, so grad phi is not ~0 at rest. That is the stop, not a mismatch.
+  const natmo::ArmModel model = natmo::builtin_robot("planar2r");
+  natmo::ir::Task task =
+      sim_test::make_task(model, Eigen::Vector2d(2.0, 0.0), 10.0);
+  task.terms.push_back(
+      sim_test::joint_goal(model, Eigen::Vector2d(3.5, 0.2), 10));
+  natmo::SimulationOptions options;
+  options.duration = 20.0;
+  options.goal_influence_cap = 0.0;
+  options.plant.joint_stops = true;
+  natmo::Simulator sim(model, task, options);
+  const natmo::RunResult result = sim.run();
+  INFO(describe(result));
+  REQUIRE(result.status == RunStatus::kStalled);
+  REQUIRE(result.stalls.size() == 1);
+  const natmo::StallDiagnosis& d = result.stalls[0].diagnosis;
+  CHECK(d.kind == StallClass::kJointLimit);
+  CHECK(d.joint == 0);
+  CHECK(d.limit_distance == Approx(0.0).margin(1e-12));
+  CHECK(d.reason.find("rests on its upper limit") != std::string::npos);
+  CHECK(result.final_q[0] == model.joints[0].upper);
+  CHECK(result.final_q[1] == Approx(0.2).margin(2e-3));
+}
+
 TEST_CASE("stretched away from a target between base and tip: a saddle") {
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
   // At q = 0 the tip is at (2, 0); the target (1, 0) pulls straight along the

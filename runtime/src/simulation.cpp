@@ -12,6 +12,7 @@
 
 #include "natmo/runtime/dynamics.hpp"
 #include "natmo/runtime/geometry.hpp"
+#include "natmo/runtime/joint_stops.hpp"
 #include "natmo/runtime/kinematics.hpp"
 #include "natmo/runtime/law.hpp"
 #include "natmo/runtime/replan.hpp"
@@ -121,12 +122,14 @@ struct Simulator::State {
         goals(model, task),
         stall(task.stall, no_progress_window),
         plant_data(plant),
+        stops(plant),
         rng(1) {}
 
   Law law;
   GoalMonitor goals;
   StallDetector stall;
   ArmData plant_data;
+  JointStops stops;  // the plant's hard stops (PlantOptions::joint_stops)
   std::mt19937_64 rng;
   std::normal_distribution<double> normal{0.0, 1.0};
 
@@ -385,6 +388,9 @@ RunResult Simulator::run(RunObserver* observer) {
       qdd = forward_dynamics(plant, s.plant_data, q, qd, s.tau_total);
     } else {
       qdd = forward_dynamics(plant, s.plant_data, q, qd, tau);
+    }
+    if (o.plant.joint_stops) {
+      s.stops.constrain_acceleration(plant, s.plant_data, q, qd, qdd);
     }
   };
   auto stage_torque = [&](const Eigen::VectorXd& q,
@@ -779,25 +785,6 @@ RunResult Simulator::run(RunObserver* observer) {
     return false;
   };
 
-  // The plant's hard stops: a joint past a limit is put back on it, and its
-  // velocity into the stop is removed. Returns whether any joint was held.
-  auto hold_at_stops = [&]() {
-    bool held = false;
-    for (int j = 0; j < n; ++j) {
-      const Joint& joint = plant.joints[j];
-      if (s.q[j] < joint.lower) {
-        s.q[j] = joint.lower;
-        s.qd[j] = std::max(s.qd[j], 0.0);
-        held = true;
-      } else if (s.q[j] > joint.upper) {
-        s.q[j] = joint.upper;
-        s.qd[j] = std::min(s.qd[j], 0.0);
-        held = true;
-      }
-    }
-    return held;
-  };
-
   long step = 0;
   try {
     // t = 0.
@@ -841,7 +828,10 @@ RunResult Simulator::run(RunObserver* observer) {
       t = static_cast<double>(step + 1) * dt;
       ++result.steps;
       if (state_trouble()) break;
-      if (o.plant.joint_stops && hold_at_stops()) ++result.stop_hits;
+      if (o.plant.joint_stops &&
+          s.stops.clamp_and_impact(plant, s.plant_data, s.q, s.qd)) {
+        ++result.stop_hits;
+      }
 
       const bool sample_due =
           continuous || (step + 1) % substeps == 0 || step + 1 == total_steps;

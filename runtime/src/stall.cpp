@@ -331,8 +331,40 @@ StallDiagnosis classify_stall(Law& law, const GoalMonitor& goals,
   const double scale = std::max(d.pull_scale, 1e-12);
 
   // 2. Not at a critical point of phi: something outside the potential holds
-  // it.
+  // it. A joint on its hard limit that phi drives further in is the plant's
+  // stop doing so (a plant with hard stops), reported as a joint limit.
   if (d.total_gradient_norm > settings.balance * scale) {
+    double best_force = 0.0;
+    for (int j = 0; j < n; ++j) {
+      const double force = -total_gradient[j];
+      const double hard =
+          force > 0.0 ? model.joints[j].upper : model.joints[j].lower;
+      if (!(std::abs(hard) < kNoLimit)) continue;
+      const double distance = force > 0.0 ? hard - q[j] : q[j] - hard;
+      if (distance < settings.hard_limit_margin &&
+          std::abs(force) >= settings.balance * scale &&
+          std::abs(force) >=
+              settings.limit_push_share * d.total_gradient_norm &&
+          std::abs(force) > best_force) {
+        best_force = std::abs(force);
+        d.joint = j;
+        d.joint_name = model.joints[j].name;
+        d.limit_distance = distance;
+        d.goal_push = std::abs(-goal_gradient[j]);
+      }
+    }
+    if (d.joint >= 0) {
+      d.kind = StallClass::kJointLimit;
+      d.reason = fmt::format(
+          "joint '{}' rests on its {} limit ({:.3g} from it): the potential "
+          "drives it further with {:.3g} ({:.0f}% of ||grad phi|| = {:.3g}) "
+          "and the stop holds it",
+          d.joint_name, total_gradient[d.joint] < 0.0 ? "upper" : "lower",
+          d.limit_distance, best_force,
+          100.0 * best_force / std::max(d.total_gradient_norm, 1e-300),
+          d.total_gradient_norm);
+      return d;
+    }
     d.kind = StallClass::kPlantMismatch;
     d.reason = fmt::format(
         "the arm is at rest but ||grad phi|| = {:.3g} is {:.3g} of the goals' "

@@ -44,9 +44,12 @@
 //  - delay: the controller sees the measurement of the previous sample;
 //  - joint_stops: hard mechanical stops at the position limits, as on a
 //    real arm (off by default: the theorems are about the arm without
-//    them, and a task keeps inside its limits with a `limits` barrier). A joint
-//    that passes a limit in a step is put back on it and loses its velocity
-//    into the stop (an inelastic stop: kinetic energy is only removed). Without
+//    them, and a task keeps inside its limits with a `limits` barrier). The
+//    stops are unilateral constraints (runtime/joint_stops.hpp): a joint
+//    resting on a stop that the dynamics drive further in is held there by a
+//    reaction acting through M^-1, and a joint that passes a limit in a step
+//    is put back on it by an inelastic impact (kinetic energy is only
+//    removed). Without
 //    them an arm whose goal lies on a limit drifts past it, into states no
 //    planner accepts.
 // Sensing options and delay need sampled control (not continuous_control).
