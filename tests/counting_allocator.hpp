@@ -45,6 +45,12 @@ void* realloc(void* p, std::size_t size) noexcept {
 #endif
 
 // operator new goes through malloc (counted there on glibc, here elsewhere).
+// GCC flags free() inside a replaced operator delete as a mismatched pair
+// once they are inlined together; here the pair is malloc/free by design.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
 void* operator new(std::size_t size) {
 #if !defined(__GLIBC__)
   counting_allocator::count();
@@ -57,3 +63,6 @@ void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif

@@ -503,8 +503,15 @@ TEST_CASE("Every planner name makes a planner", "[planning][ompl]") {
     PlannerOptions options;
     options.planner = name;
     options.time = 0.2;
-    const PlanResult plan = natmo::plan_joint_path(
-        arm, checker, vec({-1.0, 0.5}), {vec({1.0, -0.5})}, options);
+    PlanResult plan = natmo::plan_joint_path(arm, checker, vec({-1.0, 0.5}),
+                                             {vec({1.0, -0.5})}, options);
+    if (plan.status == PlanStatus::kTimeout) {
+      // The budget is wall time and CI shares its two cores with other
+      // tests: one retry with a longer budget before calling it a failure.
+      options.time = 2.0;
+      plan = natmo::plan_joint_path(arm, checker, vec({-1.0, 0.5}),
+                                    {vec({1.0, -0.5})}, options);
+    }
     INFO(name << ": " << plan.message);
     CHECK(plan.status == PlanStatus::kSolved);
     CHECK(plan.planner == name);

@@ -14,7 +14,8 @@ namespace {
 
 long allocations_of_run(const natmo::ArmModel& model,
                         const natmo::ir::Task& task,
-                        natmo::SimulationOptions options, double duration) {
+                        natmo::SimulationOptions options, double duration,
+                        long* stop_hits = nullptr) {
   options.duration = duration;
   natmo::Simulator sim(model, task, options);
   g_allocations = 0;
@@ -22,6 +23,7 @@ long allocations_of_run(const natmo::ArmModel& model,
   const natmo::RunResult result = sim.run();
   g_counting = false;
   REQUIRE(result.status == natmo::RunStatus::kTimeout);
+  if (stop_hits) *stop_hits = result.stop_hits;
   return g_allocations.load();
 }
 
@@ -64,5 +66,31 @@ TEST_CASE("the step loop does not allocate") {
   const long long_run = allocations_of_run(model, task, options, 1.0);
   INFO("allocations: 0.2 s run " << short_run << ", 1 s run " << long_run);
   CHECK(short_run > 0);  // the counter counts (setup and the result allocate)
+  CHECK(long_run == short_run);
+}
+
+TEST_CASE("the plant's hard stops do not allocate either") {
+  // A goal beyond the shoulder's upper limit: the joint reaches its stop
+  // within 0.1 s (an impact) and is held there for the rest of the run.
+  const natmo::ArmModel model = natmo::builtin_robot("planar2r");
+  const double upper = model.joints[0].upper;
+  natmo::ir::Task task =
+      sim_test::make_task(model, Eigen::Vector2d(upper - 0.01, 0.0), 5.0);
+  task.terms.push_back(
+      sim_test::joint_goal(model, Eigen::Vector2d(upper + 0.5, 0.3), 50));
+  natmo::SimulationOptions options;
+  options.stop_at_convergence = false;
+  options.stop_on_stall = false;
+  options.plant.joint_stops = true;
+  long short_hits = 0, long_hits = 0;
+  const long short_run =
+      allocations_of_run(model, task, options, 0.2, &short_hits);
+  const long long_run =
+      allocations_of_run(model, task, options, 1.0, &long_hits);
+  INFO("allocations: 0.2 s run " << short_run << ", 1 s run " << long_run
+       << "; stop hits " << short_hits << ", " << long_hits);
+  CHECK(short_hits > 100);  // held for most of the steps
+  CHECK(long_hits > short_hits + 700);
+  CHECK(short_run > 0);
   CHECK(long_run == short_run);
 }
