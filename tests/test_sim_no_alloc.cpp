@@ -71,7 +71,7 @@ TEST_CASE("the step loop does not allocate") {
 
 TEST_CASE("the plant's hard stops do not allocate either") {
   // A goal beyond the shoulder's upper limit: the joint reaches its stop
-  // within 0.1 s (an impact) and is held there for the rest of the run.
+  // at about 0.12 s (an impact) and is held there for the rest of the run.
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
   const double upper = model.joints[0].upper;
   natmo::ir::Task task =
@@ -89,8 +89,8 @@ TEST_CASE("the plant's hard stops do not allocate either") {
       allocations_of_run(model, task, options, 1.0, &long_hits);
   INFO("allocations: 0.2 s run " << short_run << ", 1 s run " << long_run
        << "; stop hits " << short_hits << ", " << long_hits);
-  CHECK(short_hits > 100);  // held for most of the steps
-  CHECK(long_hits > short_hits + 700);
+  CHECK(short_hits > 50);  // it arrives at about 0.12 s
+  CHECK(long_hits == short_hits + 800);  // and stays held at every step
   CHECK(short_run > 0);
   CHECK(long_run == short_run);
 }
