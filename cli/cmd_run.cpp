@@ -277,6 +277,7 @@ nlohmann::ordered_json summary_json(const std::string& file,
            {"ik_solutions", p.ik_solutions},
            {"path_length", p.path_length},
            {"waypoints", p.waypoints},
+           {"start_offset", p.start_offset},
            {"outcome", p.outcome},
            {"end_time", p.end_time >= 0 ? nlohmann::ordered_json(p.end_time)
                                         : nlohmann::ordered_json()},
@@ -328,6 +329,8 @@ nlohmann::ordered_json summary_json(const std::string& file,
   }
   j["settings"]["goal_influence_cap"] = sim.goal_influence_cap;
   j["settings"]["no_progress_window"] = sim.no_progress_window;
+  j["settings"]["slow_progress_window"] = sim.slow_progress_window;
+  j["settings"]["slow_progress_fraction"] = sim.slow_progress_fraction;
   return j;
 }
 

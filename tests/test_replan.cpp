@@ -389,12 +389,35 @@ TEST_CASE("start_in_collision: the stalled state is inside the margin") {
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
   const natmo::ir::Task task = link2_trap(model);
   natmo::SimulationOptions options = fast_options(10);
-  // The arm rests a few cm from the ball: a 30 cm clearance cannot hold.
+  // The arm rests a few cm from the ball: a 30 cm clearance cannot hold,
+  // and no step away from the stalled configuration is allowed.
   options.replan.margin = 0.3;
+  options.replan.start_search_radius = 0.0;
   const natmo::RunResult result = run(model, task, options);
   INFO(describe(result));
   REQUIRE(result.status == RunStatus::kStartInCollision);
   REQUIRE(result.replans.size() == 1);
   CHECK(result.replans[0].outcome == "start_in_collision");
   CHECK(result.failure.find("ball") != std::string::npos);
+  CHECK(result.failure.find("no valid configuration within 0 rad") !=
+        std::string::npos);
+}
+
+TEST_CASE("an invalid stalled state: the plan starts a short step away") {
+  const natmo::ArmModel model = natmo::builtin_robot("planar2r");
+  const natmo::ir::Task task = link2_trap(model);
+  natmo::SimulationOptions options = fast_options(10);
+  options.replan.margin = 0.3;  // as above, with the default search radius
+  const natmo::RunResult result = run(model, task, options);
+  INFO(describe(result));
+  REQUIRE_FALSE(result.replans.empty());
+  const natmo::ReplanEvent& event = result.replans[0];
+  CHECK(event.status == natmo::PlanStatus::kSolved);
+  CHECK(event.start_offset > 0.0);
+  CHECK(event.start_offset <= 0.2 * std::sqrt(2.0) + 1e-12);
+  CHECK(event.message.find("is not valid") != std::string::npos);
+  // The search is seeded: the same run finds the same start.
+  const natmo::RunResult again = run(model, task, options);
+  REQUIRE_FALSE(again.replans.empty());
+  CHECK(again.replans[0].start_offset == event.start_offset);
 }

@@ -342,6 +342,30 @@ TEST_CASE("no-progress watch: a moving arm that gets nowhere has stalled") {
     stalled = stalled || steady.update(t, 0.5, 5.0 * std::exp(-0.1 * t), false);
   }
   CHECK_FALSE(stalled);
+  // Creeping (0.05 % of phi per second): a new low by the task's 0.1 %
+  // every 2 s, so the no-progress watch is content, but no 1 % fall in 10 s:
+  // the slow-progress watch declares a stall 10 s after its first low.
+  natmo::StallDetector creep(settings, 3.0, 10.0, 0.01);
+  declared = -1.0;
+  for (int k = 0; k <= 30000 && declared < 0; ++k) {
+    const double t = k * dt;
+    if (creep.update(t, 0.01, 1.0 - 5e-4 * t, false)) declared = t;
+  }
+  CHECK(declared == Approx(10.0).margin(0.01));
+  CHECK(creep.last_was_no_progress());
+  natmo::StallDetector creep_unwatched(settings, 3.0, 0.0);
+  for (int k = 0; k <= 30000; ++k) {
+    stalled = stalled ||
+              creep_unwatched.update(k * dt, 0.01, 1.0 - 5e-4 * k * dt, false);
+  }
+  CHECK_FALSE(stalled);  // without the slow-progress watch it creeps on
+  // Steady exponential progress (time constant 10 s): never slow.
+  natmo::StallDetector decay(settings, 3.0, 10.0, 0.01);
+  for (int k = 0; k <= 30000; ++k) {
+    stalled = stalled ||
+              decay.update(k * dt, 0.5, 5.0 * std::exp(-0.1 * k * dt), false);
+  }
+  CHECK_FALSE(stalled);
   // Off (0 s): only the at-rest window declares stalls.
   natmo::StallDetector off(settings, 0.0);
   for (int k = 0; k <= 10000; ++k) {

@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
+#include <random>
 
 #include "natmo/runtime/arm_data.hpp"
 #include "natmo/runtime/dynamics.hpp"
@@ -165,16 +167,47 @@ ReplanPlan plan_from_stall(const ArmModel& model, const ir::Task& task,
   plan.margin = check.margin;
   auto checker = std::make_unique<CollisionChecker>(model, task.objects, check);
 
-  // A stalled state that is not valid cannot be planned from: say why.
+  // A stalled state that is not valid cannot be planned from: step to the
+  // nearest valid configuration sampled around it (the arm is already
+  // there, so the step only has to be short), else say why.
+  Eigen::VectorXd from = q;
   const Contact contact = checker->first_contact(q);
   if (contact.kind != Contact::Kind::kNone) {
-    plan.status = PlanStatus::kStartInCollision;
-    plan.message = fmt::format(
-        "cannot plan from the stalled configuration: {} (planner margin {} "
-        "m)",
-        contact.describe(model, &task.objects), check.margin);
-    plan.planning_time = seconds_since(start);
-    return plan;
+    plan.start_contact = contact.describe(model, &task.objects);
+    std::mt19937_64 rng(planner_seed * 6364136223846793005ull + 1442695ull);
+    std::uniform_real_distribution<double> unit(-1.0, 1.0);
+    const double radius_max = options.start_search_radius;
+    Eigen::VectorXd candidate = q;
+    bool found = false;
+    // Radii 0.01, 0.02, 0.04, ... rad, the last one radius_max itself.
+    for (double radius = std::min(0.01, radius_max); radius > 0.0 && !found;
+         radius = radius >= radius_max ? 0.0
+                                       : std::min(2.0 * radius, radius_max)) {
+      double best = std::numeric_limits<double>::infinity();
+      for (int k = 0; k < 64; ++k) {
+        for (int j = 0; j < q.size(); ++j) {
+          const Joint& joint = model.joints[j];
+          candidate[j] =
+              std::clamp(q[j] + radius * unit(rng), joint.lower, joint.upper);
+        }
+        const double step = (candidate - q).norm();
+        if (step < best && checker->valid(candidate)) {
+          best = step;
+          from = candidate;
+          found = true;
+        }
+      }
+    }
+    if (!found) {
+      plan.status = PlanStatus::kStartInCollision;
+      plan.message = fmt::format(
+          "cannot plan from the stalled configuration: {} (planner margin {} "
+          "m), and no valid configuration within {} rad of it",
+          plan.start_contact, check.margin, radius_max);
+      plan.planning_time = seconds_since(start);
+      return plan;
+    }
+    plan.start_offset = (from - q).norm();
   }
 
   if (joint_goal < 0) {
@@ -212,7 +245,7 @@ ReplanPlan plan_from_stall(const ArmModel& model, const ir::Task& task,
   planner.time = settings.time;
   planner.seed = planner_seed;
   planner.resolution = options.resolution;
-  PlanResult result = plan_joint_path(model, *checker, q, goals, planner);
+  PlanResult result = plan_joint_path(model, *checker, from, goals, planner);
   // The raised margin can close a narrow passage: plan once more with the
   // plain margin before reporting a time-out.
   if (result.status == PlanStatus::kTimeout && check.margin > options.margin) {
@@ -220,13 +253,14 @@ ReplanPlan plan_from_stall(const ArmModel& model, const ir::Task& task,
     plan.margin = check.margin;
     plan.guard = std::max(check.margin, 1e-3);
     checker = std::make_unique<CollisionChecker>(model, task.objects, check);
-    result = plan_joint_path(model, *checker, q, goals, planner);
+    result = plan_joint_path(model, *checker, from, goals, planner);
   }
   plan.status = result.status;
   plan.message = result.message;
   plan.simplify_time = result.simplify_time;
   if (result.status == PlanStatus::kSolved) {
     plan.path = std::move(result.path);
+    if (plan.start_offset > 0.0) plan.path.insert(plan.path.begin(), q);
     plan.length = path_length(plan.path);
   } else if (plan.message.empty()) {
     plan.message = fmt::format("the planner {} ended with {}", settings.planner,

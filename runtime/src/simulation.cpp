@@ -117,10 +117,12 @@ ArmModel with_payload(const ArmModel& model, const Payload& payload) {
 // Everything the run loop needs, sized once.
 struct Simulator::State {
   State(const ArmModel& model, const ir::Task& task, const ArmModel& plant,
-        double no_progress_window)
+        double no_progress_window, double slow_progress_window,
+        double slow_progress_fraction)
       : law(model, task),
         goals(model, task),
-        stall(task.stall, no_progress_window),
+        stall(task.stall, no_progress_window, slow_progress_window,
+              slow_progress_fraction),
         plant_data(plant),
         stops(plant),
         rng(1) {}
@@ -243,12 +245,13 @@ Simulator::Simulator(const ArmModel& model, const ir::Task& task,
                     task.name, vector_text(task.start)));
   }
   plant_model_ = with_payload(model, o.plant.payload);
-  // The no-progress watch serves replanning: without `on stall replan` a
-  // stall ends the run, and it should be declared at rest, where it is
-  // classified best.
-  state_ =
-      std::make_unique<State>(model, task, plant_model_,
-                              task.replan.enabled ? o.no_progress_window : 0.0);
+  // The no-progress and slow-progress watches serve replanning: without
+  // `on stall replan` a stall ends the run, and it should be declared at
+  // rest, where it is classified best.
+  const bool replan = task.replan.enabled;
+  state_ = std::make_unique<State>(
+      model, task, plant_model_, replan ? o.no_progress_window : 0.0,
+      replan ? o.slow_progress_window : 0.0, o.slow_progress_fraction);
   State& s = *state_;
 
   const int n = model.dof();
@@ -621,6 +624,13 @@ RunResult Simulator::run(RunObserver* observer) {
           "{:.1f} ms",
           why, waypoints.size(), waypoints.size() == 1 ? "" : "s", plan.length,
           1e3 * plan.margin, 1e3 * plan.planning_time);
+      event.start_offset = plan.start_offset;
+      if (plan.start_offset > 0.0) {
+        event.message += fmt::format(
+            ", from a valid configuration {:.3f} rad away (the stalled one "
+            "is not valid: {})",
+            plan.start_offset, plan.start_contact);
+      }
       s.plan = std::make_unique<WaypointFollower>(
           model_, task_, waypoints, waypoint_stiffness(model_, task_, s.q),
           index, o.replan, t, plan.guard);

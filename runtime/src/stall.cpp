@@ -163,32 +163,48 @@ bool GoalMonitor::all_met() const {
 // ---- StallDetector ----
 
 StallDetector::StallDetector(const ir::StallSettings& settings,
-                             double no_progress_window)
-    : settings_(settings), no_progress_window_(no_progress_window) {}
+                             double no_progress_window,
+                             double slow_progress_window,
+                             double slow_progress_fraction)
+    : settings_(settings) {
+  no_progress_.window = no_progress_window;
+  no_progress_.fraction = settings.progress;
+  slow_progress_.window = slow_progress_window;
+  slow_progress_.fraction = std::max(slow_progress_fraction, settings.progress);
+}
+
+bool StallDetector::LowWatch::expired(double t, double potential,
+                                      double floor) {
+  if (window <= 0.0) return false;
+  if (!tracking ||
+      potential < low - fraction * std::max(std::abs(low), floor)) {
+    tracking = true;
+    low = potential;
+    time = t;
+    return false;
+  }
+  return t - time >= window;
+}
 
 bool StallDetector::update(double t, double speed, double potential,
                            bool goals_met) {
   peak_potential_ = std::max(peak_potential_, std::abs(potential));
   if (goals_met) {
     armed_ = false;
-    tracking_low_ = false;
+    no_progress_.tracking = false;
+    slow_progress_.tracking = false;
     return false;
   }
-  if (no_progress_window_ > 0.0) {
-    const double floor = std::max(1e-6 * peak_potential_, 1e-12);
-    if (!tracking_low_ ||
-        potential <
-            low_potential_ - settings_.progress *
-                                 std::max(std::abs(low_potential_), floor)) {
-      tracking_low_ = true;
-      low_potential_ = potential;
-      low_time_ = t;
-    } else if (t - low_time_ >= no_progress_window_) {
-      start_time_ = low_time_;
-      start_potential_ = low_potential_;
-      last_progress_ = 0.0;
+  const double floor = std::max(1e-6 * peak_potential_, 1e-12);
+  for (LowWatch* watch : {&no_progress_, &slow_progress_}) {
+    if (watch->expired(t, potential, floor)) {
+      start_time_ = watch->time;
+      start_potential_ = watch->low;
+      last_progress_ =
+          (watch->low - potential) / std::max(std::abs(watch->low), floor);
       armed_ = false;
-      tracking_low_ = false;
+      no_progress_.tracking = false;
+      slow_progress_.tracking = false;
       last_no_progress_ = true;
       return true;
     }
@@ -213,7 +229,8 @@ bool StallDetector::update(double t, double speed, double potential,
   last_progress_ = (start_potential_ - potential) / scale;
   if (last_progress_ < settings_.progress) {
     armed_ = false;
-    tracking_low_ = false;
+    no_progress_.tracking = false;
+    slow_progress_.tracking = false;
     last_no_progress_ = false;
     return true;
   }

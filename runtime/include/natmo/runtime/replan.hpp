@@ -95,6 +95,13 @@ struct ReplanPlan {
   // this clearance (see waypoint_task), else they would push the arm out of
   // the narrow corridor the path runs through.
   double guard = 0.0;
+  // > 0 when the stalled configuration itself was not valid (an arm folded
+  // onto itself, or inside the raised margin): the plan starts at a valid
+  // configuration this far away [rad], found by seeded sampling around it,
+  // and its path begins with the step to it. `start_contact` says what
+  // made the stalled configuration invalid.
+  double start_offset = 0.0;
+  std::string start_contact;
   std::string message;  // one sentence when not solved
 };
 
@@ -106,6 +113,10 @@ struct ReplanPlan {
 // keeps the arm at least as far from the objects as the stall did, where
 // the obstacle terms push less than the attractors pull. Planner:
 // settings.planner for settings.time s, OMPL seeded with planner_seed.
+// A stalled configuration that is not valid is left by a short step: the
+// nearest valid configuration among samples at growing radii (up to
+// ReplanOptions::start_search_radius), seeded with planner_seed; none found
+// is kStartInCollision.
 ReplanPlan plan_from_stall(const ArmModel& model, const ir::Task& task,
                            const Eigen::VectorXd& q,
                            const ir::ReplanSettings& settings,

@@ -133,6 +133,9 @@ struct PlantOptions {
 // the arm is inside the waypoint's funnel; the task's own law takes over
 // after the last waypoint.
 struct ReplanOptions {
+  // How far [rad, per joint] plan_from_stall looks for a valid start when
+  // the stalled configuration is not valid (0: not at all).
+  double start_search_radius = 0.2;
   // Intermediate waypoints switch early (about one waypoint spacing ahead),
   // so that the arm flows along the path instead of stopping at each one.
   double funnel_distance = 0.2;   // rad: ||q - q_k|| to switch
@@ -187,6 +190,11 @@ struct SimulationOptions {
   // reached a new low for this long [s], even if the arm is not at rest
   // (StallDetector); 0: off.
   double no_progress_window = 3.0;
+  // With `on stall replan`, a stall is also declared when phi has not
+  // fallen by slow_progress_fraction of its low for slow_progress_window
+  // seconds: the arm creeps on, far from its goal; 0 s: off.
+  double slow_progress_window = 10.0;
+  double slow_progress_fraction = 0.01;
 };
 
 // One control sample, handed to the observer. References are valid during
@@ -266,6 +274,9 @@ struct ReplanEvent {
   int ik_solutions = 0;        // task-space goal: goal configurations found
   double path_length = 0.0;    // rad, joint space, simplified path
   int waypoints = 0;
+  // > 0: the stalled configuration was not valid and the plan starts this
+  // far from it [rad] (ReplanPlan::start_offset).
+  double start_offset = 0.0;
   // "reached" (handed back to the task's law), "stalled" (stalled again),
   // "planner_timeout", "no_ik_solution", "start_in_collision", "collided",
   // "timeout", "interrupted", "diverged".

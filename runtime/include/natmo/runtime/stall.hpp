@@ -89,11 +89,16 @@ class GoalMonitor {
 // when phi has not reached a new low (by the task's progress fraction) for
 // `no_progress_window` seconds, however fast the arm moves: an arm that
 // chatters against an obstacle's barrier, or circles, is not at rest but
-// gets nowhere. 0 turns this off.
+// gets nowhere. Likewise when phi has not fallen by `slow_progress_fraction`
+// of its low for `slow_progress_window` seconds: an arm creeping along a
+// shallow valley at 0.05 % of phi per second is hours from its goal. 0 s
+// turns either watch off.
 class StallDetector {
  public:
   explicit StallDetector(const ir::StallSettings& settings,
-                         double no_progress_window = 0.0);
+                         double no_progress_window = 0.0,
+                         double slow_progress_window = 0.0,
+                         double slow_progress_fraction = 0.01);
 
   // One sample at time t; returns true when a stall is declared (the window
   // then restarts). `goals_met`: the convergence expectation holds.
@@ -101,7 +106,8 @@ class StallDetector {
   void reset() {
     armed_ = false;
     peak_potential_ = 0.0;
-    tracking_low_ = false;
+    no_progress_.tracking = false;
+    slow_progress_.tracking = false;
   }
   // Whether the last declared stall came from the no-progress watch.
   bool last_was_no_progress() const { return last_no_progress_; }
@@ -117,9 +123,15 @@ class StallDetector {
   bool armed_ = false;
   double start_time_ = 0.0, start_potential_ = 0.0, last_progress_ = 0.0;
   double peak_potential_ = 0.0;  // largest |phi| since reset
-  double no_progress_window_ = 0.0;
-  bool tracking_low_ = false;
-  double low_potential_ = 0.0, low_time_ = 0.0;  // the lowest phi and when
+  // A watch for new lows of phi: the last low and when it was reached.
+  struct LowWatch {
+    double window = 0.0, fraction = 0.0;
+    bool tracking = false;
+    double low = 0.0, time = 0.0;
+    // Whether `window` has passed without a new low (by `fraction`).
+    bool expired(double t, double potential, double floor);
+  };
+  LowWatch no_progress_, slow_progress_;
   bool last_no_progress_ = false;
 };
 
