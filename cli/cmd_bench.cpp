@@ -157,6 +157,8 @@ std::string task_source(const std::string& scene_path,
                         number_text(s.limit_margin), number_text(s.limit_gain));
   }
   text += fmt::format("  damping {}\n  gravity compensate\n", s.damping);
+  // A real arm's hard stops: about a third of the goals lie on a limit.
+  text += "  plant stops\n";
   if (replan) {
     text += fmt::format("  on stall replan with {} within {} s attempts {}\n",
                         s.planner, number_text(s.plan_time), s.attempts);
@@ -264,8 +266,8 @@ ModeRun run_mode(const ArmModel& model, const ProblemResult& problem,
   sim.log_every = 1;
   sim.replan.plan_at_start = mode == Mode::kPlan;
   sim.goal_influence_cap = options.task.goal_cap;
-  // A real arm's hard stops: about a third of the goals lie on a limit.
-  sim.plant.joint_stops = true;
+  // The task's `plant stops` (task_source writes it), as natmo run reads it.
+  sim.plant.joint_stops = compiled->task->plant_stops.has_value();
   sim.replan.margin = options.task.margin;
   sim.replan.waypoint_spacing = options.task.spacing;
   sim.replan.resolution = options.task.resolution;

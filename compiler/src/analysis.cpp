@@ -322,6 +322,58 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model) {
         payload.loc);
   }
 
+  // ---- The plant's stops and friction ----
+  if (task.plant_stops) {
+    add(Level::kNote, "stops",
+        "`plant stops`: the simulated arm has hard stops at its joint limits; "
+        "an impact or a held joint only removes energy, so the energy bound "
+        "still holds, and a goal that pulls a joint past its limit ends held "
+        "at the stop (a joint_limit stall)",
+        *task.plant_stops);
+  }
+  if (task.plant_friction) {
+    Eigen::VectorXd coulomb = Eigen::VectorXd::Zero(dof);
+    if (model) {
+      for (int j = 0; j < dof; ++j) {
+        coulomb[j] = model->joints[j].coulomb_friction;
+      }
+    }
+    if (model && (dof == 0 || coulomb.maxCoeff() <= 0.0)) {
+      add(Level::kNote, "friction",
+          "`plant friction`: the model's joints have viscous friction only, "
+          "which adds to the damping: the energy falls faster and the "
+          "theorems still hold",
+          *task.plant_friction);
+    } else {
+      // The plant's Coulomb friction is smoothed (tanh below
+      // PlantOptions::friction_smoothing), so it only dissipates: the
+      // theorems hold for the simulated arm, but slowly near the goal.
+      std::string message =
+          "`plant friction`: the simulated arm has its model's viscous and "
+          "Coulomb friction, which the law does not cancel; where the goal's "
+          "pull is below the Coulomb friction a real arm sticks, short of the "
+          "goal";
+      if (model && k1_spd && roles.point_goals.empty() &&
+          roles.orientations.empty()) {
+        // At rest |(K1 (q - q*))_i| <= Fc_i for every joint i: a box in
+        // K1 (q - q*), whose widest extent along joint j is
+        // sum_i |K1^-1|_ji Fc_i.
+        const Eigen::VectorXd reach = k1.inverse().cwiseAbs() * coulomb;
+        int widest = 0;
+        reach.maxCoeff(&widest);
+        message += fmt::format(
+            " (where |K1 (q - q*)| <= Fc: up to {} from the goal on {})",
+            deg(reach[widest]), joint(widest));
+      }
+      add(Level::kWarning, "friction",
+          message +
+              "; the simulated friction is smoothed below 1e-3 rad/s, so "
+              "there the arm creeps on to the goal, slowly, instead of "
+              "sticking; a stiffer goal narrows that band",
+          *task.plant_friction);
+    }
+  }
+
   // ---- Damping ----
   if (damping_zero) {
     add(Level::kWarning, "zero_damping",
@@ -338,6 +390,38 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model) {
                                : "some motions are undamped and may "
                                  "oscillate forever"),
         task.damping_loc);
+  } else if (model && dof > 0) {
+    // The controller holds its torque over a control period T: a damping
+    // torque -K2 qd_k held for T changes qd by -T M^-1 K2 qd_k, which
+    // overshoots (the sign of qd flips and grows) where an eigenvalue of
+    // T M^-1 K2 exceeds 2. The light wrist joints meet this first.
+    constexpr double kControlPeriod = 1e-3;  // natmo run's default
+    ArmData data(*model);
+    const Eigen::MatrixXd mass = natmo::mass_matrix(*model, data, task.start);
+    const Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> modes(
+        task.damping, mass);
+    if (modes.info() == Eigen::Success) {
+      const double rate = modes.eigenvalues()[dof - 1];  // K2 / M, 1/s
+      if (rate * kControlPeriod > 2.0) {
+        int worst = 0;
+        modes.eigenvectors().col(dof - 1).cwiseAbs().maxCoeff(&worst);
+        add(Level::kWarning, "sampled_damping",
+            fmt::format(
+                "the damping is too high for a {} ms control period: its "
+                "fastest motion, mostly {}, decays at K2/M = {:.3g} 1/s, and "
+                "a damping torque held for T overshoots where T K2/M > 2 "
+                "(here {:.3g}): that joint chatters, the torque saturates and "
+                "the energy rises; lower its damping below about 2 M_jj / T "
+                "= {:.3g} {} (M_jj at the start), or run with a shorter "
+                "--control-period",
+                kControlPeriod * 1e3, joint(worst), rate, rate * kControlPeriod,
+                2.0 * mass(worst, worst) / kControlPeriod,
+                model->joints[worst].type == JointType::kPrismatic
+                    ? "N s/m"
+                    : "N m s/rad"),
+            task.damping_loc);
+      }
+    }
   }
 
   // ---- Torque limits ----

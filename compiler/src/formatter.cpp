@@ -167,6 +167,10 @@ std::string format_task_stmt(const ast::TaskStmt& stmt) {
       if (p.inertia) out += " inertia " + format_gain(*p.inertia);
       return out;
     }
+    std::string operator()(const ast::PlantFeature& p) {
+      return p.kind == ast::PlantFeature::Kind::kStops ? "plant stops"
+                                                       : "plant friction";
+    }
     std::string operator()(const ast::OnStall& s) {
       std::string out = "on stall replan";
       if (!s.planner.text.empty()) out += " with " + s.planner.text;
@@ -574,10 +578,10 @@ std::string dump_ast(const ast::File& file, const SourceManager& sources) {
       line(1, "TaskDecl " + task->name.text, task->range);
       for (const ast::TaskStmt& stmt : task->body) {
         static const char* kNames[] = {
-            "SceneRef",    "Start",       "JointGoal",     "PointGoal",
-            "Orient",      "Avoid",       "LimitsBarrier", "Potential",
-            "Damping",     "GravityMode", "OnStall",       "Expect",
-            "PlantPayload"};
+            "SceneRef",     "Start",       "JointGoal",     "PointGoal",
+            "Orient",       "Avoid",       "LimitsBarrier", "Potential",
+            "Damping",      "GravityMode", "OnStall",       "Expect",
+            "PlantPayload", "PlantFeature"};
         static_assert(std::size(kNames) == std::variant_size_v<ast::TaskStmt>);
         std::string text = std::string(kNames[stmt.index()]) + " ";
         if (const auto* p = std::get_if<ast::Potential>(&stmt)) {

@@ -75,6 +75,8 @@ const std::vector<Keyword>& keywords() {
       {"within", K::kClause},
       {"attempts", K::kClause},
       {"payload", K::kClause},
+      {"stops", K::kClause},
+      {"friction", K::kClause},
       // Expectations.
       {"converged", K::kClause},
       {"tolerance", K::kClause},

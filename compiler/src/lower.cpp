@@ -412,6 +412,10 @@ void pass_build(LowerState& s) {
         }
         plant.loc = loc(s, payload->range);
         t.plant_payload = plant;
+      } else if (const auto* feature = std::get_if<ast::PlantFeature>(&stmt)) {
+        (feature->kind == ast::PlantFeature::Kind::kStops ? t.plant_stops
+                                                          : t.plant_friction) =
+            loc(s, feature->range);
       } else if (const auto* stall = std::get_if<ast::OnStall>(&stmt)) {
         t.replan.enabled = true;
         t.replan.planner =

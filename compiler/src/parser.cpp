@@ -650,10 +650,19 @@ class Parser {
     return mode;
   }
 
-  // plant = "plant" "payload" quantity [ "com" vector ] [ "inertia" gain ] ;
-  ast::PlantPayload parse_plant() {
+  // plant = "plant" ( "payload" quantity [ "com" vector ] [ "inertia" gain ]
+  //                 | "stops" | "friction" ) ;
+  ast::TaskStmt parse_plant() {
     const ast::SourceLoc begin = advance().range.begin;
-    expect_word("payload");
+    const std::string_view what =
+        expect_one_of({"payload", "stops", "friction"}).text;
+    if (what != "payload") {
+      ast::PlantFeature feature;
+      feature.kind = what == "stops" ? ast::PlantFeature::Kind::kStops
+                                     : ast::PlantFeature::Kind::kFriction;
+      feature.range = from(begin);
+      return feature;
+    }
     ast::PlantPayload payload;
     payload.mass = parse_quantity();
     if (at_word("com")) {

@@ -922,6 +922,11 @@ class Checker {
       } else if (auto* payload = std::get_if<ast::PlantPayload>(&stmt)) {
         if (!single("plant payload", payload->range)) continue;
         check_plant_payload(*payload);
+      } else if (auto* feature = std::get_if<ast::PlantFeature>(&stmt)) {
+        single(feature->kind == ast::PlantFeature::Kind::kStops
+                   ? "plant stops"
+                   : "plant friction",
+               feature->range);
       } else if (auto* stall = std::get_if<ast::OnStall>(&stmt)) {
         if (!single("on stall", stall->range)) continue;
         check_on_stall(*stall);

@@ -244,6 +244,10 @@ json task_json(const Task& t) {
                              {"inertia", mat_json(payload.inertia)},
                              {"loc", loc_json(payload.loc)}};
   }
+  if (t.plant_stops) task["plant_stops"] = {{"loc", loc_json(*t.plant_stops)}};
+  if (t.plant_friction) {
+    task["plant_friction"] = {{"loc", loc_json(*t.plant_friction)}};
+  }
   return task;
 }
 
@@ -613,6 +617,14 @@ Task read_task(const json& j, const std::string& path) {
     plant.inertia = inertia;
     plant.loc = read_loc(payload, "loc", sub);
     t.plant_payload = plant;
+  }
+  if (j.contains("plant_stops")) {
+    t.plant_stops =
+        read_loc(field(j, "plant_stops", path), "loc", path + ".plant_stops");
+  }
+  if (j.contains("plant_friction")) {
+    t.plant_friction = read_loc(field(j, "plant_friction", path), "loc",
+                                path + ".plant_friction");
   }
   t.effort_limits = read_vec(j, "effort_limits", path);
   const json& stall = field(j, "stall", path);

@@ -245,6 +245,10 @@ void task_text(const Task& task, int dof, bool with_objects, std::string& out) {
                        num(payload.mass), vec(payload.com),
                        mat(payload.inertia), at(payload.loc));
   }
+  if (task.plant_stops) out += "  plant stops" + at(*task.plant_stops) + "\n";
+  if (task.plant_friction) {
+    out += "  plant friction" + at(*task.plant_friction) + "\n";
+  }
   if (task.effort_limits.size() > 0 &&
       (task.effort_limits.array() < 1e299).any()) {
     out += "  effort limits " + vec(task.effort_limits) + "\n";

@@ -330,9 +330,19 @@ struct PlantPayload {
   SourceRange range;
 };
 
-using TaskStmt = std::variant<SceneRef, Start, JointGoal, PointGoal, Orient,
-                              Avoid, LimitsBarrier, Potential, Damping,
-                              GravityMode, OnStall, Expect, PlantPayload>;
+// `plant stops` (hard stops at the joint limits) and `plant friction` (the
+// model's viscous and Coulomb friction): the simulated arm has them, the
+// law does not know of them.
+struct PlantFeature {
+  enum class Kind { kStops, kFriction };
+  Kind kind = Kind::kStops;
+  SourceRange range;
+};
+
+using TaskStmt =
+    std::variant<SceneRef, Start, JointGoal, PointGoal, Orient, Avoid,
+                 LimitsBarrier, Potential, Damping, GravityMode, OnStall,
+                 Expect, PlantPayload, PlantFeature>;
 
 struct TaskDecl {
   Name name;

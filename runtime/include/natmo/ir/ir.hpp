@@ -253,6 +253,11 @@ struct Task {
   GravityMode gravity = GravityMode::kCompensate;
   // The simulated plant's payload (none: the plant is the law's model).
   std::optional<PlantPayload> plant_payload;
+  // `plant stops`: hard stops at the joint limits; `plant friction`: the
+  // model's joint friction. The simulated arm has them, the law does not.
+  // Each is the statement's place when present.
+  std::optional<SourceLoc> plant_stops;
+  std::optional<SourceLoc> plant_friction;
   // The arm's effort limits (1e300: none, as in ArmModel), for the analysis.
   Eigen::VectorXd effort_limits;
   StallSettings stall;
