@@ -17,6 +17,7 @@
 
 #include "command.hpp"
 #include "json_output.hpp"
+#include "natmo/compiler/analysis.hpp"
 #include "natmo/compiler/driver.hpp"
 #include "natmo/compiler/lower.hpp"
 #include "natmo/compiler/sema.hpp"
@@ -394,6 +395,20 @@ std::string human_summary(const ir::Task& task, const RunResult& r) {
 int run_task(const RunOptions& options) {
   LoadedTask loaded = load_task(options.file, options.task, std::cerr);
   const ir::Task& task = *loaded.task;
+
+  // The analysis's run-time warning for this run's control period: the arm
+  // would chatter (check --explain has the rest).
+  {
+    compiler::AnalysisOptions analysis;
+    analysis.control_period = options.control_period;
+    const compiler::StabilityReport report =
+        compiler::analyze(task, loaded.arm.get(), analysis);
+    for (const compiler::Finding& f : report.findings) {
+      if (f.id != "sampled_damping") continue;
+      std::cerr << (f.loc.valid() ? f.loc.str() + ": " : std::string())
+                << "warning: " << f.message << "\n";
+    }
+  }
 
   SimulationOptions sim;
   sim.dt = options.dt;

@@ -409,3 +409,36 @@ TEST_CASE("inspect reports bad input in one line with status 2", "[cli]") {
                       "natmo: error: --q: '1e999' is not a finite number\n");
   }
 }
+
+TEST_CASE("run warns when the damping is too high for the control period",
+          "[cli]") {
+  // Damping 20 on the Panda's wrist (M_77 about 0.005 kg m^2) with a torque
+  // held for 1 ms: T K2 / M is about 4, the wrist chatters. At 0.2 ms it is
+  // 0.86 and the same task converges.
+  const fs::path task_path = temp_path(".natmo");
+  {
+    std::ofstream out(task_path);
+    out << "use robot panda_arm\n"
+           "task stiff {\n"
+           "  start q [0, -45 deg, 0, -135 deg, 0, 90 deg, 45 deg]\n"
+           "  goal q [0, -30 deg, 0, -120 deg, 0, 90 deg, 45 deg] "
+           "stiffness 200\n"
+           "  damping 20\n"
+           "}\n";
+  }
+  const RunResult chatter =
+      run_natmo({"run", task_path.string(), "--duration", "2"});
+  const RunResult fine =
+      run_natmo({"run", task_path.string(), "--duration", "2",
+                 "--control-period", "0.0002", "--dt", "0.0002"});
+  fs::remove(task_path);
+  INFO("stderr (1 ms): " << chatter.err);
+  CHECK(chatter.status == 1);  // the chattering wrist never settles
+  CHECK_THAT(chatter.err,
+             Catch::Contains(":5:3: warning: the damping is too high for a "
+                             "1 ms control period"));
+  CHECK_THAT(chatter.err, Catch::Contains("joint 6 (panda_joint7)"));
+  INFO("stderr (0.2 ms): " << fine.err);
+  CHECK(fine.status == 0);
+  CHECK(fine.err.find("damping is too high") == std::string::npos);
+}

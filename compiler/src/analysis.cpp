@@ -90,7 +90,8 @@ bool StabilityReport::has(const std::string& id) const {
   return false;
 }
 
-StabilityReport analyze(const ir::Task& task, const ArmModel* model) {
+StabilityReport analyze(const ir::Task& task, const ArmModel* model,
+                        const AnalysisOptions& options) {
   StabilityReport report;
   report.task = task.name;
   auto add = [&](Level severity, std::string id, std::string message,
@@ -395,14 +396,14 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model) {
     // torque -K2 qd_k held for T changes qd by -T M^-1 K2 qd_k, which
     // overshoots (the sign of qd flips and grows) where an eigenvalue of
     // T M^-1 K2 exceeds 2. The light wrist joints meet this first.
-    constexpr double kControlPeriod = 1e-3;  // natmo run's default
+    const double period = options.control_period;
     ArmData data(*model);
     const Eigen::MatrixXd mass = natmo::mass_matrix(*model, data, task.start);
     const Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> modes(
         task.damping, mass);
     if (modes.info() == Eigen::Success) {
       const double rate = modes.eigenvalues()[dof - 1];  // K2 / M, 1/s
-      if (rate * kControlPeriod > 2.0) {
+      if (rate * period > 2.0) {
         int worst = 0;
         modes.eigenvectors().col(dof - 1).cwiseAbs().maxCoeff(&worst);
         add(Level::kWarning, "sampled_damping",
@@ -414,8 +415,8 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model) {
                 "the energy rises; lower its damping below about 2 M_jj / T "
                 "= {:.3g} {} (M_jj at the start), or run with a shorter "
                 "--control-period",
-                kControlPeriod * 1e3, joint(worst), rate, rate * kControlPeriod,
-                2.0 * mass(worst, worst) / kControlPeriod,
+                period * 1e3, joint(worst), rate, rate * period,
+                2.0 * mass(worst, worst) / period,
                 model->joints[worst].type == JointType::kPrismatic
                     ? "N s/m"
                     : "N m s/rad"),

@@ -47,9 +47,16 @@ struct StabilityReport {
   bool has(const std::string& id) const;
 };
 
+// What the analysis assumes of the run.
+struct AnalysisOptions {
+  double control_period = 1e-3;  // s, natmo run's default
+};
+
 // `model` (optional) makes the findings quantitative: gravity sag at the
-// goal, torque at the start against the effort limits.
-StabilityReport analyze(const ir::Task& task, const ArmModel* model = nullptr);
+// goal, torque at the start against the effort limits, the damping against
+// the control period.
+StabilityReport analyze(const ir::Task& task, const ArmModel* model = nullptr,
+                        const AnalysisOptions& options = {});
 
 // The report as text for `natmo check --explain`.
 std::string explain(const ir::Task& task, const ArmModel* model = nullptr);
