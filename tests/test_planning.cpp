@@ -626,3 +626,29 @@ TEST_CASE("Planning to an IK goal region", "[planning][ik][ompl]") {
     CHECK(segment_valid(checker, plan.path[k - 1], plan.path[k], 0.01));
   }
 }
+
+namespace {
+
+// One frame of at least 512 bytes per level, kept by the work after the call.
+int deep_recursion(int depth) {
+  volatile char frame[512];
+  frame[0] = static_cast<char>(depth);
+  if (depth == 0) return 0;
+  const int below = deep_recursion(depth - 1);
+  return below + (frame[0] == static_cast<char>(depth) ? 1 : 0);
+}
+
+}  // namespace
+
+TEST_CASE("the planner's thread has a deep stack, and passes exceptions on") {
+  // 100,000 frames of 512+ bytes: over 50 MB, six times a main thread's
+  // 8 MiB, as OMPL's LBKPIECE1 recursion needed after a second in 7-D.
+  int levels = -1;
+  natmo::run_with_stack(natmo::kPlannerStackBytes,
+                        [&] { levels = deep_recursion(100000); });
+  CHECK(levels == 100000);
+  CHECK_THROWS_WITH(natmo::run_with_stack(
+                        natmo::kPlannerStackBytes,
+                        [] { throw std::runtime_error("from the planner"); }),
+                    "from the planner");
+}

@@ -43,8 +43,12 @@
 #include <ompl/util/Console.h>
 #include <ompl/util/Exception.h>
 #include <ompl/util/RandomNumbers.h>
+#include <pthread.h>
+
 #include <chrono>
 #include <cmath>
+#include <exception>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -144,6 +148,21 @@ ob::PlannerPtr make_planner(const std::string& name,
   return nullptr;
 }
 
+struct StackJob {
+  const std::function<void()>* work = nullptr;
+  std::exception_ptr error;
+};
+
+void* run_stack_job(void* arg) {
+  auto* job = static_cast<StackJob*>(arg);
+  try {
+    (*job->work)();
+  } catch (...) {
+    job->error = std::current_exception();
+  }
+  return nullptr;
+}
+
 std::uint_fast32_t ompl_seed(std::uint64_t seed) {
   // OMPL ignores a seed of 0.
   const auto folded = static_cast<std::uint32_t>(seed ^ (seed >> 32));
@@ -168,6 +187,26 @@ PlanResult failure(PlanStatus status, const std::string& planner,
 }
 
 }  // namespace
+
+void run_with_stack(std::size_t stack_bytes,
+                    const std::function<void()>& work) {
+  StackJob job;
+  job.work = &work;
+  pthread_attr_t attributes;
+  pthread_t thread;
+  bool started = pthread_attr_init(&attributes) == 0;
+  if (started) {
+    started = pthread_attr_setstacksize(&attributes, stack_bytes) == 0 &&
+              pthread_create(&thread, &attributes, run_stack_job, &job) == 0;
+    pthread_attr_destroy(&attributes);
+  }
+  if (started) {
+    pthread_join(thread, nullptr);
+  } else {
+    run_stack_job(&job);  // no thread to be had: this one's stack
+  }
+  if (job.error) std::rethrow_exception(job.error);
+}
 
 PlanResult plan_joint_path(const ArmModel& model, CollisionChecker& checker,
                            const Eigen::VectorXd& start,
@@ -309,8 +348,10 @@ PlanResult plan_joint_path(const ArmModel& model, CollisionChecker& checker,
                             ? options.time * options.optimizing_time_share
                             : options.time;
     const Clock::time_point solve_start = Clock::now();
-    const ob::PlannerStatus status =
-        planner->solve(ob::timedPlannerTerminationCondition(time));
+    ob::PlannerStatus status;
+    run_with_stack(kPlannerStackBytes, [&] {
+      status = planner->solve(ob::timedPlannerTerminationCondition(time));
+    });
     result.planning_time = seconds_since(solve_start);
 
     if (status == ob::PlannerStatus::TIMEOUT ||

@@ -16,7 +16,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -169,6 +171,15 @@ PlanResult plan_joint_path(const ArmModel& model, CollisionChecker& checker,
 
 // Joint-space length of a path: sum of ||q_{k+1} - q_k||.
 double path_length(const std::vector<Eigen::VectorXd>& path);
+
+// Runs `work` on a thread of its own with a stack of `stack_bytes` (reserved,
+// committed only as it is used) and waits for it; an exception `work` throws
+// is rethrown here. plan_joint_path solves on such a thread: OMPL's
+// LBKPIECE1 frees an invalid motion's subtree by recursion, one frame per
+// motion of a chain, tens of thousands deep after a second of planning in 7
+// dimensions, which overflows the 8 MiB of a main thread.
+inline constexpr std::size_t kPlannerStackBytes = std::size_t{512} << 20;
+void run_with_stack(std::size_t stack_bytes, const std::function<void()>& work);
 
 // ---- Goal regions from inverse kinematics ----
 
