@@ -404,7 +404,7 @@ int run_task(const RunOptions& options) {
     const compiler::StabilityReport report =
         compiler::analyze(task, loaded.arm.get(), analysis);
     for (const compiler::Finding& f : report.findings) {
-      if (f.id != "sampled_damping") continue;
+      if (f.id != "sampled_damping" && f.id != "sampled_stiffness") continue;
       std::cerr << (f.loc.valid() ? f.loc.str() + ": " : std::string())
                 << "warning: " << f.message << "\n";
     }

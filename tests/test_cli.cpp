@@ -442,3 +442,36 @@ TEST_CASE("run warns when the damping is too high for the control period",
   CHECK(fine.status == 0);
   CHECK(fine.err.find("damping is too high") == std::string::npos);
 }
+
+TEST_CASE("run warns when the stiffness is too high for the damping", "[cli]") {
+  // The sampled loop of each joint is stable only while K1 T / 2 < K2:
+  // 1e5 x 1e-3 / 2 = 50 against a damping of 8. Stiffness 5000 (2.5 < 8)
+  // gets no warning.
+  auto task_file = [](const std::string& stiffness) {
+    const fs::path path = temp_path(".natmo");
+    std::ofstream out(path);
+    out << "use robot panda_arm\n"
+           "task t {\n"
+           "  start q [0, -45 deg, 0, -135 deg, 0, 90 deg, 45 deg]\n"
+           "  goal q [0, -30 deg, 0, -120 deg, 0, 90 deg, 45 deg] stiffness "
+        << stiffness
+        << "\n"
+           "  damping 8\n"
+           "}\n";
+    return path;
+  };
+  const fs::path stiff = task_file("1e5"), moderate = task_file("5000");
+  const RunResult grows = run_natmo({"run", stiff.string(), "--duration", "1"});
+  const RunResult fine =
+      run_natmo({"run", moderate.string(), "--duration", "1"});
+  fs::remove(stiff);
+  fs::remove(moderate);
+  INFO("stderr (1e5): " << grows.err);
+  CHECK_THAT(grows.err,
+             Catch::Contains(":4:3: warning: the goal stiffness is too high "
+                             "for its damping at a 1 ms control period"));
+  CHECK_THAT(grows.err,
+             Catch::Contains("K1 T / 2 = 50 is above its damping 8"));
+  INFO("stderr (5000): " << fine.err);
+  CHECK(fine.err.find("too high") == std::string::npos);
+}

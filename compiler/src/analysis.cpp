@@ -423,6 +423,34 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
             task.damping_loc);
       }
     }
+    // A spring torque held for T feeds energy in each sample, which the
+    // damping must take out: per mode the sampled loop is stable only while
+    // K T / 2 < K2 (with the mass left out: it scales both sides).
+    if (k1_spd) {
+      int worst = -1;
+      double excess = 1.0;
+      for (int j = 0; j < dof; ++j) {
+        const double ratio =
+            k1(j, j) * period / 2.0 / std::max(task.damping(j, j), 1e-300);
+        if (ratio >= excess) {
+          excess = ratio;
+          worst = j;
+        }
+      }
+      if (worst >= 0) {
+        add(Level::kWarning, "sampled_stiffness",
+            fmt::format(
+                "the goal stiffness is too high for its damping at a {} ms "
+                "control period: on {}, K1 T / 2 = {:.3g} is above its "
+                "damping {:.3g}, so the spring torque held for T feeds in "
+                "more energy each sample than the damping takes out and the "
+                "motion grows; raise that joint's damping above K1 T / 2, "
+                "lower the stiffness, or run with a shorter --control-period",
+                period * 1e3, joint(worst), k1(worst, worst) * period / 2.0,
+                task.damping(worst, worst)),
+            roles.joint_goals.front()->loc);
+      }
+    }
   }
 
   // ---- Torque limits ----
