@@ -30,3 +30,9 @@ natmo_example(planar_u_trap planar_u_trap.natmo converged
               REPLANS 2 REPLAN_OUTCOME reached MAX_ERROR 0.001)
 natmo_example(planar2r_planner_timeout planar2r_planner_timeout.natmo
               planner_timeout REPLANS 3 REPLAN_OUTCOME planner_timeout)
+
+# Every shipped task file is in natmo fmt's canonical form.
+add_test(NAME fmt_task_files
+         COMMAND ${CMAKE_COMMAND} -DNATMO=$<TARGET_FILE:natmo>
+                 -DROOT=${PROJECT_SOURCE_DIR}
+                 -P ${CMAKE_CURRENT_LIST_DIR}/scripts/fmt_check.cmake)

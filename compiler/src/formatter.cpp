@@ -25,9 +25,12 @@ std::string format_vector(const ast::Vector& v) {
 namespace {
 
 // Layout marks in a statement's text, resolved by Emitter::entry: the
-// column to align continuation rows at, and a new line aligned there.
+// column to align continuation rows at, and a new line aligned there; a new
+// line indented one step past the statement, and one at the statement.
 constexpr char kAlignColumn = '\x01';
 constexpr char kAlignedLine = '\x02';
+constexpr char kNestedLine = '\x03';
+constexpr char kStatementLine = '\x04';
 
 // Whether each row of a matrix starts on a later line than the previous
 // row ends: the source wrote it one row per line.
@@ -41,9 +44,26 @@ bool one_row_per_line(const ast::Matrix& m) {
   return true;
 }
 
-// `[[a, b], [c, d]]` on one line, or with `keep_rows` and a source written
-// one row per line, each row on its own line under the first.
+// Whether the source wrote a matrix as a block: `[` ending its line, the
+// rows one per line below it, and `]` on a line of its own.
+bool written_as_block(const ast::Matrix& m) {
+  return one_row_per_line(m) &&
+         m.rows.front().range.begin.line > m.range.begin.line &&
+         m.range.end.line > m.rows.back().range.end.line;
+}
+
+// `[[a, b], [c, d]]` on one line; with `keep_rows`, a source written one row
+// per line keeps that: each row under the first, or, written as a block,
+// each row indented one step and `]` back at the statement.
 std::string format_matrix(const ast::Matrix& m, bool keep_rows = false) {
+  if (keep_rows && written_as_block(m)) {
+    std::string out = "[";
+    for (std::size_t i = 0; i < m.rows.size(); ++i) {
+      if (i > 0) out += ",";
+      out += std::string("\n") + kNestedLine + format_vector(m.rows[i]);
+    }
+    return out + "\n" + kStatementLine + "]";
+  }
   const bool rows = keep_rows && one_row_per_line(m);
   std::string out = "[";
   if (rows) out += kAlignColumn;
@@ -268,6 +288,7 @@ class Emitter {
   // Indents and writes one entry's text, resolving its layout marks.
   void append_text(int column, const std::string& text) {
     out_.append(column, ' ');
+    const int statement = column;
     int align = column;
     for (char c : text) {
       if (c == kAlignColumn) {
@@ -275,6 +296,9 @@ class Emitter {
       } else if (c == kAlignedLine) {
         out_.append(align, ' ');
         column = align;
+      } else if (c == kNestedLine || c == kStatementLine) {
+        column = c == kNestedLine ? statement + 2 : statement;
+        out_.append(column, ' ');
       } else {
         out_ += c;
         column = c == '\n' ? 0 : column + 1;
