@@ -252,7 +252,7 @@ std::string format_link_property(const ast::LinkProperty& p) {
   if (p.key == "limits") {
     return out + format_quantity(*p.lower) + " to " + format_quantity(*p.upper);
   }
-  if (p.matrix) return out + format_matrix(*p.matrix);
+  if (p.matrix) return out + format_matrix(*p.matrix, /*keep_rows=*/true);
   if (p.vector) return out + format_vector(*p.vector);
   return out + format_quantity(*p.quantity);
 }
