@@ -382,6 +382,29 @@ TEST_CASE("IR JSON without the newer expectation fields still reads",
   CHECK(back.tasks[0].expectations[0].text.empty());
 }
 
+TEST_CASE("plant stops and friction print and round-trip with their places",
+          "[ir][print][payload]") {
+  ir::Program p = sample_program();
+  CHECK(ir::to_json(p).find("plant_stops") == std::string::npos);
+  CHECK(ir::to_text(p).find("plant stops") == std::string::npos);
+  p.tasks[0].plant_stops = ir::SourceLoc{"reach.natmo", 13, 3};
+  p.tasks[0].plant_friction = ir::SourceLoc{"reach.natmo", 14, 3};
+  const std::string text = ir::to_text(p);
+  CHECK(text.find("  plant stops  @ reach.natmo:13:3\n") != std::string::npos);
+  CHECK(text.find("  plant friction  @ reach.natmo:14:3\n") !=
+        std::string::npos);
+  const std::string json = ir::to_json(p);
+  const ir::Program back = ir::from_json(json);
+  CHECK(ir::to_json(back) == json);
+  REQUIRE(back.tasks[0].plant_stops);
+  REQUIRE(back.tasks[0].plant_friction);
+  CHECK(back.tasks[0].plant_stops->str() == "reach.natmo:13:3");
+  CHECK(back.tasks[0].plant_friction->str() == "reach.natmo:14:3");
+  nlohmann::json j = nlohmann::json::parse(json);
+  j["tasks"][0]["plant_stops"] = true;  // an object with its place
+  CHECK_THROWS_WITH(ir::from_json(j.dump()), Catch::Contains("plant_stops"));
+}
+
 TEST_CASE("a plant payload prints, round-trips and is validated",
           "[ir][print][payload]") {
   ir::Program p = sample_program();
