@@ -13,6 +13,7 @@ endif()
 option(NATMO_BUILD_TESTS "Build the unit, golden and conformance tests" ON)
 option(NATMO_BUILD_BENCH "Build the benchmarks in bench/ (not part of CI)" OFF)
 option(NATMO_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+include(cmake/natmo_arch.cmake)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)

@@ -49,6 +49,9 @@ target_include_directories(natmo_runtime PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 # tinyxml2 reads natmo's <natmo> URDF extension and the document order.
 find_package(tinyxml2 REQUIRED)
+# Consumers outside this build must agree on Eigen's alignment (see
+# cmake/natmo_arch.cmake).
+target_compile_definitions(natmo_runtime PUBLIC ${NATMO_EIGEN_ABI_DEFINITIONS})
 target_link_libraries(natmo_runtime
   PUBLIC Eigen3::Eigen fmt::fmt
   PRIVATE fcl urdfdom::urdfdom_model tinyxml2::tinyxml2 natmo_warnings
