@@ -1,11 +1,102 @@
 #include "natmo/runtime/kinematics.hpp"
 
+#include <cmath>
+#include <cstring>
 #include <stdexcept>
 #include <string>
+
+#include "vec4.hpp"
 
 namespace natmo {
 
 namespace detail {
+
+namespace {
+
+// fast_sincos on four lanes. The quadrant comes from the low mantissa bits of
+// x * 2/pi + 1.5 * 2^52 (an integer there), the signs by flipping sign bits:
+// the same values as the scalar code's multiplication by +-1.
+inline void sincos4(Double4 x, Double4& sine, Double4& cosine) {
+  constexpr double kTwoOverPi = 0.6366197723675814;
+  constexpr double kPiOver2Part1 = 1.5707963267341256;
+  constexpr double kPiOver2Part2 = 6.077100506303966e-11;
+  constexpr double kPiOver2Part3 = 2.0222662487959506e-21;
+  constexpr double kRoundShift = 6755399441055744.0;  // 1.5 * 2^52
+  const Double4 shifted = x * kTwoOverPi + kRoundShift;
+  const Double4 k = shifted - kRoundShift;
+  const Double4 r =
+      ((x - k * kPiOver2Part1) - k * kPiOver2Part2) - k * kPiOver2Part3;
+  const Double4 r2 = r * r;
+  const Double4 sin_r =
+      r + r * r2 *
+              (-1.0 / 6 +
+               r2 * (1.0 / 120 +
+                     r2 * (-1.0 / 5040 +
+                           r2 * (1.0 / 362880 +
+                                 r2 * (-1.0 / 39916800 +
+                                       r2 * (1.0 / 6227020800 +
+                                             r2 * (-1.0 / 1307674368000)))))));
+  const Double4 cos_r =
+      1.0 +
+      r2 *
+          (-0.5 +
+           r2 *
+               (1.0 / 24 +
+                r2 *
+                    (-1.0 / 720 +
+                     r2 * (1.0 / 40320 +
+                           r2 * (-1.0 / 3628800 +
+                                 r2 * (1.0 / 479001600 +
+                                       r2 * (-1.0 / 87178291200 +
+                                             r2 * (1.0 / 20922789888000))))))));
+  Int4 quadrant;
+  std::memcpy(&quadrant, &shifted, sizeof quadrant);
+  const Int4 odd = (quadrant & 1) != 0;  // all ones where odd
+  Int4 sin_bits, cos_bits, sin_r_bits, cos_r_bits;
+  std::memcpy(&sin_r_bits, &sin_r, sizeof sin_r_bits);
+  std::memcpy(&cos_r_bits, &cos_r, sizeof cos_r_bits);
+  sin_bits = (cos_r_bits & odd) | (sin_r_bits & ~odd);
+  cos_bits = (sin_r_bits & odd) | (cos_r_bits & ~odd);
+  sin_bits ^= (quadrant & 2) << 62;
+  cos_bits ^= ((quadrant + 1) & 2) << 62;
+  std::memcpy(&sine, &sin_bits, sizeof sine);
+  std::memcpy(&cosine, &cos_bits, sizeof cosine);
+}
+
+}  // namespace
+
+void update_joint_trig(ArmData& data,
+                       const Eigen::Ref<const Eigen::VectorXd>& q) {
+  const int n = data.dof;
+  double* sine = data.sin_q.data();
+  double* cosine = data.cos_q.data();
+  for (int i = 0; i < n; i += 4) {
+    const int lanes = n - i < 4 ? n - i : 4;
+    Double4 x = {0.0, 0.0, 0.0, 0.0};
+    if (lanes == 4) {
+      std::memcpy(&x, q.data() + i, sizeof x);
+    } else {
+      for (int l = 0; l < lanes; ++l) x[l] = q[i + l];
+    }
+    Double4 s, c;
+    sincos4(x, s, c);
+    const Double4 magnitude = x < 0.0 ? -x : x;
+    const Int4 in_range = magnitude < 1e5;
+    if (lanes == 4 && in_range[0] & in_range[1] & in_range[2] & in_range[3]) {
+      std::memcpy(sine + i, &s, sizeof s);
+      std::memcpy(cosine + i, &c, sizeof c);
+      continue;
+    }
+    for (int l = 0; l < lanes; ++l) {
+      if (std::abs(x[l]) < 1e5) {
+        sine[i + l] = s[l];
+        cosine[i + l] = c[l];
+      } else {  // huge or not finite: libm
+        fast_sincos(x[l], sine[i + l], cosine[i + l]);
+      }
+    }
+  }
+}
 
 void forward_kinematics_from_trig(ArmData& data,
                                   const Eigen::Ref<const Eigen::VectorXd>& q) {

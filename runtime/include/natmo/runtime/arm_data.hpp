@@ -148,13 +148,11 @@ inline void fast_sincos(double x, double& sine, double& cosine) {
   cosine = static_cast<double>(1 - ((quadrant + 1) & 2)) * cosine_abs;
 }
 
-// Fills data.cos_q / data.sin_q (used by the revolute joints).
-inline void update_joint_trig(ArmData& data,
-                              const Eigen::Ref<const Eigen::VectorXd>& q) {
-  for (int i = 0; i < data.dof; ++i) {
-    fast_sincos(q[i], data.sin_q[i], data.cos_q[i]);
-  }
-}
+// Fills data.cos_q / data.sin_q (used by the revolute joints): fast_sincos
+// four joints at a time in vector registers (kinematics.cpp), the same
+// operations in the same order, so the values are those of fast_sincos.
+void update_joint_trig(ArmData& data,
+                       const Eigen::Ref<const Eigen::VectorXd>& q);
 
 // parent_R_body and the body origin in the parent frame for joint i, using
 // the trig values of update_joint_trig. placement * Rz(q) only mixes the first

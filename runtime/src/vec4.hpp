@@ -1,0 +1,41 @@
+// Four doubles in one register (AVX) or two (SSE2): GCC/Clang vector
+// extensions, portable across NATMO_ARCH. Private to the runtime's sources.
+// Three-vectors use lanes 0-2; what lane 3 holds is ignored by every store.
+#pragma once
+
+#include <cstring>
+
+namespace natmo::detail {
+
+using Double4 = double __attribute__((vector_size(32)));
+using Int4 = long long __attribute__((vector_size(32)));
+
+// Lanes 0-3 from p[0..3] (all four must be readable).
+inline Double4 load4(const double* p) {
+  Double4 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+// Lanes 0-2 from p[0..2], lane 3 zero.
+inline Double4 load3(const double* p) { return Double4{p[0], p[1], p[2], 0.0}; }
+inline void store4(double* p, Double4 v) { std::memcpy(p, &v, sizeof v); }
+inline void store3(double* p, Double4 v) {
+  p[0] = v[0];
+  p[1] = v[1];
+  p[2] = v[2];
+}
+inline Double4 broadcast(double x) { return Double4{x, x, x, x}; }
+// The cross product of lanes 0-2 (lane 3 of the result: a3 b3 - a3 b3).
+inline Double4 cross(Double4 a, Double4 b) {
+  const Double4 a_yzx = __builtin_shufflevector(a, a, 1, 2, 0, 3);
+  const Double4 b_yzx = __builtin_shufflevector(b, b, 1, 2, 0, 3);
+  const Double4 c = a * b_yzx - a_yzx * b;
+  return __builtin_shufflevector(c, c, 1, 2, 0, 3);
+}
+// a0 b0 + a1 b1 + a2 b2.
+inline double dot3(Double4 a, Double4 b) {
+  const Double4 p = a * b;
+  return p[0] + p[1] + p[2];
+}
+
+}  // namespace natmo::detail
