@@ -11,6 +11,7 @@
 #include <string>
 
 #include "natmo/runtime/kinematics.hpp"
+#include "vec4.hpp"
 
 namespace natmo {
 
@@ -102,56 +103,6 @@ void rnea_pass(const ArmModel& model, ArmData& data, const ConstVectorRef& q,
     if constexpr (kAcceleration) out[i] += data.armature[i] * qdd[i];
     if (i > 0) add_force_to_parent(data, i);
   }
-}
-
-// The rigid-body inertia of body i about the base origin, in base
-// coordinates, and its motion axis S_i there. Needs body_pose.
-inline void world_inertia_and_axis(ArmData& data, int i, BodyInertia& world) {
-  const Eigen::Isometry3d& pose = data.body_pose[i];
-  const Matrix3d rotation = pose.linear();
-  const Vector3d p = pose.translation();
-  const double m = data.body_inertia[i].mass;
-  // From the com: I_0 = R I_c R^T + m (|c|^2 1 - c c^T), c the com in the
-  // base frame; R I_c R^T is symmetric, so only its upper triangle is formed.
-  const Vector3d com = rotation * data.body_com[i] + p;
-  const Matrix3d rows = rotation.transpose();
-  Matrix3d y;
-  y.noalias() = data.body_com_inertia[i] * rows;
-  const Vector3d mass_com = m * com;
-  const double mass_com_squared = mass_com.dot(com);
-  Matrix3d& inertia = world.rotational;
-  auto entry = [&](int a, int b) {
-    return rows(0, a) * y(0, b) + rows(1, a) * y(1, b) + rows(2, a) * y(2, b) -
-           mass_com[a] * com[b];
-  };
-  inertia(0, 0) = entry(0, 0) + mass_com_squared;
-  inertia(1, 1) = entry(1, 1) + mass_com_squared;
-  inertia(2, 2) = entry(2, 2) + mass_com_squared;
-  inertia(0, 1) = inertia(1, 0) = entry(0, 1);
-  inertia(0, 2) = inertia(2, 0) = entry(0, 2);
-  inertia(1, 2) = inertia(2, 1) = entry(1, 2);
-  world.mass = m;
-  world.first_moment = mass_com;
-
-  const Vector3d z = rotation.col(2);
-  Vector6d& axis = data.motion_axis[i];
-  if (data.is_prismatic[i]) {
-    axis.head<3>() = z;
-    axis.tail<3>().setZero();
-  } else {
-    axis.head<3>() = p.cross(z);  // velocity of the base origin point
-    axis.tail<3>() = z;
-  }
-}
-
-// I * motion for a compact inertia.
-Vector6d apply_inertia(const BodyInertia& inertia, const Vector6d& motion) {
-  Vector6d f;
-  const Vector3d& h = inertia.first_moment;
-  f.head<3>() = inertia.mass * motion.head<3>() + motion.tail<3>().cross(h);
-  f.tail<3>() =
-      inertia.rotational * motion.tail<3>() + h.cross(motion.head<3>());
-  return f;
 }
 
 // CRBA in body coordinates into data.mass_matrix: composite inertias are
@@ -360,35 +311,87 @@ const Eigen::VectorXd& forward_dynamics_aba(const ArmModel& model,
   detail::forward_kinematics_from_trig(data, q);
   const int n = data.dof;
 
-  // Pass 1: velocities, bias accelerations and the rigid-body inertias.
-  Vector6d velocity = Vector6d::Zero();
-  BodyInertia inertia;
+  // Pass 1: velocities, bias accelerations and the rigid-body inertias, with
+  // three-vectors in four-lane registers (vec4.hpp); the pose columns are
+  // four doubles each in the 4x4 matrix of body_pose.
+  using detail::broadcast;
+  using detail::cross;
+  using detail::Double4;
+  Double4 v_lin = broadcast(0.0), v_ang = broadcast(0.0);
   for (int i = 0; i < n; ++i) {
-    world_inertia_and_axis(data, i, inertia);
-    const Vector6d& axis = data.motion_axis[i];
-    const Vector6d joint_velocity = axis * qd[i];
-    velocity += joint_velocity;
-    const auto v_lin = velocity.head<3>();
-    const auto v_ang = velocity.tail<3>();
-    Vector6d& bias = data.bias_acceleration[i];  // v x (S qd)
-    bias.head<3>() = v_ang.cross(joint_velocity.head<3>()) +
-                     v_lin.cross(joint_velocity.tail<3>());
-    bias.tail<3>() = v_ang.cross(joint_velocity.tail<3>());
-    const Vector6d momentum = apply_inertia(inertia, velocity);
-    Vector6d& bias_force = data.articulated_bias[i];  // v x* (I v)
-    bias_force.head<3>() = v_ang.cross(momentum.head<3>());
-    bias_force.tail<3>() =
-        v_ang.cross(momentum.tail<3>()) + v_lin.cross(momentum.head<3>());
-    Matrix6d& articulated = data.articulated_inertia[i];
-    const double m = inertia.mass;
-    const Vector3d& h = inertia.first_moment;
-    const Matrix3d& r = inertia.rotational;
-    articulated.col(0) << m, 0.0, 0.0, 0.0, h.z(), -h.y();
-    articulated.col(1) << 0.0, m, 0.0, -h.z(), 0.0, h.x();
-    articulated.col(2) << 0.0, 0.0, m, h.y(), -h.x(), 0.0;
-    articulated.col(3) << 0.0, -h.z(), h.y(), r(0, 0), r(1, 0), r(2, 0);
-    articulated.col(4) << h.z(), 0.0, -h.x(), r(0, 1), r(1, 1), r(2, 1);
-    articulated.col(5) << -h.y(), h.x(), 0.0, r(0, 2), r(1, 2), r(2, 2);
+    const double* pose = data.body_pose[i].matrix().data();
+    const Double4 r0 = detail::load4(pose), r1 = detail::load4(pose + 4),
+                  r2 = detail::load4(pose + 8), p = detail::load4(pose + 12);
+    const double m = data.body_inertia[i].mass;
+    // From the com: I_0 = R I_c R^T + m (|c|^2 1 - c c^T), c the com in the
+    // base frame.
+    const double* c_local = data.body_com[i].data();
+    const Double4 com = r0 * c_local[0] + r1 * c_local[1] + r2 * c_local[2] + p;
+    const double* ic = data.body_com_inertia[i].data();       // column-major
+    const Double4 w0 = r0 * ic[0] + r1 * ic[1] + r2 * ic[2];  // R I_c
+    const Double4 w1 = r0 * ic[3] + r1 * ic[4] + r2 * ic[5];
+    const Double4 w2 = r0 * ic[6] + r1 * ic[7] + r2 * ic[8];
+    const Double4 h = m * com;
+    const double h_dot_c = detail::dot3(h, com);
+    // Column b of R I_c R^T is w0 R(b,0) + w1 R(b,1) + w2 R(b,2).
+    Double4 i0 = w0 * pose[0] + w1 * pose[4] + w2 * pose[8] - h * com[0];
+    Double4 i1 = w0 * pose[1] + w1 * pose[5] + w2 * pose[9] - h * com[1];
+    Double4 i2 = w0 * pose[2] + w1 * pose[6] + w2 * pose[10] - h * com[2];
+    i0[0] += h_dot_c;
+    i1[1] += h_dot_c;
+    i2[2] += h_dot_c;
+
+    // S_i: the axis z and, for a revolute joint, the velocity of the base
+    // origin point, p x z.
+    const bool prismatic = data.is_prismatic[i];
+    const Double4 zero = broadcast(0.0);
+    const Double4 axis_lin = prismatic ? r2 : cross(p, r2);
+    const Double4 axis_ang = prismatic ? zero : r2;
+    double* axis = data.motion_axis[i].data();
+    detail::store4(axis, axis_lin);
+    detail::store3(axis + 3, axis_ang);
+    const double rate = qd[i];
+    const Double4 jv_lin = axis_lin * rate, jv_ang = axis_ang * rate;
+    v_lin += jv_lin;
+    v_ang += jv_ang;
+    // v x (S qd)
+    double* bias = data.bias_acceleration[i].data();
+    detail::store4(bias, cross(v_ang, jv_lin) + cross(v_lin, jv_ang));
+    detail::store3(bias + 3, cross(v_ang, jv_ang));
+    // I v, then v x* (I v)
+    const Double4 f_lin = m * v_lin + cross(v_ang, h);
+    const Double4 f_ang =
+        i0 * v_ang[0] + i1 * v_ang[1] + i2 * v_ang[2] + cross(h, v_lin);
+    double* bias_force = data.articulated_bias[i].data();
+    detail::store4(bias_force, cross(v_ang, f_lin));
+    detail::store3(bias_force + 3, cross(v_ang, f_ang) + cross(v_lin, f_lin));
+
+    // The 6x6 rigid inertia [m 1, [h]x^T; [h]x, I_0], column-major. The
+    // four-lane store of I_0's column b spills into the first entry of the
+    // next column, which is written after it.
+    double* a = data.articulated_inertia[i].data();
+    const double hx = h[0], hy = h[1], hz = h[2];
+    detail::store4(a, Double4{m, 0.0, 0.0, 0.0});
+    a[4] = hz;
+    a[5] = -hy;
+    detail::store4(a + 6, Double4{0.0, m, 0.0, -hz});
+    a[10] = 0.0;
+    a[11] = hx;
+    detail::store4(a + 12, Double4{0.0, 0.0, m, hy});
+    a[16] = -hx;
+    a[17] = 0.0;
+    a[18] = 0.0;
+    a[19] = -hz;
+    a[20] = hy;
+    detail::store4(a + 21, i0);
+    a[24] = hz;
+    a[25] = 0.0;
+    a[26] = -hx;
+    detail::store4(a + 27, i1);
+    a[30] = -hy;
+    a[31] = hx;
+    a[32] = 0.0;
+    detail::store3(a + 33, i2);
   }
 
   // Pass 2: articulated inertias, tip to base. In base coordinates the
