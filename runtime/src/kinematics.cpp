@@ -100,34 +100,48 @@ void update_joint_trig(ArmData& data,
 
 void forward_kinematics_from_trig(ArmData& data,
                                   const Eigen::Ref<const Eigen::VectorXd>& q) {
-  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d placed;  // parent rotation times placement rotation
+  // The rotation's columns and the position as four-lane vectors, which are
+  // the columns of body_pose's 4x4 matrix (lane 3: 0 for the rotation, 1 for
+  // the position, as in the identity it was built from).
+  Double4 r0 = {1.0, 0.0, 0.0, 0.0}, r1 = {0.0, 1.0, 0.0, 0.0},
+          r2 = {0.0, 0.0, 1.0, 0.0}, position = {0.0, 0.0, 0.0, 1.0};
+  const double* parent = nullptr;  // the parent's pose matrix, column-major
   for (int i = 0; i < data.dof; ++i) {
-    position += rotation * data.joint_translation[i];
+    const double* t = data.joint_translation[i].data();
+    position += r0 * t[0] + r1 * t[1] + r2 * t[2];
+    const double* placement = data.joint_rotation[i].data();
+    Double4 p0, p1, p2;  // parent rotation times placement rotation
     if (i == 0) {
-      placed = data.joint_rotation[0];
+      p0 = load3(placement);
+      p1 = load3(placement + 3);
+      p2 = load3(placement + 6);
     } else if (data.placement_is_permutation[i]) {
       const std::array<int, 3>& index = data.placement_index[i];
       const Eigen::Vector3d& sign = data.placement_sign[i];
-      placed.col(0) = sign.x() * rotation.col(index[0]);
-      placed.col(1) = sign.y() * rotation.col(index[1]);
-      placed.col(2) = sign.z() * rotation.col(index[2]);
+      p0 = load4(parent + 4 * index[0]) * sign.x();
+      p1 = load4(parent + 4 * index[1]) * sign.y();
+      p2 = load4(parent + 4 * index[2]) * sign.z();
     } else {
-      placed.noalias() = rotation * data.joint_rotation[i];
+      p0 = r0 * placement[0] + r1 * placement[1] + r2 * placement[2];
+      p1 = r0 * placement[3] + r1 * placement[4] + r2 * placement[5];
+      p2 = r0 * placement[6] + r1 * placement[7] + r2 * placement[8];
     }
     if (data.is_prismatic[i]) {
-      position += placed.col(2) * q[i];
-      rotation = placed;
+      position += p2 * q[i];
+      r0 = p0;
+      r1 = p1;
     } else {
       const double c = data.cos_q[i], s = data.sin_q[i];
-      rotation.col(0) = c * placed.col(0) + s * placed.col(1);
-      rotation.col(1) = c * placed.col(1) - s * placed.col(0);
-      rotation.col(2) = placed.col(2);
+      r0 = c * p0 + s * p1;
+      r1 = c * p1 - s * p0;
     }
-    Eigen::Isometry3d& pose = data.body_pose[i];
-    pose.linear() = rotation;
-    pose.translation() = position;
+    r2 = p2;
+    double* pose = data.body_pose[i].matrix().data();
+    store4(pose, r0);
+    store4(pose + 4, r1);
+    store4(pose + 8, r2);
+    store4(pose + 12, position);
+    parent = pose;
   }
 }
 
