@@ -21,14 +21,66 @@ using Eigen::Matrix3d;
 using Eigen::Vector3d;
 using ConstVectorRef = Eigen::Ref<const Eigen::VectorXd>;
 
-// Adds body i's force, moved to the parent frame, to the parent's force.
-inline void add_force_to_parent(ArmData& data, int i) {
-  const Vector6d& f = data.force[i];
-  const Matrix3d& rotation = data.local_rotation[i];
-  const Vector3d f_lin = rotation * f.head<3>();
-  data.force[i - 1].head<3>() += f_lin;
-  data.force[i - 1].tail<3>() +=
-      rotation * f.tail<3>() + data.local_translation[i].cross(f_lin);
+// Body i's rotation parent_R_body (columns r0, r1, r2, lane 3 zero) and
+// origin, as joint_transform() gives them, also stored in local_rotation
+// and local_translation.
+struct LocalTransform {
+  detail::Double4 r0, r1, r2, origin;
+};
+inline LocalTransform local_transform(ArmData& data, int i, double qi) {
+  using detail::load3;
+  const double* placement = data.joint_rotation[i].data();
+  const detail::Double4 p0 = load3(placement), p1 = load3(placement + 3),
+                        p2 = load3(placement + 6);
+  LocalTransform x;
+  x.origin = load3(data.joint_translation[i].data());
+  if (data.is_prismatic[i]) {
+    x.r0 = p0;
+    x.r1 = p1;
+    x.origin += p2 * qi;
+  } else {
+    const double c = data.cos_q[i], s = data.sin_q[i];
+    x.r0 = c * p0 + s * p1;
+    x.r1 = c * p1 - s * p0;
+  }
+  x.r2 = p2;
+  double* rotation = data.local_rotation[i].data();
+  detail::store4(rotation, x.r0);  // spills into column 1, written next
+  detail::store4(rotation + 3, x.r1);
+  detail::store3(rotation + 6, x.r2);
+  detail::store3(data.local_translation[i].data(), x.origin);
+  return x;
+}
+
+// Tip to base: each body's wrench about its origin (data.force, [force;
+// torque]) plus its children's, moved to the parent with the local
+// transforms; the joint's component into `out`, plus the armature term if
+// kArmature. data.force ends with the totals.
+template <bool kArmature>
+void backward_pass(ArmData& data, const ConstVectorRef& qdd,
+                   Eigen::VectorXd& out) {
+  using detail::Double4;
+  using detail::load3;
+  Double4 child_lin = detail::broadcast(0.0), child_ang = child_lin;
+  for (int i = data.dof - 1; i >= 0; --i) {
+    double* f = data.force[i].data();
+    const Double4 lin = load3(f) + child_lin;
+    const Double4 ang = load3(f + 3) + child_ang;
+    detail::store3(f, lin);
+    detail::store3(f + 3, ang);
+    double value = data.is_prismatic[i] ? lin[2] : ang[2];
+    if constexpr (kArmature) value += data.armature[i] * qdd[i];
+    out[i] = value;
+    if (i > 0) {
+      const double* rotation = data.local_rotation[i].data();
+      const Double4 r0 = load3(rotation), r1 = load3(rotation + 3),
+                    r2 = load3(rotation + 6);
+      child_lin = r0 * lin[0] + r1 * lin[1] + r2 * lin[2];
+      child_ang =
+          r0 * ang[0] + r1 * ang[1] + r2 * ang[2] +
+          detail::cross(load3(data.local_translation[i].data()), child_lin);
+    }
+  }
 }
 
 // Inverse dynamics in body coordinates into `out`, in the classical
@@ -37,72 +89,80 @@ inline void add_force_to_parent(ArmData& data, int i) {
 // centre of mass. It needs no linear velocities and about a fifth fewer
 // operations than the spatial form. Velocity, acceleration and gravity terms
 // are compiled in or out, so that rnea, coriolis and the bias of forward
-// dynamics share one code path. Needs update_joint_trig().
+// dynamics share one code path. Three-vectors in four-lane registers
+// (vec4.hpp). Needs update_joint_trig().
 template <bool kVelocity, bool kAcceleration, bool kGravity>
 void rnea_pass(const ArmModel& model, ArmData& data, const ConstVectorRef& q,
                const ConstVectorRef& qd, const ConstVectorRef& qdd,
                Eigen::VectorXd& out) {
+  using detail::cross;
+  using detail::Double4;
+  using detail::load3;
   const int n = data.dof;
   // Parent quantities in parent coordinates; gravity enters as an upward
   // acceleration of the base.
-  Vector3d omega = Vector3d::Zero(), omega_dot = Vector3d::Zero();
-  Vector3d origin_acc = kGravity ? Vector3d(-model.gravity) : Vector3d::Zero();
+  const Double4 zero = detail::broadcast(0.0);
+  Double4 omega = zero, omega_dot = zero;
+  Double4 origin_acc = kGravity
+                           ? Double4{-model.gravity.x(), -model.gravity.y(),
+                                     -model.gravity.z(), 0.0}
+                           : zero;
   for (int i = 0; i < n; ++i) {
-    Matrix3d& rotation = data.local_rotation[i];
-    Vector3d& origin = data.local_translation[i];
-    detail::joint_transform(data, i, q[i], rotation, origin);
+    const LocalTransform x = local_transform(data, i, q[i]);
     const bool prismatic = data.is_prismatic[i];
 
     // Acceleration of this body's origin from the parent's motion.
-    Vector3d parent_acc = origin_acc;
+    Double4 parent_acc = origin_acc;
     if constexpr (kAcceleration || kVelocity)
-      parent_acc += omega_dot.cross(origin);
-    if constexpr (kVelocity) parent_acc += omega.cross(omega.cross(origin));
-    origin_acc = rotation.transpose() * parent_acc;
+      parent_acc += cross(omega_dot, x.origin);
+    if constexpr (kVelocity) parent_acc += cross(omega, cross(omega, x.origin));
+    origin_acc = detail::transpose_times(x.r0, x.r1, x.r2, parent_acc);
     if constexpr (kAcceleration || kVelocity) {
-      omega_dot = rotation.transpose() * omega_dot;
+      omega_dot = detail::transpose_times(x.r0, x.r1, x.r2, omega_dot);
     }
     if constexpr (kVelocity) {
-      omega = rotation.transpose() * omega;
+      omega = detail::transpose_times(x.r0, x.r1, x.r2, omega);
       const double rate = qd[i];
       // omega x (e_z rate) = rate * (omega.y, -omega.x, 0)
+      const Double4 swapped = __builtin_shufflevector(omega, omega, 1, 0, 3, 3);
+      const Double4 omega_x_z = swapped * Double4{rate, -rate, 0.0, 0.0};
       if (prismatic) {
-        origin_acc.x() += 2.0 * rate * omega.y();
-        origin_acc.y() -= 2.0 * rate * omega.x();
+        origin_acc += 2.0 * omega_x_z;
       } else {
-        omega_dot.x() += rate * omega.y();
-        omega_dot.y() -= rate * omega.x();
-        omega.z() += rate;
+        omega_dot += omega_x_z;
+        omega[2] += rate;
       }
     }
     if constexpr (kAcceleration) {
-      (prismatic ? origin_acc.z() : omega_dot.z()) += qdd[i];
+      if (prismatic) {
+        origin_acc[2] += qdd[i];
+      } else {
+        omega_dot[2] += qdd[i];
+      }
     }
 
     // Newton-Euler at the centre of mass, torque taken about the com.
-    const Vector3d& com = data.body_com[i];
-    const Matrix3d& inertia = data.body_com_inertia[i];
-    Vector3d com_acc = origin_acc;
-    Vector3d torque = Vector3d::Zero();
+    const Double4 com = load3(data.body_com[i].data());
+    const double* inertia = data.body_com_inertia[i].data();
+    Double4 com_acc = origin_acc;
+    Double4 torque = zero;
     if constexpr (kAcceleration || kVelocity) {
-      com_acc += omega_dot.cross(com);
-      torque = inertia * omega_dot;
+      const Double4 i0 = load3(inertia), i1 = load3(inertia + 3),
+                    i2 = load3(inertia + 6);
+      com_acc += cross(omega_dot, com);
+      torque = i0 * omega_dot[0] + i1 * omega_dot[1] + i2 * omega_dot[2];
+      if constexpr (kVelocity) {
+        com_acc += cross(omega, cross(omega, com));
+        torque += cross(omega, i0 * omega[0] + i1 * omega[1] + i2 * omega[2]);
+      }
     }
-    if constexpr (kVelocity) {
-      com_acc += omega.cross(omega.cross(com));
-      torque += omega.cross(inertia * omega);
-    }
-    const Vector3d force = data.body_inertia[i].mass * com_acc;
+    const Double4 force = data.body_inertia[i].mass * com_acc;
     // Stored as the wrench about the body origin: [force; torque + c x f].
-    data.force[i].head<3>() = force;
-    data.force[i].tail<3>() = torque + com.cross(force);
+    double* f = data.force[i].data();
+    detail::store4(f, force);  // spills into f[3], written next
+    detail::store3(f + 3, torque + cross(com, force));
   }
-  for (int i = n - 1; i >= 0; --i) {
-    const Vector6d& f = data.force[i];
-    out[i] = data.is_prismatic[i] ? f[2] : f[5];
-    if constexpr (kAcceleration) out[i] += data.armature[i] * qdd[i];
-    if (i > 0) add_force_to_parent(data, i);
-  }
+  backward_pass<kAcceleration>(data, qdd, out);
 }
 
 // CRBA in body coordinates into data.mass_matrix: composite inertias are
@@ -238,20 +298,19 @@ const Eigen::VectorXd& gravity(const ArmModel& model, ArmData& data,
   // Without velocities only the linear acceleration (gravity) propagates and
   // each body's force is m a and h x a.
   const int n = data.dof;
-  Vector3d acceleration = -model.gravity;
+  detail::Double4 acceleration = {-model.gravity.x(), -model.gravity.y(),
+                                  -model.gravity.z(), 0.0};
   for (int i = 0; i < n; ++i) {
-    Matrix3d& rotation = data.local_rotation[i];
-    detail::joint_transform(data, i, q[i], rotation, data.local_translation[i]);
-    acceleration = rotation.transpose() * acceleration;
+    const LocalTransform x = local_transform(data, i, q[i]);
+    acceleration = detail::transpose_times(x.r0, x.r1, x.r2, acceleration);
     const BodyInertia& inertia = data.body_inertia[i];
-    data.force[i].head<3>() = inertia.mass * acceleration;
-    data.force[i].tail<3>() = inertia.first_moment.cross(acceleration);
+    double* f = data.force[i].data();
+    detail::store4(f, inertia.mass * acceleration);  // f[3] written next
+    detail::store3(f + 3,
+                   detail::cross(detail::load3(inertia.first_moment.data()),
+                                 acceleration));
   }
-  for (int i = n - 1; i >= 0; --i) {
-    const Vector6d& f = data.force[i];
-    data.gravity[i] = data.is_prismatic[i] ? f[2] : f[5];
-    if (i > 0) add_force_to_parent(data, i);
-  }
+  backward_pass<false>(data, q, data.gravity);
   return data.gravity;
 }
 

@@ -17,7 +17,11 @@ inline Double4 load4(const double* p) {
   return v;
 }
 // Lanes 0-2 from p[0..2], lane 3 zero.
-inline Double4 load3(const double* p) { return Double4{p[0], p[1], p[2], 0.0}; }
+inline Double4 load3(const double* p) {
+  Double4 v = {0.0, 0.0, 0.0, 0.0};
+  std::memcpy(&v, p, 3 * sizeof(double));
+  return v;
+}
 inline void store4(double* p, Double4 v) { std::memcpy(p, &v, sizeof v); }
 inline void store3(double* p, Double4 v) {
   p[0] = v[0];
@@ -36,6 +40,19 @@ inline Double4 cross(Double4 a, Double4 b) {
 inline double dot3(Double4 a, Double4 b) {
   const Double4 p = a * b;
   return p[0] + p[1] + p[2];
+}
+
+// (a . v, b . v, c . v) in lanes 0-2 for the columns a, b, c of a matrix:
+// its transpose times v. Lane 3 of a, b and c must be 0.
+inline Double4 transpose_times(Double4 a, Double4 b, Double4 c, Double4 v) {
+  const Double4 pa = a * v, pb = b * v, pc = c * v;
+  const Double4 ab = __builtin_shufflevector(pa, pb, 0, 4, 2, 6) +
+                     __builtin_shufflevector(pa, pb, 1, 5, 3, 7);
+  const Double4 cc = __builtin_shufflevector(pc, pc, 0, 0, 2, 2) +
+                     __builtin_shufflevector(pc, pc, 1, 1, 3, 3);
+  // ab = (a01, b01, a23, b23), cc = (c01, c01, c23, c23)
+  return __builtin_shufflevector(ab, cc, 0, 1, 6, 7) +
+         __builtin_shufflevector(ab, cc, 2, 3, 4, 5);
 }
 
 }  // namespace natmo::detail
