@@ -167,64 +167,92 @@ void rnea_pass(const ArmModel& model, ArmData& data, const ConstVectorRef& q,
 
 // CRBA in body coordinates into data.mass_matrix: composite inertias are
 // moved tip to base in compact form, and the column of joint i, I^C_i e_z,
-// is moved up the chain; joint j's entry is one element of it. Needs
-// update_joint_trig(); fills local_rotation/local_translation.
+// is moved up the chain; joint j's entry is one element of it. Three-vectors
+// in four-lane registers (vec4.hpp); the composite inertia being moved stays
+// in registers. Needs update_joint_trig(); fills local_rotation and
+// local_translation.
 void crba_body_pass(ArmData& data, const ConstVectorRef& q) {
+  using detail::cross;
+  using detail::Double4;
+  using detail::load3;
+  using detail::store3;
+  using detail::store4;
   const int n = data.dof;
-  for (int i = 0; i < n; ++i) {
-    detail::joint_transform(data, i, q[i], data.local_rotation[i],
-                            data.local_translation[i]);
-    data.composite_inertia[i] = data.body_inertia[i];
-  }
-  for (int i = n - 1; i > 0; --i) {
-    const BodyInertia& child = data.composite_inertia[i];
-    BodyInertia& parent = data.composite_inertia[i - 1];
-    const Matrix3d& rotation = data.local_rotation[i];
-    const Vector3d& p = data.local_translation[i];
-    const double m = child.mass;
-    const Vector3d h = rotation * child.first_moment;
-    const Matrix3d rotated = rotation * child.rotational;
-    // I_parent = R I R^T - (p h^T + h p^T) + (2 p.h + m |p|^2) 1 - m p p^T
-    const Vector3d mass_p = m * p;
-    const double diagonal = 2.0 * p.dot(h) + mass_p.dot(p);
-    auto entry = [&](int a, int b) {
-      return rotated(a, 0) * rotation(b, 0) + rotated(a, 1) * rotation(b, 1) +
-             rotated(a, 2) * rotation(b, 2) - p[a] * h[b] - h[a] * p[b] -
-             mass_p[a] * p[b];
-    };
-    Matrix3d& inertia = parent.rotational;
-    inertia(0, 0) += entry(0, 0) + diagonal;
-    inertia(1, 1) += entry(1, 1) + diagonal;
-    inertia(2, 2) += entry(2, 2) + diagonal;
-    const double e01 = entry(0, 1), e02 = entry(0, 2), e12 = entry(1, 2);
-    inertia(0, 1) += e01;
-    inertia(1, 0) += e01;
-    inertia(0, 2) += e02;
-    inertia(2, 0) += e02;
-    inertia(1, 2) += e12;
-    inertia(2, 1) += e12;
-    parent.first_moment += h + mass_p;
-    parent.mass += m;
+  for (int i = 0; i < n; ++i) local_transform(data, i, q[i]);
+  // The composite inertia of body i: mass, first moment h and the columns
+  // of the rotational inertia about the origin, in body i coordinates.
+  auto store_composite = [&](int i, double m, Double4 h, Double4 c0, Double4 c1,
+                             Double4 c2) {
+    BodyInertia& composite = data.composite_inertia[i];
+    composite.mass = m;
+    store3(composite.first_moment.data(), h);
+    double* rotational = composite.rotational.data();
+    store4(rotational, c0);  // spills into column 1, written next
+    store4(rotational + 3, c1);
+    store3(rotational + 6, c2);
+  };
+  {
+    const BodyInertia& body = data.body_inertia[n - 1];
+    const double* r = body.rotational.data();
+    double m = body.mass;
+    Double4 h = load3(body.first_moment.data());
+    Double4 c0 = load3(r), c1 = load3(r + 3), c2 = load3(r + 6);
+    store_composite(n - 1, m, h, c0, c1, c2);
+    for (int i = n - 1; i > 0; --i) {
+      // Move body i's composite to body i - 1 and add body i - 1:
+      // I_parent = R I R^T - (p h^T + h p^T) + (2 p.h + m |p|^2) 1 - m p p^T
+      // with h = R h_child, p the origin of body i in the parent.
+      const double* rotation = data.local_rotation[i].data();
+      const Double4 r0 = load3(rotation), r1 = load3(rotation + 3),
+                    r2 = load3(rotation + 6);
+      const Double4 p = load3(data.local_translation[i].data());
+      const Double4 moved_h = r0 * h[0] + r1 * h[1] + r2 * h[2];
+      const Double4 w0 = r0 * c0[0] + r1 * c0[1] + r2 * c0[2];  // R I
+      const Double4 w1 = r0 * c1[0] + r1 * c1[1] + r2 * c1[2];
+      const Double4 w2 = r0 * c2[0] + r1 * c2[1] + r2 * c2[2];
+      const Double4 mass_p = m * p;
+      const double diagonal =
+          2.0 * detail::dot3(p, moved_h) + detail::dot3(mass_p, p);
+      const Double4 sum = moved_h + mass_p;  // h + m p
+      const BodyInertia& body = data.body_inertia[i - 1];
+      const double* br = body.rotational.data();
+      // Column b of R I R^T is w0 R(b,0) + w1 R(b,1) + w2 R(b,2).
+      c0 = load3(br) + w0 * rotation[0] + w1 * rotation[3] + w2 * rotation[6] -
+           p * moved_h[0] - sum * p[0];
+      c1 = load3(br + 3) + w0 * rotation[1] + w1 * rotation[4] +
+           w2 * rotation[7] - p * moved_h[1] - sum * p[1];
+      c2 = load3(br + 6) + w0 * rotation[2] + w1 * rotation[5] +
+           w2 * rotation[8] - p * moved_h[2] - sum * p[2];
+      c0[0] += diagonal;
+      c1[1] += diagonal;
+      c2[2] += diagonal;
+      h = load3(body.first_moment.data()) + sum;
+      m += body.mass;
+      store_composite(i - 1, m, h, c0, c1, c2);
+    }
   }
   Eigen::MatrixXd& mass = data.mass_matrix;
   for (int i = 0; i < n; ++i) {
     const BodyInertia& composite = data.composite_inertia[i];
-    const Vector3d& h = composite.first_moment;
-    Vector3d f_lin, f_ang;  // I^C_i S_i in body i coordinates
+    const double* h = composite.first_moment.data();
+    Double4 f_lin, f_ang;  // I^C_i S_i in body i coordinates
     if (data.is_prismatic[i]) {
-      f_lin = Vector3d(0.0, 0.0, composite.mass);
-      f_ang = Vector3d(h.y(), -h.x(), 0.0);
+      f_lin = Double4{0.0, 0.0, composite.mass, 0.0};
+      f_ang = Double4{h[1], -h[0], 0.0, 0.0};
       mass(i, i) = composite.mass + data.armature[i];
     } else {
-      f_lin = Vector3d(-h.y(), h.x(), 0.0);
-      f_ang = composite.rotational.col(2);
+      f_lin = Double4{-h[1], h[0], 0.0, 0.0};
+      f_ang = load3(composite.rotational.data() + 6);
       mass(i, i) = composite.rotational(2, 2) + data.armature[i];
     }
     for (int j = i - 1; j >= 0; --j) {
-      const Matrix3d& rotation = data.local_rotation[j + 1];
-      f_lin = rotation * f_lin;
-      f_ang = rotation * f_ang + data.local_translation[j + 1].cross(f_lin);
-      const double value = data.is_prismatic[j] ? f_lin.z() : f_ang.z();
+      const double* rotation = data.local_rotation[j + 1].data();
+      const Double4 r0 = load3(rotation), r1 = load3(rotation + 3),
+                    r2 = load3(rotation + 6);
+      f_lin = r0 * f_lin[0] + r1 * f_lin[1] + r2 * f_lin[2];
+      f_ang = r0 * f_ang[0] + r1 * f_ang[1] + r2 * f_ang[2] +
+              cross(load3(data.local_translation[j + 1].data()), f_lin);
+      const double value = data.is_prismatic[j] ? f_lin[2] : f_ang[2];
       mass(i, j) = value;
       mass(j, i) = value;
     }

@@ -9,6 +9,8 @@ namespace natmo::detail {
 
 using Double4 = double __attribute__((vector_size(32)));
 using Int4 = long long __attribute__((vector_size(32)));
+using Double2 = double __attribute__((vector_size(16)));
+using Int2 = long long __attribute__((vector_size(16)));
 
 // Lanes 0-3 from p[0..3] (all four must be readable).
 inline Double4 load4(const double* p) {
@@ -16,11 +18,21 @@ inline Double4 load4(const double* p) {
   std::memcpy(&v, p, sizeof v);
   return v;
 }
-// Lanes 0-2 from p[0..2], lane 3 zero.
+// Lanes 0-2 from p[0..2], lane 3 zero: a 16-byte and an 8-byte load put
+// together in registers (a vector assembled on the stack would be reloaded
+// before its parts' stores complete: a store-forwarding stall per call).
+// Lane 3 is cleared with a mask, not with an initializer's 0.0: GCC makes
+// that a register-to-register vmovq, which valgrind 3.19 cannot decode.
 inline Double4 load3(const double* p) {
-  Double4 v = {0.0, 0.0, 0.0, 0.0};
-  std::memcpy(&v, p, 3 * sizeof(double));
-  return v;
+  Double2 lo;
+  std::memcpy(&lo, p, sizeof lo);
+  const Double2 z = {p[2], p[2]};
+  Int2 z_bits;
+  std::memcpy(&z_bits, &z, sizeof z_bits);
+  z_bits &= Int2{-1, 0};
+  Double2 hi;
+  std::memcpy(&hi, &z_bits, sizeof hi);
+  return __builtin_shufflevector(lo, hi, 0, 1, 2, 3);
 }
 inline void store4(double* p, Double4 v) { std::memcpy(p, &v, sizeof v); }
 inline void store3(double* p, Double4 v) {
