@@ -223,9 +223,9 @@ void crba_body_pass(ArmData& data, const ConstVectorRef& q) {
            w2 * rotation[7] - p * moved_h[1] - sum * p[1];
       c2 = load3(br + 6) + w0 * rotation[2] + w1 * rotation[5] +
            w2 * rotation[8] - p * moved_h[2] - sum * p[2];
-      c0[0] += diagonal;
-      c1[1] += diagonal;
-      c2[2] += diagonal;
+      c0 += diagonal * Double4{1.0, 0.0, 0.0, 0.0};
+      c1 += diagonal * Double4{0.0, 1.0, 0.0, 0.0};
+      c2 += diagonal * Double4{0.0, 0.0, 1.0, 0.0};
       h = load3(body.first_moment.data()) + sum;
       m += body.mass;
       store_composite(i - 1, m, h, c0, c1, c2);
@@ -424,9 +424,9 @@ const Eigen::VectorXd& forward_dynamics_aba(const ArmModel& model,
     Double4 i0 = w0 * pose[0] + w1 * pose[4] + w2 * pose[8] - h * com[0];
     Double4 i1 = w0 * pose[1] + w1 * pose[5] + w2 * pose[9] - h * com[1];
     Double4 i2 = w0 * pose[2] + w1 * pose[6] + w2 * pose[10] - h * com[2];
-    i0[0] += h_dot_c;
-    i1[1] += h_dot_c;
-    i2[2] += h_dot_c;
+    i0 += h_dot_c * Double4{1.0, 0.0, 0.0, 0.0};
+    i1 += h_dot_c * Double4{0.0, 1.0, 0.0, 0.0};
+    i2 += h_dot_c * Double4{0.0, 0.0, 1.0, 0.0};
 
     // S_i: the axis z and, for a revolute joint, the velocity of the base
     // origin point, p x z.
