@@ -30,8 +30,8 @@ struct LocalTransform {
 inline LocalTransform local_transform(ArmData& data, int i, double qi) {
   using detail::load3;
   const double* placement = data.joint_rotation[i].data();
-  const detail::Double4 p0 = load3(placement), p1 = load3(placement + 3),
-                        p2 = load3(placement + 6);
+  detail::Double4 p0, p1, p2;
+  detail::load_columns(placement, p0, p1, p2);
   LocalTransform x;
   x.origin = load3(data.joint_translation[i].data());
   if (data.is_prismatic[i]) {
@@ -64,8 +64,8 @@ void backward_pass(ArmData& data, const ConstVectorRef& qdd,
   Double4 child_lin = detail::broadcast(0.0), child_ang = child_lin;
   for (int i = data.dof - 1; i >= 0; --i) {
     double* f = data.force[i].data();
-    const Double4 lin = load3(f) + child_lin;
-    const Double4 ang = load3(f + 3) + child_ang;
+    const Double4 lin = detail::clear_lane3(detail::load4(f)) + child_lin;
+    const Double4 ang = detail::load_upper3(f) + child_ang;
     detail::store3(f, lin);
     detail::store3(f + 3, ang);
     double value = data.is_prismatic[i] ? lin[2] : ang[2];
@@ -73,8 +73,8 @@ void backward_pass(ArmData& data, const ConstVectorRef& qdd,
     out[i] = value;
     if (i > 0) {
       const double* rotation = data.local_rotation[i].data();
-      const Double4 r0 = load3(rotation), r1 = load3(rotation + 3),
-                    r2 = load3(rotation + 6);
+      Double4 r0, r1, r2;
+      detail::load_columns(rotation, r0, r1, r2);
       child_lin = r0 * lin[0] + r1 * lin[1] + r2 * lin[2];
       child_ang =
           r0 * ang[0] + r1 * ang[1] + r2 * ang[2] +
@@ -147,8 +147,8 @@ void rnea_pass(const ArmModel& model, ArmData& data, const ConstVectorRef& q,
     Double4 com_acc = origin_acc;
     Double4 torque = zero;
     if constexpr (kAcceleration || kVelocity) {
-      const Double4 i0 = load3(inertia), i1 = load3(inertia + 3),
-                    i2 = load3(inertia + 6);
+      Double4 i0, i1, i2;
+      detail::load_columns(inertia, i0, i1, i2);
       com_acc += cross(omega_dot, com);
       torque = i0 * omega_dot[0] + i1 * omega_dot[1] + i2 * omega_dot[2];
       if constexpr (kVelocity) {
@@ -196,15 +196,16 @@ void crba_body_pass(ArmData& data, const ConstVectorRef& q) {
     const double* r = body.rotational.data();
     double m = body.mass;
     Double4 h = load3(body.first_moment.data());
-    Double4 c0 = load3(r), c1 = load3(r + 3), c2 = load3(r + 6);
+    Double4 c0, c1, c2;
+    detail::load_columns(r, c0, c1, c2);
     store_composite(n - 1, m, h, c0, c1, c2);
     for (int i = n - 1; i > 0; --i) {
       // Move body i's composite to body i - 1 and add body i - 1:
       // I_parent = R I R^T - (p h^T + h p^T) + (2 p.h + m |p|^2) 1 - m p p^T
       // with h = R h_child, p the origin of body i in the parent.
       const double* rotation = data.local_rotation[i].data();
-      const Double4 r0 = load3(rotation), r1 = load3(rotation + 3),
-                    r2 = load3(rotation + 6);
+      Double4 r0, r1, r2;
+      detail::load_columns(rotation, r0, r1, r2);
       const Double4 p = load3(data.local_translation[i].data());
       const Double4 moved_h = r0 * h[0] + r1 * h[1] + r2 * h[2];
       const Double4 w0 = r0 * c0[0] + r1 * c0[1] + r2 * c0[2];  // R I
@@ -215,14 +216,15 @@ void crba_body_pass(ArmData& data, const ConstVectorRef& q) {
           2.0 * detail::dot3(p, moved_h) + detail::dot3(mass_p, p);
       const Double4 sum = moved_h + mass_p;  // h + m p
       const BodyInertia& body = data.body_inertia[i - 1];
-      const double* br = body.rotational.data();
+      Double4 b0, b1, b2;
+      detail::load_columns(body.rotational.data(), b0, b1, b2);
       // Column b of R I R^T is w0 R(b,0) + w1 R(b,1) + w2 R(b,2).
-      c0 = load3(br) + w0 * rotation[0] + w1 * rotation[3] + w2 * rotation[6] -
+      c0 = b0 + w0 * rotation[0] + w1 * rotation[3] + w2 * rotation[6] -
            p * moved_h[0] - sum * p[0];
-      c1 = load3(br + 3) + w0 * rotation[1] + w1 * rotation[4] +
-           w2 * rotation[7] - p * moved_h[1] - sum * p[1];
-      c2 = load3(br + 6) + w0 * rotation[2] + w1 * rotation[5] +
-           w2 * rotation[8] - p * moved_h[2] - sum * p[2];
+      c1 = b1 + w0 * rotation[1] + w1 * rotation[4] + w2 * rotation[7] -
+           p * moved_h[1] - sum * p[1];
+      c2 = b2 + w0 * rotation[2] + w1 * rotation[5] + w2 * rotation[8] -
+           p * moved_h[2] - sum * p[2];
       c0 += diagonal * Double4{1.0, 0.0, 0.0, 0.0};
       c1 += diagonal * Double4{0.0, 1.0, 0.0, 0.0};
       c2 += diagonal * Double4{0.0, 0.0, 1.0, 0.0};
@@ -234,21 +236,24 @@ void crba_body_pass(ArmData& data, const ConstVectorRef& q) {
   Eigen::MatrixXd& mass = data.mass_matrix;
   for (int i = 0; i < n; ++i) {
     const BodyInertia& composite = data.composite_inertia[i];
-    const double* h = composite.first_moment.data();
+    // (h.y, h.x) in lanes 0-1, zeros above (products with constant vectors,
+    // not initializer lists: see load3).
+    const Double4 h = load3(composite.first_moment.data());
+    const Double4 h_yx = __builtin_shufflevector(h, h, 1, 0, 3, 3);
     Double4 f_lin, f_ang;  // I^C_i S_i in body i coordinates
     if (data.is_prismatic[i]) {
-      f_lin = Double4{0.0, 0.0, composite.mass, 0.0};
-      f_ang = Double4{h[1], -h[0], 0.0, 0.0};
+      f_lin = composite.mass * Double4{0.0, 0.0, 1.0, 0.0};
+      f_ang = h_yx * Double4{1.0, -1.0, 0.0, 0.0};
       mass(i, i) = composite.mass + data.armature[i];
     } else {
-      f_lin = Double4{-h[1], h[0], 0.0, 0.0};
-      f_ang = load3(composite.rotational.data() + 6);
+      f_lin = h_yx * Double4{-1.0, 1.0, 0.0, 0.0};
+      f_ang = detail::load_upper3(composite.rotational.data() + 3);
       mass(i, i) = composite.rotational(2, 2) + data.armature[i];
     }
     for (int j = i - 1; j >= 0; --j) {
       const double* rotation = data.local_rotation[j + 1].data();
-      const Double4 r0 = load3(rotation), r1 = load3(rotation + 3),
-                    r2 = load3(rotation + 6);
+      Double4 r0, r1, r2;
+      detail::load_columns(rotation, r0, r1, r2);
       f_lin = r0 * f_lin[0] + r1 * f_lin[1] + r2 * f_lin[2];
       f_ang = r0 * f_ang[0] + r1 * f_ang[1] + r2 * f_ang[2] +
               cross(load3(data.local_translation[j + 1].data()), f_lin);

@@ -112,9 +112,7 @@ void forward_kinematics_from_trig(ArmData& data,
     const double* placement = data.joint_rotation[i].data();
     Double4 p0, p1, p2;  // parent rotation times placement rotation
     if (i == 0) {
-      p0 = load3(placement);
-      p1 = load3(placement + 3);
-      p2 = load3(placement + 6);
+      load_columns(placement, p0, p1, p2);
     } else if (data.placement_is_permutation[i]) {
       const std::array<int, 3>& index = data.placement_index[i];
       const Eigen::Vector3d& sign = data.placement_sign[i];

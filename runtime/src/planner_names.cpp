@@ -28,10 +28,11 @@ std::string_view to_string(PlanStatus status) {
 
 const std::vector<std::string>& planner_names() {
   static const std::vector<std::string> names = {
-      "rrtconnect", "rrt",    "rrtstar",     "informedrrtstar", "bitstar",
-      "prm",        "prmstar", "lazyprm",    "lazyprmstar",     "kpiece",
-      "bkpiece",    "lbkpiece", "est",       "sbl",             "stride",
-      "fmt",        "trrt"};
+      "rrtconnect",  "rrt",    "rrtstar", "informedrrtstar",
+      "bitstar",     "prm",    "prmstar", "lazyprm",
+      "lazyprmstar", "kpiece", "bkpiece", "lbkpiece",
+      "est",         "sbl",    "stride",  "fmt",
+      "trrt"};
   return names;
 }
 

@@ -34,6 +34,29 @@ inline Double4 load3(const double* p) {
   std::memcpy(&hi, &z_bits, sizeof hi);
   return __builtin_shufflevector(lo, hi, 0, 1, 2, 3);
 }
+// Lanes 0-2 of v, lane 3 zero.
+inline Double4 clear_lane3(Double4 v) {
+  Int4 bits;
+  std::memcpy(&bits, &v, sizeof bits);
+  bits &= Int4{-1, -1, -1, 0};
+  std::memcpy(&v, &bits, sizeof v);
+  return v;
+}
+// p[3..5], lane 3 zero, with a four-lane load from p + 2 (p[2..5] readable:
+// the upper half of a spatial vector, the last column of a 3x3 matrix at
+// p = m + 3).
+inline Double4 load_upper3(const double* p) {
+  const Double4 v = load4(p + 2);
+  return clear_lane3(__builtin_shufflevector(v, v, 1, 2, 3, 0));
+}
+// The columns of a column-major 3x3 matrix (9 doubles), lane 3 zero: four-
+// lane loads that stay within the 9 doubles.
+inline void load_columns(const double* m, Double4& c0, Double4& c1,
+                         Double4& c2) {
+  c0 = clear_lane3(load4(m));
+  c1 = clear_lane3(load4(m + 3));
+  c2 = load_upper3(m + 3);
+}
 inline void store4(double* p, Double4 v) { std::memcpy(p, &v, sizeof v); }
 inline void store3(double* p, Double4 v) {
   p[0] = v[0];
