@@ -101,14 +101,8 @@ ArmData::ArmData(const ArmModel& model) : dof(model.dof()) {
   velocity.assign(n, Vector6d::Zero());
   acceleration.assign(n, Vector6d::Zero());
   force.assign(n, Vector6d::Zero());
-  motion_axis.assign(n, Vector6d::Zero());
   composite_inertia.assign(n, BodyInertia{});
-  articulated_inertia.assign(n, Matrix6d::Zero());
-  articulated_bias.assign(n, Vector6d::Zero());
-  bias_acceleration.assign(n, Vector6d::Zero());
-  ab_u.assign(n, Vector6d::Zero());
-  ab_d = Eigen::VectorXd::Zero(dof);
-  ab_u_scalar = Eigen::VectorXd::Zero(dof);
+  aba_records.assign(detail::aba_records_size(n), 0.0);
 
   tau = Eigen::VectorXd::Zero(dof);
   gravity = Eigen::VectorXd::Zero(dof);

@@ -7,6 +7,7 @@
 #include "natmo/runtime/dynamics.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -305,6 +306,36 @@ void cholesky_solve_in_place(const ArmModel& model, ArmData& data,
   }
 }
 
+// ArmData::aba_records as 16 four-double groups per body at a 32-byte
+// boundary (aligned four-lane loads and stores never straddle a cache line).
+// Groups: the coupling block [h]x (3 columns), I_0 (3 columns), the rigid
+// bias force (2), S (2), the bias acceleration (2), the scalars (m, u, 1/D),
+// U (2).
+enum : int {
+  kRecordCoupling = 0,
+  kRecordRotational = 3,
+  kRecordBiasForce = 6,
+  kRecordAxis = 8,
+  kRecordBiasAcc = 10,
+  kRecordScalars = 12,
+  kRecordU = 13,
+};
+class AbaRecords {
+ public:
+  explicit AbaRecords(ArmData& data) {
+    const auto address =
+        reinterpret_cast<std::uintptr_t>(data.aba_records.data());
+    base_ =
+        data.aba_records.data() + ((32 - address % 32) % 32) / sizeof(double);
+  }
+  double* body(int i) const {
+    return base_ + static_cast<std::size_t>(i) * detail::kAbaRecordDoubles;
+  }
+
+ private:
+  double* base_;
+};
+
 void check_state(const ArmModel& model, const ArmData& data,
                  const char* function, const ConstVectorRef& q) {
   detail::check_model(model, data, function);
@@ -402,18 +433,26 @@ const Eigen::VectorXd& forward_dynamics_aba(const ArmModel& model,
   detail::update_joint_trig(data, q);
   detail::forward_kinematics_from_trig(data, q);
   const int n = data.dof;
-
-  // Pass 1: velocities, bias accelerations and the rigid-body inertias, with
-  // three-vectors in four-lane registers (vec4.hpp); the pose columns are
-  // four doubles each in the 4x4 matrix of body_pose.
   using detail::broadcast;
   using detail::cross;
   using detail::Double4;
+  using detail::load4;
+  using detail::store4;
+  using detail::sum4;
+  AbaRecords records(data);
+  const Double4 e0 = Double4{1.0, 0.0, 0.0, 0.0};
+  const Double4 e1 = Double4{0.0, 1.0, 0.0, 0.0};
+  const Double4 e2 = Double4{0.0, 0.0, 1.0, 0.0};
+
+  // Pass 1: velocities, bias accelerations, rigid inertias and bias forces,
+  // base to tip. The pose columns are four doubles each in body_pose's 4x4
+  // matrix; every vector kept has lane 3 zero (sum4 and transpose_times
+  // rely on it).
   Double4 v_lin = broadcast(0.0), v_ang = broadcast(0.0);
   for (int i = 0; i < n; ++i) {
     const double* pose = data.body_pose[i].matrix().data();
-    const Double4 r0 = detail::load4(pose), r1 = detail::load4(pose + 4),
-                  r2 = detail::load4(pose + 8), p = detail::load4(pose + 12);
+    const Double4 r0 = load4(pose), r1 = load4(pose + 4), r2 = load4(pose + 8),
+                  p = detail::clear_lane3(load4(pose + 12));
     const double m = data.body_inertia[i].mass;
     // From the com: I_0 = R I_c R^T + m (|c|^2 1 - c c^T), c the com in the
     // base frame.
@@ -426,103 +465,129 @@ const Eigen::VectorXd& forward_dynamics_aba(const ArmModel& model,
     const Double4 h = m * com;
     const double h_dot_c = detail::dot3(h, com);
     // Column b of R I_c R^T is w0 R(b,0) + w1 R(b,1) + w2 R(b,2).
-    Double4 i0 = w0 * pose[0] + w1 * pose[4] + w2 * pose[8] - h * com[0];
-    Double4 i1 = w0 * pose[1] + w1 * pose[5] + w2 * pose[9] - h * com[1];
-    Double4 i2 = w0 * pose[2] + w1 * pose[6] + w2 * pose[10] - h * com[2];
-    i0 += h_dot_c * Double4{1.0, 0.0, 0.0, 0.0};
-    i1 += h_dot_c * Double4{0.0, 1.0, 0.0, 0.0};
-    i2 += h_dot_c * Double4{0.0, 0.0, 1.0, 0.0};
+    const Double4 i0 =
+        w0 * pose[0] + w1 * pose[4] + w2 * pose[8] - h * com[0] + h_dot_c * e0;
+    const Double4 i1 =
+        w0 * pose[1] + w1 * pose[5] + w2 * pose[9] - h * com[1] + h_dot_c * e1;
+    const Double4 i2 =
+        w0 * pose[2] + w1 * pose[6] + w2 * pose[10] - h * com[2] + h_dot_c * e2;
 
     // S_i: the axis z and, for a revolute joint, the velocity of the base
     // origin point, p x z.
     const bool prismatic = data.is_prismatic[i];
-    const Double4 zero = broadcast(0.0);
     const Double4 axis_lin = prismatic ? r2 : cross(p, r2);
-    const Double4 axis_ang = prismatic ? zero : r2;
-    double* axis = data.motion_axis[i].data();
-    detail::store4(axis, axis_lin);
-    detail::store3(axis + 3, axis_ang);
+    const Double4 axis_ang = prismatic ? broadcast(0.0) : r2;
     const double rate = qd[i];
     const Double4 jv_lin = axis_lin * rate, jv_ang = axis_ang * rate;
     v_lin += jv_lin;
     v_ang += jv_ang;
-    // v x (S qd)
-    double* bias = data.bias_acceleration[i].data();
-    detail::store4(bias, cross(v_ang, jv_lin) + cross(v_lin, jv_ang));
-    detail::store3(bias + 3, cross(v_ang, jv_ang));
     // I v, then v x* (I v)
     const Double4 f_lin = m * v_lin + cross(v_ang, h);
     const Double4 f_ang =
         i0 * v_ang[0] + i1 * v_ang[1] + i2 * v_ang[2] + cross(h, v_lin);
-    double* bias_force = data.articulated_bias[i].data();
-    detail::store4(bias_force, cross(v_ang, f_lin));
-    detail::store3(bias_force + 3, cross(v_ang, f_ang) + cross(v_lin, f_lin));
 
-    // The 6x6 rigid inertia [m 1, [h]x^T; [h]x, I_0], column-major. The
-    // four-lane store of I_0's column b spills into the first entry of the
-    // next column, which is written after it.
-    double* a = data.articulated_inertia[i].data();
-    const double hx = h[0], hy = h[1], hz = h[2];
-    detail::store4(a, Double4{m, 0.0, 0.0, 0.0});
-    a[4] = hz;
-    a[5] = -hy;
-    detail::store4(a + 6, Double4{0.0, m, 0.0, -hz});
-    a[10] = 0.0;
-    a[11] = hx;
-    detail::store4(a + 12, Double4{0.0, 0.0, m, hy});
-    a[16] = -hx;
-    a[17] = 0.0;
-    a[18] = 0.0;
-    a[19] = -hz;
-    a[20] = hy;
-    detail::store4(a + 21, i0);
-    a[24] = hz;
-    a[25] = 0.0;
-    a[26] = -hx;
-    detail::store4(a + 27, i1);
-    a[30] = -hy;
-    a[31] = hx;
-    a[32] = 0.0;
-    detail::store3(a + 33, i2);
+    double* record = records.body(i);
+    // The coupling block [h]x: its column k is h x e_k.
+    store4(record + 4 * kRecordCoupling,
+           __builtin_shufflevector(h, h, 3, 2, 1, 3) *
+               Double4{1.0, 1.0, -1.0, 1.0});
+    store4(record + 4 * (kRecordCoupling + 1),
+           __builtin_shufflevector(h, h, 2, 3, 0, 3) *
+               Double4{-1.0, 1.0, 1.0, 1.0});
+    store4(record + 4 * (kRecordCoupling + 2),
+           __builtin_shufflevector(h, h, 1, 0, 3, 3) *
+               Double4{1.0, -1.0, 1.0, 1.0});
+    store4(record + 4 * kRecordRotational, i0);
+    store4(record + 4 * (kRecordRotational + 1), i1);
+    store4(record + 4 * (kRecordRotational + 2), i2);
+    store4(record + 4 * kRecordBiasForce, cross(v_ang, f_lin));
+    store4(record + 4 * (kRecordBiasForce + 1),
+           cross(v_ang, f_ang) + cross(v_lin, f_lin));
+    store4(record + 4 * kRecordAxis, axis_lin);
+    store4(record + 4 * (kRecordAxis + 1), axis_ang);
+    // v x (S qd)
+    store4(record + 4 * kRecordBiasAcc,
+           cross(v_ang, jv_lin) + cross(v_lin, jv_ang));
+    store4(record + 4 * (kRecordBiasAcc + 1), cross(v_ang, jv_ang));
+    record[4 * kRecordScalars] = m;
   }
 
-  // Pass 2: articulated inertias, tip to base. In base coordinates the
-  // child's contribution adds to the parent's without a transform.
+  // Pass 2: articulated inertias and bias forces, tip to base. In base
+  // coordinates the child's I^A - U U^T / D adds to the parent without a
+  // transform, so the running sum stays in registers as the 3x3 blocks
+  // [A, B^T; B, C] (A, C symmetric; columns a_k, b_k, c_k) and the bias
+  // force; B^T only appears in products, as transpose_times.
+  Double4 a0 = broadcast(0.0), a1 = a0, a2 = a0, b0 = a0, b1 = a0, b2 = a0,
+          c0 = a0, c1 = a0, c2 = a0, p_lin = a0, p_ang = a0;
   for (int i = n - 1; i >= 0; --i) {
-    const Matrix6d& articulated = data.articulated_inertia[i];
-    const Vector6d& axis = data.motion_axis[i];
-    Vector6d& u_vector = data.ab_u[i];
-    u_vector.noalias() = articulated * axis;
-    const double d = axis.dot(u_vector) + data.armature[i];
+    double* record = records.body(i);
+    const double m = record[4 * kRecordScalars];
+    a0 += m * e0;
+    a1 += m * e1;
+    a2 += m * e2;
+    b0 += load4(record + 4 * kRecordCoupling);
+    b1 += load4(record + 4 * (kRecordCoupling + 1));
+    b2 += load4(record + 4 * (kRecordCoupling + 2));
+    c0 += load4(record + 4 * kRecordRotational);
+    c1 += load4(record + 4 * (kRecordRotational + 1));
+    c2 += load4(record + 4 * (kRecordRotational + 2));
+    p_lin += load4(record + 4 * kRecordBiasForce);
+    p_ang += load4(record + 4 * (kRecordBiasForce + 1));
+    const Double4 s_lin = load4(record + 4 * kRecordAxis);
+    const Double4 s_ang = load4(record + 4 * (kRecordAxis + 1));
+    // U = I^A S
+    const Double4 u_lin = a0 * s_lin[0] + a1 * s_lin[1] + a2 * s_lin[2] +
+                          detail::transpose_times(b0, b1, b2, s_ang);
+    const Double4 u_ang = b0 * s_lin[0] + b1 * s_lin[1] + b2 * s_lin[2] +
+                          c0 * s_ang[0] + c1 * s_ang[1] + c2 * s_ang[2];
+    const double d = sum4(s_lin * u_lin + s_ang * u_ang) + data.armature[i];
     if (!(d > 0.0)) throw_singular(model, i, "forward_dynamics_aba");
-    const double u = tau[i] - axis.dot(data.articulated_bias[i]);
+    const double u = tau[i] - sum4(s_lin * p_lin + s_ang * p_ang);
     const double inverse_d = 1.0 / d;
-    data.ab_d[i] = inverse_d;  // pass 3 multiplies
-    data.ab_u_scalar[i] = u;
-    if (i > 0) {
-      const Vector6d& bias = data.bias_acceleration[i];
-      data.articulated_bias[i - 1] +=
-          data.articulated_bias[i] + articulated * bias +
-          u_vector * ((u - u_vector.dot(bias)) * inverse_d);
-      // I^A_parent += I^A - U U^T / D, column by column (no 6x6 temporary).
-      Matrix6d& parent_inertia = data.articulated_inertia[i - 1];
-      const Vector6d scaled_u = u_vector * inverse_d;
-      for (int c = 0; c < 6; ++c) {
-        parent_inertia.col(c) += articulated.col(c) - scaled_u * u_vector[c];
-      }
-    }
+    store4(record + 4 * kRecordU, u_lin);
+    store4(record + 4 * (kRecordU + 1), u_ang);
+    record[4 * kRecordScalars + 1] = u;
+    record[4 * kRecordScalars + 2] = inverse_d;  // pass 3 multiplies
+    if (i == 0) break;
+    // The parent's share: p^A + I^A c + U (u - U . c) / D and
+    // I^A - U U^T / D.
+    const Double4 bias_lin = load4(record + 4 * kRecordBiasAcc);
+    const Double4 bias_ang = load4(record + 4 * (kRecordBiasAcc + 1));
+    const double gain =
+        (u - sum4(u_lin * bias_lin + u_ang * bias_ang)) * inverse_d;
+    p_lin += a0 * bias_lin[0] + a1 * bias_lin[1] + a2 * bias_lin[2] +
+             detail::transpose_times(b0, b1, b2, bias_ang) + u_lin * gain;
+    p_ang += b0 * bias_lin[0] + b1 * bias_lin[1] + b2 * bias_lin[2] +
+             c0 * bias_ang[0] + c1 * bias_ang[1] + c2 * bias_ang[2] +
+             u_ang * gain;
+    const Double4 w_lin = u_lin * inverse_d, w_ang = u_ang * inverse_d;
+    a0 -= u_lin * w_lin[0];
+    a1 -= u_lin * w_lin[1];
+    a2 -= u_lin * w_lin[2];
+    b0 -= u_ang * w_lin[0];
+    b1 -= u_ang * w_lin[1];
+    b2 -= u_ang * w_lin[2];
+    c0 -= u_ang * w_ang[0];
+    c1 -= u_ang * w_ang[1];
+    c2 -= u_ang * w_ang[2];
   }
 
-  // Pass 3: accelerations, base to tip.
-  Vector6d acceleration;
-  acceleration.head<3>() = -model.gravity;
-  acceleration.tail<3>().setZero();
+  // Pass 3: accelerations, base to tip; gravity enters as an upward
+  // acceleration of the base.
+  Double4 acc_lin = Double4{-model.gravity.x(), -model.gravity.y(),
+                            -model.gravity.z(), 0.0},
+          acc_ang = broadcast(0.0);
   for (int i = 0; i < n; ++i) {
-    acceleration += data.bias_acceleration[i];
-    const double qdd =
-        (data.ab_u_scalar[i] - data.ab_u[i].dot(acceleration)) * data.ab_d[i];
+    const double* record = records.body(i);
+    acc_lin += load4(record + 4 * kRecordBiasAcc);
+    acc_ang += load4(record + 4 * (kRecordBiasAcc + 1));
+    const double qdd = (record[4 * kRecordScalars + 1] -
+                        sum4(load4(record + 4 * kRecordU) * acc_lin +
+                             load4(record + 4 * (kRecordU + 1)) * acc_ang)) *
+                       record[4 * kRecordScalars + 2];
     data.qdd[i] = qdd;
-    acceleration += data.motion_axis[i] * qdd;
+    acc_lin += load4(record + 4 * kRecordAxis) * qdd;
+    acc_ang += load4(record + 4 * (kRecordAxis + 1)) * qdd;
   }
   return data.qdd;
 }

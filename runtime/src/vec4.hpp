@@ -76,6 +76,14 @@ inline double dot3(Double4 a, Double4 b) {
   const Double4 p = a * b;
   return p[0] + p[1] + p[2];
 }
+// v0 + v1 + v2 + v3 (lane 3 is expected to be zero): the two halves added,
+// then the pair.
+inline double sum4(Double4 v) {
+  const Double2 lo = __builtin_shufflevector(v, v, 0, 1);
+  const Double2 hi = __builtin_shufflevector(v, v, 2, 3);
+  const Double2 s = lo + hi;
+  return s[0] + s[1];
+}
 
 // (a . v, b . v, c . v) in lanes 0-2 for the columns a, b, c of a matrix:
 // its transpose times v. Lane 3 of a, b and c must be 0.

@@ -66,13 +66,11 @@ struct ArmData {
   // --- Spatial workspace, [linear; angular]. RNEA and CRBA work in body
   // coordinates; ABA in base coordinates about the base origin.
   std::vector<Vector6d> velocity, acceleration, force;
-  std::vector<Vector6d> motion_axis;           // S_i in the base frame
   std::vector<BodyInertia> composite_inertia;  // CRBA, body frames
-  std::vector<Matrix6d> articulated_inertia;   // ABA, base frame
-  std::vector<Vector6d> articulated_bias;      // ABA
-  std::vector<Vector6d> bias_acceleration;     // ABA: v_i x S_i qd_i
-  std::vector<Vector6d> ab_u;                  // ABA: U_i = I^A_i S_i
-  Eigen::VectorXd ab_d, ab_u_scalar;           // ABA: 1 / D_i, u_i
+  // ABA's per-body records (base frame): rigid inertia, bias force, motion
+  // axis, bias acceleration, U_i, u_i and 1 / D_i as four-double groups;
+  // 32-byte aligned inside the vector by dynamics.cpp. Opaque to callers.
+  std::vector<double> aba_records;
 
   // --- Outputs.
   Eigen::VectorXd tau;            // rnea() output
@@ -87,6 +85,13 @@ struct ArmData {
 };
 
 namespace detail {
+
+// ArmData::aba_records: 16 four-double groups per body, plus room to align
+// the first group at 32 bytes.
+constexpr std::size_t kAbaRecordDoubles = 64;
+inline std::size_t aba_records_size(std::size_t bodies) {
+  return bodies * kAbaRecordDoubles + 4;
+}
 
 // Throws std::invalid_argument naming `function` and `argument` when a vector
 // argument does not have dof entries or data belongs to another model.
