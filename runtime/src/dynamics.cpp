@@ -516,9 +516,16 @@ const Eigen::VectorXd& forward_dynamics_aba(const ArmModel& model,
   // coordinates the child's I^A - U U^T / D adds to the parent without a
   // transform, so the running sum stays in registers as the 3x3 blocks
   // [A, B^T; B, C] (A, C symmetric; columns a_k, b_k, c_k) and the bias
-  // force; B^T only appears in products, as transpose_times.
+  // force; B^T only appears in products, as transpose_times. The child's
+  // rank-one term is kept apart from the sum Q = I^A_child + I_i: with
+  // beta = U_child . S_i, U_i = Q S_i - U_child beta / D_child and
+  // D_i = S_i . Q S_i - beta^2 / D_child, so the chain from one division to
+  // the next is a multiply and a multiply-add, and the rank-one update of
+  // the blocks runs beside it.
   Double4 a0 = broadcast(0.0), a1 = a0, a2 = a0, b0 = a0, b1 = a0, b2 = a0,
           c0 = a0, c1 = a0, c2 = a0, p_lin = a0, p_ang = a0;
+  Double4 child_u_lin = a0, child_u_ang = a0;
+  double child_inverse_d = 0.0;
   for (int i = n - 1; i >= 0; --i) {
     double* record = records.body(i);
     const double m = record[4 * kRecordScalars];
@@ -531,45 +538,59 @@ const Eigen::VectorXd& forward_dynamics_aba(const ArmModel& model,
     c0 += load4(record + 4 * kRecordRotational);
     c1 += load4(record + 4 * (kRecordRotational + 1));
     c2 += load4(record + 4 * (kRecordRotational + 2));
-    p_lin += load4(record + 4 * kRecordBiasForce);
-    p_ang += load4(record + 4 * (kRecordBiasForce + 1));
     const Double4 s_lin = load4(record + 4 * kRecordAxis);
     const Double4 s_ang = load4(record + 4 * (kRecordAxis + 1));
-    // U = I^A S
-    const Double4 u_lin = a0 * s_lin[0] + a1 * s_lin[1] + a2 * s_lin[2] +
-                          detail::transpose_times(b0, b1, b2, s_ang);
-    const Double4 u_ang = b0 * s_lin[0] + b1 * s_lin[1] + b2 * s_lin[2] +
-                          c0 * s_ang[0] + c1 * s_ang[1] + c2 * s_ang[2];
-    const double d = sum4(s_lin * u_lin + s_ang * u_ang) + data.armature[i];
+    // Q S, summed as trees (the left-to-right sum is one long chain).
+    const Double4 x_lin =
+        (a0 * s_lin[0] + a1 * s_lin[1]) +
+        (a2 * s_lin[2] + detail::transpose_times(b0, b1, b2, s_ang));
+    const Double4 x_ang =
+        ((b0 * s_lin[0] + b1 * s_lin[1]) + (b2 * s_lin[2] + c0 * s_ang[0])) +
+        (c1 * s_ang[1] + c2 * s_ang[2]);
+    const double beta = sum4(child_u_lin * s_lin + child_u_ang * s_ang);
+    const double s_x = sum4(s_lin * x_lin + s_ang * x_ang) + data.armature[i];
+    const double t = beta * child_inverse_d;
+    const double d = s_x - beta * t;
     if (!(d > 0.0)) throw_singular(model, i, "forward_dynamics_aba");
-    const double u = tau[i] - sum4(s_lin * p_lin + s_ang * p_ang);
     const double inverse_d = 1.0 / d;
+    const Double4 u_lin = x_lin - child_u_lin * t;
+    const Double4 u_ang = x_ang - child_u_ang * t;
+    p_lin += load4(record + 4 * kRecordBiasForce);
+    p_ang += load4(record + 4 * (kRecordBiasForce + 1));
+    const double u = tau[i] - sum4(s_lin * p_lin + s_ang * p_ang);
     store4(record + 4 * kRecordU, u_lin);
     store4(record + 4 * (kRecordU + 1), u_ang);
     record[4 * kRecordScalars + 1] = u;
     record[4 * kRecordScalars + 2] = inverse_d;  // pass 3 multiplies
     if (i == 0) break;
-    // The parent's share: p^A + I^A c + U (u - U . c) / D and
-    // I^A - U U^T / D.
+    // I^A_i = Q - U_child U_child^T / D_child.
+    const Double4 w_lin = child_u_lin * child_inverse_d;
+    const Double4 w_ang = child_u_ang * child_inverse_d;
+    a0 -= child_u_lin * w_lin[0];
+    a1 -= child_u_lin * w_lin[1];
+    a2 -= child_u_lin * w_lin[2];
+    b0 -= child_u_ang * w_lin[0];
+    b1 -= child_u_ang * w_lin[1];
+    b2 -= child_u_ang * w_lin[2];
+    c0 -= child_u_ang * w_ang[0];
+    c1 -= child_u_ang * w_ang[1];
+    c2 -= child_u_ang * w_ang[2];
+    // The parent's bias force: p^A + I^A c + U (u - U . c) / D.
     const Double4 bias_lin = load4(record + 4 * kRecordBiasAcc);
     const Double4 bias_ang = load4(record + 4 * (kRecordBiasAcc + 1));
     const double gain =
         (u - sum4(u_lin * bias_lin + u_ang * bias_ang)) * inverse_d;
-    p_lin += a0 * bias_lin[0] + a1 * bias_lin[1] + a2 * bias_lin[2] +
-             detail::transpose_times(b0, b1, b2, bias_ang) + u_lin * gain;
-    p_ang += b0 * bias_lin[0] + b1 * bias_lin[1] + b2 * bias_lin[2] +
-             c0 * bias_ang[0] + c1 * bias_ang[1] + c2 * bias_ang[2] +
+    p_lin +=
+        ((a0 * bias_lin[0] + a1 * bias_lin[1]) +
+         (a2 * bias_lin[2] + detail::transpose_times(b0, b1, b2, bias_ang))) +
+        u_lin * gain;
+    p_ang += (((b0 * bias_lin[0] + b1 * bias_lin[1]) +
+               (b2 * bias_lin[2] + c0 * bias_ang[0])) +
+              (c1 * bias_ang[1] + c2 * bias_ang[2])) +
              u_ang * gain;
-    const Double4 w_lin = u_lin * inverse_d, w_ang = u_ang * inverse_d;
-    a0 -= u_lin * w_lin[0];
-    a1 -= u_lin * w_lin[1];
-    a2 -= u_lin * w_lin[2];
-    b0 -= u_ang * w_lin[0];
-    b1 -= u_ang * w_lin[1];
-    b2 -= u_ang * w_lin[2];
-    c0 -= u_ang * w_ang[0];
-    c1 -= u_ang * w_ang[1];
-    c2 -= u_ang * w_ang[2];
+    child_u_lin = u_lin;
+    child_u_ang = u_ang;
+    child_inverse_d = inverse_d;
   }
 
   // Pass 3: accelerations, base to tip; gravity enters as an upward
