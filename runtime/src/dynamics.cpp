@@ -594,21 +594,33 @@ const Eigen::VectorXd& forward_dynamics_aba(const ArmModel& model,
   }
 
   // Pass 3: accelerations, base to tip; gravity enters as an upward
-  // acceleration of the base.
+  // acceleration of the base. The parent's joint term S_{i-1} qdd_{i-1}
+  // is added to the running acceleration a step late: U_i . a_{i-1} is
+  // taken as U_i . (a_{i-1} - S_{i-1} qdd_{i-1}) plus (U_i . S_{i-1})
+  // qdd_{i-1}, so one joint's qdd reaches the next through a multiply-add
+  // and a multiply instead of a vector update and a dot product.
   Double4 acc_lin = Double4{-model.gravity.x(), -model.gravity.y(),
                             -model.gravity.z(), 0.0},
           acc_ang = broadcast(0.0);
+  Double4 parent_s_lin = acc_ang, parent_s_ang = acc_ang;
+  double parent_qdd = 0.0;
   for (int i = 0; i < n; ++i) {
     const double* record = records.body(i);
     acc_lin += load4(record + 4 * kRecordBiasAcc);
     acc_ang += load4(record + 4 * (kRecordBiasAcc + 1));
-    const double qdd = (record[4 * kRecordScalars + 1] -
-                        sum4(load4(record + 4 * kRecordU) * acc_lin +
-                             load4(record + 4 * (kRecordU + 1)) * acc_ang)) *
-                       record[4 * kRecordScalars + 2];
+    const Double4 u_lin = load4(record + 4 * kRecordU);
+    const Double4 u_ang = load4(record + 4 * (kRecordU + 1));
+    const double coupling = sum4(u_lin * parent_s_lin + u_ang * parent_s_ang);
+    const double known = record[4 * kRecordScalars + 1] -
+                         sum4(u_lin * acc_lin + u_ang * acc_ang);
+    const double qdd =
+        (known - coupling * parent_qdd) * record[4 * kRecordScalars + 2];
     data.qdd[i] = qdd;
-    acc_lin += load4(record + 4 * kRecordAxis) * qdd;
-    acc_ang += load4(record + 4 * (kRecordAxis + 1)) * qdd;
+    acc_lin += parent_s_lin * parent_qdd;
+    acc_ang += parent_s_ang * parent_qdd;
+    parent_s_lin = load4(record + 4 * kRecordAxis);
+    parent_s_ang = load4(record + 4 * (kRecordAxis + 1));
+    parent_qdd = qdd;
   }
   return data.qdd;
 }
