@@ -308,18 +308,48 @@ void cholesky_solve_in_place(const ArmModel& model, ArmData& data,
 
 // ArmData::aba_records as 16 four-double groups per body at a 32-byte
 // boundary (aligned four-lane loads and stores never straddle a cache line).
-// Groups: the coupling block [h]x (3 columns), I_0 (3 columns), the rigid
-// bias force (2), S (2), the bias acceleration (2), the scalars (m, u, 1/D),
-// U (2).
+// Groups: m (lanes 0-2), the coupling block [h]x and I_0 by diagonals (2
+// each), the rigid bias force (2), S (2), the bias acceleration (2), u and
+// 1/D, U (2).
 enum : int {
-  kRecordCoupling = 0,
+  kRecordMass = 0,
+  kRecordCoupling = 1,
   kRecordRotational = 3,
-  kRecordBiasForce = 6,
-  kRecordAxis = 8,
-  kRecordBiasAcc = 10,
-  kRecordScalars = 12,
-  kRecordU = 13,
+  kRecordBiasForce = 5,
+  kRecordAxis = 7,
+  kRecordBiasAcc = 9,
+  kRecordScalars = 11,
+  kRecordU = 12,
 };
+
+// A 3x3 matrix M by diagonals, three-vectors in lanes 0-2: diagonal
+// (M00, M11, M22), upper (M01, M12, M20), lower (M02, M10, M21); a
+// symmetric M needs only the first two. Products and rank-one updates are
+// then lane-by-lane with rotated vectors: no broadcasts and no horizontal
+// sums, and a symmetric block takes two registers instead of three.
+using detail::Double4;
+inline Double4 yzx(Double4 v) {
+  return __builtin_shufflevector(v, v, 1, 2, 0, 3);
+}
+inline Double4 zxy(Double4 v) {
+  return __builtin_shufflevector(v, v, 2, 0, 1, 3);
+}
+// M v
+inline Double4 block_times(Double4 diagonal, Double4 upper, Double4 lower,
+                           Double4 v) {
+  return diagonal * v + (upper * yzx(v) + lower * zxy(v));
+}
+// M^T v: the diagonals of M^T are M's, rotated and swapped.
+inline Double4 block_transpose_times(Double4 diagonal, Double4 upper,
+                                     Double4 lower, Double4 v) {
+  return diagonal * v + (yzx(lower) * yzx(v) + zxy(upper) * zxy(v));
+}
+// M v for a symmetric M (lower = zxy(upper)).
+inline Double4 symmetric_block_times(Double4 diagonal, Double4 upper,
+                                     Double4 v) {
+  return diagonal * v + (upper * yzx(v) + zxy(upper) * zxy(v));
+}
+
 class AbaRecords {
  public:
   explicit AbaRecords(ArmData& data) {
@@ -440,14 +470,12 @@ const Eigen::VectorXd& forward_dynamics_aba(const ArmModel& model,
   using detail::store4;
   using detail::sum4;
   AbaRecords records(data);
-  const Double4 e0 = Double4{1.0, 0.0, 0.0, 0.0};
-  const Double4 e1 = Double4{0.0, 1.0, 0.0, 0.0};
-  const Double4 e2 = Double4{0.0, 0.0, 1.0, 0.0};
+  const Double4 ones = Double4{1.0, 1.0, 1.0, 0.0};
 
   // Pass 1: velocities, bias accelerations, rigid inertias and bias forces,
   // base to tip. The pose columns are four doubles each in body_pose's 4x4
-  // matrix; every vector kept has lane 3 zero (sum4 and transpose_times
-  // rely on it).
+  // matrix; every vector kept has lane 3 zero (sum4 relies on it). 3x3
+  // blocks are kept by diagonals (see block_times).
   Double4 v_lin = broadcast(0.0), v_ang = broadcast(0.0);
   for (int i = 0; i < n; ++i) {
     const double* pose = data.body_pose[i].matrix().data();
@@ -464,13 +492,13 @@ const Eigen::VectorXd& forward_dynamics_aba(const ArmModel& model,
     const Double4 w2 = r0 * ic[6] + r1 * ic[7] + r2 * ic[8];
     const Double4 h = m * com;
     const double h_dot_c = detail::dot3(h, com);
-    // Column b of R I_c R^T is w0 R(b,0) + w1 R(b,1) + w2 R(b,2).
-    const Double4 i0 =
-        w0 * pose[0] + w1 * pose[4] + w2 * pose[8] - h * com[0] + h_dot_c * e0;
-    const Double4 i1 =
-        w0 * pose[1] + w1 * pose[5] + w2 * pose[9] - h * com[1] + h_dot_c * e1;
-    const Double4 i2 =
-        w0 * pose[2] + w1 * pose[6] + w2 * pose[10] - h * com[2] + h_dot_c * e2;
+    // Entry (j, k) of R I_c R^T is sum_a w_a(j) R(k, a): its diagonal is
+    // sum_a w_a r_a lane by lane, its (j, j + 1) entries the same with r_a
+    // rotated.
+    const Double4 inertia_diagonal =
+        w0 * r0 + w1 * r1 + w2 * r2 - h * com + h_dot_c * ones;
+    const Double4 inertia_upper =
+        w0 * yzx(r0) + w1 * yzx(r1) + w2 * yzx(r2) - h * yzx(com);
 
     // S_i: the axis z and, for a revolute joint, the velocity of the base
     // origin point, p x z.
@@ -484,22 +512,17 @@ const Eigen::VectorXd& forward_dynamics_aba(const ArmModel& model,
     // I v, then v x* (I v)
     const Double4 f_lin = m * v_lin + cross(v_ang, h);
     const Double4 f_ang =
-        i0 * v_ang[0] + i1 * v_ang[1] + i2 * v_ang[2] + cross(h, v_lin);
+        symmetric_block_times(inertia_diagonal, inertia_upper, v_ang) +
+        cross(h, v_lin);
 
     double* record = records.body(i);
-    // The coupling block [h]x: its column k is h x e_k.
-    store4(record + 4 * kRecordCoupling,
-           __builtin_shufflevector(h, h, 3, 2, 1, 3) *
-               Double4{1.0, 1.0, -1.0, 1.0});
-    store4(record + 4 * (kRecordCoupling + 1),
-           __builtin_shufflevector(h, h, 2, 3, 0, 3) *
-               Double4{-1.0, 1.0, 1.0, 1.0});
-    store4(record + 4 * (kRecordCoupling + 2),
-           __builtin_shufflevector(h, h, 1, 0, 3, 3) *
-               Double4{1.0, -1.0, 1.0, 1.0});
-    store4(record + 4 * kRecordRotational, i0);
-    store4(record + 4 * (kRecordRotational + 1), i1);
-    store4(record + 4 * (kRecordRotational + 2), i2);
+    store4(record + 4 * kRecordMass, m * ones);
+    // The coupling block [h]x: diagonal 0, (j, j + 1) entries -h_zxy,
+    // (j, j + 2) entries h_yzx.
+    store4(record + 4 * kRecordCoupling, -zxy(h));
+    store4(record + 4 * (kRecordCoupling + 1), yzx(h));
+    store4(record + 4 * kRecordRotational, inertia_diagonal);
+    store4(record + 4 * (kRecordRotational + 1), inertia_upper);
     store4(record + 4 * kRecordBiasForce, cross(v_ang, f_lin));
     store4(record + 4 * (kRecordBiasForce + 1),
            cross(v_ang, f_ang) + cross(v_lin, f_lin));
@@ -509,44 +532,39 @@ const Eigen::VectorXd& forward_dynamics_aba(const ArmModel& model,
     store4(record + 4 * kRecordBiasAcc,
            cross(v_ang, jv_lin) + cross(v_lin, jv_ang));
     store4(record + 4 * (kRecordBiasAcc + 1), cross(v_ang, jv_ang));
-    record[4 * kRecordScalars] = m;
   }
 
   // Pass 2: articulated inertias and bias forces, tip to base. In base
   // coordinates the child's I^A - U U^T / D adds to the parent without a
   // transform, so the running sum stays in registers as the 3x3 blocks
-  // [A, B^T; B, C] (A, C symmetric; columns a_k, b_k, c_k) and the bias
-  // force; B^T only appears in products, as transpose_times. The child's
-  // rank-one term is kept apart from the sum Q = I^A_child + I_i: with
-  // beta = U_child . S_i, U_i = Q S_i - U_child beta / D_child and
+  // [A, B^T; B, C] (A, C symmetric) by diagonals, seven registers, and the
+  // bias force. The child's rank-one term is kept apart from the sum
+  // Q = I^A_child + I_i: with beta = U_child . S_i,
+  // U_i = Q S_i - U_child beta / D_child and
   // D_i = S_i . Q S_i - beta^2 / D_child, so the chain from one division to
   // the next is a multiply and a multiply-add, and the rank-one update of
   // the blocks runs beside it.
-  Double4 a0 = broadcast(0.0), a1 = a0, a2 = a0, b0 = a0, b1 = a0, b2 = a0,
-          c0 = a0, c1 = a0, c2 = a0, p_lin = a0, p_ang = a0;
-  Double4 child_u_lin = a0, child_u_ang = a0;
+  Double4 a_diagonal = broadcast(0.0), a_upper = a_diagonal,
+          b_diagonal = a_diagonal, b_upper = a_diagonal, b_lower = a_diagonal,
+          c_diagonal = a_diagonal, c_upper = a_diagonal, p_lin = a_diagonal,
+          p_ang = a_diagonal;
+  Double4 child_u_lin = a_diagonal, child_u_ang = a_diagonal;
   double child_inverse_d = 0.0;
   for (int i = n - 1; i >= 0; --i) {
     double* record = records.body(i);
-    const double m = record[4 * kRecordScalars];
-    a0 += m * e0;
-    a1 += m * e1;
-    a2 += m * e2;
-    b0 += load4(record + 4 * kRecordCoupling);
-    b1 += load4(record + 4 * (kRecordCoupling + 1));
-    b2 += load4(record + 4 * (kRecordCoupling + 2));
-    c0 += load4(record + 4 * kRecordRotational);
-    c1 += load4(record + 4 * (kRecordRotational + 1));
-    c2 += load4(record + 4 * (kRecordRotational + 2));
+    a_diagonal += load4(record + 4 * kRecordMass);
+    b_upper += load4(record + 4 * kRecordCoupling);
+    b_lower += load4(record + 4 * (kRecordCoupling + 1));
+    c_diagonal += load4(record + 4 * kRecordRotational);
+    c_upper += load4(record + 4 * (kRecordRotational + 1));
     const Double4 s_lin = load4(record + 4 * kRecordAxis);
     const Double4 s_ang = load4(record + 4 * (kRecordAxis + 1));
     // Q S, summed as trees (the left-to-right sum is one long chain).
     const Double4 x_lin =
-        (a0 * s_lin[0] + a1 * s_lin[1]) +
-        (a2 * s_lin[2] + detail::transpose_times(b0, b1, b2, s_ang));
-    const Double4 x_ang =
-        ((b0 * s_lin[0] + b1 * s_lin[1]) + (b2 * s_lin[2] + c0 * s_ang[0])) +
-        (c1 * s_ang[1] + c2 * s_ang[2]);
+        symmetric_block_times(a_diagonal, a_upper, s_lin) +
+        block_transpose_times(b_diagonal, b_upper, b_lower, s_ang);
+    const Double4 x_ang = block_times(b_diagonal, b_upper, b_lower, s_lin) +
+                          symmetric_block_times(c_diagonal, c_upper, s_ang);
     const double beta = sum4(child_u_lin * s_lin + child_u_ang * s_ang);
     const double s_x = sum4(s_lin * x_lin + s_ang * x_ang) + data.armature[i];
     const double t = beta * child_inverse_d;
@@ -560,33 +578,31 @@ const Eigen::VectorXd& forward_dynamics_aba(const ArmModel& model,
     const double u = tau[i] - sum4(s_lin * p_lin + s_ang * p_ang);
     store4(record + 4 * kRecordU, u_lin);
     store4(record + 4 * (kRecordU + 1), u_ang);
-    record[4 * kRecordScalars + 1] = u;
-    record[4 * kRecordScalars + 2] = inverse_d;  // pass 3 multiplies
+    record[4 * kRecordScalars] = u;
+    record[4 * kRecordScalars + 1] = inverse_d;  // pass 3 multiplies
     if (i == 0) break;
-    // I^A_i = Q - U_child U_child^T / D_child.
+    // I^A_i = Q - U_child U_child^T / D_child: (j, k) -= x(j) w(k) is a
+    // lane-by-lane product per diagonal.
     const Double4 w_lin = child_u_lin * child_inverse_d;
     const Double4 w_ang = child_u_ang * child_inverse_d;
-    a0 -= child_u_lin * w_lin[0];
-    a1 -= child_u_lin * w_lin[1];
-    a2 -= child_u_lin * w_lin[2];
-    b0 -= child_u_ang * w_lin[0];
-    b1 -= child_u_ang * w_lin[1];
-    b2 -= child_u_ang * w_lin[2];
-    c0 -= child_u_ang * w_ang[0];
-    c1 -= child_u_ang * w_ang[1];
-    c2 -= child_u_ang * w_ang[2];
+    const Double4 w_lin_yzx = yzx(w_lin);
+    a_diagonal -= child_u_lin * w_lin;
+    a_upper -= child_u_lin * w_lin_yzx;
+    b_diagonal -= child_u_ang * w_lin;
+    b_upper -= child_u_ang * w_lin_yzx;
+    b_lower -= child_u_ang * zxy(w_lin);
+    c_diagonal -= child_u_ang * w_ang;
+    c_upper -= child_u_ang * yzx(w_ang);
     // The parent's bias force: p^A + I^A c + U (u - U . c) / D.
     const Double4 bias_lin = load4(record + 4 * kRecordBiasAcc);
     const Double4 bias_ang = load4(record + 4 * (kRecordBiasAcc + 1));
     const double gain =
         (u - sum4(u_lin * bias_lin + u_ang * bias_ang)) * inverse_d;
-    p_lin +=
-        ((a0 * bias_lin[0] + a1 * bias_lin[1]) +
-         (a2 * bias_lin[2] + detail::transpose_times(b0, b1, b2, bias_ang))) +
-        u_lin * gain;
-    p_ang += (((b0 * bias_lin[0] + b1 * bias_lin[1]) +
-               (b2 * bias_lin[2] + c0 * bias_ang[0])) +
-              (c1 * bias_ang[1] + c2 * bias_ang[2])) +
+    p_lin += (symmetric_block_times(a_diagonal, a_upper, bias_lin) +
+              block_transpose_times(b_diagonal, b_upper, b_lower, bias_ang)) +
+             u_lin * gain;
+    p_ang += (block_times(b_diagonal, b_upper, b_lower, bias_lin) +
+              symmetric_block_times(c_diagonal, c_upper, bias_ang)) +
              u_ang * gain;
     child_u_lin = u_lin;
     child_u_ang = u_ang;
@@ -611,10 +627,10 @@ const Eigen::VectorXd& forward_dynamics_aba(const ArmModel& model,
     const Double4 u_lin = load4(record + 4 * kRecordU);
     const Double4 u_ang = load4(record + 4 * (kRecordU + 1));
     const double coupling = sum4(u_lin * parent_s_lin + u_ang * parent_s_ang);
-    const double known = record[4 * kRecordScalars + 1] -
-                         sum4(u_lin * acc_lin + u_ang * acc_ang);
+    const double known =
+        record[4 * kRecordScalars] - sum4(u_lin * acc_lin + u_ang * acc_ang);
     const double qdd =
-        (known - coupling * parent_qdd) * record[4 * kRecordScalars + 2];
+        (known - coupling * parent_qdd) * record[4 * kRecordScalars + 1];
     data.qdd[i] = qdd;
     acc_lin += parent_s_lin * parent_qdd;
     acc_ang += parent_s_ang * parent_qdd;
