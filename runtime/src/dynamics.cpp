@@ -113,10 +113,14 @@ void rnea_pass(const ArmModel& model, ArmData& data, const ConstVectorRef& q,
     const bool prismatic = data.is_prismatic[i];
 
     // Acceleration of this body's origin from the parent's motion.
+    // The motion terms are summed first, so that origin_acc's own chain
+    // from body to body is one addition and the rotation.
     Double4 parent_acc = origin_acc;
-    if constexpr (kAcceleration || kVelocity)
-      parent_acc += cross(omega_dot, x.origin);
-    if constexpr (kVelocity) parent_acc += cross(omega, cross(omega, x.origin));
+    if constexpr (kAcceleration || kVelocity) {
+      Double4 motion = cross(omega_dot, x.origin);
+      if constexpr (kVelocity) motion += cross(omega, cross(omega, x.origin));
+      parent_acc += motion;
+    }
     origin_acc = detail::transpose_times(x.r0, x.r1, x.r2, parent_acc);
     if constexpr (kAcceleration || kVelocity) {
       omega_dot = detail::transpose_times(x.r0, x.r1, x.r2, omega_dot);
@@ -131,14 +135,15 @@ void rnea_pass(const ArmModel& model, ArmData& data, const ConstVectorRef& q,
         origin_acc += 2.0 * omega_x_z;
       } else {
         omega_dot += omega_x_z;
-        omega[2] += rate;
+        omega += rate * Double4{0.0, 0.0, 1.0, 0.0};  // no lane insert
       }
     }
     if constexpr (kAcceleration) {
+      const Double4 joint_acc = qdd[i] * Double4{0.0, 0.0, 1.0, 0.0};
       if (prismatic) {
-        origin_acc[2] += qdd[i];
+        origin_acc += joint_acc;
       } else {
-        omega_dot[2] += qdd[i];
+        omega_dot += joint_acc;
       }
     }
 
