@@ -24,6 +24,12 @@ find_package(CLI11 REQUIRED)
 # Warnings on, for our own targets only.
 add_library(natmo_warnings INTERFACE)
 target_compile_options(natmo_warnings INTERFACE -Wall -Wextra)
+# With AVX on, GCC 12's -Warray-bounds flags Eigen's 32-byte packet loops
+# where a 2- or 3-vector is copied into a dynamic one, on paths that only
+# run for 4 or more entries: a false positive inside Eigen's headers.
+if(NATMO_ARCH_FLAGS AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(natmo_warnings INTERFACE -Wno-array-bounds)
+endif()
 
 # Fuzzing: every library gets the sanitizer coverage; fuzz/ has the targets.
 if(NATMO_BUILD_FUZZ)
