@@ -497,3 +497,30 @@ TEST_CASE("ArmData rejects a model that is not a serial chain", "[dynamics]") {
   model.joints[2].parent = 0;
   CHECK_THROWS_AS(ArmData(model), std::invalid_argument);
 }
+
+TEST_CASE("the joint trig: four lanes equal fast_sincos, both near libm") {
+  // update_joint_trig (four lanes) and fast_sincos (scalar) share their
+  // reduction and polynomials; they must give the same bits. Angles over
+  // several turns, both signs, plus ones that go to libm (huge, infinite).
+  const ArmModel model = natmo::builtin_robot("panda_arm");
+  ArmData data(model);
+  std::mt19937_64 rng(41);
+  std::uniform_real_distribution<double> angle(-20.0, 20.0);
+  double worst = 0.0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    VectorXd q(model.dof());
+    for (int j = 0; j < model.dof(); ++j) q[j] = angle(rng);
+    if (trial == 0) q[2] = 1e7;  // beyond the reduction's range: libm
+    if (trial == 1) q[5] = M_PI / 4;
+    natmo::detail::update_joint_trig(data, q);
+    for (int j = 0; j < model.dof(); ++j) {
+      double s = 0.0, c = 0.0;
+      natmo::detail::fast_sincos(q[j], s, c);
+      CHECK(data.sin_q[j] == s);
+      CHECK(data.cos_q[j] == c);
+      worst = std::max({worst, std::abs(s - std::sin(q[j])),
+                        std::abs(c - std::cos(q[j]))});
+    }
+  }
+  CHECK(worst < 5e-16);
+}

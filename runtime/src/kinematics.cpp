@@ -17,38 +17,8 @@ namespace {
 // x * 2/pi + 1.5 * 2^52 (an integer there), the signs by flipping sign bits:
 // the same values as the scalar code's multiplication by +-1.
 inline void sincos4(Double4 x, Double4& sine, Double4& cosine) {
-  constexpr double kTwoOverPi = 0.6366197723675814;
-  constexpr double kPiOver2Part1 = 1.5707963267341256;
-  constexpr double kPiOver2Part2 = 6.077100506303966e-11;
-  constexpr double kPiOver2Part3 = 2.0222662487959506e-21;
-  constexpr double kRoundShift = 6755399441055744.0;  // 1.5 * 2^52
-  const Double4 shifted = x * kTwoOverPi + kRoundShift;
-  const Double4 k = shifted - kRoundShift;
-  const Double4 r =
-      ((x - k * kPiOver2Part1) - k * kPiOver2Part2) - k * kPiOver2Part3;
-  const Double4 r2 = r * r;
-  const Double4 sin_r =
-      r + r * r2 *
-              (-1.0 / 6 +
-               r2 * (1.0 / 120 +
-                     r2 * (-1.0 / 5040 +
-                           r2 * (1.0 / 362880 +
-                                 r2 * (-1.0 / 39916800 +
-                                       r2 * (1.0 / 6227020800 +
-                                             r2 * (-1.0 / 1307674368000)))))));
-  const Double4 cos_r =
-      1.0 +
-      r2 *
-          (-0.5 +
-           r2 *
-               (1.0 / 24 +
-                r2 *
-                    (-1.0 / 720 +
-                     r2 * (1.0 / 40320 +
-                           r2 * (-1.0 / 3628800 +
-                                 r2 * (1.0 / 479001600 +
-                                       r2 * (-1.0 / 87178291200 +
-                                             r2 * (1.0 / 20922789888000))))))));
+  Double4 sin_r, cos_r;
+  const Double4 shifted = sincos_reduced(x, sin_r, cos_r);
   Int4 quadrant;
   std::memcpy(&quadrant, &shifted, sizeof quadrant);
   const Int4 odd = (quadrant & 1) != 0;  // all ones where odd

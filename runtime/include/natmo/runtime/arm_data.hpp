@@ -100,28 +100,27 @@ void check_model(const ArmModel& model, const ArmData& data,
 void check_size(const ArmData& data, Eigen::Index size, const char* function,
                 const char* argument);
 
-// sin and cos of x, within about 1 ulp of std::sin/std::cos, several times
-// faster than the two libm calls (the trig was half the cost of FK). x is
-// reduced to r in [-pi/4, pi/4] by a three-part pi/2 (exact products for the
-// joint angles that occur); the Taylor series to r^15 / r^16 is then below
-// half an ulp there. Huge or non-finite x go to libm.
-inline void fast_sincos(double x, double& sine, double& cosine) {
-  if (!(std::abs(x) < 1e5)) {
-    sine = std::sin(x);
-    cosine = std::cos(x);
-    return;
-  }
+inline constexpr double kSinCosRoundShift = 6755399441055744.0;  // 1.5 * 2^52
+
+// The argument reduction and the polynomials of fast_sincos, for a double or
+// a vector of four (GCC/Clang vector extensions, kinematics.cpp), so that both
+// compute the same values. x is reduced to r = x - k pi/2, k the nearest
+// integer to x 2/pi, by a three-part pi/2 (exact products for the joint
+// angles that occur); sin r and cos r are the Taylor series to r^15 / r^16,
+// below half an ulp for |r| <= pi/4. Returns x 2/pi + 1.5 * 2^52, which holds
+// k in its low mantissa bits (k itself is that minus 1.5 * 2^52).
+template <typename T>
+inline T sincos_reduced(T x, T& sin_r, T& cos_r) {
   constexpr double kTwoOverPi = 0.6366197723675814;
   constexpr double kPiOver2Part1 = 1.5707963267341256;
   constexpr double kPiOver2Part2 = 6.077100506303966e-11;
   constexpr double kPiOver2Part3 = 2.0222662487959506e-21;
-  constexpr double kRoundShift = 6755399441055744.0;  // 1.5 * 2^52
-  const double k = (x * kTwoOverPi + kRoundShift) - kRoundShift;
-  const double r =
-      ((x - k * kPiOver2Part1) - k * kPiOver2Part2) - k * kPiOver2Part3;
-  const double r2 = r * r;
+  const T shifted = x * kTwoOverPi + kSinCosRoundShift;
+  const T k = shifted - kSinCosRoundShift;
+  const T r = ((x - k * kPiOver2Part1) - k * kPiOver2Part2) - k * kPiOver2Part3;
+  const T r2 = r * r;
   // sin r = r (1 - r^2/3! + r^4/5! - ...), cos r = 1 - r^2/2! + r^4/4! - ...
-  const double sin_r =
+  sin_r =
       r + r * r2 *
               (-1.0 / 6 +
                r2 * (1.0 / 120 +
@@ -130,7 +129,7 @@ inline void fast_sincos(double x, double& sine, double& cosine) {
                                  r2 * (-1.0 / 39916800 +
                                        r2 * (1.0 / 6227020800 +
                                              r2 * (-1.0 / 1307674368000)))))));
-  const double cos_r =
+  cos_r =
       1.0 +
       r2 *
           (-0.5 +
@@ -143,6 +142,20 @@ inline void fast_sincos(double x, double& sine, double& cosine) {
                                  r2 * (1.0 / 479001600 +
                                        r2 * (-1.0 / 87178291200 +
                                              r2 * (1.0 / 20922789888000))))))));
+  return shifted;
+}
+
+// sin and cos of x, within about 1 ulp of std::sin/std::cos, several times
+// faster than the two libm calls (the trig was half the cost of FK), with
+// sincos_reduced. Huge or non-finite x go to libm.
+inline void fast_sincos(double x, double& sine, double& cosine) {
+  if (!(std::abs(x) < 1e5)) {
+    sine = std::sin(x);
+    cosine = std::cos(x);
+    return;
+  }
+  double sin_r, cos_r;
+  const double k = sincos_reduced(x, sin_r, cos_r) - kSinCosRoundShift;
   // Quadrant k mod 4 without branches: odd swaps sin and cos, and the signs
   // follow bit 1 of k (sine) and of k + 1 (cosine).
   const long long quadrant = static_cast<long long>(k);
