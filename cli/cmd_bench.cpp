@@ -267,7 +267,7 @@ ModeRun run_mode(const ArmModel& model, const ProblemResult& problem,
   sim.replan.plan_at_start = mode == Mode::kPlan;
   sim.goal_influence_cap = options.task.goal_cap;
   // The task's `plant stops` (task_source writes it), as natmo run reads it.
-  sim.plant.joint_stops = compiled->task->plant_stops.has_value();
+  add_task_plant_features(*compiled->task, sim.plant);
   sim.replan.margin = options.task.margin;
   sim.replan.waypoint_spacing = options.task.spacing;
   sim.replan.resolution = options.task.resolution;

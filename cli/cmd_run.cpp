@@ -446,11 +446,12 @@ int run_task(const RunOptions& options) {
     // The task's own `plant payload`, unless --payload replaced it above.
     sim.plant.payload = task_payload(task);
   }
-  sim.plant.friction = options.friction || task.plant_friction;
+  sim.plant.friction = options.friction;
   sim.plant.encoder_resolution = options.encoder_resolution;
   sim.plant.velocity_noise = options.velocity_noise;
   sim.plant.delay = options.delay;
-  sim.plant.joint_stops = options.joint_stops || task.plant_stops;
+  sim.plant.joint_stops = options.joint_stops;
+  add_task_plant_features(task, sim.plant);  // `plant stops`, `plant friction`
   sim.replan.plan_at_start = options.plan_first;
   if (options.planner_margin >= 0) sim.replan.margin = options.planner_margin;
   if (options.waypoint_spacing >= 0)

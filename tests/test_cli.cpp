@@ -410,22 +410,26 @@ TEST_CASE("inspect reports bad input in one line with status 2", "[cli]") {
   }
 }
 
+// A Panda joint goal 15 deg from its start with the given gains, written to
+// a temporary file (the caller removes it); the damping is on line 5.
+fs::path panda_gain_task(const std::string& stiffness,
+                         const std::string& damping) {
+  const fs::path path = temp_path(".natmo");
+  std::ofstream out(path);
+  out << "use robot panda_arm\n"
+         "task t {\n"
+         "  start q [0, -45 deg, 0, -135 deg, 0, 90 deg, 45 deg]\n"
+         "  goal q [0, -30 deg, 0, -120 deg, 0, 90 deg, 45 deg] stiffness "
+      << stiffness << "\n  damping " << damping << "\n}\n";
+  return path;
+}
+
 TEST_CASE("run warns when the damping is too high for the control period",
           "[cli]") {
   // Damping 20 on the Panda's wrist (M_77 about 0.005 kg m^2) with a torque
   // held for 1 ms: T K2 / M is about 4, the wrist chatters. At 0.2 ms it is
   // 0.86 and the same task converges.
-  const fs::path task_path = temp_path(".natmo");
-  {
-    std::ofstream out(task_path);
-    out << "use robot panda_arm\n"
-           "task stiff {\n"
-           "  start q [0, -45 deg, 0, -135 deg, 0, 90 deg, 45 deg]\n"
-           "  goal q [0, -30 deg, 0, -120 deg, 0, 90 deg, 45 deg] "
-           "stiffness 200\n"
-           "  damping 20\n"
-           "}\n";
-  }
+  const fs::path task_path = panda_gain_task("200", "20");
   const RunResult chatter =
       run_natmo({"run", task_path.string(), "--duration", "2"});
   const RunResult fine =
@@ -447,20 +451,8 @@ TEST_CASE("run warns when the stiffness is too high for the damping", "[cli]") {
   // The sampled loop of each joint is stable only while K1 T / 2 < K2:
   // 1e5 x 1e-3 / 2 = 50 against a damping of 8. Stiffness 5000 (2.5 < 8)
   // gets no warning.
-  auto task_file = [](const std::string& stiffness) {
-    const fs::path path = temp_path(".natmo");
-    std::ofstream out(path);
-    out << "use robot panda_arm\n"
-           "task t {\n"
-           "  start q [0, -45 deg, 0, -135 deg, 0, 90 deg, 45 deg]\n"
-           "  goal q [0, -30 deg, 0, -120 deg, 0, 90 deg, 45 deg] stiffness "
-        << stiffness
-        << "\n"
-           "  damping 8\n"
-           "}\n";
-    return path;
-  };
-  const fs::path stiff = task_file("1e5"), moderate = task_file("5000");
+  const fs::path stiff = panda_gain_task("1e5", "8"),
+                 moderate = panda_gain_task("5000", "8");
   const RunResult grows = run_natmo({"run", stiff.string(), "--duration", "1"});
   const RunResult fine =
       run_natmo({"run", moderate.string(), "--duration", "1"});

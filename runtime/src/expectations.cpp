@@ -532,8 +532,7 @@ ExpectationPlan plan_expectations(const ArmModel& model, const ir::Task& task,
     plan.options.simulation.plant.payload = task_payload(task);
   }
   // Likewise its `plant stops` and `plant friction`.
-  if (task.plant_stops) plan.options.simulation.plant.joint_stops = true;
-  if (task.plant_friction) plan.options.simulation.plant.friction = true;
+  add_task_plant_features(task, plan.options.simulation.plant);
   const double duration = nominal_duration(task, options);
   bool torque = false, nominal = false;
   for (const ir::Expectation& e : task.expectations) {

@@ -86,6 +86,11 @@ Payload task_payload(const ir::Task& task) {
   return payload;
 }
 
+void add_task_plant_features(const ir::Task& task, PlantOptions& plant) {
+  if (task.plant_stops) plant.joint_stops = true;
+  if (task.plant_friction) plant.friction = true;
+}
+
 ArmModel with_payload(const ArmModel& model, const Payload& payload) {
   ArmModel plant = model;
   if (payload.mass == 0.0) return plant;

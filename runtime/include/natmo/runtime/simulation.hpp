@@ -350,6 +350,10 @@ class Simulator {
 // `natmo test` simulate with it unless a payload is given to them.
 Payload task_payload(const ir::Task& task);
 
+// Turns on the plant features a task states (`plant stops`, `plant
+// friction`) in `plant`; what is on already stays on (`--joint-stops`).
+void add_task_plant_features(const ir::Task& task, PlantOptions& plant);
+
 // The controller's model with `payload` rigidly added to the tip body.
 // Throws SimulationError when the tip is on the fixed base.
 ArmModel with_payload(const ArmModel& model, const Payload& payload);
