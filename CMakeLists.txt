@@ -37,7 +37,19 @@ if(NATMO_BUILD_FUZZ)
   add_link_options(-fsanitize=address)
 endif()
 
+# The pipeline, lowest layer first (docs/architecture.md):
+#   ir <- model <- {compiler, runtime} ; runtime <- planning ; all <- cli.
+# Includes point down only; check_layers fails the build otherwise.
+add_custom_target(check_layers ALL
+  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
+          -P ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake
+  COMMENT "Checking that includes point down the pipeline"
+  VERBATIM)
+
+add_subdirectory(ir)
+add_subdirectory(model)
 add_subdirectory(runtime)
+add_subdirectory(planning)
 add_subdirectory(compiler)
 add_subdirectory(cli)
 

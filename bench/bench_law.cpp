@@ -35,10 +35,10 @@
 
 #include "kdl_chain.hpp"
 #include "natmo/ir/ir.hpp"
-#include "natmo/ir/potentials.hpp"
-#include "natmo/runtime/geometry.hpp"
+#include "natmo/runtime/potentials.hpp"
+#include "natmo/model/geometry.hpp"
 #include "natmo/runtime/law.hpp"
-#include "natmo/runtime/robots.hpp"
+#include "natmo/model/robots.hpp"
 #include "natmo/runtime/simulation.hpp"
 
 namespace {
@@ -287,7 +287,7 @@ class KdlFclLaw {
     for (size_t a = 0; a < barrier_.map.joints.size(); ++a) {
       const int j = barrier_.map.joints[a];
       double d = 0.0;
-      natmo::ir::barrier_potential(
+      natmo::barrier_potential(
           q[j], barrier_.potential.lower[a], barrier_.potential.upper[a],
           barrier_.potential.margin, barrier_.potential.gain, &d);
       torque_[j] -= barrier_.weight * d;
@@ -306,7 +306,7 @@ class KdlFclLaw {
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) rotation(r, c) = tip_.M(r, c);
     Eigen::Vector3d moment;
-    natmo::ir::orientation_potential(rotation, rotation_target_,
+    natmo::orientation_potential(rotation, rotation_target_,
                                      rotation_stiffness_, &moment);
     torque_.noalias() -= rotation_weight_ *
                          tip_jacobian_.data.bottomRows<3>().transpose() *
@@ -327,7 +327,7 @@ class KdlFclLaw {
           natmo::Solid::sphere(to_eigen(center), pair.radius),
           objects_[pair.object]);
       double d = 0.0;
-      natmo::ir::firas_potential(r.distance, pair.eta, pair.rho0, &d);
+      natmo::firas_potential(r.distance, pair.eta, pair.rho0, &d);
       if (pair.segment < 0) continue;  // the base does not move
       min_distance_ = std::min(min_distance_, r.distance);
       object_distance_[pair.object] =

@@ -17,7 +17,7 @@ add_executable(natmo
 )
 target_compile_definitions(natmo PRIVATE NATMO_VERSION="${PROJECT_VERSION}")
 target_link_libraries(natmo PRIVATE
-  natmo::compiler natmo::runtime CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
+  natmo::compiler natmo::planning CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
   yaml-cpp
   natmo_warnings)
 # build/natmo, not build/cli/natmo: the path the scripts and docs use.

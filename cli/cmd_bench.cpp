@@ -33,8 +33,9 @@
 #include "natmo/compiler/lower.hpp"
 #include "natmo/compiler/sema.hpp"
 #include "natmo/runtime/law.hpp"
-#include "natmo/runtime/planning.hpp"
-#include "natmo/runtime/robots.hpp"
+#include "natmo/planning/planning.hpp"
+#include "natmo/planning/replan.hpp"
+#include "natmo/model/robots.hpp"
 #include "natmo/runtime/simulation.hpp"
 #include "text_table.hpp"
 
@@ -81,13 +82,14 @@ struct TaskSettings {
   double plan_time = 1.0;  // s per attempt
   int attempts = 3;
   double duration = 120.0;  // s simulated (stops at convergence)
-  // The runtime's defaults (SimulationOptions, ReplanOptions), as options.
+  // The runtime's and the planner's defaults (SimulationOptions,
+  // PathFollowOptions, ReplanOptions), as options.
   double goal_cap = SimulationOptions{}.goal_influence_cap;
   double margin = ReplanOptions{}.margin;
   double spacing = ReplanOptions{}.waypoint_spacing;
   double resolution = ReplanOptions{}.resolution;
-  double funnel_distance = ReplanOptions{}.funnel_distance;
-  double funnel_speed = ReplanOptions{}.funnel_speed;
+  double funnel_distance = PathFollowOptions{}.funnel_distance;
+  double funnel_speed = PathFollowOptions{}.funnel_speed;
   bool scaled_saturation = false;  // SimulationOptions::scaled_saturation
 };
 
@@ -234,7 +236,10 @@ std::string failure_cause(const RunResult& r) {
     cause +=
         " (" + std::string(to_string(r.stalls.back().diagnosis.kind)) + ")";
   if (r.status == RunStatus::kFailed && !r.replans.empty())
-    cause += " (last replan " + r.replans.back().outcome + ")";
+    cause += fmt::format(" (last replan {})",
+                         r.replans.back().outcome
+                             ? to_string(*r.replans.back().outcome)
+                             : std::string_view());
   if (r.status == RunStatus::kConverged && !r.collisions.empty())
     cause = "collided (recorded, converged)";
   return cause;
@@ -264,19 +269,21 @@ ModeRun run_mode(const ArmModel& model, const ProblemResult& problem,
   sim.duration = options.task.duration;
   sim.seed = options.seed;
   sim.log_every = 1;
-  sim.replan.plan_at_start = mode == Mode::kPlan;
+  sim.follow.plan_at_start = mode == Mode::kPlan;
   sim.goal_influence_cap = options.task.goal_cap;
   // The task's `plant stops` (task_source writes it), as natmo run reads it.
   add_task_plant_features(*compiled->task, sim.plant);
-  sim.replan.margin = options.task.margin;
-  sim.replan.waypoint_spacing = options.task.spacing;
-  sim.replan.resolution = options.task.resolution;
+  ReplanOptions replan;
+  replan.margin = options.task.margin;
+  replan.waypoint_spacing = options.task.spacing;
+  replan.resolution = options.task.resolution;
   sim.scaled_saturation = options.task.scaled_saturation;
-  sim.replan.funnel_distance = options.task.funnel_distance;
-  sim.replan.funnel_speed = options.task.funnel_speed;
+  sim.follow.funnel_distance = options.task.funnel_distance;
+  sim.follow.funnel_speed = options.task.funnel_speed;
   PathObserver observer;
   RunResult r;
   try {
+    sim.replanner = make_replanner(replan);
     Simulator simulator(model, *compiled->task, sim);
     r = simulator.run(&observer);
   } catch (const std::exception& e) {

@@ -12,10 +12,10 @@
 
 #include "command.hpp"
 #include "json_output.hpp"
-#include "natmo/runtime/arm_data.hpp"
-#include "natmo/runtime/dynamics.hpp"
-#include "natmo/runtime/kinematics.hpp"
-#include "natmo/runtime/robots.hpp"
+#include "natmo/model/arm_data.hpp"
+#include "natmo/model/dynamics.hpp"
+#include "natmo/model/kinematics.hpp"
+#include "natmo/model/robots.hpp"
 #include "number_list.hpp"
 #include "text_table.hpp"
 

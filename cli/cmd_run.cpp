@@ -23,6 +23,7 @@
 #include "natmo/compiler/sema.hpp"
 #include "natmo/runtime/law.hpp"
 #include "natmo/runtime/simulation.hpp"
+#include "natmo/planning/replan.hpp"
 #include "task_loading.hpp"
 
 namespace natmo::cli {
@@ -84,7 +85,7 @@ struct TermColumns {
       column_of_term.push_back(-1);
       if (map.is_selection() && map.pair_count <= 0) continue;
       for (int k :
-           ir::selected_objects(map, static_cast<int>(task.objects.size()))) {
+           natmo::selected_objects(map, static_cast<int>(task.objects.size()))) {
         if (column_of_object[k] < 0) {
           column_of_object[k] = column("avoid_" + task.objects[k].name);
         }
@@ -197,6 +198,7 @@ nlohmann::ordered_json summary_json(const std::string& file,
                                     const ir::Task& task, const ArmModel& model,
                                     const RunResult& r,
                                     const SimulationOptions& sim,
+                                    const ReplanOptions& replan,
                                     const RunOptions& options) {
   nlohmann::ordered_json j;
   j["file"] = file;
@@ -270,7 +272,7 @@ nlohmann::ordered_json summary_json(const std::string& file,
           {{"index", p.index},
            {"t", p.t},
            {"cause", std::string(to_string(p.cause))},
-           {"planner", p.planner},
+           {"planner", std::string(to_string(p.planner))},
            {"plan_status", std::string(to_string(p.status))},
            {"planning_time", p.planning_time},
            {"ik_time", p.ik_time},
@@ -279,7 +281,8 @@ nlohmann::ordered_json summary_json(const std::string& file,
            {"path_length", p.path_length},
            {"waypoints", p.waypoints},
            {"start_offset", p.start_offset},
-           {"outcome", p.outcome},
+           {"outcome",
+            p.outcome ? std::string(to_string(*p.outcome)) : std::string()},
            {"end_time", p.end_time >= 0 ? nlohmann::ordered_json(p.end_time)
                                         : nlohmann::ordered_json()},
            {"message", p.message}});
@@ -317,16 +320,16 @@ nlohmann::ordered_json summary_json(const std::string& file,
                    {"gravity", std::string(ir::to_string(task.gravity))}};
   if (task.replan.enabled) {
     j["settings"]["replan"] = {
-        {"planner", task.replan.planner},
+        {"planner", std::string(to_string(task.replan.planner))},
         {"time", task.replan.time},
         {"attempts", task.replan.attempts},
-        {"funnel_distance", sim.replan.funnel_distance},
-        {"funnel_speed", sim.replan.funnel_speed},
-        {"final_distance", sim.replan.final_distance},
-        {"waypoint_timeout", sim.replan.waypoint_timeout},
-        {"margin", sim.replan.margin},
-        {"resolution", sim.replan.resolution},
-        {"waypoint_spacing", sim.replan.waypoint_spacing}};
+        {"funnel_distance", sim.follow.funnel_distance},
+        {"funnel_speed", sim.follow.funnel_speed},
+        {"final_distance", sim.follow.final_distance},
+        {"waypoint_timeout", sim.follow.waypoint_timeout},
+        {"margin", replan.margin},
+        {"resolution", replan.resolution},
+        {"waypoint_spacing", replan.waypoint_spacing}};
   }
   j["settings"]["goal_influence_cap"] = sim.goal_influence_cap;
   j["settings"]["no_progress_window"] = sim.no_progress_window;
@@ -365,13 +368,14 @@ std::string human_summary(const ir::Task& task, const RunResult& r) {
   }
   for (const ReplanEvent& p : r.replans) {
     s += fmt::format("  replan {} at t = {:.3f} s after {}: {} {} in {:.1f} ms",
-                     p.index, p.t, to_string(p.cause), p.planner,
+                     p.index, p.t, to_string(p.cause), to_string(p.planner),
                      to_string(p.status), 1e3 * p.planning_time);
     if (p.status == PlanStatus::kSolved) {
       s += fmt::format(", {} waypoint{}, {:.3f} rad", p.waypoints,
                        p.waypoints == 1 ? "" : "s", p.path_length);
     }
-    s += fmt::format(" -> {}", p.outcome.empty() ? "(run ended)" : p.outcome);
+    s += fmt::format(" -> {}",
+                     p.outcome ? to_string(*p.outcome) : "(run ended)");
     if (p.end_time >= 0) s += fmt::format(" at t = {:.3f} s", p.end_time);
     s += "\n";
   }
@@ -404,7 +408,9 @@ int run_task(const RunOptions& options) {
     const compiler::StabilityReport report =
         compiler::analyze(task, loaded.arm.get(), analysis);
     for (const compiler::Finding& f : report.findings) {
-      if (f.id != "sampled_damping" && f.id != "sampled_stiffness") continue;
+      if (f.id != ir::FindingId::kSampledDamping &&
+          f.id != ir::FindingId::kSampledStiffness)
+        continue;
       std::cerr << (f.loc.valid() ? f.loc.str() + ": " : std::string())
                 << "warning: " << f.message << "\n";
     }
@@ -452,10 +458,12 @@ int run_task(const RunOptions& options) {
   sim.plant.delay = options.delay;
   sim.plant.joint_stops = options.joint_stops;
   add_task_plant_features(task, sim.plant);  // `plant stops`, `plant friction`
-  sim.replan.plan_at_start = options.plan_first;
-  if (options.planner_margin >= 0) sim.replan.margin = options.planner_margin;
+  sim.follow.plan_at_start = options.plan_first;
+  ReplanOptions replan;
+  if (options.planner_margin >= 0) replan.margin = options.planner_margin;
   if (options.waypoint_spacing >= 0)
-    sim.replan.waypoint_spacing = options.waypoint_spacing;
+    replan.waypoint_spacing = options.waypoint_spacing;
+  sim.replanner = make_replanner(replan);
   if (options.goal_influence_cap >= 0)
     sim.goal_influence_cap = options.goal_influence_cap;
 
@@ -484,7 +492,8 @@ int run_task(const RunOptions& options) {
   writer.finish();
 
   const nlohmann::ordered_json summary =
-      summary_json(options.file, task, controller_model, result, sim, options);
+      summary_json(options.file, task, controller_model, result, sim,
+                   replan, options);
   if (!options.out.empty()) {
     write_file_atomically(std::filesystem::path(options.out) / "summary.json",
                           format_json(summary) + "\n");

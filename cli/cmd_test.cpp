@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "natmo/planning/replan.hpp"
 #include "natmo/compiler/driver.hpp"
 #include "natmo/compiler/lower.hpp"
 #include "natmo/compiler/parser.hpp"
@@ -488,6 +489,7 @@ int run_tests(const TestOptions& options) {
 
   ExpectationOptions evaluation;
   evaluation.duration = options.duration;
+  evaluation.simulation.replanner = make_replanner();
   evaluation.interrupt = &g_test_interrupted;
   g_test_interrupted.store(false);
   auto previous = std::signal(SIGINT, on_test_sigint);

@@ -8,11 +8,21 @@
 #include <vector>
 
 #include "command.hpp"
-#include "natmo/runtime/arm_model.hpp"
+#include "natmo/compiler/analysis.hpp"
+#include "natmo/compiler/driver.hpp"
+#include "natmo/model/arm_model.hpp"
+#include "natmo/runtime/potentials.hpp"
 
 int main(int argc, char** argv) {
   using natmo::cli::Command;
   using natmo::cli::kExitUsage;
+
+  // `check --explain` analyses with the runtime's evaluator of the potential.
+  natmo::compiler::explain_hook() = [](const natmo::compiler::Compilation& c) {
+    natmo::compiler::AnalysisOptions options;
+    options.task_potential = natmo::evaluate_task_potential;
+    return natmo::compiler::explain(c, options);
+  };
 
   CLI::App app{"natmo: robot tasks as potential fields (natural motion).",
                "natmo"};

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "natmo/runtime/arm_model.hpp"
+#include "natmo/model/arm_model.hpp"
 
 namespace natmo::cli {
 

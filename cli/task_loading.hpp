@@ -8,7 +8,7 @@
 
 #include "natmo/compiler/compilation.hpp"
 #include "natmo/ir/ir.hpp"
-#include "natmo/runtime/arm_model.hpp"
+#include "natmo/model/arm_model.hpp"
 
 namespace natmo::cli {
 

@@ -20,5 +20,5 @@ add_library(natmo::compiler ALIAS natmo_compiler)
 target_include_directories(natmo_compiler PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(natmo_compiler
-  PUBLIC natmo::runtime fmt::fmt
+  PUBLIC natmo::ir natmo::model fmt::fmt
   PRIVATE yaml-cpp natmo_warnings)

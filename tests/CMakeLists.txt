@@ -10,7 +10,7 @@ target_link_libraries(natmo_catch_main PUBLIC Catch2::Catch2)
 function(natmo_add_test name)
   cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
-  target_link_libraries(${name} PRIVATE natmo_catch_main natmo::runtime
+  target_link_libraries(${name} PRIVATE natmo_catch_main natmo::planning
                         natmo_warnings ${ARG_LIBS})
   target_compile_definitions(${name} PRIVATE
     NATMO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

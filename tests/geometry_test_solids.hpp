@@ -6,7 +6,7 @@
 #include <random>
 #include <vector>
 
-#include "natmo/runtime/geometry.hpp"
+#include "natmo/model/geometry.hpp"
 
 namespace geometry_test {
 

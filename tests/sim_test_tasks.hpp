@@ -5,8 +5,8 @@
 #include <string>
 
 #include "natmo/ir/ir.hpp"
-#include "natmo/ir/potentials.hpp"
-#include "natmo/runtime/arm_model.hpp"
+#include "natmo/runtime/potentials.hpp"
+#include "natmo/model/arm_model.hpp"
 
 namespace sim_test {
 
@@ -115,7 +115,7 @@ inline void add_avoid(natmo::ir::Task& task, const natmo::ArmModel& model,
   avoid.map.kind = natmo::ir::MapKind::kDistance;
   avoid.map.collision = natmo::ir::kAll;
   avoid.map.object = natmo::ir::kAll;
-  avoid.map.pair_count = natmo::ir::distance_pair_count(
+  avoid.map.pair_count = natmo::distance_pair_count(
       model, avoid.map, static_cast<int>(task.objects.size()));
   avoid.potential.kind = natmo::ir::PotentialKind::kFiras;
   avoid.potential.eta = eta;

@@ -2,7 +2,7 @@
 // inertial merging and its error messages.
 #include <catch2/catch.hpp>
 
-#include "natmo/runtime/arm_model.hpp"
+#include "natmo/model/arm_model.hpp"
 
 using natmo::ArmModelBuilder;
 using natmo::Inertial;

@@ -19,10 +19,10 @@
 #include <string>
 #include <vector>
 
-#include "natmo/runtime/arm_data.hpp"
-#include "natmo/runtime/dynamics.hpp"
-#include "natmo/runtime/kinematics.hpp"
-#include "natmo/runtime/robots.hpp"
+#include "natmo/model/arm_data.hpp"
+#include "natmo/model/dynamics.hpp"
+#include "natmo/model/kinematics.hpp"
+#include "natmo/model/robots.hpp"
 #include "natmo_process.hpp"
 
 namespace {

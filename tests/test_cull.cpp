@@ -7,11 +7,11 @@
 #include <random>
 
 #include "geometry_test_solids.hpp"
-#include "natmo/ir/potentials.hpp"
-#include "natmo/runtime/geometry.hpp"
-#include "natmo/runtime/kinematics.hpp"
+#include "natmo/runtime/potentials.hpp"
+#include "natmo/model/geometry.hpp"
+#include "natmo/model/kinematics.hpp"
 #include "natmo/runtime/law.hpp"
-#include "natmo/runtime/robots.hpp"
+#include "natmo/model/robots.hpp"
 
 using natmo::PreparedSolid;
 using natmo::Solid;
@@ -163,7 +163,7 @@ TEST_CASE(
     const natmo::ir::Term& avoid = task.terms[1];
     for (const natmo::CollisionShape& shape : model.collisions) {
       if (shape.body < 0) continue;  // fixed to the base: not selected
-      for (const auto& sphere : natmo::ir::sphere_cover(shape)) {
+      for (const auto& sphere : natmo::sphere_cover(shape)) {
         const Eigen::Vector3d c = data.body_pose[shape.body] * sphere.center;
         for (const Solid& solid : solids) {
           ++pairs;
@@ -172,7 +172,7 @@ TEST_CASE(
           if (r.distance < rho0) ++within;
           if (std::abs(r.distance - rho0) < 1e-9) ++near_border;
           double d = 0.0;
-          value += natmo::ir::firas_potential(r.distance, avoid.potential.eta,
+          value += natmo::firas_potential(r.distance, avoid.potential.eta,
                                               rho0, &d);
           if (d == 0.0) continue;
           natmo::point_jacobian(model, data, shape.body, sphere.center,

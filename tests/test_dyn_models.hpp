@@ -8,7 +8,7 @@
 #include <random>
 #include <string>
 
-#include "natmo/runtime/arm_model.hpp"
+#include "natmo/model/arm_model.hpp"
 
 namespace natmo::testing {
 

@@ -11,9 +11,9 @@
 #include <random>
 #include <string>
 
-#include "natmo/runtime/dynamics.hpp"
-#include "natmo/runtime/kinematics.hpp"
-#include "natmo/runtime/robots.hpp"
+#include "natmo/model/dynamics.hpp"
+#include "natmo/model/kinematics.hpp"
+#include "natmo/model/robots.hpp"
 #include "test_dyn_models.hpp"
 
 namespace {

@@ -20,7 +20,7 @@
 
 #include "natmo/compiler/driver.hpp"
 #include "natmo/runtime/expectations.hpp"
-#include "natmo/runtime/robots.hpp"
+#include "natmo/model/robots.hpp"
 #include "natmo/runtime/simulation.hpp"
 #include "natmo_process.hpp"
 #include "sim_test_tasks.hpp"
@@ -113,25 +113,25 @@ TEST_CASE("expect stalled [as CLASS] and expect status") {
   Expectation stalled = expect(ExpectKind::kStalled);
   CHECK(evaluate_one(model, out_of_reach_task(model), stalled).verdict ==
         Verdict::kPass);
-  stalled.stall_class = "singularity";
+  stalled.stall_class = natmo::ir::StallClass::kSingularity;
   const ExpectationOutcome as_singularity =
       evaluate_one(model, out_of_reach_task(model), stalled);
   CHECK(as_singularity.verdict == Verdict::kPass);
   CHECK_THAT(as_singularity.message, Catch::Contains("as singularity"));
-  stalled.stall_class = "local_minimum";
+  stalled.stall_class = natmo::ir::StallClass::kLocalMinimum;
   CHECK(evaluate_one(model, out_of_reach_task(model), stalled).verdict ==
         Verdict::kFail);
-  stalled.stall_class = "";
+  stalled.stall_class = std::nullopt;
   CHECK(evaluate_one(model, joint_goal_task(model), stalled).verdict ==
         Verdict::kFail);
 
   Expectation status = expect(ExpectKind::kStatus);
-  status.status = "stalled";
+  status.status = natmo::ir::RunStatus::kStalled;
   const ExpectationOutcome is_stalled =
       evaluate_one(model, out_of_reach_task(model), status);
   CHECK(is_stalled.verdict == Verdict::kPass);
   CHECK_THAT(is_stalled.message, Catch::StartsWith("status stalled"));
-  status.status = "converged";
+  status.status = natmo::ir::RunStatus::kConverged;
   CHECK(evaluate_one(model, out_of_reach_task(model), status).verdict ==
         Verdict::kFail);
   CHECK(evaluate_one(model, joint_goal_task(model), status).verdict ==
@@ -199,7 +199,7 @@ TEST_CASE("a task's plant payload is simulated unless the options give one") {
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
   natmo::ir::Task task = joint_goal_task(model);
   Expectation stalled = expect(ExpectKind::kStalled);
-  stalled.stall_class = "plant_mismatch";
+  stalled.stall_class = natmo::ir::StallClass::kPlantMismatch;
   // The exact plant reaches the goal: the expectation fails.
   CHECK(evaluate_one(model, task, stalled).verdict == Verdict::kFail);
 
@@ -272,7 +272,7 @@ TEST_CASE("the checks on hand-made run records") {
   Expectation replans = expect(ExpectKind::kReplans);
   replans.max_replans = 1;
   Expectation status = expect(ExpectKind::kStatus);
-  status.status = "planner_timeout";
+  status.status = natmo::ir::RunStatus::kPlannerTimeout;
   task.expectations = {replans, status};
   const natmo::ExpectationPlan plan = natmo::plan_expectations(model, task);
   REQUIRE(plan.runs.size() == 1);

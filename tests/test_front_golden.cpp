@@ -15,6 +15,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "analysis_fixture.hpp"
 #include "natmo/compiler/driver.hpp"
 #include "natmo/compiler/formatter.hpp"
 #include "natmo/compiler/parser.hpp"
@@ -125,6 +126,7 @@ std::string with_expectations(const GoldenFile& golden, const Outcome& actual) {
 }  // namespace
 
 TEST_CASE("golden files", "[front][golden]") {
+  natmo_test::install_explain_hook();
   const fs::path dir = fs::path(NATMO_SOURCE_DIR) / "tests" / "golden";
   fs::current_path(dir);  // messages name files relative to it
   const char* update_env = std::getenv("NATMO_GOLDEN_UPDATE");

@@ -4,7 +4,7 @@
 #include <random>
 
 #include "geometry_test_solids.hpp"
-#include "natmo/runtime/geometry.hpp"
+#include "natmo/model/geometry.hpp"
 
 using natmo::Solid;
 

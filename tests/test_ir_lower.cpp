@@ -3,12 +3,13 @@
 #include <catch2/catch.hpp>
 #include <random>
 
+#include "analysis_fixture.hpp"
 #include "natmo/compiler/analysis.hpp"
 #include "natmo/compiler/driver.hpp"
 #include "natmo/compiler/lower.hpp"
 #include "natmo/compiler/sema.hpp"
-#include "natmo/ir/potentials.hpp"
-#include "natmo/runtime/arm_data.hpp"
+#include "natmo/runtime/potentials.hpp"
+#include "natmo/model/arm_data.hpp"
 
 namespace ir = natmo::ir;
 namespace nc = natmo::compiler;
@@ -117,7 +118,7 @@ TEST_CASE("the issue's example lowers to the expected IR", "[ir][lower]") {
   int moving_spheres = 0;
   for (const natmo::CollisionShape& s : c->arm->collisions) {
     if (s.body >= 0)
-      moving_spheres += static_cast<int>(ir::sphere_cover(s).size());
+      moving_spheres += static_cast<int>(natmo::sphere_cover(s).size());
   }
   REQUIRE(moving_spheres > 0);
   int avoid = 0;
@@ -231,7 +232,7 @@ TEST_CASE("a lowered task's joint-space gradient matches differences",
   const ir::Program p = nc::lower(*c);
   const natmo::ArmModel& arm = *c->arm;
   natmo::ArmData data(arm);
-  ir::TermWorkspace work(arm.dof());
+  natmo::TermWorkspace work(arm.dof());
   std::mt19937 rng(42);
   for (const ir::Task& task : p.tasks) {
     INFO("task " << task.name);
@@ -244,14 +245,14 @@ TEST_CASE("a lowered task's joint-space gradient matches differences",
         q[j] = std::uniform_real_distribution<double>(lo, hi)(rng);
       }
       Eigen::VectorXd grad(arm.dof()), scratch(arm.dof()), fd(arm.dof());
-      ir::task_potential(arm, data, task, q, grad, work);
+      natmo::task_potential(arm, data, task, q, grad, work);
       const double h = 1e-6;
       for (int j = 0; j < arm.dof(); ++j) {
         Eigen::VectorXd a = q, b = q;
         a[j] += h;
         b[j] -= h;
-        fd[j] = (ir::task_potential(arm, data, task, a, scratch, work) -
-                 ir::task_potential(arm, data, task, b, scratch, work)) /
+        fd[j] = (natmo::task_potential(arm, data, task, a, scratch, work) -
+                 natmo::task_potential(arm, data, task, b, scratch, work)) /
                 (2 * h);
       }
       INFO("analytic " << grad.transpose() << "\nnumeric  " << fd.transpose());
@@ -298,10 +299,10 @@ task swing {
   CHECK(rebuilt.dof() == 2);
   CHECK(ir::to_json(ir::from_json(ir::to_json(p))) == ir::to_json(p));
 
-  const nc::StabilityReport r = nc::analyze(p.tasks[0], c->arm.get());
+  const nc::StabilityReport r = nc::analyze(p.tasks[0], c->arm.get(), natmo_test::analysis_options());
   CHECK(r.result == nc::StabilityResult::kTheorem1);
-  CHECK(r.has("theorem1"));
-  CHECK(r.has("saturation"));  // the effort limits
+  CHECK(r.has(natmo::ir::FindingId::kTheorem1));
+  CHECK(r.has(natmo::ir::FindingId::kSaturation));  // the effort limits
 }
 
 TEST_CASE("the analysis says which theorem applies and what to do",
@@ -310,22 +311,22 @@ TEST_CASE("the analysis says which theorem applies and what to do",
   const ir::Program p = nc::lower(*c);
   const natmo::ArmModel* arm = c->arm.get();
 
-  const nc::StabilityReport reach = nc::analyze(p.tasks[0], arm);
+  const nc::StabilityReport reach = nc::analyze(p.tasks[0], arm, natmo_test::analysis_options());
   CHECK(reach.result == nc::StabilityResult::kTheorem2);
-  CHECK(reach.has("singularities"));
-  CHECK(reach.has("stall"));
-  CHECK(reach.has("orientation_antipodes"));
-  CHECK(reach.has("barrier"));
-  CHECK(reach.has("expression"));
+  CHECK(reach.has(natmo::ir::FindingId::kSingularities));
+  CHECK(reach.has(natmo::ir::FindingId::kStall));
+  CHECK(reach.has(natmo::ir::FindingId::kOrientationAntipodes));
+  CHECK(reach.has(natmo::ir::FindingId::kBarrier));
+  CHECK(reach.has(natmo::ir::FindingId::kExpression));
   const std::string text = nc::explain(p.tasks[0], arm);
   CHECK(text.find("task reach: Theorem 2 applies") == 0);
   CHECK(text.find("add `on stall replan") != std::string::npos);
   CHECK(text.find("[test.natmo:10:3]") != std::string::npos);
 
-  const nc::StabilityReport home = nc::analyze(p.tasks[1], arm);
+  const nc::StabilityReport home = nc::analyze(p.tasks[1], arm, natmo_test::analysis_options());
   CHECK(home.result == nc::StabilityResult::kTheorem1);
-  CHECK_FALSE(home.has("stall"));
-  CHECK_FALSE(home.has("singularities"));
+  CHECK_FALSE(home.has(natmo::ir::FindingId::kStall));
+  CHECK_FALSE(home.has(natmo::ir::FindingId::kSingularities));
 
   // Variations of the joint-goal task, one hypothesis broken at a time.
   auto variant = [&](const std::string& replace, const std::string& with) {
@@ -335,23 +336,23 @@ TEST_CASE("the analysis says which theorem applies and what to do",
     text.replace(at, replace.size(), with);
     auto cc = checked(text);
     const ir::Program pp = nc::lower(*cc);
-    return nc::analyze(pp.tasks[1], cc->arm.get());
+    return nc::analyze(pp.tasks[1], cc->arm.get(), natmo_test::analysis_options());
   };
   SECTION("no gravity compensation: sag") {
     const auto r = variant("  damping 10\n", "  damping 10\n  gravity none\n");
     CHECK(r.result == nc::StabilityResult::kNone);
-    CHECK(r.has("sag"));
+    CHECK(r.has(natmo::ir::FindingId::kSag));
     CHECK(r.summary.find("Theorem 1 would apply") != std::string::npos);
   }
   SECTION("zero damping: never settles") {
     const auto r = variant("  damping 10\n", "  damping 0\n");
     CHECK(r.result == nc::StabilityResult::kNone);
-    CHECK(r.has("zero_damping"));
+    CHECK(r.has(natmo::ir::FindingId::kZeroDamping));
   }
   SECTION("stiffness beyond the torque limits: saturation") {
     const auto r = variant("stiffness 50\n", "stiffness 50000\n");
     CHECK(r.result == nc::StabilityResult::kTheorem1);
-    REQUIRE(r.has("saturation"));
+    REQUIRE(r.has(natmo::ir::FindingId::kSaturation));
     CHECK(nc::to_text(r).find("warning: the arm has torque limits") !=
           std::string::npos);
   }
@@ -411,16 +412,16 @@ task probe {
 
   const natmo::ArmModel& arm = *c->arm;
   natmo::ArmData data(arm);
-  ir::TermWorkspace work(arm.dof());
+  natmo::TermWorkspace work(arm.dof());
   const Eigen::VectorXd q = t.start;
   Eigen::VectorXd grad(arm.dof()), scratch(arm.dof()), fd(arm.dof());
-  ir::task_potential(arm, data, t, q, grad, work);
+  natmo::task_potential(arm, data, t, q, grad, work);
   for (int j = 0; j < arm.dof(); ++j) {
     Eigen::VectorXd a = q, b = q;
     a[j] += 1e-6;
     b[j] -= 1e-6;
-    fd[j] = (ir::task_potential(arm, data, t, a, scratch, work) -
-             ir::task_potential(arm, data, t, b, scratch, work)) /
+    fd[j] = (natmo::task_potential(arm, data, t, a, scratch, work) -
+             natmo::task_potential(arm, data, t, b, scratch, work)) /
             2e-6;
   }
   INFO("analytic " << grad.transpose() << "\nnumeric  " << fd.transpose());
@@ -453,7 +454,7 @@ task t {
   REQUIRE(p.tasks.size() == 1);
   const ir::Task& t = p.tasks[0];
   CHECK(t.replan.enabled);
-  CHECK(t.replan.planner == "rrtconnect");
+  CHECK(t.replan.planner == natmo::ir::Planner::kRrtConnect);
   CHECK(t.replan.time == 1.0);
   CHECK(t.replan.attempts == 3);
   const auto& e = t.expectations;
@@ -476,15 +477,15 @@ task t {
   CHECK_FALSE(e[2].within_limits);
   CHECK(e[2].seed == 18446744073709551615ull);  // exact, not via a double
   CHECK(e[3].kind == K::kStalled);
-  CHECK(e[3].stall_class == "local_minimum");
-  CHECK(e[4].stall_class.empty());
+  CHECK(e[3].stall_class == natmo::ir::StallClass::kLocalMinimum);
+  CHECK(e[4].stall_class == std::nullopt);
   CHECK(e[5].kind == K::kEnergyNonincreasing);
   CHECK(e[5].tolerance == 0.0);  // the runtime's default
   CHECK(e[6].tolerance == 2e-6);
   CHECK(e[7].kind == K::kReplans);
   CHECK(e[7].max_replans == 2);
   CHECK(e[8].kind == K::kStatus);
-  CHECK(e[8].status == "planner_timeout");
+  CHECK(e[8].status == natmo::ir::RunStatus::kPlannerTimeout);
   CHECK(e[9].kind == K::kFinalQNear);
   REQUIRE(e[9].q_near.size() == 2);
   CHECK(e[9].q_near[0] == Approx(M_PI / 6).epsilon(1e-15));
@@ -520,10 +521,10 @@ task u {
 )");
   const ir::Program p = nc::lower(*c);
   REQUIRE(p.tasks.size() == 2);
-  CHECK(p.tasks[0].replan.planner == "rrtconnect");
+  CHECK(p.tasks[0].replan.planner == natmo::ir::Planner::kRrtConnect);
   CHECK(p.tasks[0].replan.time == 0.25);
   CHECK(p.tasks[0].replan.attempts == 3);
-  CHECK(p.tasks[1].replan.planner == "kpiece");
+  CHECK(p.tasks[1].replan.planner == natmo::ir::Planner::kKpiece);
   CHECK(p.tasks[1].replan.time == 1.0);
   CHECK(p.tasks[1].replan.attempts == 5);
 }
@@ -549,19 +550,19 @@ task reach {
 }
 )");
   const ir::Program p = nc::lower(*c);
-  const nc::StabilityReport joints = nc::analyze(p.tasks[0], c->arm.get());
+  const nc::StabilityReport joints = nc::analyze(p.tasks[0], c->arm.get(), natmo_test::analysis_options());
   CHECK(joints.result == nc::StabilityResult::kTheorem1);
-  CHECK(joints.has("expect_sampled"));
-  CHECK(joints.has("expect_stalled"));
-  CHECK(joints.has("expect_torque"));
-  const nc::StabilityReport reach = nc::analyze(p.tasks[1], c->arm.get());
-  CHECK(reach.has("expect_sampled"));
-  CHECK(reach.has("expect_energy"));
+  CHECK(joints.has(natmo::ir::FindingId::kExpectSampled));
+  CHECK(joints.has(natmo::ir::FindingId::kExpectStalled));
+  CHECK(joints.has(natmo::ir::FindingId::kExpectTorque));
+  const nc::StabilityReport reach = nc::analyze(p.tasks[1], c->arm.get(), natmo_test::analysis_options());
+  CHECK(reach.has(natmo::ir::FindingId::kExpectSampled));
+  CHECK(reach.has(natmo::ir::FindingId::kExpectEnergy));
   for (const nc::Finding& f : reach.findings) {
-    if (f.id == "expect_energy") {
+    if (f.id == natmo::ir::FindingId::kExpectEnergy) {
       CHECK(f.severity == nc::Finding::Severity::kWarning);
     }
-    if (f.id == "expect_sampled") {
+    if (f.id == natmo::ir::FindingId::kExpectSampled) {
       CHECK(f.severity == nc::Finding::Severity::kAdvice);
     }
   }

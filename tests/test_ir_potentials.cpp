@@ -5,10 +5,10 @@
 #include <cmath>
 #include <random>
 
-#include "natmo/ir/potentials.hpp"
-#include "natmo/runtime/arm_data.hpp"
-#include "natmo/runtime/arm_model.hpp"
-#include "natmo/runtime/kinematics.hpp"
+#include "natmo/runtime/potentials.hpp"
+#include "natmo/model/arm_data.hpp"
+#include "natmo/model/arm_model.hpp"
+#include "natmo/model/kinematics.hpp"
 
 namespace ir = natmo::ir;
 
@@ -65,9 +65,9 @@ TEST_CASE("every potential kind's task-space gradient matches differences",
           const Eigen::Vector3d target(u(rng), u(rng), u(rng));
           const Eigen::VectorXd y = Eigen::Vector3d(u(rng), u(rng), u(rng));
           Eigen::VectorXd grad(3), scratch(3);
-          ir::quadratic_potential(y, target, stiffness, grad);
+          natmo::quadratic_potential(y, target, stiffness, grad);
           auto f = [&](const Eigen::VectorXd& v) {
-            return ir::quadratic_potential(v, target, stiffness, scratch);
+            return natmo::quadratic_potential(v, target, stiffness, scratch);
           };
           require_close(grad, central_difference(f, y, 1e-6), 1e-7);
           break;
@@ -77,10 +77,10 @@ TEST_CASE("every potential kind's task-space gradient matches differences",
           // From past contact through the linear continuation to beyond rho0.
           const double rho = -0.01 + 0.15 * (trial + 0.5) / 25.0;
           double d = 0.0;
-          ir::firas_potential(rho, eta, rho0, &d);
+          natmo::firas_potential(rho, eta, rho0, &d);
           auto f = [&](const Eigen::VectorXd& v) {
             double s;
-            return ir::firas_potential(v[0], eta, rho0, &s);
+            return natmo::firas_potential(v[0], eta, rho0, &s);
           };
           const double h = 1e-7;
           require_close(
@@ -96,10 +96,10 @@ TEST_CASE("every potential kind's task-space gradient matches differences",
           // Sweep across both margins and a little past each limit.
           const double q = -1.05 + 3.1 * (trial + 0.5) / 25.0;
           double d = 0.0;
-          ir::barrier_potential(q, lower, upper, margin, gain, &d);
+          natmo::barrier_potential(q, lower, upper, margin, gain, &d);
           auto f = [&](const Eigen::VectorXd& v) {
             double s;
-            return ir::barrier_potential(v[0], lower, upper, margin, gain, &s);
+            return natmo::barrier_potential(v[0], lower, upper, margin, gain, &s);
           };
           require_close(
               Eigen::VectorXd::Constant(1, d),
@@ -114,7 +114,7 @@ TEST_CASE("every potential kind's task-space gradient matches differences",
           // Scalar stiffness: k (1 - cos angle).
           const double k = 10.0;
           Eigen::Vector3d g;
-          const double value = ir::orientation_potential(
+          const double value = natmo::orientation_potential(
               r, target, k * Eigen::Matrix3d::Identity(), &g);
           const double angle =
               Eigen::AngleAxisd(target.transpose() * r).angle();
@@ -126,10 +126,10 @@ TEST_CASE("every potential kind's task-space gradient matches differences",
           const Eigen::Matrix3d stiffness =
               basis * Eigen::Vector3d(10, 7, 4).asDiagonal() *
               basis.transpose();
-          ir::orientation_potential(r, target, stiffness, &g);
+          natmo::orientation_potential(r, target, stiffness, &g);
           auto f = [&](const Eigen::VectorXd& w) {
             Eigen::Vector3d unused;
-            return ir::orientation_potential(skew_exp(w) * r, target, stiffness,
+            return natmo::orientation_potential(skew_exp(w) * r, target, stiffness,
                                              &unused);
           };
           require_close(
@@ -139,7 +139,7 @@ TEST_CASE("every potential kind's task-space gradient matches differences",
           const Eigen::Vector3d theta =
               1e-4 * Eigen::Vector3d(u(rng), u(rng), u(rng));
           Eigen::Vector3d unused;
-          const double near = ir::orientation_potential(
+          const double near = natmo::orientation_potential(
               target * skew_exp(theta), target, stiffness, &unused);
           CHECK(near ==
                 Approx(0.5 * theta.dot(stiffness * theta)).epsilon(1e-6));
@@ -188,16 +188,16 @@ TEST_CASE("object distances and their gradients", "[ir][potentials]") {
   {
     Eigen::Vector3d g;
     const Eigen::Isometry3d& p1 = objects[1].pose;
-    CHECK(ir::object_distance(objects[1], p1 * Eigen::Vector3d(0.25, 0, 0),
+    CHECK(natmo::object_distance(objects[1], p1 * Eigen::Vector3d(0.25, 0, 0),
                               &g) == Approx(0.1));
-    CHECK(ir::object_distance(objects[1], p1 * Eigen::Vector3d(0.25, 0.2, 0),
+    CHECK(natmo::object_distance(objects[1], p1 * Eigen::Vector3d(0.25, 0.2, 0),
                               &g) == Approx(std::hypot(0.1, 0.1)));
-    CHECK(ir::object_distance(objects[1], p1 * Eigen::Vector3d(0, 0, 0), &g) ==
+    CHECK(natmo::object_distance(objects[1], p1 * Eigen::Vector3d(0, 0, 0), &g) ==
           Approx(-0.05));
     const Eigen::Isometry3d& p2 = objects[2].pose;
-    CHECK(ir::object_distance(objects[2], p2 * Eigen::Vector3d(0, 0.15, 0),
+    CHECK(natmo::object_distance(objects[2], p2 * Eigen::Vector3d(0, 0.15, 0),
                               &g) == Approx(0.1));
-    CHECK(ir::object_distance(objects[2], p2 * Eigen::Vector3d(0, 0.08, 0.23),
+    CHECK(natmo::object_distance(objects[2], p2 * Eigen::Vector3d(0, 0.08, 0.23),
                               &g) == Approx(std::hypot(0.03, 0.03)));
   }
   for (const ir::SceneObject& o : objects) {
@@ -207,13 +207,13 @@ TEST_CASE("object distances and their gradients", "[ir][potentials]") {
       const Eigen::VectorXd p =
           o.pose.translation() + Eigen::Vector3d(u(rng), u(rng), u(rng));
       Eigen::Vector3d g;
-      const double d = ir::object_distance(o, p, &g);
+      const double d = natmo::object_distance(o, p, &g);
       if (d < 0.01) continue;  // the gradient is continuous outside
       ++outside;
       CHECK(g.norm() == Approx(1.0));
       auto f = [&](const Eigen::VectorXd& v) {
         Eigen::Vector3d unused;
-        return ir::object_distance(o, v, &unused);
+        return natmo::object_distance(o, v, &unused);
       };
       require_close(g, central_difference(f, p, 1e-7), 1e-6);
     }
@@ -241,7 +241,7 @@ TEST_CASE("sphere covers contain their primitive", "[ir][potentials]") {
   }
   for (const natmo::CollisionShape& s : shapes) {
     INFO("shape " << natmo::to_string(s.kind));
-    const std::vector<ir::CoverSphere> cover = ir::sphere_cover(s);
+    const std::vector<natmo::CoverSphere> cover = natmo::sphere_cover(s);
     REQUIRE(!cover.empty());
     for (int trial = 0; trial < 2000; ++trial) {
       // A random point of the primitive, in its local frame.
@@ -273,7 +273,7 @@ TEST_CASE("sphere covers contain their primitive", "[ir][potentials]") {
       if (!inside) continue;
       const Eigen::Vector3d p = s.origin * local;
       bool covered = false;
-      for (const ir::CoverSphere& c : cover) {
+      for (const natmo::CoverSphere& c : cover) {
         covered = covered || (p - c.center).norm() <= c.radius + 1e-12;
       }
       INFO("point " << local.transpose());
@@ -429,15 +429,15 @@ TEST_CASE("every term kind's joint-space gradient matches differences",
     t.map.kind = ir::MapKind::kDistance;
     t.map.collision = ir::kAll;
     t.map.object = ir::kAll;
-    t.map.pair_count = ir::distance_pair_count(model, t.map, 1);
+    t.map.pair_count = natmo::distance_pair_count(model, t.map, 1);
     t.potential.kind = ir::PotentialKind::kFiras;
     t.potential.eta = 0.02;
     t.potential.rho0 = 2.0;
     terms.push_back(t);
     // The capsule's cover has several spheres, the base box none selected.
     CHECK(t.map.pair_count ==
-          static_cast<int>(ir::sphere_cover(model.collisions[0]).size() +
-                           ir::sphere_cover(model.collisions[2]).size()));
+          static_cast<int>(natmo::sphere_cover(model.collisions[0]).size() +
+                           natmo::sphere_cover(model.collisions[2]).size()));
     CHECK(t.map.pair_count > 2);
   }
   {  // a listed selection: the sphere on l4 against the ball
@@ -448,7 +448,7 @@ TEST_CASE("every term kind's joint-space gradient matches differences",
     t.map.collisions = {2, 1};
     t.map.object = ir::kListed;
     t.map.objects = {0};
-    t.map.pair_count = ir::distance_pair_count(model, t.map, 1);
+    t.map.pair_count = natmo::distance_pair_count(model, t.map, 1);
     t.potential.kind = ir::PotentialKind::kFiras;
     t.potential.eta = 0.07;
     t.potential.rho0 = 1.5;
@@ -493,7 +493,7 @@ TEST_CASE("every term kind's joint-space gradient matches differences",
 
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-2.0, 2.0);
-  ir::TermWorkspace work(dof);
+  natmo::TermWorkspace work(dof);
   for (const ir::Term& term : terms) {
     INFO("term " << term.name);
     ir::Task one = task;
@@ -501,10 +501,10 @@ TEST_CASE("every term kind's joint-space gradient matches differences",
     for (int trial = 0; trial < 10; ++trial) {
       const Eigen::VectorXd q = Eigen::Vector4d(u(rng), u(rng), u(rng), u(rng));
       Eigen::VectorXd grad(dof);
-      ir::task_potential(model, data, one, q, grad, work);
+      natmo::task_potential(model, data, one, q, grad, work);
       Eigen::VectorXd scratch(dof);
       auto f = [&](const Eigen::VectorXd& x) {
-        return ir::task_potential(model, data, one, x, scratch, work);
+        return natmo::task_potential(model, data, one, x, scratch, work);
       };
       require_close(grad, central_difference(f, q, 1e-6), 1e-6);
     }
@@ -515,9 +515,9 @@ TEST_CASE("every term kind's joint-space gradient matches differences",
   task.terms[1].weight = 0.5;
   const Eigen::VectorXd q = Eigen::Vector4d(0.3, -0.4, 0.8, 0.1);
   Eigen::VectorXd grad(dof), scratch(dof);
-  ir::task_potential(model, data, task, q, grad, work);
+  natmo::task_potential(model, data, task, q, grad, work);
   auto f = [&](const Eigen::VectorXd& x) {
-    return ir::task_potential(model, data, task, x, scratch, work);
+    return natmo::task_potential(model, data, task, x, scratch, work);
   };
   require_close(grad, central_difference(f, q, 1e-6), 1e-6);
 }

@@ -21,10 +21,10 @@ ir::Program sample_program() {
   p.robot.dof = 2;
   p.robot.joint_names = {"joint1", "joint2"};
   p.robot.loc = {"reach.natmo", 1, 1};
-  natmo::DhTable dh;
+  natmo::ir::DhTable dh;
   dh.name = "toy";
   for (int i = 0; i < 2; ++i) {
-    natmo::DhRow row;
+    natmo::ir::DhRow row;
     row.a = 0.3;
     row.alpha = i == 0 ? -M_PI / 2 : 0.0;
     row.inertial.mass = 1.5;
@@ -32,8 +32,8 @@ ir::Program sample_program() {
     row.inertial.inertia = Eigen::Matrix3d::Identity() * 0.02;
     row.lower = -2.0;
     row.upper = 2.0;
-    natmo::CollisionShape s;
-    s.kind = natmo::ShapeKind::kCapsule;
+    natmo::ir::CollisionShape s;
+    s.kind = natmo::ir::ShapeKind::kCapsule;
     s.radius = 0.04;
     s.length = 0.3;
     s.link = "link" + std::to_string(i + 1);
@@ -306,14 +306,14 @@ TEST_CASE("every expectation kind prints and round-trips through JSON",
   add(ir::ExpectKind::kNoCollision, "expect no collision ...")->random_starts =
       20;
   add(ir::ExpectKind::kStalled, "expect stalled as saddle")->stall_class =
-      "saddle";
+      natmo::ir::StallClass::kSaddle;
   add(ir::ExpectKind::kStalled, "expect stalled");
   add(ir::ExpectKind::kEnergyNonincreasing, "expect energy nonincreasing");
   add(ir::ExpectKind::kEnergyNonincreasing, "... tolerance 1e-9")->tolerance =
       1e-9;
   add(ir::ExpectKind::kReplans, "expect replans <= 2")->max_replans = 2;
   add(ir::ExpectKind::kStatus, "expect status planner_timeout")->status =
-      "planner_timeout";
+      natmo::ir::RunStatus::kPlannerTimeout;
   auto* near = add(ir::ExpectKind::kFinalQNear, "expect final q near ...");
   near->q_near = Eigen::Vector2d(0.1, -0.7853981633974483);
   near->tolerance = 0.01;

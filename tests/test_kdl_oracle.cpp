@@ -28,9 +28,9 @@
 #include <vector>
 
 #include "kdl_chain.hpp"
-#include "natmo/runtime/dynamics.hpp"
-#include "natmo/runtime/kinematics.hpp"
-#include "natmo/runtime/robots.hpp"
+#include "natmo/model/dynamics.hpp"
+#include "natmo/model/kinematics.hpp"
+#include "natmo/model/robots.hpp"
 
 namespace {
 

@@ -5,10 +5,10 @@
 #include <random>
 
 #include "natmo/ir/expr.hpp"
-#include "natmo/runtime/dynamics.hpp"
-#include "natmo/runtime/kinematics.hpp"
+#include "natmo/model/dynamics.hpp"
+#include "natmo/model/kinematics.hpp"
 #include "natmo/runtime/law.hpp"
-#include "natmo/runtime/robots.hpp"
+#include "natmo/model/robots.hpp"
 
 namespace {
 
@@ -151,7 +151,7 @@ natmo::ir::Task every_kind_task(const natmo::ArmModel& model, double rho0) {
   task.terms.push_back(listed);
 
   if (!model.collisions.empty()) {
-    const auto cover = sphere_cover(model.collisions[0]);
+    const auto cover = natmo::sphere_cover(model.collisions[0]);
     Term pair;
     pair.name = "avoid_pair";
     pair.weight = 1.2;
@@ -178,7 +178,7 @@ TEST_CASE(
   const natmo::ir::Task task = every_kind_task(model, 0.25);
   natmo::Law law(model, task);
   natmo::ArmData data(model);
-  natmo::ir::TermWorkspace work(model.dof());
+  natmo::TermWorkspace work(model.dof());
   std::mt19937 rng(42);
   int active_pairs = 0;
   for (int trial = 0; trial < 20; ++trial) {
@@ -189,7 +189,7 @@ TEST_CASE(
 
     Eigen::VectorXd reference_grad(model.dof());
     const double reference =
-        natmo::ir::task_potential(model, data, task, q, reference_grad, work);
+        natmo::task_potential(model, data, task, q, reference_grad, work);
     INFO(robot << " trial " << trial);
     CHECK(phi == Approx(reference).epsilon(1e-9).margin(1e-9));
     CHECK((grad - reference_grad).norm() <=
@@ -242,7 +242,7 @@ natmo::ir::Task expanded_task(const natmo::ArmModel& model,
     for (int o : objects) {
       for (int c : collisions) {
         if (model.collisions[c].body < 0) continue;
-        const auto cover = sphere_cover(model.collisions[c]);
+        const auto cover = natmo::sphere_cover(model.collisions[c]);
         for (int s = 0; s < static_cast<int>(cover.size()); ++s) {
           Term pair = term;
           pair.map.collision = c;

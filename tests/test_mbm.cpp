@@ -19,8 +19,8 @@
 #include "natmo/compiler/driver.hpp"
 #include "natmo/compiler/lower.hpp"
 #include "natmo/compiler/sema.hpp"
-#include "natmo/runtime/planning.hpp"
-#include "natmo/runtime/robots.hpp"
+#include "natmo/planning/planning.hpp"
+#include "natmo/model/robots.hpp"
 #include "natmo_process.hpp"
 
 namespace {

@@ -8,10 +8,10 @@
 #include <cstdio>
 #include <random>
 
-#include "natmo/ir/potentials.hpp"
-#include "natmo/runtime/kinematics.hpp"
-#include "natmo/runtime/planning.hpp"
-#include "natmo/runtime/robots.hpp"
+#include "natmo/runtime/potentials.hpp"
+#include "natmo/model/kinematics.hpp"
+#include "natmo/planning/planning.hpp"
+#include "natmo/model/robots.hpp"
 
 namespace {
 

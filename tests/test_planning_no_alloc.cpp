@@ -8,8 +8,8 @@
 
 #include <random>
 
-#include "natmo/runtime/planning.hpp"
-#include "natmo/runtime/robots.hpp"
+#include "natmo/planning/planning.hpp"
+#include "natmo/model/robots.hpp"
 
 TEST_CASE("valid() and first_contact() do not allocate") {
   const natmo::ArmModel model = natmo::builtin_robot("panda");

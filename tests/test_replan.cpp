@@ -5,12 +5,12 @@
 #include <string>
 #include <vector>
 
-#include "natmo/runtime/dynamics.hpp"
-#include "natmo/runtime/kinematics.hpp"
+#include "natmo/model/dynamics.hpp"
+#include "natmo/model/kinematics.hpp"
 #include "natmo/runtime/law.hpp"
-#include "natmo/runtime/planning.hpp"
-#include "natmo/runtime/replan.hpp"
-#include "natmo/runtime/robots.hpp"
+#include "natmo/planning/planning.hpp"
+#include "natmo/planning/replan.hpp"
+#include "natmo/model/robots.hpp"
 #include "natmo/runtime/simulation.hpp"
 #include "natmo/runtime/stall.hpp"
 #include "sim_test_tasks.hpp"
@@ -29,7 +29,8 @@ std::string describe(const natmo::RunResult& r) {
   for (const auto& p : r.replans) {
     out += "; replan " + std::to_string(p.index) + " " +
            std::string(natmo::to_string(p.status)) + " " +
-           std::to_string(p.waypoints) + " waypoints -> " + p.outcome + ": " +
+           std::to_string(p.waypoints) + " waypoints -> " +
+           std::string(p.outcome ? natmo::to_string(*p.outcome) : "") + ": " +
            p.message;
   }
   for (const auto& c : r.collisions) {
@@ -50,7 +51,7 @@ natmo::ir::Task link2_trap(const natmo::ArmModel& model) {
       "ball", {1.0 + 0.6 * std::cos(0.75), 0.6 * std::sin(0.75), 0}, 0.1));
   sim_test::add_avoid(task, model, 0.05, 0.15);
   task.replan.enabled = true;
-  task.replan.planner = "rrtconnect";
+  task.replan.planner = natmo::ir::Planner::kRrtConnect;
   task.replan.time = 1.0;
   task.replan.attempts = 2;
   return task;
@@ -71,6 +72,7 @@ natmo::RunResult run(const natmo::ArmModel& model, const natmo::ir::Task& task,
 natmo::SimulationOptions fast_options(double duration) {
   natmo::SimulationOptions options;
   options.duration = duration;
+  options.replanner = natmo::make_replanner();
   return options;
 }
 
@@ -130,7 +132,7 @@ TEST_CASE("funnel sequencing reaches each waypoint of a hand-made path") {
   const std::vector<Eigen::VectorXd> waypoints = {
       Eigen::Vector2d(0.6, 0.4), Eigen::Vector2d(1.0, -0.6),
       Eigen::Vector2d(0.2, 0.8), Eigen::Vector2d(-0.4, 1.2)};
-  natmo::ReplanOptions options;
+  natmo::PathFollowOptions options;
   const Eigen::MatrixXd k = natmo::waypoint_stiffness(model, task, task.start);
   natmo::WaypointFollower follower(model, task, waypoints, k, 3, options, 0);
   REQUIRE(follower.size() == 4);
@@ -183,7 +185,7 @@ TEST_CASE("waypoint timeout: a waypoint the arm cannot reach stalls the plan") {
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
   natmo::ir::Task task = sim_test::make_task(model, Eigen::Vector2d(0, 0), 8);
   const std::vector<Eigen::VectorXd> waypoints = {Eigen::Vector2d(1.0, 0.5)};
-  natmo::ReplanOptions options;
+  natmo::PathFollowOptions options;
   options.waypoint_timeout = 0.5;
   natmo::WaypointFollower follower(
       model, task, waypoints, Eigen::Matrix2d::Identity() * 20, 1, options, 0);
@@ -218,7 +220,7 @@ TEST_CASE("stall, replan around the ball, converged") {
   CHECK(replan.index == 1);
   CHECK(replan.cause == natmo::StallClass::kLocalMinimum);
   CHECK(replan.status == natmo::PlanStatus::kSolved);
-  CHECK(replan.outcome == "reached");
+  CHECK(replan.outcome == natmo::ir::ReplanOutcome::kReached);
   CHECK(replan.waypoints >= 1);
   CHECK(replan.path_length > 0.0);
   CHECK(replan.end_time > replan.t);
@@ -261,13 +263,13 @@ TEST_CASE("failed: every plan stalls and the attempts run out") {
   const natmo::ir::Task task = link2_trap(model);  // 2 attempts
   natmo::SimulationOptions options = fast_options(40);
   // No waypoint can be reached this fast: each plan stalls.
-  options.replan.waypoint_timeout = 0.02;
+  options.follow.waypoint_timeout = 0.02;
   const natmo::RunResult result = run(model, task, options);
   INFO(describe(result));
   REQUIRE(result.status == RunStatus::kFailed);
   REQUIRE(result.replans.size() == 2);
   for (const natmo::ReplanEvent& p : result.replans) {
-    CHECK(p.outcome == "stalled");
+    CHECK(p.outcome == natmo::ir::ReplanOutcome::kStalled);
     CHECK(p.message.find("not reached within") != std::string::npos);
   }
   CHECK(result.replans[1].cause == natmo::StallClass::kUnclassified);
@@ -293,7 +295,7 @@ TEST_CASE("planner_timeout: no path exists around the ball") {
   // run.
   REQUIRE(static_cast<int>(result.replans.size()) == task.replan.attempts);
   for (const natmo::ReplanEvent& e : result.replans) {
-    CHECK(e.outcome == "planner_timeout");
+    CHECK(e.outcome == natmo::ir::ReplanOutcome::kPlannerTimeout);
     CHECK(e.status == natmo::PlanStatus::kTimeout);
   }
   CHECK(result.failure.find("(all 3 attempts timed out)") != std::string::npos);
@@ -373,14 +375,16 @@ TEST_CASE("no_ik_solution: a tip target out of reach") {
   task.terms.push_back(sim_test::point_goal(model, {2.5, 0.5, 0}, 30));
   task.replan.enabled = true;
   natmo::SimulationOptions options = fast_options(10);
-  options.replan.ik.seeds = 16;
+  natmo::ReplanOptions replan;
+  replan.ik.seeds = 16;
+  options.replanner = natmo::make_replanner(replan);
   const natmo::RunResult result = run(model, task, options);
   INFO(describe(result));
   REQUIRE(result.status == RunStatus::kNoIkSolution);
   REQUIRE(result.stalls.size() == 1);
   CHECK(result.stalls[0].diagnosis.kind == natmo::StallClass::kSingularity);
   REQUIRE(result.replans.size() == 1);
-  CHECK(result.replans[0].outcome == "no_ik_solution");
+  CHECK(result.replans[0].outcome == natmo::ir::ReplanOutcome::kNoIkSolution);
   CHECK(result.replans[0].ik_solutions == 0);
   CHECK_FALSE(result.failure.empty());
 }
@@ -391,13 +395,15 @@ TEST_CASE("start_in_collision: the stalled state is inside the margin") {
   natmo::SimulationOptions options = fast_options(10);
   // The arm rests a few cm from the ball: a 30 cm clearance cannot hold,
   // and no step away from the stalled configuration is allowed.
-  options.replan.margin = 0.3;
-  options.replan.start_search_radius = 0.0;
+  natmo::ReplanOptions replan;
+  replan.margin = 0.3;
+  replan.start_search_radius = 0.0;
+  options.replanner = natmo::make_replanner(replan);
   const natmo::RunResult result = run(model, task, options);
   INFO(describe(result));
   REQUIRE(result.status == RunStatus::kStartInCollision);
   REQUIRE(result.replans.size() == 1);
-  CHECK(result.replans[0].outcome == "start_in_collision");
+  CHECK(result.replans[0].outcome == natmo::ir::ReplanOutcome::kStartInCollision);
   CHECK(result.failure.find("ball") != std::string::npos);
   CHECK(result.failure.find("no valid configuration within 0 rad") !=
         std::string::npos);
@@ -407,7 +413,9 @@ TEST_CASE("an invalid stalled state: the plan starts a short step away") {
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
   const natmo::ir::Task task = link2_trap(model);
   natmo::SimulationOptions options = fast_options(10);
-  options.replan.margin = 0.3;  // as above, with the default search radius
+  natmo::ReplanOptions replan;
+  replan.margin = 0.3;  // as above, with the default search radius
+  options.replanner = natmo::make_replanner(replan);
   const natmo::RunResult result = run(model, task, options);
   INFO(describe(result));
   REQUIRE_FALSE(result.replans.empty());

@@ -10,9 +10,9 @@
 #include <functional>
 #include <string>
 
-#include "natmo/runtime/arm_data.hpp"
-#include "natmo/runtime/kinematics.hpp"
-#include "natmo/runtime/robots.hpp"
+#include "natmo/model/arm_data.hpp"
+#include "natmo/model/kinematics.hpp"
+#include "natmo/model/robots.hpp"
 
 namespace {
 

@@ -5,8 +5,8 @@
 
 #include "counting_allocator.hpp"
 
-#include "natmo/runtime/kinematics.hpp"
-#include "natmo/runtime/robots.hpp"
+#include "natmo/model/kinematics.hpp"
+#include "natmo/model/robots.hpp"
 #include "natmo/runtime/simulation.hpp"
 #include "sim_test_tasks.hpp"
 

@@ -7,10 +7,10 @@
 #include <random>
 #include <vector>
 
-#include "natmo/runtime/dynamics.hpp"
-#include "natmo/runtime/joint_stops.hpp"
-#include "natmo/runtime/kinematics.hpp"
-#include "natmo/runtime/robots.hpp"
+#include "natmo/model/dynamics.hpp"
+#include "natmo/model/joint_stops.hpp"
+#include "natmo/model/kinematics.hpp"
+#include "natmo/model/robots.hpp"
 #include "natmo/runtime/simulation.hpp"
 #include "sim_test_tasks.hpp"
 

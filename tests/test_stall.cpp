@@ -3,8 +3,8 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "natmo/runtime/kinematics.hpp"
-#include "natmo/runtime/robots.hpp"
+#include "natmo/model/kinematics.hpp"
+#include "natmo/model/robots.hpp"
 #include "natmo/runtime/simulation.hpp"
 #include "natmo/runtime/stall.hpp"
 #include "sim_test_tasks.hpp"

@@ -7,16 +7,16 @@
 #include <cmath>
 
 #include "natmo/compiler/lower.hpp"
-#include "natmo/ir/potentials.hpp"
-#include "natmo/runtime/arm_data.hpp"
-#include "natmo/runtime/dynamics.hpp"
-#include "natmo/runtime/simulation.hpp"
+#include "natmo/model/arm_data.hpp"
+#include "natmo/model/dynamics.hpp"
+#include "natmo/model/payload.hpp"
 
 namespace natmo::compiler {
 
 namespace {
 
 using Level = Finding::Severity;
+using Id = ir::FindingId;
 
 double min_eigenvalue(const Eigen::MatrixXd& m) {
   if (m.size() == 0) return 0.0;
@@ -83,7 +83,7 @@ std::string_view to_string(StabilityResult result) {
   return "?";
 }
 
-bool StabilityReport::has(const std::string& id) const {
+bool StabilityReport::has(ir::FindingId id) const {
   for (const Finding& f : findings) {
     if (f.id == id) return true;
   }
@@ -94,10 +94,10 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
                         const AnalysisOptions& options) {
   StabilityReport report;
   report.task = task.name;
-  auto add = [&](Level severity, std::string id, std::string message,
+  auto add = [&](Level severity, ir::FindingId id, std::string message,
                  ir::SourceLoc loc = {}) {
     report.findings.push_back(
-        {severity, std::move(id), std::move(message), std::move(loc)});
+        {severity, id, std::move(message), std::move(loc)});
   };
   const int dof = static_cast<int>(task.start.size());
   const Roles roles = classify(task);
@@ -159,7 +159,7 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
     report.summary =
         "Theorem 1 applies: the joint-space goal is globally asymptotically "
         "stable (K1, K2 positive definite, gravity compensated)";
-    add(Level::kNote, "theorem1",
+    add(Level::kNote, Id::kTheorem1,
         fmt::format("K1 (smallest eigenvalue {:.4g}) and K2 (smallest "
                     "eigenvalue {:.4g}) are positive definite and gravity is "
                     "compensated: every start converges to the goal",
@@ -187,7 +187,7 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
           "set of configurations and the arm stops anywhere on it",
           dof, dof - 3);
     }
-    add(Level::kAdvice, "singularities", message, t->loc);
+    add(Level::kAdvice, Id::kSingularities, message, t->loc);
   }
   for (const ir::Term* t : roles.orientations) {
     const Eigen::Matrix3d& k = t->potential.rotation_stiffness;
@@ -195,7 +195,7 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
                                    0.5 * (k + k.transpose()))
                                    .eigenvalues();
     if (ev[2] > ev[0] + ev[1]) {
-      add(Level::kWarning, "orientation_minima",
+      add(Level::kWarning, Id::kOrientationMinima,
           fmt::format("orientation stiffness of '{}': its largest eigenvalue "
                       "({:.4g}) exceeds the sum of the other two ({:.4g}), so "
                       "the potential has minima other than the goal; use "
@@ -203,7 +203,7 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
                       t->map.frame, ev[2], ev[0] + ev[1]),
           t->loc);
     } else {
-      add(Level::kNote, "orientation_antipodes",
+      add(Level::kNote, Id::kOrientationAntipodes,
           fmt::format("orientation of '{}': the rotations by 180 deg about "
                       "the stiffness axes are unstable equilibria; the goal "
                       "is the only minimum",
@@ -225,12 +225,12 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
         "minima) are possible",
         pairs, first.potential.rho0);
     if (task.replan.enabled) {
-      add(Level::kNote, "stall",
+      add(Level::kNote, Id::kStall,
           what + fmt::format("; `on stall replan` ({}) handles them",
-                             task.replan.planner),
+                             to_string(task.replan.planner)),
           first.loc);
     } else {
-      add(Level::kAdvice, "stall",
+      add(Level::kAdvice, Id::kStall,
           what + "; add `on stall replan with rrtconnect within 2 s`",
           first.loc);
     }
@@ -251,7 +251,7 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
           "joint offset, K1^-1 g(q*))",
           deg(sag.cwiseAbs().maxCoeff()));
     }
-    add(Level::kWarning, "sag", message + "; write `gravity compensate`");
+    add(Level::kWarning, Id::kSag, message + "; write `gravity compensate`");
   }
 
   // ---- The plant's payload ----
@@ -302,7 +302,7 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
               "to first order: K1^-1 g_payload(q*))",
               deg((first_order - k1_goal).cwiseAbs().maxCoeff()));
         }
-      } catch (const SimulationError&) {
+      } catch (const ModelError&) {
         // A tip on the fixed base: sema reports it.
       }
     } else if (!roles.point_goals.empty()) {
@@ -316,7 +316,7 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
           "(K^-1 m g)",
           goal.map.frame, offset.norm() / goal.weight);
     }
-    add(Level::kWarning, "payload",
+    add(Level::kWarning, Id::kPayload,
         message +
             "; the law cannot remove it (integral action or a model "
             "that includes the payload would)",
@@ -325,7 +325,7 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
 
   // ---- The plant's stops and friction ----
   if (task.plant_stops) {
-    add(Level::kNote, "stops",
+    add(Level::kNote, Id::kStops,
         "`plant stops`: the simulated arm has hard stops at its joint limits; "
         "an impact or a held joint only removes energy, so the energy bound "
         "still holds, and a goal that pulls a joint past its limit ends held "
@@ -340,7 +340,7 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
       }
     }
     if (model && (dof == 0 || coulomb.maxCoeff() <= 0.0)) {
-      add(Level::kNote, "friction",
+      add(Level::kNote, Id::kFriction,
           "`plant friction`: the model's joints have viscous friction only, "
           "which adds to the damping: the energy falls faster and the "
           "theorems still hold",
@@ -366,7 +366,7 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
             " (where |K1 (q - q*)| <= Fc: up to {} from the goal on {})",
             deg(reach[widest]), joint(widest));
       }
-      add(Level::kWarning, "friction",
+      add(Level::kWarning, Id::kFriction,
           message +
               "; the simulated friction is smoothed below 1e-3 rad/s, so "
               "there the arm creeps on to the goal, slowly, instead of "
@@ -377,13 +377,13 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
 
   // ---- Damping ----
   if (damping_zero) {
-    add(Level::kWarning, "zero_damping",
+    add(Level::kWarning, Id::kZeroDamping,
         "zero damping: the energy is conserved and the arm never settles; "
         "give `damping` positive values",
         task.damping_loc);
   } else if (!damping_spd) {
     const double lambda = min_eigenvalue(task.damping);
-    add(Level::kWarning, "damping_not_spd",
+    add(Level::kWarning, Id::kDampingNotSpd,
         fmt::format("the damping K2 is not positive definite (smallest "
                     "eigenvalue {:.4g}): {}",
                     lambda,
@@ -406,7 +406,7 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
       if (rate * period > 2.0) {
         int worst = 0;
         modes.eigenvectors().col(dof - 1).cwiseAbs().maxCoeff(&worst);
-        add(Level::kWarning, "sampled_damping",
+        add(Level::kWarning, Id::kSampledDamping,
             fmt::format(
                 "the damping is too high for a {} ms control period: its "
                 "fastest motion, mostly {}, decays at K2/M = {:.3g} 1/s, and "
@@ -438,7 +438,7 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
         }
       }
       if (worst >= 0) {
-        add(Level::kWarning, "sampled_stiffness",
+        add(Level::kWarning, Id::kSampledStiffness,
             fmt::format(
                 "the goal stiffness is too high for its damping at a {} ms "
                 "control period: on {}, K1 T / 2 = {:.3g} is above its "
@@ -453,6 +453,17 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
     }
   }
 
+  // The command at the start, g(q0) - grad phi(q0) (model and evaluator
+  // given).
+  auto start_torque = [&]() {
+    Eigen::VectorXd grad(dof);
+    options.task_potential(*model, task, task.start, grad);
+    Eigen::VectorXd tau = -grad;
+    ArmData data(*model);
+    if (compensated) tau += natmo::gravity(*model, data, task.start);
+    return tau;
+  };
+
   // ---- Torque limits ----
   const bool limited = task.effort_limits.size() == dof &&
                        (task.effort_limits.array() < 1e299).any();
@@ -461,13 +472,8 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
         "the arm has torque limits: where the commanded torque saturates the "
         "theorems do not hold (the potential no longer decreases as "
         "designed)";
-    if (model) {
-      ArmData data(*model);
-      ir::TermWorkspace work(dof);
-      Eigen::VectorXd grad(dof);
-      ir::task_potential(*model, data, task, task.start, grad, work);
-      Eigen::VectorXd tau = -grad;
-      if (compensated) tau += natmo::gravity(*model, data, task.start);
+    if (model && options.task_potential) {
+      const Eigen::VectorXd tau = start_torque();
       int worst = 0;
       double ratio = 0.0;
       for (int j = 0; j < dof; ++j) {
@@ -482,16 +488,16 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
             "; at the start {} needs {:.4g} N m against a limit of "
             "{:.4g}: lower the stiffness or start closer to the goal",
             joint(worst), tau[worst], task.effort_limits[worst]);
-        add(Level::kWarning, "saturation", message);
+        add(Level::kWarning, Id::kSaturation, message);
       } else {
         message += fmt::format(
             "; at the start the torques are within the limits (at most "
             "{:.0f}% on {}), the damping torque adds while moving",
             100.0 * ratio, joint(worst));
-        add(Level::kNote, "saturation", message);
+        add(Level::kNote, Id::kSaturation, message);
       }
     } else {
-      add(Level::kNote, "saturation", message);
+      add(Level::kNote, Id::kSaturation, message);
     }
   }
 
@@ -515,18 +521,18 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
         }
       }
     }
-    add(Level::kNote, "barrier", message, t->loc);
+    add(Level::kNote, Id::kBarrier, message, t->loc);
   }
   for (const ir::Term* t : roles.expressions) {
     if (t->map.expr.uses_non_smooth()) {
-      add(Level::kWarning, "non_smooth",
+      add(Level::kWarning, Id::kNonSmooth,
           fmt::format("potential '{}' uses abs, min or max: its gradient "
                       "jumps where their arguments cross, which the theorems "
                       "exclude (they need a smooth potential)",
                       t->name),
           t->loc);
     }
-    add(Level::kNote, "expression",
+    add(Level::kNote, Id::kExpression,
         fmt::format("potential '{}' is added to the total: the goal stays an "
                     "equilibrium only where its gradient vanishes",
                     t->name),
@@ -537,13 +543,13 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
     const bool theorem1 = report.result == StabilityResult::kTheorem1;
     if (e.kind == ir::ExpectKind::kConverged && e.random_starts > 0) {
       if (theorem1) {
-        add(Level::kNote, "expect_sampled",
+        add(Level::kNote, Id::kExpectSampled,
             fmt::format("`{}`: Theorem 1 predicts that every one of the {} "
                         "starts converges",
                         e.text, e.random_starts),
             e.loc);
       } else {
-        add(Level::kAdvice, "expect_sampled",
+        add(Level::kAdvice, Id::kExpectSampled,
             fmt::format("`{}`: no theorem promises convergence from every "
                         "start here (singular configurations, stall points, "
                         "limits); some of the {} starts may stall",
@@ -551,7 +557,7 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
             e.loc);
       }
     } else if (e.kind == ir::ExpectKind::kConverged && task.plant_payload) {
-      add(Level::kWarning, "expect_converged_payload",
+      add(Level::kWarning, Id::kExpectConvergedPayload,
           fmt::format("`{}`: the plant's payload leaves a steady-state "
                       "error, so the arm settles off the goal unless the "
                       "tolerance is above that error",
@@ -559,7 +565,7 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
           e.loc);
     } else if (e.kind == ir::ExpectKind::kStalled && theorem1 &&
                !task.replan.enabled) {
-      add(Level::kWarning, "expect_stalled",
+      add(Level::kWarning, Id::kExpectStalled,
           fmt::format("`{}`: Theorem 1 says this task converges from every "
                       "start, so it should not stall",
                       e.text),
@@ -575,24 +581,20 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
         message +=
             "; gravity is not compensated, so gravity's work can "
             "raise it";
-        add(Level::kWarning, "expect_energy", message, e.loc);
+        add(Level::kWarning, Id::kExpectEnergy, message, e.loc);
       } else if (!damping_spd) {
         message += "; the damping is not positive definite, so it can rise";
-        add(Level::kWarning, "expect_energy", message, e.loc);
+        add(Level::kWarning, Id::kExpectEnergy, message, e.loc);
       } else {
-        add(Level::kNote, "expect_energy", message, e.loc);
+        add(Level::kNote, Id::kExpectEnergy, message, e.loc);
       }
-    } else if (e.kind == ir::ExpectKind::kMaxTorque && model) {
-      ArmData data(*model);
-      ir::TermWorkspace work(dof);
-      Eigen::VectorXd grad(dof);
-      ir::task_potential(*model, data, task, task.start, grad, work);
-      Eigen::VectorXd tau = -grad;
-      if (compensated) tau += natmo::gravity(*model, data, task.start);
+    } else if (e.kind == ir::ExpectKind::kMaxTorque && model &&
+               options.task_potential) {
+      const Eigen::VectorXd tau = start_torque();
       Eigen::Index worst = 0;
       const double peak = tau.size() ? tau.cwiseAbs().maxCoeff(&worst) : 0.0;
       if (peak > e.max_torque) {
-        add(Level::kWarning, "expect_torque",
+        add(Level::kWarning, Id::kExpectTorque,
             fmt::format("`{}`: already at the start {} needs {:.4g} N m; "
                         "lower the stiffness or start closer to the goal",
                         e.text, joint(static_cast<int>(worst)), peak),
@@ -602,7 +604,7 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
   }
 
   for (const std::string& note : task.notes) {
-    add(Level::kNote, "lowering", note);
+    add(Level::kNote, Id::kLowering, note);
   }
   return report;
 }
@@ -620,19 +622,23 @@ std::string to_text(const StabilityReport& report) {
   return out;
 }
 
-std::string explain(const ir::Task& task, const ArmModel* model) {
-  return to_text(analyze(task, model));
+std::string explain(const ir::Task& task, const ArmModel* model,
+                    const AnalysisOptions& options) {
+  return to_text(analyze(task, model, options));
 }
 
-std::string explain(const ir::Program& program, const ArmModel* model) {
+std::string explain(const ir::Program& program, const ArmModel* model,
+                    const AnalysisOptions& options) {
   std::string out;
-  for (const ir::Task& task : program.tasks) out += explain(task, model);
+  for (const ir::Task& task : program.tasks)
+    out += explain(task, model, options);
   return out;
 }
 
-std::string explain(const Compilation& compilation) {
+std::string explain(const Compilation& compilation,
+                    const AnalysisOptions& options) {
   try {
-    return explain(lower(compilation), compilation.arm.get());
+    return explain(lower(compilation), compilation.arm.get(), options);
   } catch (const LowerError& e) {
     return std::string(e.what()) + "\n";
   }

@@ -10,7 +10,7 @@
 #include <set>
 #include <string_view>
 
-#include "natmo/ir/potentials.hpp"
+#include "natmo/model/scene_geometry.hpp"
 
 namespace natmo::compiler {
 
@@ -20,7 +20,7 @@ namespace {
 constexpr double kDefaultTolerance = 1e-3;  // m, or rad for joint goals
 constexpr double kDefaultReplanTime = 1.0;  // s per attempt
 constexpr int kDefaultReplanAttempts = 3;
-constexpr const char* kDefaultPlanner = "rrtconnect";
+constexpr ir::Planner kDefaultPlanner = ir::Planner::kRrtConnect;
 
 struct LowerState {
   const Compilation& c;
@@ -47,6 +47,14 @@ ir::SourceLoc loc(const LowerState& s, const ast::SourceRange& range) {
 [[noreturn]] void fail(const LowerState& s, const ast::SourceRange& range,
                        const std::string& message) {
   throw LowerError(fmt::format("{}: error: {}", loc(s, range).str(), message));
+}
+
+// A word of one of the IR's lists (natmo/ir/enums/*.def), which sema has
+// checked.
+template <typename E>
+E checked_word(const LowerState& s, const ast::Name& word, const char* what) {
+  if (const std::optional<E> value = parse_enum<E>(word.text)) return *value;
+  fail(s, word.range, fmt::format("unknown {} '{}'", what, word.text));
 }
 
 Eigen::VectorXd si_vector(const ast::Vector& v) {
@@ -307,7 +315,8 @@ ir::Expectation lower_expectation(const LowerState& s, const ast::Expect& x) {
       break;
     case Kind::kStalled:
       e.kind = ir::ExpectKind::kStalled;
-      if (x.word) e.stall_class = x.word->text;
+      if (x.word)
+        e.stall_class = checked_word<ir::StallClass>(s, *x.word, "stall class");
       break;
     case Kind::kEnergyNonincreasing:
       e.kind = ir::ExpectKind::kEnergyNonincreasing;
@@ -319,7 +328,7 @@ ir::Expectation lower_expectation(const LowerState& s, const ast::Expect& x) {
       break;
     case Kind::kStatus:
       e.kind = ir::ExpectKind::kStatus;
-      e.status = x.word->text;
+      e.status = checked_word<ir::RunStatus>(s, *x.word, "run status");
       break;
     case Kind::kFinalQNear:
       e.kind = ir::ExpectKind::kFinalQNear;
@@ -419,7 +428,9 @@ void pass_build(LowerState& s) {
       } else if (const auto* stall = std::get_if<ast::OnStall>(&stmt)) {
         t.replan.enabled = true;
         t.replan.planner =
-            stall->planner.text.empty() ? kDefaultPlanner : stall->planner.text;
+            stall->planner.text.empty()
+                ? kDefaultPlanner
+                : checked_word<ir::Planner>(s, stall->planner, "planner");
         t.replan.time =
             stall->within ? stall->within->si() : kDefaultReplanTime;
         t.replan.attempts =
@@ -582,8 +593,8 @@ void pass_avoid_pairs(LowerState& s) {
       if (!map.is_selection()) continue;
       std::vector<int> collisions, chosen;
       try {
-        collisions = ir::selected_collisions(arm, map);
-        chosen = ir::selected_objects(map, objects);
+        collisions = natmo::selected_collisions(arm, map);
+        chosen = natmo::selected_objects(map, objects);
       } catch (const std::invalid_argument& e) {
         throw LowerError(
             fmt::format("{}: internal error: {}", term.loc.str(), e.what()));
@@ -592,7 +603,7 @@ void pass_avoid_pairs(LowerState& s) {
       for (int c : collisions) {
         if (cover_size[c] < 0) {
           cover_size[c] =
-              static_cast<int>(ir::sphere_cover(arm.collisions[c]).size());
+              static_cast<int>(natmo::sphere_cover(arm.collisions[c]).size());
         }
         spheres += cover_size[c];
       }

@@ -19,28 +19,26 @@
 #include <sstream>
 
 #include "natmo/compiler/scene_yaml.hpp"
-#include "natmo/runtime/arm_data.hpp"
-#include "natmo/runtime/geometry.hpp"
-#include "natmo/runtime/kinematics.hpp"
-#include "natmo/runtime/planning.hpp"
-#include "natmo/runtime/robots.hpp"
-#include "natmo/runtime/simulation.hpp"
-#include "natmo/runtime/stall.hpp"
+#include "natmo/model/arm_data.hpp"
+#include "natmo/model/geometry.hpp"
+#include "natmo/model/kinematics.hpp"
+#include "natmo/model/scene_geometry.hpp"
+#include "natmo/model/robots.hpp"
 
 namespace natmo::compiler {
 
-// One list for the compiler and the runtime's planner factory.
-const std::vector<std::string>& known_planners() { return planner_names(); }
+// The words of the IR's lists (natmo/ir/enums/*.def).
+const std::vector<std::string>& known_planners() {
+  static const std::vector<std::string> names = enum_names<ir::Planner>();
+  return names;
+}
 
 const std::vector<std::string>& known_stall_classes() {
   static const std::vector<std::string> classes = [] {
     std::vector<std::string> names;
     // goal_reached is the classifier's "no stall" answer, not a stall.
-    for (StallClass k :
-         {StallClass::kLocalMinimum, StallClass::kSaddle,
-          StallClass::kSingularity, StallClass::kJointLimit,
-          StallClass::kPlantMismatch, StallClass::kUnclassified}) {
-      names.emplace_back(to_string(k));
+    for (ir::StallClass k : enum_values<ir::StallClass>()) {
+      if (k != ir::StallClass::kGoalReached) names.emplace_back(to_string(k));
     }
     return names;
   }();
@@ -48,13 +46,7 @@ const std::vector<std::string>& known_stall_classes() {
 }
 
 const std::vector<std::string>& known_run_statuses() {
-  static const std::vector<std::string> statuses = [] {
-    std::vector<std::string> names;
-    for (int k = 0; k <= static_cast<int>(RunStatus::kStartInCollision); ++k) {
-      names.emplace_back(to_string(static_cast<RunStatus>(k)));
-    }
-    return names;
-  }();
+  static const std::vector<std::string> statuses = enum_names<ir::RunStatus>();
   return statuses;
 }
 
@@ -1063,11 +1055,9 @@ class Checker {
       }
       case Kind::kStatus: {
         known_word(*e.word, known_run_statuses(), DK::kUnknownRunStatus);
-        // The replanning outcomes come after kInterrupted in RunStatus.
-        const auto& statuses = known_run_statuses();
-        auto it = std::find(statuses.begin(), statuses.end(), e.word->text);
-        if (!has_replan && it != statuses.end() &&
-            it - statuses.begin() > static_cast<int>(RunStatus::kInterrupted)) {
+        const std::optional<ir::RunStatus> status =
+            parse_enum<ir::RunStatus>(e.word->text);
+        if (!has_replan && status && ir::is_replanning_outcome(*status)) {
           d_.report(DK::kExpectWithoutReplan, e.range,
                     c_.sources.statement_text(e.range), "can never hold", task);
         }

@@ -8,10 +8,10 @@
 #include <exception>
 #include <random>
 
-#include "natmo/ir/potentials.hpp"
-#include "natmo/runtime/arm_data.hpp"
-#include "natmo/runtime/geometry.hpp"
-#include "natmo/runtime/kinematics.hpp"
+#include "natmo/runtime/potentials.hpp"
+#include "natmo/model/arm_data.hpp"
+#include "natmo/model/geometry.hpp"
+#include "natmo/model/kinematics.hpp"
 #include "natmo/runtime/law.hpp"
 
 namespace natmo {
@@ -187,7 +187,8 @@ void check_no_collision(const RunRecord& record, ExpectationOutcome& out) {
 void check_stalled(const ir::Expectation& e, const ir::Task& task,
                    const RunRecord& record, ExpectationOutcome& out) {
   const std::string expected =
-      e.stall_class.empty() ? "stalled" : "stalled as " + e.stall_class;
+      e.stall_class ? fmt::format("stalled as {}", to_string(*e.stall_class))
+                    : std::string("stalled");
   const RunResult& r = record.result;
   if (!record.error.empty()) {
     set_verdict(
@@ -196,8 +197,7 @@ void check_stalled(const ir::Expectation& e, const ir::Task& task,
     return;
   }
   auto matches = [&](const StallEvent& s) {
-    return e.stall_class.empty() ||
-           to_string(s.diagnosis.kind) == e.stall_class;
+    return !e.stall_class || s.diagnosis.kind == *e.stall_class;
   };
   if (task.replan.enabled) {
     // With replanning, the run goes on after a stall: any stall event counts.
@@ -282,13 +282,14 @@ void check_status(const ir::Expectation& e, const RunRecord& record,
   if (!record.error.empty()) {
     set_verdict(
         out, false,
-        fmt::format("{} (expected status {})", describe_end(record), e.status));
+        fmt::format("{} (expected status {})", describe_end(record),
+                    to_string(e.status)));
     return;
   }
-  const std::string_view status = to_string(record.result.status);
-  set_verdict(out, status == e.status,
-              fmt::format("status {}: {} (expected {})", status,
-                          describe_end(record), e.status));
+  set_verdict(out, record.result.status == e.status,
+              fmt::format("status {}: {} (expected {})",
+                          to_string(record.result.status), describe_end(record),
+                          to_string(e.status)));
 }
 
 void check_final_q(const ir::Expectation& e, const ArmModel& model,
@@ -430,7 +431,7 @@ std::string describe(const ir::Expectation& e) {
       break;
     case ir::ExpectKind::kStalled:
       text += "stalled";
-      if (!e.stall_class.empty()) text += " as " + e.stall_class;
+      if (e.stall_class) text += fmt::format(" as {}", to_string(*e.stall_class));
       break;
     case ir::ExpectKind::kEnergyNonincreasing:
       text += "energy nonincreasing";
@@ -441,7 +442,7 @@ std::string describe(const ir::Expectation& e) {
       text += fmt::format("replans <= {}", e.max_replans);
       break;
     case ir::ExpectKind::kStatus:
-      text += "status " + e.status;
+      text += fmt::format("status {}", to_string(e.status));
       break;
     case ir::ExpectKind::kFinalQNear: {
       std::string values;

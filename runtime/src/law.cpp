@@ -5,8 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "natmo/runtime/dynamics.hpp"
-#include "natmo/runtime/kinematics.hpp"
+#include "natmo/model/dynamics.hpp"
+#include "natmo/model/kinematics.hpp"
 
 namespace natmo {
 namespace {
@@ -102,9 +102,9 @@ Law::Law(const ArmModel& model, const ir::Task& task)
                pot.kind == ir::PotentialKind::kFiras) {
       // A selection (one per `avoid` statement) becomes its pairs here;
       // each keeps the term's index, gain and influence.
-      std::vector<ir::DistancePair> pairs;
+      std::vector<natmo::DistancePair> pairs;
       try {
-        pairs = ir::distance_pairs(model, map, object_count);
+        pairs = natmo::distance_pairs(model, map, object_count);
       } catch (const std::invalid_argument& e) {
         throw LawError(
             fmt::format("{}term '{}': {}", where(term), term.name, e.what()));
@@ -117,7 +117,7 @@ Law::Law(const ArmModel& model, const ir::Task& task)
             "another robot?)",
             where(term), term.name, pairs.size(), map.pair_count));
       }
-      for (const ir::DistancePair& pair : pairs) {
+      for (const natmo::DistancePair& pair : pairs) {
         check_body(term, pair.body);
         int& group =
             group_of[static_cast<size_t>(pair.body + 1) * object_count +
@@ -248,7 +248,7 @@ double Law::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
     for (size_t a = 0; a < barrier.joints.size(); ++a) {
       const int j = barrier.joints[a];
       double d = 0.0;
-      value += ir::barrier_potential(q[j], barrier.lower[a], barrier.upper[a],
+      value += natmo::barrier_potential(q[j], barrier.lower[a], barrier.upper[a],
                                      barrier.margin, barrier.gain, &d);
       gradient_[j] += w * d;
     }
@@ -272,7 +272,7 @@ double Law::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
                                         goal.placement);
     Eigen::Vector3d g;
     term_values_[goal.term] =
-        w * ir::orientation_potential(R, goal.target, goal.stiffness, &g);
+        w * natmo::orientation_potential(R, goal.target, goal.stiffness, &g);
     if (goal.body >= 0) body_moment_[goal.body] += w * g;
   }
 
@@ -310,7 +310,7 @@ double Law::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
       const DistanceResult r = object.sphere_distance(c, pair.radius);
       double d = 0.0;
       const double value =
-          ir::firas_potential(r.distance, pair.eta, pair.rho0, &d);
+          natmo::firas_potential(r.distance, pair.eta, pair.rho0, &d);
       const double w = terms[pair.term].weight;
       term_values_[pair.term] += w * value;
       object_values_[group.object] += w * value;
@@ -324,7 +324,7 @@ double Law::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
   for (int t : generic_terms_) {
     const ir::Term& term = terms[t];
     term_values_[t] =
-        term.weight * ir::term_potential(model_, data_, term, task_.objects, q,
+        term.weight * natmo::term_potential(model_, data_, term, task_.objects, q,
                                          term.weight, gradient_, work_);
   }
 

@@ -10,15 +10,62 @@
 #include <limits>
 #include <random>
 
-#include "natmo/runtime/dynamics.hpp"
-#include "natmo/runtime/geometry.hpp"
-#include "natmo/runtime/joint_stops.hpp"
-#include "natmo/runtime/kinematics.hpp"
+#include "natmo/model/dynamics.hpp"
+#include "natmo/model/geometry.hpp"
+#include "natmo/model/joint_stops.hpp"
+#include "natmo/model/kinematics.hpp"
 #include "natmo/runtime/law.hpp"
-#include "natmo/runtime/replan.hpp"
 
 namespace natmo {
 namespace {
+
+// How the arm left a path when the run ended on it.
+ir::ReplanOutcome path_outcome(RunStatus status) {
+  switch (status) {
+    case RunStatus::kConverged:
+      return ir::ReplanOutcome::kReached;
+    case RunStatus::kStalled:
+      return ir::ReplanOutcome::kStalled;
+    case RunStatus::kCollided:
+      return ir::ReplanOutcome::kCollided;
+    case RunStatus::kTimeout:
+      return ir::ReplanOutcome::kTimeout;
+    case RunStatus::kDiverged:
+      return ir::ReplanOutcome::kDiverged;
+    case RunStatus::kInterrupted:
+      return ir::ReplanOutcome::kInterrupted;
+    case RunStatus::kFailed:
+      return ir::ReplanOutcome::kFailed;
+    case RunStatus::kPlannerTimeout:
+      return ir::ReplanOutcome::kPlannerTimeout;
+    case RunStatus::kNoIkSolution:
+      return ir::ReplanOutcome::kNoIkSolution;
+    case RunStatus::kStartInCollision:
+      return ir::ReplanOutcome::kStartInCollision;
+  }
+  return ir::ReplanOutcome::kError;
+}
+
+// The outcome of a replan whose planning failed otherwise than by time-out,
+// no IK solution or an invalid start.
+ir::ReplanOutcome plan_failure_outcome(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::kGoalInCollision:
+      return ir::ReplanOutcome::kGoalInCollision;
+    case PlanStatus::kUnknownPlanner:
+      return ir::ReplanOutcome::kUnknownPlanner;
+    case PlanStatus::kTimeout:
+      return ir::ReplanOutcome::kPlannerTimeout;
+    case PlanStatus::kNoIkSolution:
+      return ir::ReplanOutcome::kNoIkSolution;
+    case PlanStatus::kStartInCollision:
+      return ir::ReplanOutcome::kStartInCollision;
+    case PlanStatus::kSolved:
+    case PlanStatus::kError:
+      break;
+  }
+  return ir::ReplanOutcome::kError;
+}
 
 bool all_finite(const Eigen::VectorXd& v) { return v.allFinite(); }
 
@@ -51,32 +98,6 @@ std::optional<Integrator> parse_integrator(std::string_view name) {
   return std::nullopt;
 }
 
-std::string_view to_string(RunStatus status) {
-  switch (status) {
-    case RunStatus::kConverged:
-      return "converged";
-    case RunStatus::kStalled:
-      return "stalled";
-    case RunStatus::kCollided:
-      return "collided";
-    case RunStatus::kTimeout:
-      return "timeout";
-    case RunStatus::kDiverged:
-      return "diverged";
-    case RunStatus::kInterrupted:
-      return "interrupted";
-    case RunStatus::kFailed:
-      return "failed";
-    case RunStatus::kPlannerTimeout:
-      return "planner_timeout";
-    case RunStatus::kNoIkSolution:
-      return "no_ik_solution";
-    case RunStatus::kStartInCollision:
-      return "start_in_collision";
-  }
-  return "?";
-}
-
 Payload task_payload(const ir::Task& task) {
   Payload payload;
   if (!task.plant_payload) return payload;
@@ -89,34 +110,6 @@ Payload task_payload(const ir::Task& task) {
 void add_task_plant_features(const ir::Task& task, PlantOptions& plant) {
   if (task.plant_stops) plant.joint_stops = true;
   if (task.plant_friction) plant.friction = true;
-}
-
-ArmModel with_payload(const ArmModel& model, const Payload& payload) {
-  ArmModel plant = model;
-  if (payload.mass == 0.0) return plant;
-  if (!(payload.mass > 0.0) || !payload.com.allFinite() ||
-      !payload.inertia.allFinite()) {
-    throw SimulationError(fmt::format(
-        "payload: mass {} kg must be positive and its COM and inertia finite",
-        payload.mass));
-  }
-  if (model.tip_frame < 0 ||
-      model.tip_frame >= static_cast<int>(model.frames.size()) ||
-      model.frames[model.tip_frame].body < 0) {
-    throw SimulationError(
-        fmt::format("payload: the tip of '{}' is on the fixed base, so a "
-                    "payload there cannot move; "
-                    "choose a tip on a moving link",
-                    model.name));
-  }
-  const Frame& tip = model.frames[model.tip_frame];
-  Inertial added;
-  added.mass = payload.mass;
-  added.com = payload.com;
-  added.inertia = payload.inertia;
-  Joint& joint = plant.joints[tip.body];
-  joint.inertial = joint.inertial + added.transformed(tip.placement);
-  return plant;
 }
 
 // Everything the run loop needs, sized once.
@@ -225,13 +218,19 @@ Simulator::Simulator(const ArmModel& model, const ir::Task& task,
                     o.plant.friction_smoothing));
   }
   if (task.replan.enabled) {
-    const ReplanOptions& r = o.replan;
+    const PathFollowOptions& r = o.follow;
     if (!positive(r.funnel_distance) || !positive(r.funnel_speed) ||
-        !positive(r.final_distance) || !positive(r.waypoint_timeout) ||
-        !positive(r.resolution) || !(r.margin >= 0.0)) {
+        !positive(r.final_distance) || !positive(r.waypoint_timeout)) {
       throw SimulationError(
-          "replan options: funnel distance and speed, final distance, "
-          "waypoint timeout and resolution must be positive, the margin >= 0");
+          "replan options: funnel distance and speed, final distance and "
+          "waypoint timeout must be positive");
+    }
+    if (!o.replanner) {
+      throw SimulationError(fmt::format(
+          "task '{}' replans on stall (`on stall replan`) but the simulator "
+          "has no planner: set SimulationOptions::replanner "
+          "(natmo::make_replanner of natmo::planning)",
+          task.name));
     }
     if (task.replan.attempts < 1 || !positive(task.replan.time)) {
       throw SimulationError(fmt::format(
@@ -249,7 +248,11 @@ Simulator::Simulator(const ArmModel& model, const ir::Task& task,
         fmt::format("task '{}': the start configuration {} is not finite",
                     task.name, vector_text(task.start)));
   }
-  plant_model_ = with_payload(model, o.plant.payload);
+  try {
+    plant_model_ = with_payload(model, o.plant.payload);
+  } catch (const ModelError& e) {
+    throw SimulationError(e.what());
+  }
   // The no-progress and slow-progress watches serve replanning: without
   // `on stall replan` a stall ends the run, and it should be declared at
   // rest, where it is classified best.
@@ -610,17 +613,16 @@ RunResult Simulator::run(RunObserver* observer) {
     // Distinct, reproducible streams per replan.
     const std::uint64_t ik_seed = o.seed * 1000003u + 7919u * index;
     const std::uint64_t planner_seed = o.seed + static_cast<unsigned>(index);
-    ReplanPlan plan = plan_from_stall(model_, task_, s.q, settings, o.replan,
-                                      ik_seed, planner_seed);
+    ReplanPlan plan =
+        o.replanner->plan(model_, task_, s.q, ik_seed, planner_seed);
     event.status = plan.status;
     event.planning_time = plan.planning_time;
     event.ik_time = plan.ik_time;
     event.simplify_time = plan.simplify_time;
     event.ik_solutions = plan.ik_solutions;
     if (plan.status == PlanStatus::kSolved) {
-      const std::vector<Eigen::VectorXd> dense =
-          densify_path(plan.path, o.replan.waypoint_spacing);
-      std::vector<Eigen::VectorXd> waypoints(dense.begin() + 1, dense.end());
+      std::vector<Eigen::VectorXd> waypoints(plan.path.begin() + 1,
+                                             plan.path.end());
       if (waypoints.empty()) waypoints.push_back(plan.path.back());
       event.path_length = plan.length;
       event.waypoints = static_cast<int>(waypoints.size());
@@ -638,7 +640,7 @@ RunResult Simulator::run(RunObserver* observer) {
       }
       s.plan = std::make_unique<WaypointFollower>(
           model_, task_, waypoints, waypoint_stiffness(model_, task_, s.q),
-          index, o.replan, t, plan.guard);
+          index, o.follow, t, plan.guard);
       if (o.goal_influence_cap > 0.0)
         s.plan->cap_influence(s.q, o.goal_influence_cap);
       s.plan->set_scaled_saturation(o.scaled_saturation);
@@ -650,7 +652,7 @@ RunResult Simulator::run(RunObserver* observer) {
     if (plan.status == PlanStatus::kTimeout && index < settings.attempts) {
       // Another attempt, with the next seed: a sampling planner that timed
       // out once may well succeed on a second draw.
-      event.outcome = "planner_timeout";
+      event.outcome = ir::ReplanOutcome::kPlannerTimeout;
       event.end_time = t;
       event.message = plan.message;
       result.replans.push_back(std::move(event));
@@ -661,24 +663,24 @@ RunResult Simulator::run(RunObserver* observer) {
     switch (plan.status) {
       case PlanStatus::kTimeout:
         status = RunStatus::kPlannerTimeout;
-        event.outcome = "planner_timeout";
+        event.outcome = ir::ReplanOutcome::kPlannerTimeout;
         break;
       case PlanStatus::kNoIkSolution:
         status = RunStatus::kNoIkSolution;
-        event.outcome = "no_ik_solution";
+        event.outcome = ir::ReplanOutcome::kNoIkSolution;
         break;
       case PlanStatus::kStartInCollision:
         status = RunStatus::kStartInCollision;
-        event.outcome = "start_in_collision";
+        event.outcome = ir::ReplanOutcome::kStartInCollision;
         break;
       default:
-        event.outcome = std::string(to_string(plan.status));
+        event.outcome = plan_failure_outcome(plan.status);
         break;
     }
     event.end_time = t;
     event.message = plan.message;
     result.failure = fmt::format("replan {} at t = {:.3f} s ({}): {}", index, t,
-                                 settings.planner, plan.message);
+                                 to_string(settings.planner), plan.message);
     if (plan.status == PlanStatus::kTimeout && index > 1)
       result.failure += fmt::format(" (all {} attempts timed out)", index);
     result.replans.push_back(std::move(event));
@@ -698,7 +700,7 @@ RunResult Simulator::run(RunObserver* observer) {
         return;
       case WaypointFollower::Step::kArrived: {
         ReplanEvent& event = result.replans.back();
-        event.outcome = "reached";
+        event.outcome = ir::ReplanOutcome::kReached;
         event.end_time = t;
         law = &s.law;
         law_switched = true;
@@ -712,9 +714,9 @@ RunResult Simulator::run(RunObserver* observer) {
         const std::string why = fmt::format(
             "plan {} stalled: waypoint {} of {} not reached within {} s "
             "(||q - q_{}|| = {:.3g} rad)",
-            event.index, k + 1, plan.size(), o.replan.waypoint_timeout, k + 1,
+            event.index, k + 1, plan.size(), o.follow.waypoint_timeout, k + 1,
             (s.q - plan.waypoint(k)).norm());
-        event.outcome = "stalled";
+        event.outcome = ir::ReplanOutcome::kStalled;
         event.end_time = t;
         event.message += "; " + why;
         law = &s.law;
@@ -740,9 +742,9 @@ RunResult Simulator::run(RunObserver* observer) {
       if (!result.time_to_converge) result.time_to_converge = t;
       if (o.stop_at_convergence) end_run(RunStatus::kConverged);
     }
-    // ReplanOptions::plan_at_start (natmo bench mbm --mode plan): plan once
+    // PathFollowOptions::plan_at_start (natmo bench mbm --mode plan): plan once
     // before the first move, then follow the path as after a stall.
-    if (!stop && o.replan.plan_at_start && task_.replan.enabled &&
+    if (!stop && o.follow.plan_at_start && task_.replan.enabled &&
         result.replans.empty() && !s.plan) {
       replan(StallClass::kUnclassified, "planned from the start");
     }
@@ -888,9 +890,7 @@ RunResult Simulator::run(RunObserver* observer) {
   if (s.plan && !result.replans.empty()) {
     // The run ended while following a plan.
     ReplanEvent& event = result.replans.back();
-    event.outcome = result.status == RunStatus::kConverged
-                        ? "reached"
-                        : std::string(to_string(result.status));
+    event.outcome = path_outcome(result.status);
     if (result.status == RunStatus::kConverged) event.end_time = t;
   }
   result.end_time = t;

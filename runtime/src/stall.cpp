@@ -10,8 +10,8 @@
 #include <cmath>
 #include <limits>
 
-#include "natmo/ir/potentials.hpp"
-#include "natmo/runtime/kinematics.hpp"
+#include "natmo/runtime/potentials.hpp"
+#include "natmo/model/kinematics.hpp"
 
 namespace natmo {
 namespace {
@@ -35,48 +35,6 @@ struct LimitProximity {
 };
 
 }  // namespace
-
-std::string_view to_string(GoalKind kind) {
-  switch (kind) {
-    case GoalKind::kJoints:
-      return "joints";
-    case GoalKind::kPoint:
-      return "point";
-    case GoalKind::kOrientation:
-      return "orientation";
-  }
-  return "?";
-}
-
-std::string_view to_string(StallClass kind) {
-  switch (kind) {
-    case StallClass::kGoalReached:
-      return "goal_reached";
-    case StallClass::kLocalMinimum:
-      return "local_minimum";
-    case StallClass::kSaddle:
-      return "saddle";
-    case StallClass::kSingularity:
-      return "singularity";
-    case StallClass::kJointLimit:
-      return "joint_limit";
-    case StallClass::kPlantMismatch:
-      return "plant_mismatch";
-    case StallClass::kUnclassified:
-      return "unclassified";
-  }
-  return "?";
-}
-
-bool is_goal_term(const ir::Term& term) {
-  const ir::MapKind map = term.map.kind;
-  const ir::PotentialKind pot = term.potential.kind;
-  if (pot == ir::PotentialKind::kQuadratic) {
-    return map == ir::MapKind::kJoints || map == ir::MapKind::kPoint;
-  }
-  return map == ir::MapKind::kOrientation &&
-         pot == ir::PotentialKind::kOrientation;
-}
 
 // ---- GoalMonitor ----
 
@@ -257,7 +215,7 @@ StallDiagnosis classify_stall(Law& law, const GoalMonitor& goals,
   // The goals' gradient, and for each task-space goal its pull f and Jacobian.
   ArmData data(model);
   forward_kinematics(model, data, q);
-  ir::TermWorkspace work(n);
+  natmo::TermWorkspace work(n);
   Eigen::VectorXd goal_gradient = Eigen::VectorXd::Zero(n);
   Eigen::MatrixXd jacobian(6, n), task_jacobian;
   Eigen::VectorXd f;
@@ -265,7 +223,7 @@ StallDiagnosis classify_stall(Law& law, const GoalMonitor& goals,
   for (const GoalError& goal : goals.errors()) {
     const ir::Term& term = task.terms[goal.term];
     Eigen::VectorXd term_gradient = Eigen::VectorXd::Zero(n);
-    ir::term_potential(model, data, term, task.objects, q, term.weight,
+    natmo::term_potential(model, data, term, task.objects, q, term.weight,
                        term_gradient, work);
     goal_gradient += term_gradient;
     if (goal.kind == GoalKind::kJoints) {
@@ -294,7 +252,7 @@ StallDiagnosis classify_stall(Law& law, const GoalMonitor& goals,
               : Eigen::Matrix3d(data.body_pose[term.map.body].linear() *
                                 placement);
       Eigen::Vector3d g;
-      ir::orientation_potential(r, term.potential.target_rotation,
+      natmo::orientation_potential(r, term.potential.target_rotation,
                                 term.potential.rotation_stiffness, &g);
       f = term.weight * g;
     }

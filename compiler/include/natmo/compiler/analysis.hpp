@@ -15,12 +15,14 @@
 // expressions, orientation potentials (antipodal critical points).
 #pragma once
 
+#include <Eigen/Core>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "natmo/compiler/compilation.hpp"
 #include "natmo/ir/ir.hpp"
-#include "natmo/runtime/arm_model.hpp"
+#include "natmo/model/arm_model.hpp"
 
 namespace natmo::compiler {
 
@@ -34,7 +36,7 @@ std::string_view to_string(StabilityResult result);
 struct Finding {
   enum class Severity { kNote, kAdvice, kWarning };
   Severity severity = Severity::kNote;
-  std::string id;       // stable key: "theorem1", "singularities", "stall", ...
+  ir::FindingId id = ir::FindingId::kTheorem1;  // the stable key
   std::string message;  // what holds and what to do
   ir::SourceLoc loc;    // the statement it is about (may be empty)
 };
@@ -44,12 +46,22 @@ struct StabilityReport {
   StabilityResult result = StabilityResult::kNone;
   std::string summary;  // one line
   std::vector<Finding> findings;
-  bool has(const std::string& id) const;
+  bool has(ir::FindingId id) const;
 };
+
+// The potential of a lowered task at q, writing its gradient: the analysis
+// evaluates the task with it to make its torque findings quantitative. The
+// runtime's reference evaluator is one (natmo::evaluate_task_potential of
+// runtime/potentials.hpp); the compiler itself stays on the IR and the model.
+using TaskPotential = std::function<double(
+    const ArmModel& model, const ir::Task& task, const Eigen::VectorXd& q,
+    Eigen::VectorXd& grad)>;
 
 // What the analysis assumes of the run.
 struct AnalysisOptions {
   double control_period = 1e-3;  // s, natmo run's default
+  // Empty: the torque at the start is not estimated (the findings say less).
+  TaskPotential task_potential;
 };
 
 // `model` (optional) makes the findings quantitative: gravity sag at the
@@ -59,16 +71,19 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model = nullptr,
                         const AnalysisOptions& options = {});
 
 // The report as text for `natmo check --explain`.
-std::string explain(const ir::Task& task, const ArmModel* model = nullptr);
-std::string explain(const ir::Program& program,
-                    const ArmModel* model = nullptr);
+std::string explain(const ir::Task& task, const ArmModel* model = nullptr,
+                    const AnalysisOptions& options = {});
+std::string explain(const ir::Program& program, const ArmModel* model = nullptr,
+                    const AnalysisOptions& options = {});
 std::string to_text(const StabilityReport& report);
 
 // Lowers every task of a checked, error-free compilation and explains each
 // with its robot model: what `natmo check --explain` prints. The CLI installs
-// it as the front end's hook: `compiler::explain_hook() = [](const
-// Compilation& c) { return compiler::explain(c); };`. A lowering problem
-// comes back as its message.
-std::string explain(const Compilation& compilation);
+// it, with the runtime's evaluator, as the front end's hook (cli/main.cpp):
+// `compiler::explain_hook() = [](const Compilation& c) { return
+// compiler::explain(c, options); };`. A lowering problem comes back as its
+// message.
+std::string explain(const Compilation& compilation,
+                    const AnalysisOptions& options = {});
 
 }  // namespace natmo::compiler

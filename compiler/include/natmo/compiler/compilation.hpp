@@ -11,8 +11,8 @@
 #include "natmo/compiler/ast.hpp"
 #include "natmo/compiler/diagnostic.hpp"
 #include "natmo/compiler/source.hpp"
-#include "natmo/runtime/arm_model.hpp"
-#include "natmo/runtime/robots.hpp"
+#include "natmo/model/arm_model.hpp"
+#include "natmo/model/robots.hpp"
 
 namespace natmo::compiler {
 

@@ -64,7 +64,7 @@
 #include <vector>
 
 #include "natmo/ir/ir.hpp"
-#include "natmo/runtime/arm_model.hpp"
+#include "natmo/model/arm_model.hpp"
 #include "natmo/runtime/simulation.hpp"
 
 namespace natmo {

@@ -21,9 +21,9 @@
 #include <vector>
 
 #include "natmo/ir/ir.hpp"
-#include "natmo/ir/potentials.hpp"
-#include "natmo/runtime/arm_data.hpp"
-#include "natmo/runtime/geometry.hpp"
+#include "natmo/runtime/potentials.hpp"
+#include "natmo/model/arm_data.hpp"
+#include "natmo/model/geometry.hpp"
 
 namespace natmo {
 
@@ -135,7 +135,7 @@ class Law {
   const ir::Task& task_;
   int dof_ = 0;
   ArmData data_;
-  ir::TermWorkspace work_;
+  natmo::TermWorkspace work_;
 
   std::vector<JointGoal> joint_goals_;
   std::vector<PointGoal> point_goals_;
@@ -143,7 +143,7 @@ class Law {
   std::vector<Barrier> barriers_;
   std::vector<ObstacleGroup> groups_;
   std::vector<PreparedSolid> objects_;
-  std::vector<int> generic_terms_;   // evaluated by ir::term_potential
+  std::vector<int> generic_terms_;   // evaluated by natmo::term_potential
   std::vector<int> measured_terms_;  // obstacle terms set by evaluate(),
                                      // once per measured pair
 

@@ -77,8 +77,10 @@
 #include <vector>
 
 #include "natmo/ir/ir.hpp"
-#include "natmo/runtime/arm_model.hpp"
-#include "natmo/runtime/planning.hpp"
+#include "natmo/model/arm_model.hpp"
+#include "natmo/model/payload.hpp"
+#include "natmo/runtime/path_following.hpp"
+#include "natmo/runtime/replanner.hpp"
 #include "natmo/runtime/stall.hpp"
 
 namespace natmo {
@@ -92,27 +94,8 @@ enum class Integrator { kRk4, kSemiImplicitEuler };
 std::string_view to_string(Integrator integrator);  // "rk4", "euler"
 std::optional<Integrator> parse_integrator(std::string_view name);
 
-// How a run ended. The replanning issue adds its outcomes after these.
-enum class RunStatus {
-  kConverged,    // every goal within tolerance, arm at rest
-  kStalled,      // at rest short of the goal (see StallEvent)
-  kCollided,     // a collision primitive penetrated a scene object
-  kTimeout,      // the duration elapsed first
-  kDiverged,     // numerical trouble (see Divergence)
-  kInterrupted,  // the observer asked to stop (e.g. Ctrl-C)
-  // Replanning outcomes (`on stall replan`):
-  kFailed,            // still stalled after the last allowed replan
-  kPlannerTimeout,    // the planner found no path within its time
-  kNoIkSolution,      // no valid configuration meets the task-space goal
-  kStartInCollision,  // the stalled configuration is not valid to plan from
-};
-std::string_view to_string(RunStatus status);
-
-struct Payload {
-  double mass = 0.0;                                  // kg; 0: no payload
-  Eigen::Vector3d com = Eigen::Vector3d::Zero();      // in the tip frame
-  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  // about the COM
-};
+// How a run ended (the list is natmo/ir/enums/run_status.def).
+using ir::RunStatus;
 
 struct PlantOptions {
   Payload payload;
@@ -126,35 +109,6 @@ struct PlantOptions {
     return payload.mass == 0.0 && !friction && encoder_resolution == 0.0 &&
            velocity_noise == 0.0 && !delay;
   }
-};
-
-// How a replanned path is executed: one joint-space attractor per waypoint
-// (stiffness from the task, see simulation.cpp), switched to the next when
-// the arm is inside the waypoint's funnel; the task's own law takes over
-// after the last waypoint.
-struct ReplanOptions {
-  // How far [rad, per joint] plan_from_stall looks for a valid start when
-  // the stalled configuration is not valid (0: not at all).
-  double start_search_radius = 0.2;
-  // Intermediate waypoints switch early (about one waypoint spacing ahead),
-  // so that the arm flows along the path instead of stopping at each one.
-  double funnel_distance = 0.2;   // rad: ||q - q_k|| to switch
-  double funnel_speed = 3.0;      // rad/s: ||qd|| to switch
-  double final_distance = 0.02;   // rad: at the last waypoint
-  double waypoint_timeout = 5.0;  // s at one waypoint counts as a stall
-  // The planner's clearance to scene objects; it is raised towards the
-  // stall's clearance (see plan_from_stall). Touching is valid at 0.
-  double margin = 0.0;       // m
-  double resolution = 0.03;  // rad: motion check step
-  // > 0: waypoints are added on the planned segments so that consecutive
-  // waypoints are at most this far apart [rad]: the arm then stays closer to
-  // the straight segments the planner checked. 0: the simplified path as is.
-  double waypoint_spacing = 0.2;
-  IkOptions ik;
-  // Plan from task.start at t = 0, as if the arm had stalled there, and
-  // follow that path (the `plan` mode of `natmo bench mbm`: plan first, then
-  // execute). Needs the task's `on stall replan`; counts as replan 1.
-  bool plan_at_start = false;
 };
 
 struct SimulationOptions {
@@ -174,8 +128,11 @@ struct SimulationOptions {
   // |qd_j| beyond this [rad/s] counts as a blow-up.
   double max_joint_speed = 1e3;
   StallClassifierSettings classifier;
-  // Replanning (used when the task has `on stall replan`).
-  ReplanOptions replan;
+  // Replanning, for a task with `on stall replan`: the planner (required by
+  // such a task; natmo::make_replanner of natmo::planning gives OMPL's) and
+  // how its path is followed.
+  std::shared_ptr<const Replanner> replanner;
+  PathFollowOptions follow;
   // > 0: each obstacle pair's influence is capped at this fraction of its
   // clearance at the task's full joint goal (Law::cap_influence_at), and each
   // waypoint law's at its waypoint, so that no obstacle term moves the
@@ -266,7 +223,7 @@ struct ReplanEvent {
   int index = 0;  // 1-based, as in the mode column "plan k waypoint j"
   double t = 0.0;
   StallClass cause = StallClass::kUnclassified;
-  std::string planner;
+  ir::Planner planner = ir::Planner::kRrtConnect;
   PlanStatus status = PlanStatus::kError;
   double planning_time = 0.0;  // s, wall clock (IK included)
   double ik_time = 0.0;        // s, wall clock
@@ -277,10 +234,10 @@ struct ReplanEvent {
   // > 0: the stalled configuration was not valid and the plan starts this
   // far from it [rad] (ReplanPlan::start_offset).
   double start_offset = 0.0;
-  // "reached" (handed back to the task's law), "stalled" (stalled again),
-  // "planner_timeout", "no_ik_solution", "start_in_collision", "collided",
-  // "timeout", "interrupted", "diverged".
-  std::string outcome;
+  // How the arm left the path: reached (handed back to the task's law),
+  // stalled (stalled again), a planning failure, or how the run ended on it
+  // (natmo/ir/enums/replan_outcome.def); none while the run is still on it.
+  std::optional<ir::ReplanOutcome> outcome;
   double end_time = -1.0;  // when the path was left (-1: run ended on it)
   std::string message;
 };
@@ -353,9 +310,5 @@ Payload task_payload(const ir::Task& task);
 // Turns on the plant features a task states (`plant stops`, `plant
 // friction`) in `plant`; what is on already stays on (`--joint-stops`).
 void add_task_plant_features(const ir::Task& task, PlantOptions& plant);
-
-// The controller's model with `payload` rigidly added to the tip body.
-// Throws SimulationError when the tip is on the fixed base.
-ArmModel with_payload(const ArmModel& model, const Payload& payload);
 
 }  // namespace natmo

@@ -42,25 +42,11 @@
 #include <vector>
 
 #include "natmo/ir/ir.hpp"
-#include "natmo/runtime/arm_data.hpp"
+#include "natmo/model/arm_data.hpp"
+#include "natmo/model/goals.hpp"
 #include "natmo/runtime/law.hpp"
 
 namespace natmo {
-
-enum class GoalKind { kJoints, kPoint, kOrientation };
-std::string_view to_string(GoalKind kind);
-
-struct GoalError {
-  int term = -1;     // index into Task::terms
-  std::string name;  // the term's name
-  GoalKind kind = GoalKind::kJoints;
-  double error = 0.0;      // rad (joints, orientation) or m (point)
-  double tolerance = 0.0;  // same unit
-  std::string_view unit() const {
-    return kind == GoalKind::kPoint ? "m" : "rad";
-  }
-  bool met() const { return error <= tolerance; }
-};
 
 class GoalMonitor {
  public:
@@ -135,16 +121,8 @@ class StallDetector {
   bool last_no_progress_ = false;
 };
 
-enum class StallClass {
-  kGoalReached,
-  kLocalMinimum,
-  kSaddle,
-  kSingularity,
-  kJointLimit,
-  kPlantMismatch,
-  kUnclassified,
-};
-std::string_view to_string(StallClass kind);
+// What holds the arm (the list is natmo/ir/enums/stall_class.def).
+using ir::StallClass;
 
 // The thresholds of classify_stall (dimensionless unless stated).
 struct StallClassifierSettings {
@@ -190,8 +168,5 @@ struct StallDiagnosis {
 StallDiagnosis classify_stall(Law& law, const GoalMonitor& goals,
                               const Eigen::Ref<const Eigen::VectorXd>& q,
                               const StallClassifierSettings& settings = {});
-
-// True for the terms GoalMonitor and classify_stall count as goals.
-bool is_goal_term(const ir::Term& term);
 
 }  // namespace natmo

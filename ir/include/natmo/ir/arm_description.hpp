@@ -1,0 +1,70 @@
+// The plain description of an arm's bodies that the IR carries: joint
+// types, inertials, collision primitives and DH tables (a `robot` block of
+// the language lowers to a DhTable in ir::RobotRef). The model
+// (natmo/model/arm_model.hpp) builds its chains from these.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace natmo::ir {
+
+enum class JointType { kRevolute, kPrismatic };
+std::string_view to_string(JointType type);
+
+// Mass, centre of mass and rotational inertia about the centre of mass, all
+// expressed in the frame of the body that carries them.
+struct Inertial {
+  double mass = 0.0;
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  // about com
+
+  // The inertial of this body seen from a frame F where `F_T_this` maps this
+  // body's coordinates into F's.
+  Inertial transformed(const Eigen::Isometry3d& F_T_this) const;
+  // Rigid union of two inertials expressed in the same frame.
+  Inertial operator+(const Inertial& other) const;
+};
+
+enum class ShapeKind { kSphere, kBox, kCylinder, kCapsule };
+std::string_view to_string(ShapeKind kind);
+
+// A collision primitive fixed to a body. Cylinders and capsules are along the
+// local z axis, centred on the origin (URDF convention).
+struct CollisionShape {
+  ShapeKind kind = ShapeKind::kSphere;
+  int body = -1;     // index of the moving body; -1 is the fixed base
+  std::string link;  // the URDF link it was declared on (for messages)
+  Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();  // in body frame
+  double radius = 0.0;                             // sphere, cylinder, capsule
+  double length = 0.0;                             // cylinder, capsule
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();  // box: full edge lengths
+};
+
+// A DH table, one row per joint, for arms that have no URDF.
+// Standard: A_i = Rz(theta_i + q_i) Tz(d_i) Tx(a_i) Rx(alpha_i).
+// Modified (Craig): row i holds a_{i-1}, alpha_{i-1} and
+// T_i = Rx(alpha_{i-1}) Tx(a_{i-1}) Rz(theta_i + q_i) Tz(d_i).
+// Prismatic rows add q_i to d_i instead.
+enum class DhConvention { kStandard, kModified };  // modified = Craig
+struct DhRow {
+  JointType type = JointType::kRevolute;
+  double a = 0.0, alpha = 0.0, d = 0.0, theta = 0.0;  // theta/d: offsets
+  Inertial inertial;                                  // in the DH link frame i
+  double lower = -1e300, upper = 1e300, velocity_limit = 1e300,
+         effort_limit = 1e300;
+  double armature = 0.0, viscous_friction = 0.0, coulomb_friction = 0.0;
+  std::vector<CollisionShape> collisions;  // origin in DH frame i
+};
+struct DhTable {
+  std::string name = "dh_arm";
+  DhConvention convention = DhConvention::kStandard;
+  std::vector<DhRow> rows;
+  // Fixed transform from the last DH frame to the tool (flange) frame.
+  Eigen::Isometry3d tool = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d gravity{0.0, 0.0, -9.81};
+};
+}  // namespace natmo::ir

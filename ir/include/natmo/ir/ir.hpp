@@ -1,0 +1,296 @@
+// The natmo IR: what the compiler hands to the runtime, as plain data.
+//
+// A Program is the arm model reference, the scenes and the tasks. A task is
+// a sum of named, weighted terms phi_i(y_i(q)), each a task map y_i (joint
+// vector, point position, frame orientation, point-to-obstacle distance or an
+// expression over those) and a potential on its output; the runtime applies
+//   tau = g(q) - K2 qdot - sum_i w_i J_i(q)^T grad phi_i(y_i(q)).
+// Everything is SI (m, rad, s, kg). Source locations say where each part was
+// written so that the runtime's messages can point at the task file.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "natmo/ir/arm_description.hpp"
+#include "natmo/ir/enums.hpp"
+#include "natmo/ir/expr.hpp"
+
+namespace natmo::ir {
+
+struct SourceLoc {
+  std::string file;  // as the user named it
+  int line = 0;      // 1-based; 0: no location (built by code)
+  int column = 0;
+  std::string str() const;  // "file:line:col"
+  bool valid() const { return line > 0; }
+};
+
+// ---- The arm ----
+
+enum class RobotSource { kBuiltin, kUrdf, kDh };
+std::string_view to_string(RobotSource source);
+
+struct RobotRef {
+  RobotSource source = RobotSource::kBuiltin;
+  std::string name;  // built-in name, URDF path as written, or robot block
+  std::string tip;   // the tip frame ("" = the model's default)
+  int dof = 0;
+  std::vector<std::string> joint_names;  // for messages and printing
+  std::optional<DhTable> dh;             // kDh: the table, SI
+  SourceLoc loc;
+};
+
+// ---- The scene ----
+
+enum class ObjectShape { kSphere, kBox, kCylinder };
+std::string_view to_string(ObjectShape shape);
+
+struct SceneObject {
+  std::string name;
+  ObjectShape shape = ObjectShape::kSphere;
+  // Object frame in the robot base frame; a cylinder's axis is its local z.
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  double radius = 0.0;                             // sphere, cylinder
+  double length = 0.0;                             // cylinder: full length
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();  // box: full edge lengths
+  SourceLoc loc;
+};
+
+struct Scene {
+  std::string name;
+  std::vector<SceneObject> objects;
+  SourceLoc loc;
+};
+
+// ---- Task maps: y = f(q) ----
+
+enum class MapKind {
+  kJoints,       // y = q[joints]                        dim = joints.size()
+  kPoint,        // y = position of a point on a body    dim 3
+  kOrientation,  // y = rotation of a frame, in SO(3)    dim 3 (tangent)
+  kDistance,     // y = signed distance robot sphere - object surface, dim 1
+                 // (per pair; a selection of pairs has no single y)
+  kExpression,   // y = expr(inputs)                     dim 1
+};
+std::string_view to_string(MapKind kind);
+
+// Distance selections (TaskMap::collision and ::object): every collision
+// primitive on a moving link, or every object of the task's scene ...
+inline constexpr int kAll = -1;
+// ... or the ones listed in TaskMap::collisions (::objects).
+inline constexpr int kListed = -2;
+
+struct TaskMap {
+  MapKind kind = MapKind::kJoints;
+  std::vector<int> joints;  // kJoints: selected joint indices
+
+  // kPoint, kOrientation: the frame as written and its resolution to a body.
+  std::string frame;
+  int frame_index = -1;  // ArmModel::frames
+  int body = -1;         // moving body (-1: base) that carries the point
+  // kPoint: the point in the body frame (frame placement * offset).
+  // kDistance, one pair: the sphere's centre in the body frame.
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();  // kPoint: in `frame`
+
+  // kDistance is either one pair or a selection of pairs, of a robot sphere
+  // and a scene object; a term on it sums the pairs' potentials.
+  //  - One pair (collision >= 0): sphere `sphere` of the cover of primitive
+  //    `collision`, on `body` at `point` with `radius`, and object `object`.
+  //  - A selection (collision kAll or kListed), one term per `avoid`
+  //    statement: each sphere of the cover of each selected primitive on a
+  //    moving link, paired with each selected object (kAll, kListed or one
+  //    index), in the order object, primitive, sphere. The runtime expands
+  //    it (natmo::distance_pairs); `pair_count` is how many pairs that gives on
+  //    the compiler's arm (the avoid_pairs pass; -1 before it).
+  int collision = kAll;         // ArmModel::collisions index, kAll, kListed
+  std::vector<int> collisions;  // collision == kListed
+  int sphere = 0;               // one pair: which sphere of the cover
+  double radius = 0.0;          // one pair
+  std::string link;             // one pair: the primitive's link, for messages
+  int object = kAll;            // Task::objects index, kAll or kListed
+  std::vector<int> objects;     // object == kListed
+  std::string object_name;      // object >= 0
+  int pair_count = -1;          // a selection
+
+  bool is_selection() const {
+    return kind == MapKind::kDistance && collision < 0;
+  }
+
+  // kExpression: expr's variable v is component vars[v].component of
+  // inputs[vars[v].input] (never itself an expression or orientation).
+  Expr expr;
+  std::vector<TaskMap> inputs;
+
+  int dim() const;
+};
+
+// ---- Potentials on y ----
+
+enum class PotentialKind {
+  kQuadratic,    // 1/2 (y - y*)^T K (y - y*), K SPD
+  kFiras,        // 1/2 eta (1/rho - 1/rho0)^2 for rho < rho0, else 0
+  kBarrier,      // per joint and limit: 1/2 gain (1/s - 1/margin)^2 for
+                 // s < margin, s = distance to the limit (potentials.hpp)
+  kOrientation,  // tr(G (I - R*^T R)), G = tr(K)/2 I - K (potentials.hpp)
+  kExpression,   // phi = y (the user's scalar formula)
+};
+std::string_view to_string(PotentialKind kind);
+
+struct Potential {
+  PotentialKind kind = PotentialKind::kQuadratic;
+  // kQuadratic
+  Eigen::VectorXd target;
+  Eigen::MatrixXd stiffness;
+  // kFiras
+  double eta = 0.0;
+  double rho0 = 0.0;
+  // kBarrier: one limit pair per selected joint
+  double margin = 0.0;
+  double gain = 0.0;
+  Eigen::VectorXd lower, upper;
+  // kOrientation: K is the stiffness on the rotation error (in the target
+  // frame), so that phi ~ 1/2 theta^T K theta near the goal.
+  Eigen::Matrix3d target_rotation = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d rotation_stiffness = Eigen::Matrix3d::Zero();
+};
+
+struct Term {
+  std::string name;
+  double weight = 1.0;
+  TaskMap map;
+  Potential potential;
+  std::string statement;  // the statement kind it came from ("goal", ...)
+  SourceLoc loc;
+};
+
+// ---- Task settings ----
+
+enum class GravityMode { kCompensate, kNone };
+std::string_view to_string(GravityMode mode);
+
+// The arm has stalled when, over `window` seconds, the joint speed stayed
+// below `velocity` and the total potential fell by less than `progress`
+// (a fraction of its value at the window's start) while no expectation of
+// convergence is met.
+struct StallSettings {
+  double velocity = 1e-3;  // rad/s (norm of qdot)
+  double window = 0.5;     // s
+  double progress = 1e-3;  // fraction
+};
+
+struct ReplanSettings {
+  bool enabled = false;  // `on stall replan ...` present
+  Planner planner = Planner::kRrtConnect;
+  double time = 1.0;  // s, planning time per attempt
+  int attempts = 3;
+  SourceLoc loc;
+};
+
+// What a task file expects of its run (`expect ...`); natmo test checks them.
+enum class ExpectKind {
+  kConverged,            // expect converged [within T] [tolerance E]
+  kNoCollision,          // expect no collision
+  kStalled,              // expect stalled [as CLASS]
+  kEnergyNonincreasing,  // expect energy nonincreasing [tolerance X]
+  kReplans,              // expect replans <= N
+  kStatus,               // expect status S
+  kFinalQNear,           // expect final q near [...] tolerance E
+  kMaxTorque,            // expect max torque <= X
+};
+std::string_view to_string(ExpectKind kind);  // "converged", "no_collision",
+// "stalled", "energy_nonincreasing", "replans", "status", "final_q_near",
+// "max_torque"
+
+struct Expectation {
+  ExpectKind kind = ExpectKind::kConverged;
+  double within = 0.0;     // s (kConverged; 0: no time limit)
+  double tolerance = 0.0;  // kConverged: m at a goal point, or rad for a
+                           // joint goal (0: default); kEnergyNonincreasing:
+                           // J allowed rise per sample (0: default);
+                           // kFinalQNear: rad (norm of q - q_near)
+  SourceLoc loc;
+  std::optional<StallClass> stall_class;   // kStalled: none (any) or one
+  RunStatus status = RunStatus::kConverged;  // kStatus
+  int max_replans = 0;      // kReplans
+  Eigen::VectorXd q_near;   // kFinalQNear, dof entries, SI
+  double max_torque = 0.0;  // kMaxTorque: N m (N for prismatic), max |tau_j|
+  // Sampled form (kConverged, kNoCollision): `from N random starts [within
+  // limits] seed S` runs N simulations from seeded random starts; 0: the
+  // task's own start only. Starts are uniform inside the joint limits with
+  // `within limits`, else the task's start plus uniform noise of +-0.5 rad
+  // per joint, clipped to the limits.
+  int random_starts = 0;
+  bool within_limits = false;
+  std::uint64_t seed = 0;
+  std::string text;  // the expectation as written, for reports
+};
+
+// `plant payload ...`: a rigid mass the simulated plant carries at the tip
+// and the law does not know (its gravity compensation misses it); the
+// runtime simulates with it unless told otherwise (natmo run --payload).
+struct PlantPayload {
+  double mass = 0.0;                                  // kg, > 0
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();      // m, in the tip frame
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  // kg m^2, about the COM
+  SourceLoc loc;
+};
+
+struct Task {
+  std::string name;
+  SourceLoc loc;
+  std::string scene;                 // the scene's name ("" = none)
+  std::vector<SceneObject> objects;  // that scene's objects, resolved
+  Eigen::VectorXd start;             // q at t = 0 [rad | m]
+  std::vector<Term> terms;
+  Eigen::MatrixXd damping;  // K2, dof x dof (zero when not given)
+  SourceLoc damping_loc;
+  GravityMode gravity = GravityMode::kCompensate;
+  // The simulated plant's payload (none: the plant is the law's model).
+  std::optional<PlantPayload> plant_payload;
+  // `plant stops`: hard stops at the joint limits; `plant friction`: the
+  // model's joint friction. The simulated arm has them, the law does not.
+  // Each is the statement's place when present.
+  std::optional<SourceLoc> plant_stops;
+  std::optional<SourceLoc> plant_friction;
+  // The arm's effort limits (1e300: none, as in ArmModel), for the analysis.
+  Eigen::VectorXd effort_limits;
+  StallSettings stall;
+  ReplanSettings replan;
+  std::vector<Expectation> expectations;
+  // Remarks of the lowering for the user (e.g. an avoid statement that
+  // found no collision geometry), shown by the analysis.
+  std::vector<std::string> notes;
+};
+
+struct Program {
+  std::string source;  // the main file, as named
+  RobotRef robot;
+  std::vector<Scene> scenes;
+  std::vector<Task> tasks;
+
+  const Task* find_task(std::string_view name) const;
+};
+
+// The IR as stable text (same IR, same bytes): for `natmo compile --emit ir`,
+// golden tests and diffs. Numbers print in their shortest exact form.
+std::string to_text(const Program& program);
+std::string to_text(const Task& task);
+
+// The IR as JSON text (pretty-printed) and back; from_json throws
+// std::runtime_error naming the offending field.
+std::string to_json(const Program& program);
+Program from_json(const std::string& json_text);
+
+// Checks the invariants the runtime relies on (sizes vs dof, indices in
+// range, SPD gains, differentiated expressions); empty when valid, else one
+// message per problem.
+std::vector<std::string> validate(const Program& program);
+
+}  // namespace natmo::ir

@@ -1,0 +1,761 @@
+// The IR as JSON and back (nlohmann_json). Numbers are written exactly
+// (shortest round-trip form), so from_json(to_json(p)) reproduces p.
+#include <fmt/format.h>
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "natmo/ir/ir.hpp"
+
+namespace natmo::ir {
+
+using nlohmann::json;
+
+namespace {
+
+// ---- Writing ----
+
+json vec_json(const Eigen::VectorXd& v) {
+  json out = json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) out.push_back(v[i]);
+  return out;
+}
+
+json mat_json(const Eigen::MatrixXd& m) {
+  json out = json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    out.push_back(vec_json(m.row(r).transpose()));
+  }
+  return out;
+}
+
+json pose_json(const Eigen::Isometry3d& p) {
+  return {{"position", vec_json(p.translation())},
+          {"rotation", mat_json(p.linear())}};
+}
+
+json loc_json(const SourceLoc& loc) {
+  return {{"file", loc.file}, {"line", loc.line}, {"column", loc.column}};
+}
+
+json object_json(const SceneObject& o) {
+  return {{"name", o.name},
+          {"shape", to_string(o.shape)},
+          {"pose", pose_json(o.pose)},
+          {"radius", o.radius},
+          {"length", o.length},
+          {"size", vec_json(o.size)},
+          {"loc", loc_json(o.loc)}};
+}
+
+json expr_json(const Expr& e) {
+  json nodes = json::array();
+  for (const ExprNode& n : e.nodes) {
+    json node = {{"op", to_string(n.op)}};
+    if (n.op == Op::kConst) node["value"] = n.value;
+    if (n.op == Op::kVar) node["var"] = n.var;
+    if (n.a != kNoNode) node["a"] = n.a;
+    if (n.b != kNoNode) node["b"] = n.b;
+    nodes.push_back(node);
+  }
+  json vars = json::array();
+  for (const ExprVar& v : e.vars) {
+    vars.push_back(
+        {{"name", v.name}, {"input", v.input}, {"component", v.component}});
+  }
+  return {{"nodes", nodes},
+          {"vars", vars},
+          {"root", e.root},
+          {"gradient", e.gradient}};
+}
+
+json map_json(const TaskMap& m) {
+  json out = {{"kind", to_string(m.kind)}};
+  switch (m.kind) {
+    case MapKind::kJoints:
+      out["joints"] = m.joints;
+      break;
+    case MapKind::kPoint:
+      out["offset"] = vec_json(m.offset);
+      [[fallthrough]];
+    case MapKind::kOrientation:
+      out["frame"] = m.frame;
+      out["frame_index"] = m.frame_index;
+      out["body"] = m.body;
+      out["point"] = vec_json(m.point);
+      break;
+    case MapKind::kDistance:
+      out["collision"] = m.collision;
+      if (m.is_selection()) {
+        if (m.collision == kListed) out["collisions"] = m.collisions;
+        out["object"] = m.object;
+        if (m.object == kListed) out["objects"] = m.objects;
+        if (m.object >= 0) out["object_name"] = m.object_name;
+        out["pair_count"] = m.pair_count;
+        break;
+      }
+      out["sphere"] = m.sphere;
+      out["body"] = m.body;
+      out["point"] = vec_json(m.point);
+      out["radius"] = m.radius;
+      out["link"] = m.link;
+      out["object"] = m.object;
+      out["object_name"] = m.object_name;
+      break;
+    case MapKind::kExpression: {
+      out["expr"] = expr_json(m.expr);
+      json inputs = json::array();
+      for (const TaskMap& in : m.inputs) inputs.push_back(map_json(in));
+      out["inputs"] = inputs;
+      break;
+    }
+  }
+  return out;
+}
+
+json potential_json(const Potential& p) {
+  json out = {{"kind", to_string(p.kind)}};
+  switch (p.kind) {
+    case PotentialKind::kQuadratic:
+      out["target"] = vec_json(p.target);
+      out["stiffness"] = mat_json(p.stiffness);
+      break;
+    case PotentialKind::kFiras:
+      out["eta"] = p.eta;
+      out["rho0"] = p.rho0;
+      break;
+    case PotentialKind::kBarrier:
+      out["margin"] = p.margin;
+      out["gain"] = p.gain;
+      out["lower"] = vec_json(p.lower);
+      out["upper"] = vec_json(p.upper);
+      break;
+    case PotentialKind::kOrientation:
+      out["stiffness"] = mat_json(p.rotation_stiffness);
+      out["target_rotation"] = mat_json(p.target_rotation);
+      break;
+    case PotentialKind::kExpression:
+      break;
+  }
+  return out;
+}
+
+json inertial_json(const Inertial& in) {
+  return {{"mass", in.mass},
+          {"com", vec_json(in.com)},
+          {"inertia", mat_json(in.inertia)}};
+}
+
+json shape_json(const CollisionShape& s) {
+  return {{"kind", to_string(s.kind)},
+          {"body", s.body},
+          {"link", s.link},
+          {"origin", pose_json(s.origin)},
+          {"radius", s.radius},
+          {"length", s.length},
+          {"size", vec_json(s.size)}};
+}
+
+json dh_json(const DhTable& t) {
+  json rows = json::array();
+  for (const DhRow& r : t.rows) {
+    json shapes = json::array();
+    for (const CollisionShape& s : r.collisions)
+      shapes.push_back(shape_json(s));
+    rows.push_back({{"type", to_string(r.type)},
+                    {"a", r.a},
+                    {"alpha", r.alpha},
+                    {"d", r.d},
+                    {"theta", r.theta},
+                    {"inertial", inertial_json(r.inertial)},
+                    {"lower", r.lower},
+                    {"upper", r.upper},
+                    {"velocity_limit", r.velocity_limit},
+                    {"effort_limit", r.effort_limit},
+                    {"armature", r.armature},
+                    {"viscous_friction", r.viscous_friction},
+                    {"coulomb_friction", r.coulomb_friction},
+                    {"collisions", shapes}});
+  }
+  return {{"name", t.name},
+          {"convention",
+           t.convention == DhConvention::kStandard ? "standard" : "modified"},
+          {"rows", rows},
+          {"tool", pose_json(t.tool)},
+          {"gravity", vec_json(t.gravity)}};
+}
+
+json task_json(const Task& t) {
+  json objects = json::array();
+  for (const SceneObject& o : t.objects) objects.push_back(object_json(o));
+  json terms = json::array();
+  for (const Term& term : t.terms) {
+    terms.push_back({{"name", term.name},
+                     {"weight", term.weight},
+                     {"statement", term.statement},
+                     {"loc", loc_json(term.loc)},
+                     {"map", map_json(term.map)},
+                     {"potential", potential_json(term.potential)}});
+  }
+  json expectations = json::array();
+  for (const Expectation& e : t.expectations) {
+    expectations.push_back({{"kind", to_string(e.kind)},
+                            {"within", e.within},
+                            {"tolerance", e.tolerance},
+                            {"loc", loc_json(e.loc)},
+                            {"stall_class", e.stall_class
+                                                ? to_string(*e.stall_class)
+                                                : std::string_view()},
+                            {"status", e.kind == ExpectKind::kStatus
+                                           ? to_string(e.status)
+                                           : std::string_view()},
+                            {"max_replans", e.max_replans},
+                            {"q_near", vec_json(e.q_near)},
+                            {"max_torque", e.max_torque},
+                            {"random_starts", e.random_starts},
+                            {"within_limits", e.within_limits},
+                            {"seed", e.seed},
+                            {"text", e.text}});
+  }
+  json task = {{"name", t.name},
+               {"loc", loc_json(t.loc)},
+               {"scene", t.scene},
+               {"objects", objects},
+               {"start", vec_json(t.start)},
+               {"terms", terms},
+               {"damping", mat_json(t.damping)},
+               {"damping_loc", loc_json(t.damping_loc)},
+               {"gravity", to_string(t.gravity)},
+               {"effort_limits", vec_json(t.effort_limits)},
+               {"stall",
+                {{"velocity", t.stall.velocity},
+                 {"window", t.stall.window},
+                 {"progress", t.stall.progress}}},
+               {"replan",
+                {{"enabled", t.replan.enabled},
+                 {"planner", to_string(t.replan.planner)},
+                 {"time", t.replan.time},
+                 {"attempts", t.replan.attempts},
+                 {"loc", loc_json(t.replan.loc)}}},
+               {"expectations", expectations},
+               {"notes", t.notes}};
+  // Only when stated, so that the IR of every other task reads as before.
+  if (t.plant_payload) {
+    const PlantPayload& payload = *t.plant_payload;
+    task["plant_payload"] = {{"mass", payload.mass},
+                             {"com", vec_json(payload.com)},
+                             {"inertia", mat_json(payload.inertia)},
+                             {"loc", loc_json(payload.loc)}};
+  }
+  if (t.plant_stops) task["plant_stops"] = {{"loc", loc_json(*t.plant_stops)}};
+  if (t.plant_friction) {
+    task["plant_friction"] = {{"loc", loc_json(*t.plant_friction)}};
+  }
+  return task;
+}
+
+// ---- Reading ----
+
+// Every access goes through `field`, so errors name the path.
+const json& field(const json& j, const char* key, const std::string& path) {
+  if (!j.is_object() || !j.contains(key)) {
+    throw std::runtime_error(
+        fmt::format("IR JSON: missing field '{}' in {}", key, path));
+  }
+  return j.at(key);
+}
+
+template <class T>
+T get(const json& j, const char* key, const std::string& path) {
+  try {
+    return field(j, key, path).get<T>();
+  } catch (const json::exception& e) {
+    throw std::runtime_error(
+        fmt::format("IR JSON: field '{}' in {}: {}", key, path, e.what()));
+  }
+}
+
+// An optional field: `fallback` when absent, else as `get`.
+template <class T>
+T get_or(const json& j, const char* key, const std::string& path, T fallback) {
+  if (!j.is_object() || !j.contains(key)) return fallback;
+  return get<T>(j, key, path);
+}
+
+Eigen::VectorXd read_vec(const json& j, const char* key,
+                         const std::string& path) {
+  const auto v = get<std::vector<double>>(j, key, path);
+  return Eigen::Map<const Eigen::VectorXd>(v.data(),
+                                           static_cast<Eigen::Index>(v.size()));
+}
+
+Eigen::Vector3d read_vec3(const json& j, const char* key,
+                          const std::string& path) {
+  const Eigen::VectorXd v = read_vec(j, key, path);
+  if (v.size() != 3) {
+    throw std::runtime_error(
+        fmt::format("IR JSON: field '{}' in {} needs 3 numbers", key, path));
+  }
+  return v;
+}
+
+Eigen::MatrixXd read_mat(const json& j, const char* key,
+                         const std::string& path) {
+  const auto rows = get<std::vector<std::vector<double>>>(j, key, path);
+  const Eigen::Index n = static_cast<Eigen::Index>(rows.size());
+  const Eigen::Index m = n ? static_cast<Eigen::Index>(rows[0].size()) : 0;
+  Eigen::MatrixXd out(n, m);
+  for (Eigen::Index r = 0; r < n; ++r) {
+    if (static_cast<Eigen::Index>(rows[r].size()) != m) {
+      throw std::runtime_error(fmt::format(
+          "IR JSON: field '{}' in {}: rows of different lengths", key, path));
+    }
+    for (Eigen::Index c = 0; c < m; ++c) out(r, c) = rows[r][c];
+  }
+  return out;
+}
+
+Eigen::Isometry3d read_pose(const json& j, const char* key,
+                            const std::string& path) {
+  const json& p = field(j, key, path);
+  const std::string sub = path + "." + key;
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  out.translation() = read_vec3(p, "position", sub);
+  const Eigen::MatrixXd r = read_mat(p, "rotation", sub);
+  if (r.rows() != 3 || r.cols() != 3) {
+    throw std::runtime_error("IR JSON: rotation in " + sub + " is not 3x3");
+  }
+  out.linear() = r;
+  return out;
+}
+
+SourceLoc read_loc(const json& j, const char* key, const std::string& path) {
+  const json& l = field(j, key, path);
+  const std::string sub = path + "." + key;
+  return {get<std::string>(l, "file", sub), get<int>(l, "line", sub),
+          get<int>(l, "column", sub)};
+}
+
+template <class Enum, class Names>
+Enum read_enum(const json& j, const char* key, const std::string& path,
+               const Names& names) {
+  const auto text = get<std::string>(j, key, path);
+  for (const auto& [value, name] : names) {
+    if (text == name) return value;
+  }
+  throw std::runtime_error(fmt::format(
+      "IR JSON: field '{}' in {}: unknown value '{}'", key, path, text));
+}
+
+// An enum declared from a .def list (natmo/ir/enum_list.hpp).
+template <class Enum>
+Enum parse_listed_enum(const std::string& text, const char* key,
+                       const std::string& path) {
+  if (const std::optional<Enum> value = parse_enum<Enum>(text)) return *value;
+  throw std::runtime_error(fmt::format(
+      "IR JSON: field '{}' in {}: unknown value '{}' (expected one of {})", key,
+      path, text, fmt::join(natmo::enum_names<Enum>(), ", ")));
+}
+template <class Enum>
+Enum read_listed_enum(const json& j, const char* key, const std::string& path) {
+  return parse_listed_enum<Enum>(get<std::string>(j, key, path), key, path);
+}
+
+template <class Enum, int N>
+std::vector<std::pair<Enum, std::string_view>> enum_names(
+    const Enum (&values)[N]) {
+  std::vector<std::pair<Enum, std::string_view>> out;
+  for (Enum v : values) out.emplace_back(v, to_string(v));
+  return out;
+}
+
+constexpr ObjectShape kShapes[] = {ObjectShape::kSphere, ObjectShape::kBox,
+                                   ObjectShape::kCylinder};
+constexpr MapKind kMapKinds[] = {MapKind::kJoints, MapKind::kPoint,
+                                 MapKind::kOrientation, MapKind::kDistance,
+                                 MapKind::kExpression};
+constexpr PotentialKind kPotentialKinds[] = {
+    PotentialKind::kQuadratic, PotentialKind::kFiras, PotentialKind::kBarrier,
+    PotentialKind::kOrientation, PotentialKind::kExpression};
+constexpr GravityMode kGravityModes[] = {GravityMode::kCompensate,
+                                         GravityMode::kNone};
+constexpr ExpectKind kExpectKinds[] = {
+    ExpectKind::kConverged,  ExpectKind::kNoCollision,
+    ExpectKind::kStalled,    ExpectKind::kEnergyNonincreasing,
+    ExpectKind::kReplans,    ExpectKind::kStatus,
+    ExpectKind::kFinalQNear, ExpectKind::kMaxTorque};
+constexpr RobotSource kRobotSources[] = {RobotSource::kBuiltin,
+                                         RobotSource::kUrdf, RobotSource::kDh};
+constexpr JointType kJointTypes[] = {JointType::kRevolute,
+                                     JointType::kPrismatic};
+constexpr ShapeKind kShapeKinds[] = {ShapeKind::kSphere, ShapeKind::kBox,
+                                     ShapeKind::kCylinder, ShapeKind::kCapsule};
+
+SceneObject read_object(const json& j, const std::string& path) {
+  SceneObject o;
+  o.name = get<std::string>(j, "name", path);
+  o.shape = read_enum<ObjectShape>(j, "shape", path, enum_names(kShapes));
+  o.pose = read_pose(j, "pose", path);
+  o.radius = get<double>(j, "radius", path);
+  o.length = get<double>(j, "length", path);
+  o.size = read_vec3(j, "size", path);
+  o.loc = read_loc(j, "loc", path);
+  return o;
+}
+
+Expr read_expr(const json& j, const std::string& path) {
+  Expr e;
+  const json& nodes = field(j, "nodes", path);
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    const std::string sub = fmt::format("{}.nodes[{}]", path, i);
+    const json& n = nodes[i];
+    ExprNode node;
+    const auto op = get<std::string>(n, "op", sub);
+    bool found = false;
+    for (int k = 0; k <= static_cast<int>(Op::kStep); ++k) {
+      if (to_string(static_cast<Op>(k)) == op) {
+        node.op = static_cast<Op>(k);
+        found = true;
+      }
+    }
+    if (!found)
+      throw std::runtime_error("IR JSON: unknown op '" + op + "' in " + sub);
+    if (node.op == Op::kConst) node.value = get<double>(n, "value", sub);
+    if (node.op == Op::kVar) node.var = get<int>(n, "var", sub);
+    if (arity(node.op) >= 1) node.a = get<NodeId>(n, "a", sub);
+    if (arity(node.op) == 2) node.b = get<NodeId>(n, "b", sub);
+    e.nodes.push_back(node);
+  }
+  const json& vars = field(j, "vars", path);
+  for (std::size_t i = 0; i < vars.size(); ++i) {
+    const std::string sub = fmt::format("{}.vars[{}]", path, i);
+    e.vars.push_back({get<std::string>(vars[i], "name", sub),
+                      get<int>(vars[i], "input", sub),
+                      get<int>(vars[i], "component", sub)});
+  }
+  e.root = get<NodeId>(j, "root", path);
+  e.gradient = get<std::vector<NodeId>>(j, "gradient", path);
+  const std::string problem = validate(e);
+  if (!problem.empty())
+    throw std::runtime_error("IR JSON: " + path + ": " + problem);
+  return e;
+}
+
+TaskMap read_map(const json& j, const std::string& path) {
+  TaskMap m;
+  m.kind = read_enum<MapKind>(j, "kind", path, enum_names(kMapKinds));
+  switch (m.kind) {
+    case MapKind::kJoints:
+      m.joints = get<std::vector<int>>(j, "joints", path);
+      break;
+    case MapKind::kPoint:
+      m.offset = read_vec3(j, "offset", path);
+      [[fallthrough]];
+    case MapKind::kOrientation:
+      m.frame = get<std::string>(j, "frame", path);
+      m.frame_index = get<int>(j, "frame_index", path);
+      m.body = get<int>(j, "body", path);
+      m.point = read_vec3(j, "point", path);
+      break;
+    case MapKind::kDistance:
+      m.collision = get<int>(j, "collision", path);
+      if (m.is_selection()) {
+        if (m.collision == kListed) {
+          m.collisions = get<std::vector<int>>(j, "collisions", path);
+        }
+        m.object = get<int>(j, "object", path);
+        if (m.object == kListed) {
+          m.objects = get<std::vector<int>>(j, "objects", path);
+        }
+        if (m.object >= 0) {
+          m.object_name = get<std::string>(j, "object_name", path);
+        }
+        m.pair_count = get<int>(j, "pair_count", path);
+        break;
+      }
+      m.sphere = get<int>(j, "sphere", path);
+      m.body = get<int>(j, "body", path);
+      m.point = read_vec3(j, "point", path);
+      m.radius = get<double>(j, "radius", path);
+      m.link = get<std::string>(j, "link", path);
+      m.object = get<int>(j, "object", path);
+      m.object_name = get<std::string>(j, "object_name", path);
+      break;
+    case MapKind::kExpression: {
+      m.expr = read_expr(field(j, "expr", path), path + ".expr");
+      const json& inputs = field(j, "inputs", path);
+      for (std::size_t i = 0; i < inputs.size(); ++i) {
+        m.inputs.push_back(
+            read_map(inputs[i], fmt::format("{}.inputs[{}]", path, i)));
+      }
+      break;
+    }
+  }
+  return m;
+}
+
+Potential read_potential(const json& j, const std::string& path) {
+  Potential p;
+  p.kind =
+      read_enum<PotentialKind>(j, "kind", path, enum_names(kPotentialKinds));
+  switch (p.kind) {
+    case PotentialKind::kQuadratic:
+      p.target = read_vec(j, "target", path);
+      p.stiffness = read_mat(j, "stiffness", path);
+      break;
+    case PotentialKind::kFiras:
+      p.eta = get<double>(j, "eta", path);
+      p.rho0 = get<double>(j, "rho0", path);
+      break;
+    case PotentialKind::kBarrier:
+      p.margin = get<double>(j, "margin", path);
+      p.gain = get<double>(j, "gain", path);
+      p.lower = read_vec(j, "lower", path);
+      p.upper = read_vec(j, "upper", path);
+      break;
+    case PotentialKind::kOrientation: {
+      const Eigen::MatrixXd r = read_mat(j, "target_rotation", path);
+      const Eigen::MatrixXd k = read_mat(j, "stiffness", path);
+      if (r.rows() != 3 || r.cols() != 3 || k.rows() != 3 || k.cols() != 3) {
+        throw std::runtime_error("IR JSON: target_rotation in " + path +
+                                 " is not 3x3");
+      }
+      p.target_rotation = r;
+      p.rotation_stiffness = k;
+      break;
+    }
+    case PotentialKind::kExpression:
+      break;
+  }
+  return p;
+}
+
+Inertial read_inertial(const json& j, const std::string& path) {
+  Inertial in;
+  in.mass = get<double>(j, "mass", path);
+  in.com = read_vec3(j, "com", path);
+  const Eigen::MatrixXd i = read_mat(j, "inertia", path);
+  if (i.rows() != 3 || i.cols() != 3) {
+    throw std::runtime_error("IR JSON: inertia in " + path + " is not 3x3");
+  }
+  in.inertia = i;
+  return in;
+}
+
+DhTable read_dh(const json& j, const std::string& path) {
+  DhTable t;
+  t.name = get<std::string>(j, "name", path);
+  t.convention = get<std::string>(j, "convention", path) == "modified"
+                     ? DhConvention::kModified
+                     : DhConvention::kStandard;
+  const json& rows = field(j, "rows", path);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const std::string sub = fmt::format("{}.rows[{}]", path, i);
+    const json& r = rows[i];
+    DhRow row;
+    row.type = read_enum<JointType>(r, "type", sub, enum_names(kJointTypes));
+    row.a = get<double>(r, "a", sub);
+    row.alpha = get<double>(r, "alpha", sub);
+    row.d = get<double>(r, "d", sub);
+    row.theta = get<double>(r, "theta", sub);
+    row.inertial = read_inertial(field(r, "inertial", sub), sub + ".inertial");
+    row.lower = get<double>(r, "lower", sub);
+    row.upper = get<double>(r, "upper", sub);
+    row.velocity_limit = get<double>(r, "velocity_limit", sub);
+    row.effort_limit = get<double>(r, "effort_limit", sub);
+    row.armature = get<double>(r, "armature", sub);
+    row.viscous_friction = get<double>(r, "viscous_friction", sub);
+    row.coulomb_friction = get<double>(r, "coulomb_friction", sub);
+    const json& shapes = field(r, "collisions", sub);
+    for (std::size_t k = 0; k < shapes.size(); ++k) {
+      const std::string ss = fmt::format("{}.collisions[{}]", sub, k);
+      CollisionShape s;
+      s.kind =
+          read_enum<ShapeKind>(shapes[k], "kind", ss, enum_names(kShapeKinds));
+      s.body = get<int>(shapes[k], "body", ss);
+      s.link = get<std::string>(shapes[k], "link", ss);
+      s.origin = read_pose(shapes[k], "origin", ss);
+      s.radius = get<double>(shapes[k], "radius", ss);
+      s.length = get<double>(shapes[k], "length", ss);
+      s.size = read_vec3(shapes[k], "size", ss);
+      row.collisions.push_back(s);
+    }
+    t.rows.push_back(row);
+  }
+  t.tool = read_pose(j, "tool", path);
+  t.gravity = read_vec3(j, "gravity", path);
+  return t;
+}
+
+Task read_task(const json& j, const std::string& path) {
+  Task t;
+  t.name = get<std::string>(j, "name", path);
+  t.loc = read_loc(j, "loc", path);
+  t.scene = get<std::string>(j, "scene", path);
+  const json& objects = field(j, "objects", path);
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    t.objects.push_back(
+        read_object(objects[i], fmt::format("{}.objects[{}]", path, i)));
+  }
+  t.start = read_vec(j, "start", path);
+  const json& terms = field(j, "terms", path);
+  for (std::size_t i = 0; i < terms.size(); ++i) {
+    const std::string sub = fmt::format("{}.terms[{}]", path, i);
+    Term term;
+    term.name = get<std::string>(terms[i], "name", sub);
+    term.weight = get<double>(terms[i], "weight", sub);
+    term.statement = get<std::string>(terms[i], "statement", sub);
+    term.loc = read_loc(terms[i], "loc", sub);
+    term.map = read_map(field(terms[i], "map", sub), sub + ".map");
+    term.potential =
+        read_potential(field(terms[i], "potential", sub), sub + ".potential");
+    t.terms.push_back(std::move(term));
+  }
+  t.damping = read_mat(j, "damping", path);
+  t.damping_loc = read_loc(j, "damping_loc", path);
+  t.gravity =
+      read_enum<GravityMode>(j, "gravity", path, enum_names(kGravityModes));
+  if (j.contains("plant_payload")) {
+    const json& payload = field(j, "plant_payload", path);
+    const std::string sub = path + ".plant_payload";
+    PlantPayload plant;
+    plant.mass = get<double>(payload, "mass", sub);
+    if (!(plant.mass > 0.0)) {
+      throw std::runtime_error(fmt::format(
+          "IR JSON: {}.mass must be positive, but is {}", sub, plant.mass));
+    }
+    plant.com = read_vec3(payload, "com", sub);
+    const Eigen::MatrixXd inertia = read_mat(payload, "inertia", sub);
+    if (inertia.rows() != 3 || inertia.cols() != 3) {
+      throw std::runtime_error(
+          fmt::format("IR JSON: {}.inertia must be 3x3, but is {}x{}", sub,
+                      inertia.rows(), inertia.cols()));
+    }
+    plant.inertia = inertia;
+    plant.loc = read_loc(payload, "loc", sub);
+    t.plant_payload = plant;
+  }
+  if (j.contains("plant_stops")) {
+    t.plant_stops =
+        read_loc(field(j, "plant_stops", path), "loc", path + ".plant_stops");
+  }
+  if (j.contains("plant_friction")) {
+    t.plant_friction = read_loc(field(j, "plant_friction", path), "loc",
+                                path + ".plant_friction");
+  }
+  t.effort_limits = read_vec(j, "effort_limits", path);
+  const json& stall = field(j, "stall", path);
+  t.stall.velocity = get<double>(stall, "velocity", path + ".stall");
+  t.stall.window = get<double>(stall, "window", path + ".stall");
+  t.stall.progress = get<double>(stall, "progress", path + ".stall");
+  const json& replan = field(j, "replan", path);
+  const std::string rp = path + ".replan";
+  t.replan.enabled = get<bool>(replan, "enabled", rp);
+  t.replan.planner = read_listed_enum<Planner>(replan, "planner", rp);
+  t.replan.time = get<double>(replan, "time", rp);
+  t.replan.attempts = get<int>(replan, "attempts", rp);
+  t.replan.loc = read_loc(replan, "loc", rp);
+  const json& expectations = field(j, "expectations", path);
+  for (std::size_t i = 0; i < expectations.size(); ++i) {
+    const std::string sub = fmt::format("{}.expectations[{}]", path, i);
+    Expectation e;
+    e.kind = read_enum<ExpectKind>(expectations[i], "kind", sub,
+                                   enum_names(kExpectKinds));
+    e.within = get<double>(expectations[i], "within", sub);
+    e.tolerance = get<double>(expectations[i], "tolerance", sub);
+    e.loc = read_loc(expectations[i], "loc", sub);
+    // Fields added with the expectation kinds beyond converged and no
+    // collision: absent in older IR files, so they default.
+    const json& x = expectations[i];
+    const std::string stall_class =
+        get_or<std::string>(x, "stall_class", sub, "");
+    if (!stall_class.empty())
+      e.stall_class = parse_listed_enum<StallClass>(stall_class, "stall_class", sub);
+    const std::string status = get_or<std::string>(x, "status", sub, "");
+    if (!status.empty())
+      e.status = parse_listed_enum<RunStatus>(status, "status", sub);
+    e.max_replans = get_or<int>(x, "max_replans", sub, 0);
+    if (x.contains("q_near")) e.q_near = read_vec(x, "q_near", sub);
+    e.max_torque = get_or<double>(x, "max_torque", sub, 0.0);
+    e.random_starts = get_or<int>(x, "random_starts", sub, 0);
+    e.within_limits = get_or<bool>(x, "within_limits", sub, false);
+    e.seed = get_or<std::uint64_t>(x, "seed", sub, 0);
+    e.text = get_or<std::string>(x, "text", sub, "");
+    t.expectations.push_back(e);
+  }
+  t.notes = get<std::vector<std::string>>(j, "notes", path);
+  return t;
+}
+
+}  // namespace
+
+std::string to_json(const Program& program) {
+  const RobotRef& r = program.robot;
+  json robot = {{"source", to_string(r.source)},
+                {"name", r.name},
+                {"tip", r.tip},
+                {"dof", r.dof},
+                {"joint_names", r.joint_names},
+                {"loc", loc_json(r.loc)}};
+  if (r.dh) robot["dh"] = dh_json(*r.dh);
+  json scenes = json::array();
+  for (const Scene& s : program.scenes) {
+    json objects = json::array();
+    for (const SceneObject& o : s.objects) objects.push_back(object_json(o));
+    scenes.push_back(
+        {{"name", s.name}, {"objects", objects}, {"loc", loc_json(s.loc)}});
+  }
+  json tasks = json::array();
+  for (const Task& t : program.tasks) tasks.push_back(task_json(t));
+  const json out = {{"natmo_ir", 1},
+                    {"source", program.source},
+                    {"robot", robot},
+                    {"scenes", scenes},
+                    {"tasks", tasks}};
+  return out.dump(2) + "\n";
+}
+
+Program from_json(const std::string& json_text) {
+  json j;
+  try {
+    j = json::parse(json_text);
+  } catch (const json::parse_error& e) {
+    throw std::runtime_error(std::string("IR JSON: not JSON: ") + e.what());
+  }
+  if (get<int>(j, "natmo_ir", "the document") != 1) {
+    throw std::runtime_error("IR JSON: unsupported natmo_ir version");
+  }
+  Program p;
+  p.source = get<std::string>(j, "source", "the document");
+  const json& r = field(j, "robot", "the document");
+  p.robot.source =
+      read_enum<RobotSource>(r, "source", "robot", enum_names(kRobotSources));
+  p.robot.name = get<std::string>(r, "name", "robot");
+  p.robot.tip = get<std::string>(r, "tip", "robot");
+  p.robot.dof = get<int>(r, "dof", "robot");
+  p.robot.joint_names =
+      get<std::vector<std::string>>(r, "joint_names", "robot");
+  p.robot.loc = read_loc(r, "loc", "robot");
+  if (r.contains("dh")) p.robot.dh = read_dh(r.at("dh"), "robot.dh");
+  const json& scenes = field(j, "scenes", "the document");
+  for (std::size_t i = 0; i < scenes.size(); ++i) {
+    const std::string sub = fmt::format("scenes[{}]", i);
+    Scene s;
+    s.name = get<std::string>(scenes[i], "name", sub);
+    s.loc = read_loc(scenes[i], "loc", sub);
+    const json& objects = field(scenes[i], "objects", sub);
+    for (std::size_t k = 0; k < objects.size(); ++k) {
+      s.objects.push_back(
+          read_object(objects[k], fmt::format("{}.objects[{}]", sub, k)));
+    }
+    p.scenes.push_back(std::move(s));
+  }
+  const json& tasks = field(j, "tasks", "the document");
+  for (std::size_t i = 0; i < tasks.size(); ++i) {
+    p.tasks.push_back(read_task(tasks[i], fmt::format("tasks[{}]", i)));
+  }
+  return p;
+}
+
+}  // namespace natmo::ir

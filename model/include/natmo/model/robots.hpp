@@ -1,0 +1,41 @@
+// Ways to get an ArmModel: URDF (urdfdom), a standard or modified DH table, or
+// a built-in robot embedded in the binary. All throw ModelError with a message
+// that names the file, link or joint at fault and how to fix it.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "natmo/model/arm_model.hpp"
+
+namespace natmo {
+
+// URDF text or file. `base` empty: the URDF root link. `tip` empty: the leaf
+// reached through the most moving joints. `source` names the text in messages.
+ArmModel load_urdf_string(const std::string& urdf_xml,
+                          const std::string& source = "<urdf>",
+                          const std::string& base = "",
+                          const std::string& tip = "");
+ArmModel load_urdf_file(const std::string& path, const std::string& base = "",
+                        const std::string& tip = "");
+
+// Built-in models (robots/*.urdf, embedded at build time).
+std::vector<std::string> builtin_robot_names();
+bool is_builtin_robot(const std::string& name);
+const std::string& builtin_robot_urdf(const std::string& name);  // the text
+ArmModel builtin_robot(const std::string& name, const std::string& tip = "");
+
+// A built-in name or a path to a URDF file.
+ArmModel load_robot(const std::string& name_or_path,
+                    const std::string& tip = "");
+
+// A DH table (natmo/ir/arm_description.hpp says how its rows are read).
+using ir::DhConvention;
+using ir::DhRow;
+using ir::DhTable;
+// Links are named link0 (base) .. linkN and tool; joints joint1 .. jointN.
+// Frame "link{i}" is DH frame i (standard DH adds a massless "link{i}_axis"
+// frame on joint i's axis, see dh_builder.cpp). Throws ModelError.
+ArmModel build_dh_model(const DhTable& table);
+
+}  // namespace natmo

@@ -1,0 +1,60 @@
+// The task's goals as the runtime, the planner and the analysis see them.
+#include "natmo/model/goals.hpp"
+
+#include <algorithm>
+
+namespace natmo {
+
+std::string_view to_string(GoalKind kind) {
+  switch (kind) {
+    case GoalKind::kJoints:
+      return "joints";
+    case GoalKind::kPoint:
+      return "point";
+    case GoalKind::kOrientation:
+      return "orientation";
+  }
+  return "?";
+}
+
+bool is_goal_term(const ir::Term& term) {
+  const ir::MapKind map = term.map.kind;
+  const ir::PotentialKind pot = term.potential.kind;
+  if (pot == ir::PotentialKind::kQuadratic) {
+    return map == ir::MapKind::kJoints || map == ir::MapKind::kPoint;
+  }
+  return map == ir::MapKind::kOrientation &&
+         pot == ir::PotentialKind::kOrientation;
+}
+
+int full_joint_goal_term(const ArmModel& model, const ir::Task& task) {
+  int found = -1;
+  for (int t = 0; t < static_cast<int>(task.terms.size()); ++t) {
+    const ir::Term& term = task.terms[t];
+    if (!is_goal_term(term)) continue;
+    if (found >= 0 || term.map.kind != ir::MapKind::kJoints) return -1;
+    found = t;
+  }
+  if (found < 0) return -1;
+  std::vector<int> joints = task.terms[found].map.joints;
+  std::sort(joints.begin(), joints.end());
+  const int n = model.dof();
+  if (static_cast<int>(joints.size()) != n) return -1;
+  for (int j = 0; j < n; ++j) {
+    if (joints[j] != j) return -1;
+  }
+  return found;
+}
+
+Eigen::VectorXd full_joint_goal(const ArmModel& model, const ir::Task& task) {
+  const int term = full_joint_goal_term(model, task);
+  if (term < 0) return {};
+  const ir::Term& goal = task.terms[term];
+  Eigen::VectorXd q(model.dof());
+  for (size_t a = 0; a < goal.map.joints.size(); ++a) {
+    q[goal.map.joints[a]] = goal.potential.target[a];
+  }
+  return q;
+}
+
+}  // namespace natmo

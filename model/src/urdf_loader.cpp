@@ -1,0 +1,465 @@
+// URDF import: urdfdom parses the standard part, tinyxml2 reads the document
+// order (so that ties in the default tip are broken as the author wrote the
+// file) and natmo's own <natmo> extension element, which standard parsers
+// ignore:
+//
+//   <robot name="...">
+//     ...links and joints...
+//     <natmo>
+//       <tip link="tool0"/>                        default tip link
+//       <gravity xyz="0 0 -9.81"/>                 base-frame gravity [m/s^2]
+//       <armature joint="j1" value="0.25"/>        reflected rotor inertia
+//       <capsule link="l" radius="0.05" length="0.3" xyz="0 0 0" rpy="0 0 0"/>
+//       <disable_collisions link1="a" link2="b" reason="Adjacent"/>
+//     </natmo>
+//   </robot>
+#include <console_bridge/console.h>
+#include <fmt/format.h>
+#include <tinyxml2.h>
+
+#include <urdf_parser/urdf_parser.h>
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
+
+#include "natmo/model/robots.hpp"
+
+namespace natmo {
+namespace {
+
+// console_bridge's output handler is one process-wide global with no
+// locking, so only one parse at a time may install its own (natmo test loads
+// models from several threads).
+std::mutex& console_capture_mutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+// Collects urdfdom's console_bridge messages during one parse, so that its
+// reason for rejecting a file becomes part of our error instead of stray
+// stderr output. Holds console_capture_mutex() for its whole life.
+class CapturedLog : public console_bridge::OutputHandler {
+ public:
+  CapturedLog() : lock_(console_capture_mutex()) {
+    console_bridge::useOutputHandler(this);
+  }
+  ~CapturedLog() override { console_bridge::restorePreviousOutputHandler(); }
+  CapturedLog(const CapturedLog&) = delete;
+  CapturedLog& operator=(const CapturedLog&) = delete;
+
+  void log(const std::string& text, console_bridge::LogLevel level,
+           const char* /*filename*/, int /*line*/) override {
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR)
+      errors_.push_back(text);
+  }
+  std::string joined() const {
+    std::string out;
+    for (const std::string& e : errors_) out += (out.empty() ? "" : "; ") + e;
+    return out;
+  }
+
+ private:
+  // Declared first: locked before the handler is installed, released after
+  // it is restored.
+  std::lock_guard<std::mutex> lock_;
+  std::vector<std::string> errors_;
+};
+
+// tinyxml2's ErrorStr() ends in "XMLElement name=<tag>" when it knows the
+// element at fault.
+std::string describe_xml_error(const tinyxml2::XMLDocument& document) {
+  const std::string detail =
+      document.ErrorStr() != nullptr ? document.ErrorStr() : "";
+  const std::string marker = "XMLElement name=";
+  const size_t at = detail.find(marker);
+  const std::string element =
+      at == std::string::npos
+          ? std::string("an element")
+          : fmt::format("<{}>", detail.substr(at + marker.size()));
+  switch (document.ErrorID()) {
+    case tinyxml2::XML_ERROR_EMPTY_DOCUMENT:
+      return "the document is empty";
+    case tinyxml2::XML_ERROR_MISMATCHED_ELEMENT:
+      return element + ", which starts there, is closed by the wrong end tag";
+    case tinyxml2::XML_ERROR_PARSING_ELEMENT:
+      return element + " is malformed";
+    case tinyxml2::XML_ERROR_PARSING_ATTRIBUTE:
+      return "an attribute of " + element +
+             " is malformed (each needs name=\"value\")";
+    case tinyxml2::XML_ERROR_PARSING_COMMENT:
+      return "a comment is not closed (<!-- needs -->)";
+    case tinyxml2::XML_ERROR_PARSING:
+      return "an element is not closed, or text follows the root element";
+    default:
+      return "the text is not well-formed XML";
+  }
+}
+
+Eigen::Isometry3d to_isometry(const urdf::Pose& pose) {
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  out.linear() = Eigen::Quaterniond(pose.rotation.w, pose.rotation.x,
+                                    pose.rotation.y, pose.rotation.z)
+                     .normalized()
+                     .toRotationMatrix();
+  out.translation() << pose.position.x, pose.position.y, pose.position.z;
+  return out;
+}
+
+// URDF rpy: fixed-axis roll about x, then pitch about y, then yaw about z.
+Eigen::Isometry3d pose_from_xyz_rpy(const Eigen::Vector3d& xyz,
+                                    const Eigen::Vector3d& rpy) {
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  out.linear() = (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) *
+                  Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
+                  Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
+                     .toRotationMatrix();
+  out.translation() = xyz;
+  return out;
+}
+
+Inertial to_inertial(const urdf::Inertial& in) {
+  // URDF gives the inertia about the COM in the <inertial><origin> frame;
+  // natmo keeps it about the COM in the link frame.
+  const Eigen::Isometry3d link_T_inertial = to_isometry(in.origin);
+  Inertial local;
+  local.mass = in.mass;
+  local.com = Eigen::Vector3d::Zero();
+  local.inertia << in.ixx, in.ixy, in.ixz,  //
+      in.ixy, in.iyy, in.iyz,               //
+      in.ixz, in.iyz, in.izz;
+  return local.transformed(link_T_inertial);
+}
+
+// Meshes have no primitive: they are skipped, as documented.
+std::optional<CollisionShape> to_shape(const urdf::Collision& collision) {
+  if (!collision.geometry) return std::nullopt;
+  CollisionShape shape;
+  shape.origin = to_isometry(collision.origin);
+  switch (collision.geometry->type) {
+    case urdf::Geometry::SPHERE: {
+      const auto& sphere =
+          static_cast<const urdf::Sphere&>(*collision.geometry);
+      shape.kind = ShapeKind::kSphere;
+      shape.radius = sphere.radius;
+      return shape;
+    }
+    case urdf::Geometry::BOX: {
+      const auto& box = static_cast<const urdf::Box&>(*collision.geometry);
+      shape.kind = ShapeKind::kBox;
+      shape.size << box.dim.x, box.dim.y, box.dim.z;
+      return shape;
+    }
+    case urdf::Geometry::CYLINDER: {
+      const auto& cylinder =
+          static_cast<const urdf::Cylinder&>(*collision.geometry);
+      shape.kind = ShapeKind::kCylinder;
+      shape.radius = cylinder.radius;
+      shape.length = cylinder.length;
+      return shape;
+    }
+    default:
+      return std::nullopt;
+  }
+}
+
+// Closest name by edit distance, for "did you mean" hints.
+std::string closest_name(const std::string& name,
+                         const std::vector<std::string>& names) {
+  ArmModel probe;
+  for (const std::string& n : names) probe.frames.push_back({n, -1, {}});
+  return probe.closest_frame_name(name);
+}
+
+// Reader of the <natmo> extension element; all errors name the source, the
+// element and the fix.
+class ExtensionReader {
+ public:
+  ExtensionReader(const std::string& source,
+                  const std::vector<std::string>& links,
+                  const std::vector<std::string>& joints)
+      : source_(source), links_(links), joints_(joints) {}
+
+  std::string required(const tinyxml2::XMLElement& e,
+                       const char* attribute) const {
+    const char* value = e.Attribute(attribute);
+    if (value == nullptr) {
+      throw ModelError(
+          fmt::format("{}: line {}: <natmo><{}> needs the attribute {}=\"...\"",
+                      source_, e.GetLineNum(), e.Name(), attribute));
+    }
+    return value;
+  }
+
+  double number(const tinyxml2::XMLElement& e, const char* attribute) const {
+    const std::string text = required(e, attribute);
+    std::istringstream in(text);
+    double value = 0.0;
+    std::string rest;
+    if (!(in >> value) || (in >> rest) || !std::isfinite(value)) {
+      throw ModelError(
+          fmt::format("{}: line {}: <natmo><{}> {}=\"{}\" is not a number",
+                      source_, e.GetLineNum(), e.Name(), attribute, text));
+    }
+    return value;
+  }
+
+  double non_negative(const tinyxml2::XMLElement& e,
+                      const char* attribute) const {
+    const double value = number(e, attribute);
+    if (value < 0.0) {
+      throw ModelError(fmt::format(
+          "{}: line {}: <natmo><{}> {}=\"{}\" must not be negative", source_,
+          e.GetLineNum(), e.Name(), attribute, required(e, attribute)));
+    }
+    return value;
+  }
+
+  // "x y z" (optional: zero when absent).
+  Eigen::Vector3d vector3(const tinyxml2::XMLElement& e, const char* attribute,
+                          bool needed) const {
+    if (e.Attribute(attribute) == nullptr && !needed)
+      return Eigen::Vector3d::Zero();
+    const std::string text = required(e, attribute);
+    std::istringstream in(text);
+    Eigen::Vector3d v;
+    std::string rest;
+    if (!(in >> v.x() >> v.y() >> v.z()) || (in >> rest) || !v.allFinite()) {
+      throw ModelError(
+          fmt::format("{}: line {}: <natmo><{}> {}=\"{}\" must be three "
+                      "numbers separated by spaces",
+                      source_, e.GetLineNum(), e.Name(), attribute, text));
+    }
+    return v;
+  }
+
+  std::string link(const tinyxml2::XMLElement& e, const char* attribute) const {
+    return known(e, attribute, links_, "link");
+  }
+  std::string joint(const tinyxml2::XMLElement& e,
+                    const char* attribute) const {
+    return known(e, attribute, joints_, "joint");
+  }
+
+ private:
+  std::string known(const tinyxml2::XMLElement& e, const char* attribute,
+                    const std::vector<std::string>& names,
+                    const char* what) const {
+    const std::string name = required(e, attribute);
+    if (std::find(names.begin(), names.end(), name) == names.end()) {
+      throw ModelError(fmt::format(
+          "{}: line {}: <natmo><{}> names unknown {} '{}' (did you mean '{}'?)",
+          source_, e.GetLineNum(), e.Name(), what, name,
+          closest_name(name, names)));
+    }
+    return name;
+  }
+
+  const std::string& source_;
+  const std::vector<std::string>& links_;
+  const std::vector<std::string>& joints_;
+};
+
+struct Extension {
+  std::string default_tip;
+  std::optional<Eigen::Vector3d> gravity;
+  std::map<std::string, double> armature;                       // by joint
+  std::map<std::string, std::vector<CollisionShape>> capsules;  // by link
+  std::vector<std::pair<std::string, std::string>> disabled_collisions;
+};
+
+Extension read_extension(const tinyxml2::XMLElement& robot,
+                         const std::string& source,
+                         const std::vector<std::string>& links,
+                         const std::vector<std::string>& joints) {
+  Extension ext;
+  const ExtensionReader reader(source, links, joints);
+  for (const tinyxml2::XMLElement* natmo = robot.FirstChildElement("natmo");
+       natmo != nullptr; natmo = natmo->NextSiblingElement("natmo")) {
+    for (const tinyxml2::XMLElement* e = natmo->FirstChildElement();
+         e != nullptr; e = e->NextSiblingElement()) {
+      const std::string tag = e->Name();
+      if (tag == "tip") {
+        ext.default_tip = reader.link(*e, "link");
+      } else if (tag == "gravity") {
+        ext.gravity = reader.vector3(*e, "xyz", true);
+      } else if (tag == "armature") {
+        const std::string joint = reader.joint(*e, "joint");
+        ext.armature[joint] = reader.non_negative(*e, "value");
+      } else if (tag == "capsule") {
+        CollisionShape capsule;
+        capsule.kind = ShapeKind::kCapsule;
+        const std::string link = reader.link(*e, "link");
+        capsule.radius = reader.non_negative(*e, "radius");
+        capsule.length = reader.non_negative(*e, "length");
+        capsule.origin = pose_from_xyz_rpy(reader.vector3(*e, "xyz", false),
+                                           reader.vector3(*e, "rpy", false));
+        ext.capsules[link].push_back(capsule);
+      } else if (tag == "disable_collisions") {
+        ext.disabled_collisions.emplace_back(reader.link(*e, "link1"),
+                                             reader.link(*e, "link2"));
+      } else {
+        throw ModelError(
+            fmt::format("{}: line {}: unknown element <{}> in <natmo>; "
+                        "expected tip, gravity, armature, "
+                        "capsule or disable_collisions",
+                        source, e->GetLineNum(), tag));
+      }
+    }
+  }
+  return ext;
+}
+
+std::vector<std::string> child_names(const tinyxml2::XMLElement& robot,
+                                     const char* tag) {
+  std::vector<std::string> names;
+  for (const tinyxml2::XMLElement* e = robot.FirstChildElement(tag);
+       e != nullptr; e = e->NextSiblingElement(tag)) {
+    if (const char* name = e->Attribute("name")) names.emplace_back(name);
+  }
+  return names;
+}
+
+// URDF files often write 0 for a velocity or effort limit they do not know;
+// natmo reads that as "no limit" rather than "cannot move".
+double limit_or_unlimited(double value) { return value > 0.0 ? value : 1e300; }
+
+}  // namespace
+
+ArmModel load_urdf_string(const std::string& urdf_xml,
+                          const std::string& source, const std::string& base,
+                          const std::string& tip) {
+  tinyxml2::XMLDocument document;
+  if (document.Parse(urdf_xml.c_str(), urdf_xml.size()) !=
+      tinyxml2::XML_SUCCESS) {
+    throw ModelError(fmt::format(
+        "{}: malformed XML at line {}: {}; fix the XML syntax there", source,
+        document.ErrorLineNum(), describe_xml_error(document)));
+  }
+  const tinyxml2::XMLElement* robot = document.FirstChildElement("robot");
+  if (robot == nullptr) {
+    throw ModelError(fmt::format(
+        "{}: not a URDF: the top-level element must be <robot name=\"...\">",
+        source));
+  }
+
+  urdf::ModelInterfaceSharedPtr urdf_model;
+  {
+    CapturedLog log;
+    urdf_model = urdf::parseURDF(urdf_xml);
+    if (!urdf_model) {
+      const std::string reason = log.joined();
+      throw ModelError(
+          fmt::format("{}: not a valid URDF: {}", source,
+                      reason.empty() ? "urdfdom rejected it" : reason));
+    }
+  }
+
+  const std::vector<std::string> link_order = child_names(*robot, "link");
+  const std::vector<std::string> joint_order = child_names(*robot, "joint");
+  const Extension ext = read_extension(*robot, source, link_order, joint_order);
+
+  ArmModelBuilder builder(urdf_model->getName());
+  if (ext.gravity) builder.set_gravity(*ext.gravity);
+  for (const std::string& name : link_order) {
+    const urdf::LinkConstSharedPtr link = urdf_model->getLink(name);
+    if (!link) continue;
+    ArmModelBuilder::LinkSpec spec;
+    spec.name = name;
+    if (link->inertial) spec.inertial = to_inertial(*link->inertial);
+    for (const urdf::CollisionSharedPtr& collision : link->collision_array) {
+      if (!collision) continue;
+      if (std::optional<CollisionShape> shape = to_shape(*collision)) {
+        spec.collisions.push_back(*shape);
+      }
+    }
+    if (auto it = ext.capsules.find(name); it != ext.capsules.end()) {
+      spec.collisions.insert(spec.collisions.end(), it->second.begin(),
+                             it->second.end());
+    }
+    builder.add_link(std::move(spec));
+  }
+  for (const std::string& name : joint_order) {
+    const urdf::JointConstSharedPtr joint = urdf_model->getJoint(name);
+    if (!joint) continue;
+    ArmModelBuilder::JointSpec spec;
+    spec.name = name;
+    spec.parent = joint->parent_link_name;
+    spec.child = joint->child_link_name;
+    spec.origin = to_isometry(joint->parent_to_joint_origin_transform);
+    spec.axis << joint->axis.x, joint->axis.y, joint->axis.z;
+    switch (joint->type) {
+      case urdf::Joint::REVOLUTE:
+        spec.kind = ArmModelBuilder::JointKind::kRevolute;
+        break;
+      case urdf::Joint::CONTINUOUS:
+        spec.kind = ArmModelBuilder::JointKind::kContinuous;
+        break;
+      case urdf::Joint::PRISMATIC:
+        spec.kind = ArmModelBuilder::JointKind::kPrismatic;
+        break;
+      case urdf::Joint::FIXED:
+        spec.kind = ArmModelBuilder::JointKind::kFixed;
+        break;
+      default:
+        throw ModelError(fmt::format(
+            "{}: joint '{}' is {}, which natmo does not support: an arm model "
+            "has revolute, "
+            "continuous, prismatic and fixed joints only",
+            source, name,
+            joint->type == urdf::Joint::FLOATING ? "floating" : "planar"));
+    }
+    if (joint->limits) {
+      if (spec.kind != ArmModelBuilder::JointKind::kContinuous &&
+          spec.kind != ArmModelBuilder::JointKind::kFixed) {
+        spec.lower = joint->limits->lower;
+        spec.upper = joint->limits->upper;
+      }
+      spec.velocity_limit = limit_or_unlimited(joint->limits->velocity);
+      spec.effort_limit = limit_or_unlimited(joint->limits->effort);
+    }
+    if (joint->dynamics) {
+      spec.viscous_friction = joint->dynamics->damping;
+      spec.coulomb_friction = joint->dynamics->friction;
+    }
+    if (auto it = ext.armature.find(name); it != ext.armature.end()) {
+      if (spec.kind == ArmModelBuilder::JointKind::kFixed) {
+        throw ModelError(
+            fmt::format("{}: <natmo><armature joint=\"{}\"> names a fixed "
+                        "joint; armature belongs to "
+                        "moving joints",
+                        source, name));
+      }
+      spec.armature = it->second;
+    }
+    builder.add_joint(std::move(spec));
+  }
+  for (const auto& [a, b] : ext.disabled_collisions)
+    builder.allow_collision(a, b);
+
+  try {
+    return builder.build(base, tip.empty() ? ext.default_tip : tip);
+  } catch (const ModelError& error) {
+    throw ModelError(fmt::format("{}: {}", source, error.what()));
+  }
+}
+
+ArmModel load_urdf_file(const std::string& path, const std::string& base,
+                        const std::string& tip) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) {
+    const int error = errno;
+    throw ModelError(
+        fmt::format("cannot open URDF file '{}': {}; check the path", path,
+                    error != 0 ? std::strerror(error) : "unreadable"));
+  }
+  std::ostringstream text;
+  text << file.rdbuf();
+  return load_urdf_string(text.str(), path, base, tip);
+}
+
+}  // namespace natmo

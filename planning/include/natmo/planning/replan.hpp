@@ -1,0 +1,64 @@
+// Replanning on stall (`on stall replan`), the planning half: a goal (the
+// task's joint goal or a goal region from inverse kinematics), a collision
+// checker with a margin raised towards the stall's clearance, and OMPL. The
+// runtime's simulator calls it through the Replanner interface
+// (runtime/replanner.hpp) and follows the path (runtime/path_following.hpp).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "natmo/ir/ir.hpp"
+#include "natmo/model/arm_model.hpp"
+#include "natmo/planning/planning.hpp"
+#include "natmo/runtime/replanner.hpp"
+
+namespace natmo {
+
+// How the planner plans from a stall.
+struct ReplanOptions {
+  // How far [rad, per joint] plan_from_stall looks for a valid start when
+  // the stalled configuration is not valid (0: not at all).
+  double start_search_radius = 0.2;
+  // The planner's clearance to scene objects; it is raised towards the
+  // stall's clearance (see plan_from_stall). Touching is valid at 0.
+  double margin = 0.0;       // m
+  double resolution = 0.03;  // rad: motion check step
+  // > 0: waypoints are added on the planned segments so that consecutive
+  // waypoints are at most this far apart [rad]: the arm then stays closer to
+  // the straight segments the planner checked. 0: the simplified path as is.
+  double waypoint_spacing = 0.2;
+  IkOptions ik;
+};
+
+// `path` with points added on each segment (evenly) so that consecutive
+// points are at most `spacing` apart; spacing <= 0 returns it unchanged.
+std::vector<Eigen::VectorXd> densify_path(
+    const std::vector<Eigen::VectorXd>& path, double spacing);
+
+// Goal: the task's full joint goal if it has one, else a goal region from
+// solve_goal_region (IK seeded with ik_seed, hint q). Validity: a
+// CollisionChecker over the task's objects with a margin of options.margin,
+// raised towards the clearance the arm had when it stalled (at most 80% of
+// it, at most half the task's largest avoid influence distance): the path then
+// keeps the arm at least as far from the objects as the stall did, where
+// the obstacle terms push less than the attractors pull. Planner:
+// settings.planner for settings.time s, OMPL seeded with planner_seed.
+// A stalled configuration that is not valid is left by a short step: the
+// nearest valid configuration among samples at growing radii (up to
+// ReplanOptions::start_search_radius), seeded with planner_seed; none found
+// is kStartInCollision.
+ReplanPlan plan_from_stall(const ArmModel& model, const ir::Task& task,
+                           const Eigen::VectorXd& q,
+                           const ir::ReplanSettings& settings,
+                           const ReplanOptions& options, std::uint64_t ik_seed,
+                           std::uint64_t planner_seed);
+
+// The Replanner of natmo::planning: plan_from_stall with `options`, its
+// path densified to options.waypoint_spacing.
+std::shared_ptr<const Replanner> make_replanner(ReplanOptions options = {});
+
+}  // namespace natmo

@@ -1,0 +1,229 @@
+// Replanning on stall: planning from the stalled state and following the
+// plan with waypoint attractors (see replan.hpp).
+#include "natmo/planning/replan.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <random>
+
+#include "natmo/model/arm_data.hpp"
+#include "natmo/model/dynamics.hpp"
+#include "natmo/model/goals.hpp"
+#include "natmo/runtime/simulation.hpp"
+
+namespace natmo {
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
+}  // namespace
+
+std::vector<Eigen::VectorXd> densify_path(
+    const std::vector<Eigen::VectorXd>& path, double spacing) {
+  if (!(spacing > 0.0) || path.size() < 2) return path;
+  std::vector<Eigen::VectorXd> out;
+  out.push_back(path.front());
+  for (size_t k = 1; k < path.size(); ++k) {
+    const Eigen::VectorXd& a = path[k - 1];
+    const Eigen::VectorXd& b = path[k];
+    const int pieces =
+        std::max(1, static_cast<int>(std::ceil((b - a).norm() / spacing)));
+    for (int i = 1; i < pieces; ++i) {
+      const double s = static_cast<double>(i) / pieces;
+      out.push_back(a + s * (b - a));
+    }
+    out.push_back(b);
+  }
+  return out;
+}
+
+ReplanPlan plan_from_stall(const ArmModel& model, const ir::Task& task,
+                           const Eigen::VectorXd& q,
+                           const ir::ReplanSettings& settings,
+                           const ReplanOptions& options, std::uint64_t ik_seed,
+                           std::uint64_t planner_seed) {
+  const auto start = std::chrono::steady_clock::now();
+  ReplanPlan plan;
+  CollisionCheckOptions check;
+  check.margin = options.margin;
+  double influence = 0.0;
+  for (const ir::Term& term : task.terms) {
+    if (term.potential.kind == ir::PotentialKind::kFiras)
+      influence = std::max(influence, term.potential.rho0);
+  }
+  if (influence > check.margin && !task.objects.empty()) {
+    CollisionChecker probe(model, task.objects, check);
+    const double clearance = probe.min_object_clearance(q);
+    if (std::isfinite(clearance)) {
+      check.margin =
+          std::max(check.margin, std::min(0.5 * influence, 0.8 * clearance));
+    }
+  }
+  // A joint goal closer to the objects than the raised margin must still be
+  // a valid goal: the margin is capped at 80% of the goal's own clearance.
+  std::vector<Eigen::VectorXd> goals;
+  const int joint_goal = full_joint_goal_term(model, task);
+  if (joint_goal >= 0) {
+    const ir::Term& term = task.terms[joint_goal];
+    Eigen::VectorXd goal = q;
+    for (size_t a = 0; a < term.map.joints.size(); ++a) {
+      goal[term.map.joints[a]] = term.potential.target[a];
+    }
+    goals.push_back(goal);
+    if (check.margin > 0.0 && !task.objects.empty()) {
+      CollisionCheckOptions bare = check;
+      bare.margin = 0.0;
+      CollisionChecker probe(model, task.objects, bare);
+      const double clearance = probe.min_object_clearance(goal);
+      if (std::isfinite(clearance) && clearance > 0.0) {
+        check.margin = std::min(check.margin, 0.8 * clearance);
+      }
+    }
+  }
+  plan.margin = check.margin;
+  auto checker = std::make_unique<CollisionChecker>(model, task.objects, check);
+
+  // A stalled state that is not valid cannot be planned from: step to the
+  // nearest valid configuration sampled around it (the arm is already
+  // there, so the step only has to be short), else say why.
+  Eigen::VectorXd from = q;
+  const Contact contact = checker->first_contact(q);
+  if (contact.kind != Contact::Kind::kNone) {
+    plan.start_contact = contact.describe(model, &task.objects);
+    std::mt19937_64 rng(planner_seed * 6364136223846793005ull + 1442695ull);
+    std::uniform_real_distribution<double> unit(-1.0, 1.0);
+    const double radius_max = options.start_search_radius;
+    Eigen::VectorXd candidate = q;
+    bool found = false;
+    // Radii 0.01, 0.02, 0.04, ... rad, the last one radius_max itself.
+    for (double radius = std::min(0.01, radius_max); radius > 0.0 && !found;
+         radius = radius >= radius_max ? 0.0
+                                       : std::min(2.0 * radius, radius_max)) {
+      double best = std::numeric_limits<double>::infinity();
+      for (int k = 0; k < 64; ++k) {
+        for (int j = 0; j < q.size(); ++j) {
+          const Joint& joint = model.joints[j];
+          candidate[j] =
+              std::clamp(q[j] + radius * unit(rng), joint.lower, joint.upper);
+        }
+        const double step = (candidate - q).norm();
+        if (step < best && checker->valid(candidate)) {
+          best = step;
+          from = candidate;
+          found = true;
+        }
+      }
+    }
+    if (!found) {
+      plan.status = PlanStatus::kStartInCollision;
+      plan.message = fmt::format(
+          "cannot plan from the stalled configuration: {} (planner margin {} "
+          "m), and no valid configuration within {} rad of it",
+          plan.start_contact, check.margin, radius_max);
+      plan.planning_time = seconds_since(start);
+      return plan;
+    }
+    plan.start_offset = (from - q).norm();
+  }
+
+  if (joint_goal < 0) {
+    const auto ik_start = std::chrono::steady_clock::now();
+    IkOptions ik = options.ik;
+    ik.seed = ik_seed;
+    IkResult region = solve_goal_region(model, task, *checker, q, ik);
+    // A goal region inside the raised margin: retry with the plain margin.
+    if (region.solutions.empty() && check.margin > options.margin) {
+      check.margin = options.margin;
+      plan.margin = check.margin;
+      checker = std::make_unique<CollisionChecker>(model, task.objects, check);
+      region = solve_goal_region(model, task, *checker, q, ik);
+    }
+    plan.ik_time = seconds_since(ik_start);
+    plan.ik_solutions = static_cast<int>(region.solutions.size());
+    if (region.solutions.empty()) {
+      plan.status = PlanStatus::kNoIkSolution;
+      plan.message =
+          region.message.empty()
+              ? fmt::format(
+                    "inverse kinematics found no valid configuration "
+                    "that meets the goals ({} seeds, {} reached the "
+                    "target but were invalid)",
+                    region.attempts, region.converged)
+              : region.message;
+      plan.planning_time = seconds_since(start);
+      return plan;
+    }
+    goals = std::move(region.solutions);
+  }
+
+  PlannerOptions planner;
+  planner.planner = std::string(to_string(settings.planner));
+  planner.time = settings.time;
+  planner.seed = planner_seed;
+  planner.resolution = options.resolution;
+  PlanResult result = plan_joint_path(model, *checker, from, goals, planner);
+  // The raised margin can close a narrow passage: plan once more with the
+  // plain margin before reporting a time-out.
+  if (result.status == PlanStatus::kTimeout && check.margin > options.margin) {
+    check.margin = options.margin;
+    plan.margin = check.margin;
+    plan.guard = std::max(check.margin, 1e-3);
+    checker = std::make_unique<CollisionChecker>(model, task.objects, check);
+    result = plan_joint_path(model, *checker, from, goals, planner);
+  }
+  plan.status = result.status;
+  plan.message = result.message;
+  plan.simplify_time = result.simplify_time;
+  if (result.status == PlanStatus::kSolved) {
+    plan.path = std::move(result.path);
+    if (plan.start_offset > 0.0) plan.path.insert(plan.path.begin(), q);
+    plan.length = path_length(plan.path);
+  } else if (plan.message.empty()) {
+    plan.message = fmt::format("the planner {} ended with {}", to_string(settings.planner),
+                               to_string(result.status));
+  }
+  plan.planning_time = seconds_since(start);
+  return plan;
+}
+
+namespace {
+
+class StallReplanner final : public Replanner {
+ public:
+  explicit StallReplanner(ReplanOptions options) : options_(options) {}
+  ReplanPlan plan(const ArmModel& model, const ir::Task& task,
+                  const Eigen::VectorXd& q, std::uint64_t ik_seed,
+                  std::uint64_t planner_seed) const override {
+    ReplanPlan plan = plan_from_stall(model, task, q, task.replan, options_,
+                                      ik_seed, planner_seed);
+    if (plan.status == PlanStatus::kSolved)
+      plan.path = densify_path(plan.path, options_.waypoint_spacing);
+    return plan;
+  }
+
+ private:
+  ReplanOptions options_;
+};
+
+}  // namespace
+
+std::shared_ptr<const Replanner> make_replanner(ReplanOptions options) {
+  if (!(options.resolution > 0.0) || !(options.margin >= 0.0) ||
+      !(options.start_search_radius >= 0.0) ||
+      !(options.waypoint_spacing >= 0.0)) {
+    throw SimulationError(
+        "replan options: the resolution must be positive, the margin, start "
+        "search radius and waypoint spacing >= 0");
+  }
+  return std::make_shared<const StallReplanner>(options);
+}
+
+}  // namespace natmo

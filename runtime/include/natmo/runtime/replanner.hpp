@@ -1,0 +1,58 @@
+// The planning half of replanning on stall, as the simulator sees it: given
+// the configuration where the task's law stalled, a path to the goal. The
+// simulator follows it (path_following.hpp); natmo::planning implements the
+// interface with OMPL (planning/replan.hpp: make_replanner). The runtime
+// itself never plans, so it does not depend on the planner.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "natmo/ir/ir.hpp"
+#include "natmo/model/arm_model.hpp"
+
+namespace natmo {
+
+using ir::PlanStatus;
+
+// The planning half of one replan from the stalled configuration q.
+struct ReplanPlan {
+  PlanStatus status = PlanStatus::kError;
+  std::vector<Eigen::VectorXd> path;  // start ... goal (solved only)
+  double planning_time = 0.0;         // s, wall clock, IK included
+  double ik_time = 0.0;               // s, wall clock
+  double simplify_time = 0.0;         // s, wall clock, of planning_time
+  int ik_solutions = 0;
+  double length = 0.0;  // rad, joint space
+  double margin = 0.0;  // m, the clearance the planner kept
+  // > 0 when the raised margin closed the way and the path was planned with
+  // the plain margin: the waypoint laws cap the obstacle terms' influence at
+  // this clearance (see waypoint_task), else they would push the arm out of
+  // the narrow corridor the path runs through.
+  double guard = 0.0;
+  // > 0 when the stalled configuration itself was not valid (an arm folded
+  // onto itself, or inside the raised margin): the plan starts at a valid
+  // configuration this far away [rad], found by seeded sampling around it,
+  // and its path begins with the step to it. `start_contact` says what
+  // made the stalled configuration invalid.
+  double start_offset = 0.0;
+  std::string start_contact;
+  std::string message;  // one sentence when not solved
+};
+
+class Replanner {
+ public:
+  virtual ~Replanner() = default;
+  // A path from q (the stalled configuration; path.front() is q) to the
+  // task's goal, as waypoints to follow, for `on stall replan` with
+  // task.replan's planner, time and attempts. Reproducible for the same
+  // seeds. Called from several simulators (threads) at once: it must not
+  // change shared state.
+  virtual ReplanPlan plan(const ArmModel& model, const ir::Task& task,
+                          const Eigen::VectorXd& q, std::uint64_t ik_seed,
+                          std::uint64_t planner_seed) const = 0;
+};
+
+}  // namespace natmo
