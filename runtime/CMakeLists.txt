@@ -4,6 +4,7 @@
 # through the Replanner interface (runtime/replanner.hpp), which
 # natmo::planning implements.
 add_library(natmo_runtime
+  src/enums.cpp
   src/law.cpp
   src/potentials.cpp
   src/path_following.cpp

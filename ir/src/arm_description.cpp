@@ -2,29 +2,31 @@
 
 namespace natmo::ir {
 
-std::string_view to_string(JointType type) {
-  switch (type) {
-    case JointType::kRevolute:
-      return "revolute";
-    case JointType::kPrismatic:
-      return "prismatic";
-  }
-  return "unknown";
-}
+namespace {
 
-std::string_view to_string(ShapeKind kind) {
-  switch (kind) {
-    case ShapeKind::kSphere:
-      return "sphere";
-    case ShapeKind::kBox:
-      return "box";
-    case ShapeKind::kCylinder:
-      return "cylinder";
-    case ShapeKind::kCapsule:
-      return "capsule";
-  }
-  return "unknown";
-}
+constexpr detail::EnumEntry<JointType> kJointTypeEntries[] = {
+#define NATMO_ENUM_ENTRY(name, text) {JointType::name, text},
+#include "natmo/ir/enums/joint_type.def"
+#undef NATMO_ENUM_ENTRY
+};
+
+constexpr detail::EnumEntry<ShapeKind> kShapeKindEntries[] = {
+#define NATMO_ENUM_ENTRY(name, text) {ShapeKind::name, text},
+#include "natmo/ir/enums/shape_kind.def"
+#undef NATMO_ENUM_ENTRY
+};
+
+constexpr detail::EnumEntry<DhConvention> kDhConventionEntries[] = {
+#define NATMO_ENUM_ENTRY(name, text) {DhConvention::name, text},
+#include "natmo/ir/enums/dh_convention.def"
+#undef NATMO_ENUM_ENTRY
+};
+
+}  // namespace
+
+NATMO_DEFINE_ENUM_FUNCTIONS(JointType, kJointTypeEntries)
+NATMO_DEFINE_ENUM_FUNCTIONS(ShapeKind, kShapeKindEntries)
+NATMO_DEFINE_ENUM_FUNCTIONS(DhConvention, kDhConventionEntries)
 
 Inertial Inertial::transformed(const Eigen::Isometry3d& F_T_this) const {
   Inertial out;

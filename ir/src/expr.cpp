@@ -6,31 +6,46 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
+#include <optional>
 #include <stdexcept>
 
 namespace natmo::ir {
 
 namespace {
 
+constexpr detail::EnumEntry<Op> kOpEntries[] = {
+#define NATMO_ENUM_ENTRY(name, text) {Op::name, text},
+#include "natmo/ir/enums/op.def"
+#undef NATMO_ENUM_ENTRY
+};
+
 struct OpInfo {
   Op op;
-  std::string_view name;
   int arity;
   bool smooth;
 };
 
+// In the order of op.def, so that an op indexes its row.
 constexpr OpInfo kOps[] = {
-    {Op::kConst, "const", 0, true}, {Op::kVar, "var", 0, true},
-    {Op::kNeg, "neg", 1, true},     {Op::kAdd, "add", 2, true},
-    {Op::kSub, "sub", 2, true},     {Op::kMul, "mul", 2, true},
-    {Op::kDiv, "div", 2, true},     {Op::kPow, "pow", 2, true},
-    {Op::kSin, "sin", 1, true},     {Op::kCos, "cos", 1, true},
-    {Op::kTan, "tan", 1, true},     {Op::kExp, "exp", 1, true},
-    {Op::kLog, "log", 1, true},     {Op::kSqrt, "sqrt", 1, true},
-    {Op::kAbs, "abs", 1, false},    {Op::kAtan2, "atan2", 2, true},
-    {Op::kMin, "min", 2, false},    {Op::kMax, "max", 2, false},
-    {Op::kSign, "sign", 1, false},  {Op::kStep, "step", 1, false},
+    {Op::kConst, 0, true}, {Op::kVar, 0, true},   {Op::kNeg, 1, true},
+    {Op::kAdd, 2, true},   {Op::kSub, 2, true},   {Op::kMul, 2, true},
+    {Op::kDiv, 2, true},   {Op::kPow, 2, true},   {Op::kSin, 1, true},
+    {Op::kCos, 1, true},   {Op::kTan, 1, true},   {Op::kExp, 1, true},
+    {Op::kLog, 1, true},   {Op::kSqrt, 1, true},  {Op::kAbs, 1, false},
+    {Op::kAtan2, 2, true}, {Op::kMin, 2, false},  {Op::kMax, 2, false},
+    {Op::kSign, 1, false}, {Op::kStep, 1, false},
 };
+constexpr bool ops_in_list_order() {
+  if (std::size(kOps) != std::size(kOpEntries)) return false;
+  for (std::size_t i = 0; i < std::size(kOps); ++i) {
+    if (kOps[i].op != kOpEntries[i].value ||
+        static_cast<std::size_t>(kOps[i].op) != i)
+      return false;
+  }
+  return true;
+}
+static_assert(ops_in_list_order(), "kOps must list every op in op.def's order");
 
 const OpInfo& info(Op op) { return kOps[static_cast<int>(op)]; }
 
@@ -84,20 +99,18 @@ double apply(Op op, double a, double b) {
 
 }  // namespace
 
-std::string_view to_string(Op op) { return info(op).name; }
+NATMO_DEFINE_ENUM_FUNCTIONS(Op, kOpEntries)
 int arity(Op op) { return info(op).arity; }
 bool is_smooth(Op op) { return info(op).smooth; }
 
 bool function_op(std::string_view name, Op* op) {
-  for (const OpInfo& i : kOps) {
-    // sign and step are internal: users write abs/min/max.
-    if (is_function(i.op) && i.op != Op::kSign && i.op != Op::kStep &&
-        i.name == name) {
-      *op = i.op;
-      return true;
-    }
-  }
-  return false;
+  const std::optional<Op> named = parse_enum<Op>(name);
+  // sign and step are internal: users write abs/min/max.
+  if (!named || !is_function(*named) || *named == Op::kSign ||
+      *named == Op::kStep)
+    return false;
+  *op = *named;
+  return true;
 }
 
 bool Expr::uses_non_smooth() const {

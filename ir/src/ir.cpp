@@ -15,87 +15,52 @@ std::string SourceLoc::str() const {
   return fmt::format("{}:{}:{}", file, line, column);
 }
 
-std::string_view to_string(RobotSource source) {
-  switch (source) {
-    case RobotSource::kBuiltin:
-      return "builtin";
-    case RobotSource::kUrdf:
-      return "urdf";
-    case RobotSource::kDh:
-      return "dh";
-  }
-  return "?";
-}
+namespace {
 
-std::string_view to_string(ObjectShape shape) {
-  switch (shape) {
-    case ObjectShape::kSphere:
-      return "sphere";
-    case ObjectShape::kBox:
-      return "box";
-    case ObjectShape::kCylinder:
-      return "cylinder";
-  }
-  return "?";
-}
+constexpr detail::EnumEntry<RobotSource> kRobotSourceEntries[] = {
+#define NATMO_ENUM_ENTRY(name, text) {RobotSource::name, text},
+#include "natmo/ir/enums/robot_source.def"
+#undef NATMO_ENUM_ENTRY
+};
 
-std::string_view to_string(MapKind kind) {
-  switch (kind) {
-    case MapKind::kJoints:
-      return "joints";
-    case MapKind::kPoint:
-      return "point";
-    case MapKind::kOrientation:
-      return "orientation";
-    case MapKind::kDistance:
-      return "distance";
-    case MapKind::kExpression:
-      return "expression";
-  }
-  return "?";
-}
+constexpr detail::EnumEntry<ObjectShape> kObjectShapeEntries[] = {
+#define NATMO_ENUM_ENTRY(name, text) {ObjectShape::name, text},
+#include "natmo/ir/enums/object_shape.def"
+#undef NATMO_ENUM_ENTRY
+};
 
-std::string_view to_string(PotentialKind kind) {
-  switch (kind) {
-    case PotentialKind::kQuadratic:
-      return "quadratic";
-    case PotentialKind::kFiras:
-      return "firas";
-    case PotentialKind::kBarrier:
-      return "barrier";
-    case PotentialKind::kOrientation:
-      return "orientation";
-    case PotentialKind::kExpression:
-      return "expression";
-  }
-  return "?";
-}
+constexpr detail::EnumEntry<MapKind> kMapKindEntries[] = {
+#define NATMO_ENUM_ENTRY(name, text) {MapKind::name, text},
+#include "natmo/ir/enums/map_kind.def"
+#undef NATMO_ENUM_ENTRY
+};
 
-std::string_view to_string(GravityMode mode) {
-  return mode == GravityMode::kCompensate ? "compensate" : "none";
-}
+constexpr detail::EnumEntry<PotentialKind> kPotentialKindEntries[] = {
+#define NATMO_ENUM_ENTRY(name, text) {PotentialKind::name, text},
+#include "natmo/ir/enums/potential_kind.def"
+#undef NATMO_ENUM_ENTRY
+};
 
-std::string_view to_string(ExpectKind kind) {
-  switch (kind) {
-    case ExpectKind::kConverged:
-      return "converged";
-    case ExpectKind::kNoCollision:
-      return "no_collision";
-    case ExpectKind::kStalled:
-      return "stalled";
-    case ExpectKind::kEnergyNonincreasing:
-      return "energy_nonincreasing";
-    case ExpectKind::kReplans:
-      return "replans";
-    case ExpectKind::kStatus:
-      return "status";
-    case ExpectKind::kFinalQNear:
-      return "final_q_near";
-    case ExpectKind::kMaxTorque:
-      return "max_torque";
-  }
-  return "?";
-}
+constexpr detail::EnumEntry<GravityMode> kGravityModeEntries[] = {
+#define NATMO_ENUM_ENTRY(name, text) {GravityMode::name, text},
+#include "natmo/ir/enums/gravity_mode.def"
+#undef NATMO_ENUM_ENTRY
+};
+
+constexpr detail::EnumEntry<ExpectKind> kExpectKindEntries[] = {
+#define NATMO_ENUM_ENTRY(name, text) {ExpectKind::name, text},
+#include "natmo/ir/enums/expect_kind.def"
+#undef NATMO_ENUM_ENTRY
+};
+
+}  // namespace
+
+NATMO_DEFINE_ENUM_FUNCTIONS(RobotSource, kRobotSourceEntries)
+NATMO_DEFINE_ENUM_FUNCTIONS(ObjectShape, kObjectShapeEntries)
+NATMO_DEFINE_ENUM_FUNCTIONS(MapKind, kMapKindEntries)
+NATMO_DEFINE_ENUM_FUNCTIONS(PotentialKind, kPotentialKindEntries)
+NATMO_DEFINE_ENUM_FUNCTIONS(GravityMode, kGravityModeEntries)
+NATMO_DEFINE_ENUM_FUNCTIONS(ExpectKind, kExpectKindEntries)
 
 int TaskMap::dim() const {
   switch (kind) {

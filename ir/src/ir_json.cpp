@@ -179,8 +179,7 @@ json dh_json(const DhTable& t) {
                     {"collisions", shapes}});
   }
   return {{"name", t.name},
-          {"convention",
-           t.convention == DhConvention::kStandard ? "standard" : "modified"},
+          {"convention", to_string(t.convention)},
           {"rows", rows},
           {"tool", pose_json(t.tool)},
           {"gravity", vec_json(t.gravity)}};
@@ -200,23 +199,22 @@ json task_json(const Task& t) {
   }
   json expectations = json::array();
   for (const Expectation& e : t.expectations) {
-    expectations.push_back({{"kind", to_string(e.kind)},
-                            {"within", e.within},
-                            {"tolerance", e.tolerance},
-                            {"loc", loc_json(e.loc)},
-                            {"stall_class", e.stall_class
-                                                ? to_string(*e.stall_class)
-                                                : std::string_view()},
-                            {"status", e.kind == ExpectKind::kStatus
-                                           ? to_string(e.status)
-                                           : std::string_view()},
-                            {"max_replans", e.max_replans},
-                            {"q_near", vec_json(e.q_near)},
-                            {"max_torque", e.max_torque},
-                            {"random_starts", e.random_starts},
-                            {"within_limits", e.within_limits},
-                            {"seed", e.seed},
-                            {"text", e.text}});
+    expectations.push_back(
+        {{"kind", to_string(e.kind)},
+         {"within", e.within},
+         {"tolerance", e.tolerance},
+         {"loc", loc_json(e.loc)},
+         {"stall_class",
+          e.stall_class ? to_string(*e.stall_class) : std::string_view()},
+         {"status", e.kind == ExpectKind::kStatus ? to_string(e.status)
+                                                  : std::string_view()},
+         {"max_replans", e.max_replans},
+         {"q_near", vec_json(e.q_near)},
+         {"max_torque", e.max_torque},
+         {"random_starts", e.random_starts},
+         {"within_limits", e.within_limits},
+         {"seed", e.seed},
+         {"text", e.text}});
   }
   json task = {{"name", t.name},
                {"loc", loc_json(t.loc)},
@@ -337,17 +335,6 @@ SourceLoc read_loc(const json& j, const char* key, const std::string& path) {
           get<int>(l, "column", sub)};
 }
 
-template <class Enum, class Names>
-Enum read_enum(const json& j, const char* key, const std::string& path,
-               const Names& names) {
-  const auto text = get<std::string>(j, key, path);
-  for (const auto& [value, name] : names) {
-    if (text == name) return value;
-  }
-  throw std::runtime_error(fmt::format(
-      "IR JSON: field '{}' in {}: unknown value '{}'", key, path, text));
-}
-
 // An enum declared from a .def list (natmo/ir/enum_list.hpp).
 template <class Enum>
 Enum parse_listed_enum(const std::string& text, const char* key,
@@ -362,40 +349,10 @@ Enum read_listed_enum(const json& j, const char* key, const std::string& path) {
   return parse_listed_enum<Enum>(get<std::string>(j, key, path), key, path);
 }
 
-template <class Enum, int N>
-std::vector<std::pair<Enum, std::string_view>> enum_names(
-    const Enum (&values)[N]) {
-  std::vector<std::pair<Enum, std::string_view>> out;
-  for (Enum v : values) out.emplace_back(v, to_string(v));
-  return out;
-}
-
-constexpr ObjectShape kShapes[] = {ObjectShape::kSphere, ObjectShape::kBox,
-                                   ObjectShape::kCylinder};
-constexpr MapKind kMapKinds[] = {MapKind::kJoints, MapKind::kPoint,
-                                 MapKind::kOrientation, MapKind::kDistance,
-                                 MapKind::kExpression};
-constexpr PotentialKind kPotentialKinds[] = {
-    PotentialKind::kQuadratic, PotentialKind::kFiras, PotentialKind::kBarrier,
-    PotentialKind::kOrientation, PotentialKind::kExpression};
-constexpr GravityMode kGravityModes[] = {GravityMode::kCompensate,
-                                         GravityMode::kNone};
-constexpr ExpectKind kExpectKinds[] = {
-    ExpectKind::kConverged,  ExpectKind::kNoCollision,
-    ExpectKind::kStalled,    ExpectKind::kEnergyNonincreasing,
-    ExpectKind::kReplans,    ExpectKind::kStatus,
-    ExpectKind::kFinalQNear, ExpectKind::kMaxTorque};
-constexpr RobotSource kRobotSources[] = {RobotSource::kBuiltin,
-                                         RobotSource::kUrdf, RobotSource::kDh};
-constexpr JointType kJointTypes[] = {JointType::kRevolute,
-                                     JointType::kPrismatic};
-constexpr ShapeKind kShapeKinds[] = {ShapeKind::kSphere, ShapeKind::kBox,
-                                     ShapeKind::kCylinder, ShapeKind::kCapsule};
-
 SceneObject read_object(const json& j, const std::string& path) {
   SceneObject o;
   o.name = get<std::string>(j, "name", path);
-  o.shape = read_enum<ObjectShape>(j, "shape", path, enum_names(kShapes));
+  o.shape = read_listed_enum<ObjectShape>(j, "shape", path);
   o.pose = read_pose(j, "pose", path);
   o.radius = get<double>(j, "radius", path);
   o.length = get<double>(j, "length", path);
@@ -412,15 +369,10 @@ Expr read_expr(const json& j, const std::string& path) {
     const json& n = nodes[i];
     ExprNode node;
     const auto op = get<std::string>(n, "op", sub);
-    bool found = false;
-    for (int k = 0; k <= static_cast<int>(Op::kStep); ++k) {
-      if (to_string(static_cast<Op>(k)) == op) {
-        node.op = static_cast<Op>(k);
-        found = true;
-      }
-    }
-    if (!found)
+    const std::optional<Op> parsed = parse_enum<Op>(op);
+    if (!parsed)
       throw std::runtime_error("IR JSON: unknown op '" + op + "' in " + sub);
+    node.op = *parsed;
     if (node.op == Op::kConst) node.value = get<double>(n, "value", sub);
     if (node.op == Op::kVar) node.var = get<int>(n, "var", sub);
     if (arity(node.op) >= 1) node.a = get<NodeId>(n, "a", sub);
@@ -444,7 +396,7 @@ Expr read_expr(const json& j, const std::string& path) {
 
 TaskMap read_map(const json& j, const std::string& path) {
   TaskMap m;
-  m.kind = read_enum<MapKind>(j, "kind", path, enum_names(kMapKinds));
+  m.kind = read_listed_enum<MapKind>(j, "kind", path);
   switch (m.kind) {
     case MapKind::kJoints:
       m.joints = get<std::vector<int>>(j, "joints", path);
@@ -497,8 +449,7 @@ TaskMap read_map(const json& j, const std::string& path) {
 
 Potential read_potential(const json& j, const std::string& path) {
   Potential p;
-  p.kind =
-      read_enum<PotentialKind>(j, "kind", path, enum_names(kPotentialKinds));
+  p.kind = read_listed_enum<PotentialKind>(j, "kind", path);
   switch (p.kind) {
     case PotentialKind::kQuadratic:
       p.target = read_vec(j, "target", path);
@@ -546,15 +497,13 @@ Inertial read_inertial(const json& j, const std::string& path) {
 DhTable read_dh(const json& j, const std::string& path) {
   DhTable t;
   t.name = get<std::string>(j, "name", path);
-  t.convention = get<std::string>(j, "convention", path) == "modified"
-                     ? DhConvention::kModified
-                     : DhConvention::kStandard;
+  t.convention = read_listed_enum<DhConvention>(j, "convention", path);
   const json& rows = field(j, "rows", path);
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const std::string sub = fmt::format("{}.rows[{}]", path, i);
     const json& r = rows[i];
     DhRow row;
-    row.type = read_enum<JointType>(r, "type", sub, enum_names(kJointTypes));
+    row.type = read_listed_enum<JointType>(r, "type", sub);
     row.a = get<double>(r, "a", sub);
     row.alpha = get<double>(r, "alpha", sub);
     row.d = get<double>(r, "d", sub);
@@ -571,8 +520,7 @@ DhTable read_dh(const json& j, const std::string& path) {
     for (std::size_t k = 0; k < shapes.size(); ++k) {
       const std::string ss = fmt::format("{}.collisions[{}]", sub, k);
       CollisionShape s;
-      s.kind =
-          read_enum<ShapeKind>(shapes[k], "kind", ss, enum_names(kShapeKinds));
+      s.kind = read_listed_enum<ShapeKind>(shapes[k], "kind", ss);
       s.body = get<int>(shapes[k], "body", ss);
       s.link = get<std::string>(shapes[k], "link", ss);
       s.origin = read_pose(shapes[k], "origin", ss);
@@ -614,8 +562,7 @@ Task read_task(const json& j, const std::string& path) {
   }
   t.damping = read_mat(j, "damping", path);
   t.damping_loc = read_loc(j, "damping_loc", path);
-  t.gravity =
-      read_enum<GravityMode>(j, "gravity", path, enum_names(kGravityModes));
+  t.gravity = read_listed_enum<GravityMode>(j, "gravity", path);
   if (j.contains("plant_payload")) {
     const json& payload = field(j, "plant_payload", path);
     const std::string sub = path + ".plant_payload";
@@ -660,8 +607,7 @@ Task read_task(const json& j, const std::string& path) {
   for (std::size_t i = 0; i < expectations.size(); ++i) {
     const std::string sub = fmt::format("{}.expectations[{}]", path, i);
     Expectation e;
-    e.kind = read_enum<ExpectKind>(expectations[i], "kind", sub,
-                                   enum_names(kExpectKinds));
+    e.kind = read_listed_enum<ExpectKind>(expectations[i], "kind", sub);
     e.within = get<double>(expectations[i], "within", sub);
     e.tolerance = get<double>(expectations[i], "tolerance", sub);
     e.loc = read_loc(expectations[i], "loc", sub);
@@ -671,7 +617,8 @@ Task read_task(const json& j, const std::string& path) {
     const std::string stall_class =
         get_or<std::string>(x, "stall_class", sub, "");
     if (!stall_class.empty())
-      e.stall_class = parse_listed_enum<StallClass>(stall_class, "stall_class", sub);
+      e.stall_class =
+          parse_listed_enum<StallClass>(stall_class, "stall_class", sub);
     const std::string status = get_or<std::string>(x, "status", sub, "");
     if (!status.empty())
       e.status = parse_listed_enum<RunStatus>(status, "status", sub);
@@ -729,8 +676,7 @@ Program from_json(const std::string& json_text) {
   Program p;
   p.source = get<std::string>(j, "source", "the document");
   const json& r = field(j, "robot", "the document");
-  p.robot.source =
-      read_enum<RobotSource>(r, "source", "robot", enum_names(kRobotSources));
+  p.robot.source = read_listed_enum<RobotSource>(r, "source", "robot");
   p.robot.name = get<std::string>(r, "name", "robot");
   p.robot.tip = get<std::string>(r, "tip", "robot");
   p.robot.dof = get<int>(r, "dof", "robot");

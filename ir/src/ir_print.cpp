@@ -67,7 +67,8 @@ std::string expectation_text(const Expectation& e) {
       out += "no_collision";
       break;
     case ExpectKind::kStalled:
-      out += fmt::format("stalled as {}", e.stall_class ? to_string(*e.stall_class) : "any");
+      out += fmt::format("stalled as {}",
+                         e.stall_class ? to_string(*e.stall_class) : "any");
       break;
     case ExpectKind::kEnergyNonincreasing:
       out += "energy_nonincreasing tolerance " +
@@ -288,16 +289,14 @@ std::string to_text(const Program& program) {
     out += "\n";
   }
   if (r.dh) {
-    out += fmt::format(
-        "  dh {} ({} rows)\n",
-        r.dh->convention == DhConvention::kStandard ? "standard" : "modified",
-        r.dh->rows.size());
+    out += fmt::format("  dh {} ({} rows)\n", to_string(r.dh->convention),
+                       r.dh->rows.size());
     for (const DhRow& row : r.dh->rows) {
       out += fmt::format(
           "    {} a {} alpha {} d {} theta {} mass {} limits [{}, {}]\n",
-          row.type == JointType::kRevolute ? "revolute" : "prismatic",
-          num(row.a), num(row.alpha), num(row.d), num(row.theta),
-          num(row.inertial.mass), num(row.lower), num(row.upper));
+          to_string(row.type), num(row.a), num(row.alpha), num(row.d),
+          num(row.theta), num(row.inertial.mass), num(row.lower),
+          num(row.upper));
     }
   }
   for (const Scene& scene : program.scenes) {

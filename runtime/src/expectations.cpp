@@ -398,18 +398,6 @@ void check_sampled(const ir::Expectation& e, const ExpectationPlan& plan,
 
 }  // namespace
 
-std::string_view to_string(Verdict verdict) {
-  switch (verdict) {
-    case Verdict::kPass:
-      return "PASS";
-    case Verdict::kFail:
-      return "FAIL";
-    case Verdict::kSkip:
-      return "SKIP";
-  }
-  return "?";
-}
-
 double default_duration(const ir::Task& task) {
   double within = 0.0;
   for (const ir::Expectation& e : task.expectations)

@@ -79,25 +79,6 @@ std::string vector_text(const Eigen::VectorXd& v) {
 
 }  // namespace
 
-std::string_view to_string(Integrator integrator) {
-  switch (integrator) {
-    case Integrator::kRk4:
-      return "rk4";
-    case Integrator::kSemiImplicitEuler:
-      return "euler";
-  }
-  return "?";
-}
-
-std::optional<Integrator> parse_integrator(std::string_view name) {
-  if (name == "rk4") return Integrator::kRk4;
-  if (name == "euler" || name == "semi-implicit-euler" ||
-      name == "symplectic-euler") {
-    return Integrator::kSemiImplicitEuler;
-  }
-  return std::nullopt;
-}
-
 Payload task_payload(const ir::Task& task) {
   Payload payload;
   if (!task.plant_payload) return payload;

@@ -10,10 +10,16 @@
 #include <string_view>
 #include <vector>
 
+#include "natmo/ir/enum_list.hpp"
+
 namespace natmo::ir {
 
-enum class JointType { kRevolute, kPrismatic };
-std::string_view to_string(JointType type);
+enum class JointType {
+#define NATMO_ENUM_ENTRY(name, text) name,
+#include "natmo/ir/enums/joint_type.def"
+#undef NATMO_ENUM_ENTRY
+};
+NATMO_DECLARE_ENUM_FUNCTIONS(JointType)
 
 // Mass, centre of mass and rotational inertia about the centre of mass, all
 // expressed in the frame of the body that carries them.
@@ -29,8 +35,12 @@ struct Inertial {
   Inertial operator+(const Inertial& other) const;
 };
 
-enum class ShapeKind { kSphere, kBox, kCylinder, kCapsule };
-std::string_view to_string(ShapeKind kind);
+enum class ShapeKind {
+#define NATMO_ENUM_ENTRY(name, text) name,
+#include "natmo/ir/enums/shape_kind.def"
+#undef NATMO_ENUM_ENTRY
+};
+NATMO_DECLARE_ENUM_FUNCTIONS(ShapeKind)
 
 // A collision primitive fixed to a body. Cylinders and capsules are along the
 // local z axis, centred on the origin (URDF convention).
@@ -49,7 +59,12 @@ struct CollisionShape {
 // Modified (Craig): row i holds a_{i-1}, alpha_{i-1} and
 // T_i = Rx(alpha_{i-1}) Tx(a_{i-1}) Rz(theta_i + q_i) Tz(d_i).
 // Prismatic rows add q_i to d_i instead.
-enum class DhConvention { kStandard, kModified };  // modified = Craig
+enum class DhConvention {
+#define NATMO_ENUM_ENTRY(name, text) name,
+#include "natmo/ir/enums/dh_convention.def"
+#undef NATMO_ENUM_ENTRY
+};
+NATMO_DECLARE_ENUM_FUNCTIONS(DhConvention)
 struct DhRow {
   JointType type = JointType::kRevolute;
   double a = 0.0, alpha = 0.0, d = 0.0, theta = 0.0;  // theta/d: offsets

@@ -67,18 +67,18 @@ std::vector<std::string> enum_names() {
 }  // namespace natmo
 
 // The entries (found by argument-dependent lookup) and to_string.
-#define NATMO_DECLARE_ENUM_FUNCTIONS(Enum)                            \
+#define NATMO_DECLARE_ENUM_FUNCTIONS(Enum)                               \
   std::span<const ::natmo::detail::EnumEntry<Enum>> enum_entries(Enum*); \
   std::string_view to_string(Enum value);
 
 // `entries` is a constexpr array of detail::EnumEntry<Enum> made from the
 // list (#define NATMO_ENUM_ENTRY(name, text) {Enum::name, text},).
-#define NATMO_DEFINE_ENUM_FUNCTIONS(Enum, entries)                       \
+#define NATMO_DEFINE_ENUM_FUNCTIONS(Enum, entries)                        \
   std::span<const ::natmo::detail::EnumEntry<Enum>> enum_entries(Enum*) { \
-    return entries;                                                      \
-  }                                                                      \
-  std::string_view to_string(Enum value) {                               \
-    for (const auto& entry : entries)                                    \
-      if (entry.value == value) return entry.text;                       \
-    return "?";                                                          \
+    return entries;                                                       \
+  }                                                                       \
+  std::string_view to_string(Enum value) {                                \
+    for (const auto& entry : entries)                                     \
+      if (entry.value == value) return entry.text;                        \
+    return "?";                                                           \
   }

@@ -13,6 +13,8 @@
 #include <unordered_map>
 #include <vector>
 
+#include "natmo/ir/enum_list.hpp"
+
 namespace natmo::ir {
 
 // abs, min and max are accepted although they are not smooth: their
@@ -21,28 +23,11 @@ namespace natmo::ir {
 // are piecewise constant with derivative 0. The stability analysis warns when
 // a potential uses a non-smooth function.
 enum class Op : std::uint8_t {
-  kConst,
-  kVar,
-  kNeg,
-  kAdd,
-  kSub,
-  kMul,
-  kDiv,
-  kPow,  // a ^ b; a constant integer b allows a negative base
-  kSin,
-  kCos,
-  kTan,
-  kExp,
-  kLog,
-  kSqrt,
-  kAbs,
-  kAtan2,  // atan2(a, b) = angle of the point (b, a)
-  kMin,
-  kMax,
-  kSign,  // -1, 0, 1
-  kStep,  // 1 if a > 0 else 0
+#define NATMO_ENUM_ENTRY(name, text) name,
+#include "natmo/ir/enums/op.def"
+#undef NATMO_ENUM_ENTRY
 };
-std::string_view to_string(Op op);
+NATMO_DECLARE_ENUM_FUNCTIONS(Op)
 int arity(Op op);
 bool is_smooth(Op op);
 // The op of a function name as written in a task file ("sin", "atan2", ...).

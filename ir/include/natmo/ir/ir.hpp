@@ -33,8 +33,12 @@ struct SourceLoc {
 
 // ---- The arm ----
 
-enum class RobotSource { kBuiltin, kUrdf, kDh };
-std::string_view to_string(RobotSource source);
+enum class RobotSource {
+#define NATMO_ENUM_ENTRY(name, text) name,
+#include "natmo/ir/enums/robot_source.def"
+#undef NATMO_ENUM_ENTRY
+};
+NATMO_DECLARE_ENUM_FUNCTIONS(RobotSource)
 
 struct RobotRef {
   RobotSource source = RobotSource::kBuiltin;
@@ -48,8 +52,12 @@ struct RobotRef {
 
 // ---- The scene ----
 
-enum class ObjectShape { kSphere, kBox, kCylinder };
-std::string_view to_string(ObjectShape shape);
+enum class ObjectShape {
+#define NATMO_ENUM_ENTRY(name, text) name,
+#include "natmo/ir/enums/object_shape.def"
+#undef NATMO_ENUM_ENTRY
+};
+NATMO_DECLARE_ENUM_FUNCTIONS(ObjectShape)
 
 struct SceneObject {
   std::string name;
@@ -71,14 +79,11 @@ struct Scene {
 // ---- Task maps: y = f(q) ----
 
 enum class MapKind {
-  kJoints,       // y = q[joints]                        dim = joints.size()
-  kPoint,        // y = position of a point on a body    dim 3
-  kOrientation,  // y = rotation of a frame, in SO(3)    dim 3 (tangent)
-  kDistance,     // y = signed distance robot sphere - object surface, dim 1
-                 // (per pair; a selection of pairs has no single y)
-  kExpression,   // y = expr(inputs)                     dim 1
+#define NATMO_ENUM_ENTRY(name, text) name,
+#include "natmo/ir/enums/map_kind.def"
+#undef NATMO_ENUM_ENTRY
 };
-std::string_view to_string(MapKind kind);
+NATMO_DECLARE_ENUM_FUNCTIONS(MapKind)
 
 // Distance selections (TaskMap::collision and ::object): every collision
 // primitive on a moving link, or every object of the task's scene ...
@@ -134,14 +139,11 @@ struct TaskMap {
 // ---- Potentials on y ----
 
 enum class PotentialKind {
-  kQuadratic,    // 1/2 (y - y*)^T K (y - y*), K SPD
-  kFiras,        // 1/2 eta (1/rho - 1/rho0)^2 for rho < rho0, else 0
-  kBarrier,      // per joint and limit: 1/2 gain (1/s - 1/margin)^2 for
-                 // s < margin, s = distance to the limit (potentials.hpp)
-  kOrientation,  // tr(G (I - R*^T R)), G = tr(K)/2 I - K (potentials.hpp)
-  kExpression,   // phi = y (the user's scalar formula)
+#define NATMO_ENUM_ENTRY(name, text) name,
+#include "natmo/ir/enums/potential_kind.def"
+#undef NATMO_ENUM_ENTRY
 };
-std::string_view to_string(PotentialKind kind);
+NATMO_DECLARE_ENUM_FUNCTIONS(PotentialKind)
 
 struct Potential {
   PotentialKind kind = PotentialKind::kQuadratic;
@@ -172,8 +174,12 @@ struct Term {
 
 // ---- Task settings ----
 
-enum class GravityMode { kCompensate, kNone };
-std::string_view to_string(GravityMode mode);
+enum class GravityMode {
+#define NATMO_ENUM_ENTRY(name, text) name,
+#include "natmo/ir/enums/gravity_mode.def"
+#undef NATMO_ENUM_ENTRY
+};
+NATMO_DECLARE_ENUM_FUNCTIONS(GravityMode)
 
 // The arm has stalled when, over `window` seconds, the joint speed stayed
 // below `velocity` and the total potential fell by less than `progress`
@@ -195,18 +201,11 @@ struct ReplanSettings {
 
 // What a task file expects of its run (`expect ...`); natmo test checks them.
 enum class ExpectKind {
-  kConverged,            // expect converged [within T] [tolerance E]
-  kNoCollision,          // expect no collision
-  kStalled,              // expect stalled [as CLASS]
-  kEnergyNonincreasing,  // expect energy nonincreasing [tolerance X]
-  kReplans,              // expect replans <= N
-  kStatus,               // expect status S
-  kFinalQNear,           // expect final q near [...] tolerance E
-  kMaxTorque,            // expect max torque <= X
+#define NATMO_ENUM_ENTRY(name, text) name,
+#include "natmo/ir/enums/expect_kind.def"
+#undef NATMO_ENUM_ENTRY
 };
-std::string_view to_string(ExpectKind kind);  // "converged", "no_collision",
-// "stalled", "energy_nonincreasing", "replans", "status", "final_q_near",
-// "max_torque"
+NATMO_DECLARE_ENUM_FUNCTIONS(ExpectKind)
 
 struct Expectation {
   ExpectKind kind = ExpectKind::kConverged;
@@ -216,10 +215,10 @@ struct Expectation {
                            // J allowed rise per sample (0: default);
                            // kFinalQNear: rad (norm of q - q_near)
   SourceLoc loc;
-  std::optional<StallClass> stall_class;   // kStalled: none (any) or one
+  std::optional<StallClass> stall_class;     // kStalled: none (any) or one
   RunStatus status = RunStatus::kConverged;  // kStatus
-  int max_replans = 0;      // kReplans
-  Eigen::VectorXd q_near;   // kFinalQNear, dof entries, SI
+  int max_replans = 0;                       // kReplans
+  Eigen::VectorXd q_near;                    // kFinalQNear, dof entries, SI
   double max_torque = 0.0;  // kMaxTorque: N m (N for prismatic), max |tau_j|
   // Sampled form (kConverged, kNoCollision): `from N random starts [within
   // limits] seed S` runs N simulations from seeded random starts; 0: the

@@ -69,8 +69,12 @@
 
 namespace natmo {
 
-enum class Verdict { kPass, kFail, kSkip };
-std::string_view to_string(Verdict verdict);  // "PASS", "FAIL", "SKIP"
+enum class Verdict {
+#define NATMO_ENUM_ENTRY(name, text) name,
+#include "natmo/runtime/enums/verdict.def"
+#undef NATMO_ENUM_ENTRY
+};
+NATMO_DECLARE_ENUM_FUNCTIONS(Verdict)
 
 struct ExpectationOptions {
   // The simulator's settings for every run; its duration is replaced by the

@@ -76,6 +76,7 @@
 #include <string_view>
 #include <vector>
 
+#include "natmo/ir/enum_list.hpp"
 #include "natmo/ir/ir.hpp"
 #include "natmo/model/arm_model.hpp"
 #include "natmo/model/payload.hpp"
@@ -90,8 +91,14 @@ class SimulationError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-enum class Integrator { kRk4, kSemiImplicitEuler };
-std::string_view to_string(Integrator integrator);  // "rk4", "euler"
+enum class Integrator {
+#define NATMO_ENUM_ENTRY(name, text) name,
+#include "natmo/runtime/enums/integrator.def"
+#undef NATMO_ENUM_ENTRY
+};
+NATMO_DECLARE_ENUM_FUNCTIONS(Integrator)
+// An integrator's word, or one of the other names of semi-implicit Euler
+// ("semi-implicit-euler", "symplectic-euler").
 std::optional<Integrator> parse_integrator(std::string_view name);
 
 // How a run ended (the list is natmo/ir/enums/run_status.def).
