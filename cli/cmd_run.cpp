@@ -21,9 +21,10 @@
 #include "natmo/compiler/driver.hpp"
 #include "natmo/compiler/lower.hpp"
 #include "natmo/compiler/sema.hpp"
+#include "natmo/planning/replan.hpp"
+#include "natmo/runtime/expectations.hpp"
 #include "natmo/runtime/law.hpp"
 #include "natmo/runtime/simulation.hpp"
-#include "natmo/planning/replan.hpp"
 #include "task_loading.hpp"
 
 namespace natmo::cli {
@@ -84,8 +85,8 @@ struct TermColumns {
       }
       column_of_term.push_back(-1);
       if (map.is_selection() && map.pair_count <= 0) continue;
-      for (int k :
-           natmo::selected_objects(map, static_cast<int>(task.objects.size()))) {
+      for (int k : natmo::selected_objects(
+               map, static_cast<int>(task.objects.size()))) {
         if (column_of_object[k] < 0) {
           column_of_object[k] = column("avoid_" + task.objects[k].name);
         }
@@ -429,11 +430,7 @@ int run_task(const RunOptions& options) {
   if (options.duration > 0) {
     sim.duration = options.duration;
   } else {
-    // Long enough for the task's own deadline, with room to settle.
-    double within = 0.0;
-    for (const ir::Expectation& e : task.expectations)
-      within = std::max(within, e.within);
-    sim.duration = within > 0 ? 1.5 * within : 10.0;
+    sim.duration = default_duration(task);
   }
   if (!options.payload.empty()) {
     if (options.payload.size() != 1 && options.payload.size() != 4) {
@@ -491,9 +488,8 @@ int run_task(const RunOptions& options) {
   std::signal(SIGINT, previous);
   writer.finish();
 
-  const nlohmann::ordered_json summary =
-      summary_json(options.file, task, controller_model, result, sim,
-                   replan, options);
+  const nlohmann::ordered_json summary = summary_json(
+      options.file, task, controller_model, result, sim, replan, options);
   if (!options.out.empty()) {
     write_file_atomically(std::filesystem::path(options.out) / "summary.json",
                           format_json(summary) + "\n");
