@@ -51,6 +51,7 @@ add_subdirectory(model)
 add_subdirectory(runtime)
 add_subdirectory(planning)
 add_subdirectory(compiler)
+add_subdirectory(bench/mbm)
 add_subdirectory(cli)
 
 if(NATMO_BUILD_TESTS)

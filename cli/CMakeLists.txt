@@ -9,7 +9,6 @@ add_executable(natmo
   cmd_run.cpp
   cmd_test.cpp
   cmd_bench.cpp
-  mbm_problem.cpp
   task_loading.cpp
   json_output.cpp
   number_list.cpp
@@ -17,8 +16,8 @@ add_executable(natmo
 )
 target_compile_definitions(natmo PRIVATE NATMO_VERSION="${PROJECT_VERSION}")
 target_link_libraries(natmo PRIVATE
-  natmo::compiler natmo::planning CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
-  yaml-cpp
+  natmo::compiler natmo::planning natmo::mbm CLI11::CLI11
+  nlohmann_json::nlohmann_json fmt::fmt
   natmo_warnings)
 # build/natmo, not build/cli/natmo: the path the scripts and docs use.
 set_target_properties(natmo PROPERTIES

@@ -28,7 +28,7 @@
 
 #include "command.hpp"
 #include "json_output.hpp"
-#include "mbm_problem.hpp"
+#include "natmo/mbm/mbm_problem.hpp"
 #include "natmo/compiler/driver.hpp"
 #include "natmo/compiler/lower.hpp"
 #include "natmo/compiler/sema.hpp"

@@ -1,4 +1,4 @@
-// The MotionBenchMaker reader (cli/mbm_problem.cpp) and `natmo bench mbm` on
+// The MotionBenchMaker reader (natmo::mbm, bench/mbm) and `natmo bench mbm` on
 // natmo's own small problem set, tests/data/mbm_mini (the real benchmark
 // data is not part of the repository and not used here).
 #include <fmt/format.h>
@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "mbm_problem.hpp"
+#include "natmo/mbm/mbm_problem.hpp"
 #include "natmo/compiler/driver.hpp"
 #include "natmo/compiler/lower.hpp"
 #include "natmo/compiler/sema.hpp"
@@ -26,7 +26,7 @@
 namespace {
 
 namespace fs = std::filesystem;
-using natmo::cli::MbmError;
+using natmo::MbmError;
 
 const fs::path kMini = fs::path(NATMO_SOURCE_DIR) / "tests/data/mbm_mini";
 
@@ -90,13 +90,13 @@ TEST_CASE("mbm: request values come back in the model's joint order", "[mbm]") {
     const fs::path path = dir / "request0001.yaml";
     write(path, request_yaml(start_names, start, goal_names, goal));
 
-    const natmo::cli::MbmRequest request =
-        natmo::cli::read_mbm_request(path.string());
+    const natmo::MbmRequest request =
+        natmo::read_mbm_request(path.string());
     CHECK(request.start.size() == 9);
     CHECK(request.goal.size() == 7);
-    const Eigen::VectorXd q_start = natmo::cli::mbm_joint_vector(
+    const Eigen::VectorXd q_start = natmo::mbm_joint_vector(
         model, request.start, "start", path.string());
-    const Eigen::VectorXd q_goal = natmo::cli::mbm_joint_vector(
+    const Eigen::VectorXd q_goal = natmo::mbm_joint_vector(
         model, request.goal, "goal", path.string());
     REQUIRE(q_start.size() == model.dof());
     for (int j = 0; j < model.dof(); ++j) {
@@ -118,10 +118,10 @@ TEST_CASE("mbm: bad requests are errors naming the file and the field",
   auto message_of = [&](const std::string& text) {
     write(path, text);
     try {
-      const natmo::cli::MbmRequest r =
-          natmo::cli::read_mbm_request(path.string());
-      natmo::cli::mbm_joint_vector(model, r.start, "start", path.string());
-      natmo::cli::mbm_joint_vector(model, r.goal, "goal", path.string());
+      const natmo::MbmRequest r =
+          natmo::read_mbm_request(path.string());
+      natmo::mbm_joint_vector(model, r.start, "start", path.string());
+      natmo::mbm_joint_vector(model, r.goal, "goal", path.string());
     } catch (const MbmError& e) {
       return std::string(e.what());
     }
@@ -164,9 +164,9 @@ TEST_CASE("mbm: bad requests are errors naming the file and the field",
 
 TEST_CASE("mbm: problems are found per family, sorted, limited and filtered",
           "[mbm]") {
-  using natmo::cli::find_mbm_problems;
-  using natmo::cli::MbmSelection;
-  const std::vector<natmo::cli::MbmProblemFiles> all =
+  using natmo::find_mbm_problems;
+  using natmo::MbmSelection;
+  const std::vector<natmo::MbmProblemFiles> all =
       find_mbm_problems(kMini.string(), {});
   REQUIRE(all.size() == 3);
   for (std::size_t i = 0; i < all.size(); ++i) {
@@ -207,8 +207,8 @@ TEST_CASE("mbm: problems are found per family, sorted, limited and filtered",
 TEST_CASE("mbm: the mini problems compile and their states are valid",
           "[mbm]") {
   const natmo::ArmModel model = natmo::builtin_robot("panda");
-  for (const natmo::cli::MbmProblemFiles& p :
-       natmo::cli::find_mbm_problems(kMini.string(), {})) {
+  for (const natmo::MbmProblemFiles& p :
+       natmo::find_mbm_problems(kMini.string(), {})) {
     INFO(p.id());
     const std::string text =
         fmt::format("use robot panda\nscene s from \"{}\"\n", p.scene);
@@ -229,13 +229,13 @@ TEST_CASE("mbm: the mini problems compile and their states are valid",
     CHECK(boxes == 2);
     CHECK(cylinders == 1);
 
-    const natmo::cli::MbmRequest request =
-        natmo::cli::read_mbm_request(p.request);
+    const natmo::MbmRequest request =
+        natmo::read_mbm_request(p.request);
     natmo::CollisionChecker checker(model, objects);
     const Eigen::VectorXd start =
-        natmo::cli::mbm_joint_vector(model, request.start, "start", p.request);
+        natmo::mbm_joint_vector(model, request.start, "start", p.request);
     const Eigen::VectorXd goal =
-        natmo::cli::mbm_joint_vector(model, request.goal, "goal", p.request);
+        natmo::mbm_joint_vector(model, request.goal, "goal", p.request);
     INFO(checker.first_contact(start).describe(model, &objects));
     CHECK(checker.valid(start));
     INFO(checker.first_contact(goal).describe(model, &objects));
@@ -276,15 +276,15 @@ TEST_CASE("mbm: natmo bench mbm runs the mini problems, hybrid reaches all",
     CHECK(r["collisions"] == 0);
     CHECK(r["final_error"].get<double>() < 0.01);
     CHECK(r["time_to_goal"].get<double>() > 0.0);
-    const auto files = natmo::cli::find_mbm_problems(kMini.string(), {});
+    const auto files = natmo::find_mbm_problems(kMini.string(), {});
     const auto it =
         std::find_if(files.begin(), files.end(),
                      [&](const auto& f) { return f.id() == r["problem"]; });
     REQUIRE(it != files.end());
-    const auto request = natmo::cli::read_mbm_request(it->request);
+    const auto request = natmo::read_mbm_request(it->request);
     const double straight =
-        (natmo::cli::mbm_joint_vector(model, request.goal, "goal", "") -
-         natmo::cli::mbm_joint_vector(model, request.start, "start", ""))
+        (natmo::mbm_joint_vector(model, request.goal, "goal", "") -
+         natmo::mbm_joint_vector(model, request.start, "start", ""))
             .norm();
     CHECK(r["path_length"].get<double>() >= straight - 0.01);
   }

@@ -13,7 +13,7 @@
 
 #include "natmo/model/arm_model.hpp"
 
-namespace natmo::cli {
+namespace natmo {
 
 // A problem file that cannot be used; the message names the file and field.
 class MbmError : public std::runtime_error {
@@ -62,4 +62,4 @@ struct MbmSelection {
 std::vector<MbmProblemFiles> find_mbm_problems(const std::string& dir,
                                                const MbmSelection& selection);
 
-}  // namespace natmo::cli
+}  // namespace natmo

@@ -1,4 +1,4 @@
-#include "mbm_problem.hpp"
+#include "natmo/mbm/mbm_problem.hpp"
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <set>
 
-namespace natmo::cli {
+namespace natmo {
 
 namespace fs = std::filesystem;
 
@@ -222,4 +222,4 @@ std::vector<MbmProblemFiles> find_mbm_problems(const std::string& dir,
   return selected;
 }
 
-}  // namespace natmo::cli
+}  // namespace natmo
