@@ -1,7 +1,7 @@
-// natmo run FILE: compiles a task and executes its feedback law on the
-// simulated arm; prints what happened and writes DIR/trajectory.csv and
-// DIR/summary.json with --out. Exit 0 when the goal was reached, 1 when the
-// run ended otherwise, 2 on bad input.
+// natmo run FILE: compiles a task (or reads its IR from a .json file) and
+// executes its feedback law on the simulated arm; prints what happened and
+// writes DIR/trajectory.csv and DIR/summary.json with --out. Exit 0 when the
+// goal was reached, 1 when the run ended otherwise, 2 on bad input.
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -509,7 +509,10 @@ Command add_run_command(CLI::App& natmo) {
   CLI::App* app = natmo.add_subcommand(
       "run",
       "Run a task's feedback law on the simulated arm (exit 0: goal reached).");
-  app->add_option("FILE", options->file, "Task file (.natmo)")->required();
+  app->add_option("FILE", options->file,
+                  "Task file (.natmo), or its IR (.json, from natmo compile "
+                  "--emit json)")
+      ->required();
   app->add_option("--task", options->task,
                   "Task to run (default: the file's only task)");
   app->add_option(

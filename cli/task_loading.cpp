@@ -2,28 +2,27 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <fstream>
 #include <ostream>
+#include <sstream>
 
 #include "command.hpp"
 #include "natmo/compiler/driver.hpp"
 #include "natmo/compiler/lower.hpp"
 #include "natmo/compiler/sema.hpp"
+#include "natmo/model/robots.hpp"
 
 namespace natmo::cli {
 
-LoadedTask load_task(const std::string& path, const std::string& task_name,
-                     std::ostream& err) {
-  LoadedTask loaded;
-  loaded.compilation = compiler::load_file(path);
-  compiler::Compilation& c = *loaded.compilation;
-  if (!c.files.empty()) compiler::check(c);
-  err << c.diags.render();
-  if (c.diags.has_errors()) {
-    throw UsageError(fmt::format("'{}' has {} error{}; nothing was run", path,
-                                 c.diags.error_count(),
-                                 c.diags.error_count() == 1 ? "" : "s"));
-  }
-  const std::vector<std::string> names = c.task_names();
+namespace {
+
+// `task_name`, or the only one of `names` when it is empty. Throws
+// UsageError when there is no task, no choice among several, or no such
+// task.
+std::string choose_task(const std::string& path,
+                        const std::vector<std::string>& names,
+                        const std::string& task_name) {
   if (names.empty())
     throw UsageError(fmt::format("'{}' defines no task to run", path));
   std::string chosen = task_name;
@@ -35,10 +34,55 @@ LoadedTask load_task(const std::string& path, const std::string& task_name,
     }
     chosen = names.front();
   }
-  if (!c.find_task(chosen)) {
+  if (std::find(names.begin(), names.end(), chosen) == names.end()) {
     throw UsageError(fmt::format("'{}' has no task '{}'; its tasks: {}", path,
                                  chosen, fmt::join(names, ", ")));
   }
+  return chosen;
+}
+
+// The IR as `natmo compile --emit json` writes it: read, checked by
+// ir::validate, and its robot built from the IR's reference.
+LoadedTask load_ir_json(const std::string& path, const std::string& task_name) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw UsageError(fmt::format("cannot read '{}'", path));
+  std::ostringstream text;
+  text << in.rdbuf();
+  LoadedTask loaded;
+  try {
+    loaded.program = ir::from_json(text.str());
+  } catch (const std::exception& e) {
+    throw UsageError(fmt::format("'{}': {}", path, e.what()));
+  }
+  const std::vector<std::string> problems = ir::validate(loaded.program);
+  if (!problems.empty()) {
+    throw UsageError(fmt::format("'{}' is not a valid natmo IR: {}", path,
+                                 fmt::join(problems, "; ")));
+  }
+  std::vector<std::string> names;
+  for (const ir::Task& task : loaded.program.tasks) names.push_back(task.name);
+  loaded.task = loaded.program.find_task(choose_task(path, names, task_name));
+  loaded.arm =
+      std::make_shared<const ArmModel>(load_model(loaded.program.robot));
+  return loaded;
+}
+
+}  // namespace
+
+LoadedTask load_task(const std::string& path, const std::string& task_name,
+                     std::ostream& err) {
+  if (path.ends_with(".json")) return load_ir_json(path, task_name);
+  LoadedTask loaded;
+  loaded.compilation = compiler::load_file(path);
+  compiler::Compilation& c = *loaded.compilation;
+  if (!c.files.empty()) compiler::check(c);
+  err << c.diags.render();
+  if (c.diags.has_errors()) {
+    throw UsageError(fmt::format("'{}' has {} error{}; nothing was run", path,
+                                 c.diags.error_count(),
+                                 c.diags.error_count() == 1 ? "" : "s"));
+  }
+  const std::string chosen = choose_task(path, c.task_names(), task_name);
   compiler::LowerOptions options;
   options.task = chosen;
   try {

@@ -1,5 +1,7 @@
-// Compiling a task file for the commands that execute it (run, test): load,
-// check, print the diagnostics, lower, and pick one task.
+// Loading a task for the commands that execute it: a task file is loaded,
+// checked (its diagnostics printed), lowered, and one task picked; an IR
+// file (.json, as `natmo compile --emit json` writes it) is read, validated,
+// one task picked, and its robot built from the IR's robot reference.
 #pragma once
 
 #include <iosfwd>
@@ -13,15 +15,18 @@
 namespace natmo::cli {
 
 struct LoadedTask {
-  std::unique_ptr<compiler::Compilation> compilation;
+  std::unique_ptr<compiler::Compilation> compilation;  // none for an IR file
   ir::Program program;
   const ir::Task* task = nullptr;  // in program
   std::shared_ptr<const ArmModel> arm;
 };
 
-// Prints the file's diagnostics (warnings too) to `err`. Throws UsageError
-// when the file has errors, has no task, or `task_name` is not one of its
-// tasks (naming them); an empty `task_name` picks the file's only task.
+// A path ending in .json is an IR file, any other a task file. Prints a task
+// file's diagnostics (warnings too) to `err`. Throws UsageError when the
+// file has errors (an IR file: it cannot be read or parsed, or
+// ir::validate finds problems, each named), has no task, or `task_name` is
+// not one of its tasks (naming them); an empty `task_name` picks the file's
+// only task. Throws ModelError when the IR's robot cannot be built.
 LoadedTask load_task(const std::string& path, const std::string& task_name,
                      std::ostream& err);
 

@@ -28,6 +28,7 @@ add_library(natmo_model
   src/urdf_loader.cpp
   src/dh_builder.cpp
   src/builtin_robots.cpp
+  src/load_model.cpp
   src/geometry.cpp
   src/fcl_adapter.cpp
   src/joint_stops.cpp

@@ -467,3 +467,75 @@ TEST_CASE("run warns when the stiffness is too high for the damping", "[cli]") {
   INFO("stderr (5000): " << fine.err);
   CHECK(fine.err.find("too high") == std::string::npos);
 }
+
+namespace {
+
+// The summary.json that `natmo run FILE --out DIR` writes.
+Json run_summary(const std::string& file) {
+  const fs::path out = temp_path("_run");
+  const RunResult run =
+      run_natmo({"run", file, "--quiet", "--out", out.string()});
+  INFO("natmo run " << file << ": " << run.err);
+  CHECK(run.status == 0);
+  const Json summary = Json::parse(natmo_test::read_text(out / "summary.json"));
+  fs::remove_all(out);
+  return summary;
+}
+
+}  // namespace
+
+TEST_CASE("run takes the IR that compile --emit json writes", "[cli]") {
+  const std::string task = NATMO_SOURCE_DIR "/tasks/panda_reach.natmo";
+  const RunResult compiled = run_natmo({"compile", task, "--emit", "json"});
+  INFO("compile: " << compiled.err);
+  REQUIRE(compiled.status == 0);
+  const fs::path ir_path = temp_path(".ir.json");
+  std::ofstream(ir_path) << compiled.out;
+
+  const Json direct = run_summary(task);
+  const Json from_ir = run_summary(ir_path.string());
+  fs::remove(ir_path);
+  CHECK(direct["status"] == "converged");
+  CHECK(from_ir["status"] == direct["status"]);
+  CHECK(from_ir["robot"] == direct["robot"]);
+  REQUIRE(direct["final_errors"].size() == 2);
+  CHECK(from_ir["final_errors"] == direct["final_errors"]);
+  CHECK(from_ir["end_time"] == direct["end_time"]);
+  CHECK(from_ir["final_q"] == direct["final_q"]);
+}
+
+TEST_CASE("run reports an IR file it cannot use with status 2", "[cli]") {
+  SECTION("not JSON") {
+    const fs::path path = temp_path(".json");
+    std::ofstream(path) << "{ \"robot\": ";
+    const RunResult run = run_natmo({"run", path.string()});
+    fs::remove(path);
+    CHECK(run.status == 2);
+    CHECK(run.out.empty());
+    CHECK_THAT(run.err,
+               Catch::StartsWith("natmo: error: '" + path.string() + "': "));
+  }
+  SECTION("JSON that is not valid IR") {
+    const RunResult compiled =
+        run_natmo({"compile", NATMO_SOURCE_DIR "/tasks/panda_reach.natmo",
+                   "--emit", "json"});
+    REQUIRE(compiled.status == 0);
+    Json ir = Json::parse(compiled.out);
+    ir["robot"]["dof"] = 3;  // the task's start and gains have 7 entries
+    const fs::path path = temp_path(".json");
+    std::ofstream(path) << ir.dump();
+    const RunResult run = run_natmo({"run", path.string()});
+    fs::remove(path);
+    CHECK(run.status == 2);
+    CHECK(run.out.empty());
+    CHECK_THAT(run.err,
+               Catch::StartsWith("natmo: error: '" + path.string() +
+                                 "' is not a valid natmo IR: task reach: "
+                                 "start has 7 entries, the robot 3 joints"));
+  }
+  SECTION("no such file") {
+    const RunResult run = run_natmo({"run", "no_such_task.ir.json"});
+    CHECK(run.status == 2);
+    CHECK(run.err == "natmo: error: cannot read 'no_such_task.ir.json'\n");
+  }
+}

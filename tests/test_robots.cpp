@@ -504,3 +504,63 @@ TEST_CASE("an <inertial> origin moves the COM and rotates the inertia",
   Eigen::Matrix3d expected = Eigen::Vector3d(0.02, 0.01, 0.03).asDiagonal();
   CHECK((inertial.inertia - expected).cwiseAbs().maxCoeff() < 1e-15);
 }
+
+TEST_CASE("load_model builds the arm of an IR's robot reference", "[robots]") {
+  namespace ir = natmo::ir;
+  SECTION("a built-in robot with its tip") {
+    ir::RobotRef robot;
+    robot.source = ir::RobotSource::kBuiltin;
+    robot.name = "panda";
+    robot.tip = "panda_link7";
+    robot.dof = 7;
+    const ArmModel model = natmo::load_model(robot);
+    const ArmModel expected = natmo::builtin_robot("panda", "panda_link7");
+    CHECK(model.tip_link == expected.tip_link);
+    CHECK(model.frames[model.tip_frame].name ==
+          expected.frames[expected.tip_frame].name);
+    CHECK(model.dof() == 7);
+  }
+  SECTION("a URDF path from the folder of the file that named it") {
+    ir::RobotRef robot;
+    robot.source = ir::RobotSource::kUrdf;
+    robot.name = "planar3r.urdf";
+    robot.loc.file = std::string(NATMO_SOURCE_DIR) + "/robots/task.natmo";
+    robot.loc.line = 1;
+    robot.dof = 3;
+    const ArmModel model = natmo::load_model(robot);
+    CHECK(model.name == natmo::builtin_robot("planar3r").name);
+    robot.loc.file = "task.natmo";  // from the current folder: not there
+    CHECK_THROWS_AS(natmo::load_model(robot), ModelError);
+  }
+  SECTION("a DH table with a tip frame") {
+    ir::DhTable table;
+    table.name = "two_link";
+    for (int i = 0; i < 2; ++i) {
+      ir::DhRow row;
+      row.a = 0.5;
+      row.inertial.mass = 1.0;
+      table.rows.push_back(row);
+    }
+    ir::RobotRef robot;
+    robot.source = ir::RobotSource::kDh;
+    robot.name = "two_link";
+    robot.dh = table;
+    robot.tip = "link1";
+    robot.dof = 2;
+    const ArmModel model = natmo::load_model(robot);
+    CHECK(model.tip_link == "link1");
+    CHECK(model.frames[model.tip_frame].name == "link1");
+    robot.tip = "link9";
+    CHECK_THAT(error_of([&] { natmo::load_model(robot); }),
+               Catch::Contains("has no frame 'link9' for its tip"));
+  }
+  SECTION("a model that does not have the IR's joints") {
+    ir::RobotRef robot;
+    robot.source = ir::RobotSource::kBuiltin;
+    robot.name = "planar2r";
+    robot.dof = 3;
+    CHECK_THAT(
+        error_of([&] { natmo::load_model(robot); }),
+        Catch::Contains("has 2 moving joints, the IR was written for 3"));
+  }
+}

@@ -1,11 +1,13 @@
-// Ways to get an ArmModel: URDF (urdfdom), a standard or modified DH table, or
-// a built-in robot embedded in the binary. All throw ModelError with a message
-// that names the file, link or joint at fault and how to fix it.
+// Ways to get an ArmModel: URDF (urdfdom), a standard or modified DH table, a
+// built-in robot embedded in the binary, or an IR's robot reference. All
+// throw ModelError with a message that names the file, link or joint at
+// fault and how to fix it.
 #pragma once
 
 #include <string>
 #include <vector>
 
+#include "natmo/ir/ir.hpp"
 #include "natmo/model/arm_model.hpp"
 
 namespace natmo {
@@ -37,5 +39,12 @@ using ir::DhTable;
 // Frame "link{i}" is DH frame i (standard DH adds a massless "link{i}_axis"
 // frame on joint i's axis, see dh_builder.cpp). Throws ModelError.
 ArmModel build_dh_model(const DhTable& table);
+
+// The model an IR's robot reference names: a built-in robot by name, the DH
+// table the IR carries, or a URDF file, a relative path being taken from the
+// folder of robot.loc.file (where `use robot` was written) when the file is
+// there, else as given; each with the reference's tip. Throws ModelError,
+// also when the model's joints are not robot.dof.
+ArmModel load_model(const ir::RobotRef& robot);
 
 }  // namespace natmo
