@@ -29,8 +29,7 @@
 #include <string>
 #include <vector>
 
-#include <unistd.h>
-
+#include "bench_reporter.hpp"
 #include "natmo/compiler/compilation.hpp"
 #include "natmo/compiler/driver.hpp"
 #include "natmo/compiler/lower.hpp"
@@ -257,56 +256,10 @@ double min_of(const std::vector<double>& v) {
   return *std::min_element(v.begin(), v.end());
 }
 
-// Console output as usual, plus the median and minimum CPU time of every
-// benchmark over the repetitions, keyed by name.
-class Collector : public benchmark::ConsoleReporter {
- public:
-  Collector()
-      : ConsoleReporter(isatty(fileno(stdout)) ? OO_ColorTabular : OO_Tabular) {
-  }
-  void ReportRuns(const std::vector<Run>& reports) override {
-    ConsoleReporter::ReportRuns(reports);
-    for (const Run& run : reports) {
-      if (run.error_occurred) continue;
-      const std::string name = run.run_name.function_name;
-      if (run.run_type == Run::RT_Aggregate) {
-        if (run.aggregate_name == "median")
-          median_[name] = run.GetAdjustedCPUTime();
-        if (run.aggregate_name == "min") min_[name] = run.GetAdjustedCPUTime();
-      } else if (run.repetitions <= 1) {
-        median_[name] = min_[name] = run.GetAdjustedCPUTime();
-      }
-    }
-  }
-  std::optional<double> median(const std::string& key) const {
-    return find(median_, key);
-  }
-  std::optional<double> min(const std::string& key) const {
-    return find(min_, key);
-  }
-
- private:
-  static std::optional<double> find(const std::map<std::string, double>& m,
-                                    const std::string& key) {
-    const auto it = m.find(key);
-    if (it == m.end()) return std::nullopt;
-    return it->second;
-  }
-  std::map<std::string, double> median_, min_;
-};
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::vector<char*> args(argv, argv + argc);
-  std::string repetitions = "--benchmark_repetitions=15";
-  std::string aggregates = "--benchmark_report_aggregates_only=true";
-  std::string min_time = "--benchmark_min_time=0.2";
-  args.insert(args.begin() + 1,
-              {repetitions.data(), aggregates.data(), min_time.data()});
-  int arg_count = static_cast<int>(args.size());
-  benchmark::Initialize(&arg_count, args.data());
-  if (benchmark::ReportUnrecognizedArguments(arg_count, args.data())) return 1;
+  if (!natmo::bench::initialize(argc, argv, 15, 0.2)) return 1;
 
   Bench bench;
   bench.text = generate_task_file();
@@ -355,7 +308,7 @@ int main(int argc, char** argv) {
   add("check_and_lower", bm_check_and_lower);
   add("compile", bm_compile);
 
-  Collector reporter;
+  natmo::bench::SummaryReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
 
   std::printf(
@@ -366,12 +319,13 @@ int main(int argc, char** argv) {
               "result");
   for (const char* name :
        {"parse", "check", "lower", "check_and_lower", "compile"}) {
-    const auto median = reporter.median(name);
+    const auto median = reporter.median_cpu(name);
     if (!median) continue;
     const bool targeted = std::string(name) == "check_and_lower";
     const bool pass = *median <= kCheckAndLowerTargetMs;
     std::printf("%-16s %9.3f %9.3f %9s  %s\n", name, *median,
-                reporter.min(name).value_or(*median), targeted ? "5.000" : "-",
+                reporter.min_cpu(name).value_or(*median),
+                targeted ? "5.000" : "-",
                 targeted ? (pass ? "pass" : "FAIL (over target)") : "-");
   }
   benchmark::Shutdown();

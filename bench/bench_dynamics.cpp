@@ -18,15 +18,13 @@
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainidsolver_recursive_newton_euler.hpp>
 #include <kdl/chainjnttojacsolver.hpp>
-#include <map>
 #include <memory>
 #include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
-#include <unistd.h>
-
+#include "bench_reporter.hpp"
 #include "kdl_chain.hpp"
 #include "natmo/model/dynamics.hpp"
 #include "natmo/model/kinematics.hpp"
@@ -241,51 +239,12 @@ void run_op(benchmark::State& state, RobotBench* bench, const Op* op) {
   }
 }
 
-// The console output as usual, plus the median CPU time of every benchmark,
-// keyed by its name "op/robot/library".
-class MedianCollector : public benchmark::ConsoleReporter {
- public:
-  // Colour only on a terminal, so that logs and docs get plain text.
-  MedianCollector()
-      : ConsoleReporter(isatty(fileno(stdout)) ? OO_ColorTabular : OO_Tabular) {
-  }
-  void ReportRuns(const std::vector<Run>& reports) override {
-    ConsoleReporter::ReportRuns(reports);
-    for (const Run& run : reports) {
-      if (run.error_occurred) continue;
-      // With one repetition there are no aggregates: take the run itself.
-      if (run.run_type == Run::RT_Aggregate && run.aggregate_name != "median")
-        continue;
-      if (run.run_type == Run::RT_Iteration && run.repetitions > 1) continue;
-      medians_[run.run_name.function_name] = run.GetAdjustedCPUTime();
-    }
-  }
-  std::optional<double> median(const std::string& key) const {
-    const auto it = medians_.find(key);
-    if (it == medians_.end()) return std::nullopt;
-    return it->second;
-  }
-
- private:
-  std::map<std::string, double> medians_;
-};
-
 constexpr double kMinSpeedup = 5.0;
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Defaults that make the medians meaningful on a noisy machine; any flag
-  // given on the command line comes later and wins.
-  std::vector<char*> args(argv, argv + argc);
-  std::string repetitions = "--benchmark_repetitions=10";
-  std::string aggregates = "--benchmark_report_aggregates_only=true";
-  std::string min_time = "--benchmark_min_time=0.1";
-  args.insert(args.begin() + 1,
-              {repetitions.data(), aggregates.data(), min_time.data()});
-  int arg_count = static_cast<int>(args.size());
-  benchmark::Initialize(&arg_count, args.data());
-  if (benchmark::ReportUnrecognizedArguments(arg_count, args.data())) return 1;
+  if (!natmo::bench::initialize(argc, argv, 10, 0.1)) return 1;
 
   const std::vector<std::string> robot_names = {"panda_arm", "puma560"};
   std::vector<std::unique_ptr<RobotBench>> robots;
@@ -320,7 +279,7 @@ int main(int argc, char** argv) {
     }
   }
 
-  MedianCollector reporter;
+  natmo::bench::SummaryReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
 
   std::printf(
@@ -334,8 +293,8 @@ int main(int argc, char** argv) {
   for (const OpSpec& op : ops) {
     for (const auto& robot : robots) {
       const std::string key = op.name + "/" + robot->name + "/";
-      const auto natmo_ns = reporter.median(key + "natmo");
-      const auto kdl_ns = reporter.median(key + "kdl");
+      const auto natmo_ns = reporter.median_cpu(key + "natmo");
+      const auto kdl_ns = reporter.median_cpu(key + "kdl");
       if (!natmo_ns || !kdl_ns) continue;  // filtered out
       const double ratio = *kdl_ns / *natmo_ns;
       std::string target = "-", result = "-";

@@ -25,20 +25,18 @@
 #include <kdl/chaindynparam.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainjnttojacsolver.hpp>
-#include <map>
 #include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
-#include <unistd.h>
-
+#include "bench_reporter.hpp"
 #include "kdl_chain.hpp"
 #include "natmo/ir/ir.hpp"
-#include "natmo/runtime/potentials.hpp"
 #include "natmo/model/geometry.hpp"
-#include "natmo/runtime/law.hpp"
 #include "natmo/model/robots.hpp"
+#include "natmo/runtime/law.hpp"
+#include "natmo/runtime/potentials.hpp"
 #include "natmo/runtime/simulation.hpp"
 
 namespace {
@@ -155,7 +153,7 @@ natmo::ir::Task panda_task(const natmo::ArmModel& model) {
   task.terms.push_back(barrier);
 
   for (size_t c = 0; c < model.collisions.size(); ++c) {
-    const auto cover = sphere_cover(model.collisions[c]);
+    const auto cover = natmo::sphere_cover(model.collisions[c]);
     for (size_t s = 0; s < cover.size(); ++s) {
       for (size_t o = 0; o < task.objects.size(); ++o) {
         Term avoid;
@@ -307,7 +305,7 @@ class KdlFclLaw {
       for (int c = 0; c < 3; ++c) rotation(r, c) = tip_.M(r, c);
     Eigen::Vector3d moment;
     natmo::orientation_potential(rotation, rotation_target_,
-                                     rotation_stiffness_, &moment);
+                                 rotation_stiffness_, &moment);
     torque_.noalias() -= rotation_weight_ *
                          tip_jacobian_.data.bottomRows<3>().transpose() *
                          moment;
@@ -516,42 +514,6 @@ void bm_simulate(benchmark::State& state, LawBench* b) {
   }
 }
 
-// Console output as usual, plus the medians of CPU and wall time of every
-// benchmark, keyed by name.
-class MedianCollector : public benchmark::ConsoleReporter {
- public:
-  MedianCollector()
-      : ConsoleReporter(isatty(fileno(stdout)) ? OO_ColorTabular : OO_Tabular) {
-  }
-  void ReportRuns(const std::vector<Run>& reports) override {
-    ConsoleReporter::ReportRuns(reports);
-    for (const Run& run : reports) {
-      if (run.error_occurred) continue;
-      if (run.run_type == Run::RT_Aggregate && run.aggregate_name != "median")
-        continue;
-      if (run.run_type == Run::RT_Iteration && run.repetitions > 1) continue;
-      const std::string name = run.run_name.function_name;
-      cpu_[name] = run.GetAdjustedCPUTime();
-      real_[name] = run.GetAdjustedRealTime();
-    }
-  }
-  std::optional<double> cpu(const std::string& key) const {
-    return find(cpu_, key);
-  }
-  std::optional<double> real(const std::string& key) const {
-    return find(real_, key);
-  }
-
- private:
-  static std::optional<double> find(const std::map<std::string, double>& m,
-                                    const std::string& key) {
-    const auto it = m.find(key);
-    if (it == m.end()) return std::nullopt;
-    return it->second;
-  }
-  std::map<std::string, double> cpu_, real_;
-};
-
 constexpr double kLawTargetNs = 2000.0;
 constexpr double kRealTimeTarget = 200.0;
 constexpr double kAgreement = 1e-6;  // N m
@@ -559,15 +521,7 @@ constexpr double kAgreement = 1e-6;  // N m
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::vector<char*> args(argv, argv + argc);
-  std::string repetitions = "--benchmark_repetitions=10";
-  std::string aggregates = "--benchmark_report_aggregates_only=true";
-  std::string min_time = "--benchmark_min_time=0.1";
-  args.insert(args.begin() + 1,
-              {repetitions.data(), aggregates.data(), min_time.data()});
-  int arg_count = static_cast<int>(args.size());
-  benchmark::Initialize(&arg_count, args.data());
-  if (benchmark::ReportUnrecognizedArguments(arg_count, args.data())) return 1;
+  if (!natmo::bench::initialize(argc, argv, 10, 0.1)) return 1;
 
   LawBench bench;
   const double disagreement = bench.cross_check();
@@ -604,7 +558,7 @@ int main(int argc, char** argv) {
       ->Iterations(3)
       ->UseRealTime();
 
-  MedianCollector reporter;
+  natmo::bench::SummaryReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
 
   std::printf(
@@ -616,8 +570,8 @@ int main(int argc, char** argv) {
   std::printf("%-14s %12s %12s %9s %10s  %s\n", "benchmark", "natmo", "peer",
               "ratio", "target", "result");
   bool all_pass = true, any_row = false;
-  const auto natmo_ns = reporter.cpu("law_torque/natmo");
-  const auto peer_ns = reporter.cpu("law_torque/kdl_fcl");
+  const auto natmo_ns = reporter.median_cpu("law_torque/natmo");
+  const auto peer_ns = reporter.median_cpu("law_torque/kdl_fcl");
   if (natmo_ns && peer_ns) {
     const bool pass = *natmo_ns <= kLawTargetNs;
     all_pass = all_pass && pass;
@@ -626,17 +580,17 @@ int main(int argc, char** argv) {
                 *natmo_ns, *peer_ns, *peer_ns / *natmo_ns, kLawTargetNs,
                 pass ? "pass" : "FAIL (over target)");
   }
-  if (const auto bare_ns = reporter.cpu("law_no_obstacles/natmo")) {
+  if (const auto bare_ns = reporter.median_cpu("law_no_obstacles/natmo")) {
     std::printf("%-14s %9.0f ns %12s %9s %10s  %s\n", "  no obstacles",
                 *bare_ns, "-", "-", "-",
                 "(the same law without its 590 obstacle terms)");
   }
-  if (const auto wall_ms = reporter.real("simulate_10s/natmo")) {
+  if (const auto wall_ms = reporter.median_real("simulate_10s/natmo")) {
     const double factor = 10.0 / (*wall_ms * 1e-3);
     const bool pass = factor >= kRealTimeTarget;
     all_pass = all_pass && pass;
     any_row = true;
-    const double cpu_ms = *reporter.cpu("simulate_10s/natmo");
+    const double cpu_ms = *reporter.median_cpu("simulate_10s/natmo");
     std::printf(
         "%-14s %9.1f ms %12s %8.0fx %9.0fx  %s   (CPU %.1f ms: %.0fx)\n",
         "simulate_10s", *wall_ms, "-", factor, kRealTimeTarget,
