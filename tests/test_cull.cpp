@@ -7,11 +7,12 @@
 #include <random>
 
 #include "geometry_test_solids.hpp"
-#include "natmo/runtime/potentials.hpp"
 #include "natmo/model/geometry.hpp"
 #include "natmo/model/kinematics.hpp"
-#include "natmo/runtime/law.hpp"
 #include "natmo/model/robots.hpp"
+#include "natmo/runtime/law.hpp"
+#include "natmo/runtime/potentials.hpp"
+#include "sim_test_tasks.hpp"
 
 using natmo::PreparedSolid;
 using natmo::Solid;
@@ -74,15 +75,8 @@ namespace {
 natmo::ir::SceneObject scene_object(natmo::ir::ObjectShape shape,
                                     const Eigen::Vector3d& at,
                                     const Eigen::Matrix3d& rotation) {
-  natmo::ir::SceneObject o;
-  o.name = std::string(natmo::ir::to_string(shape));
-  o.shape = shape;
-  o.pose.translation() = at;
-  o.pose.linear() = rotation;
-  o.radius = 0.06;
-  o.length = 0.4;
-  o.size = Eigen::Vector3d(0.4, 0.15, 0.08);
-  return o;
+  return sim_test::solid(shape, sim_test::at(at, rotation), 0.06, 0.4,
+                         Eigen::Vector3d(0.4, 0.15, 0.08));
 }
 
 // One obstacle term, as `avoid scene` lowers: every collision sphere of a
@@ -172,8 +166,8 @@ TEST_CASE(
           if (r.distance < rho0) ++within;
           if (std::abs(r.distance - rho0) < 1e-9) ++near_border;
           double d = 0.0;
-          value += natmo::firas_potential(r.distance, avoid.potential.eta,
-                                              rho0, &d);
+          value +=
+              natmo::firas_potential(r.distance, avoid.potential.eta, rho0, &d);
           if (d == 0.0) continue;
           natmo::point_jacobian(model, data, shape.body, sphere.center,
                                 jacobian);

@@ -75,52 +75,61 @@ Eigen::Vector3d rotation_log(const Eigen::Matrix3d& a,
 
 constexpr int kStatesPerModel = 4;
 
+// Calls check(model, data, rng) kStatesPerModel times on each test model,
+// with one generator seeded with `seed` for all of them: each call draws its
+// random state from rng.
+template <class Check>
+void for_each_random_state(unsigned seed, Check check) {
+  std::mt19937 rng(seed);
+  for (const NamedModel& entry : test_models()) {
+    INFO(entry.name);
+    ArmData data(entry.model);
+    for (int state = 0; state < kStatesPerModel; ++state)
+      check(entry.model, data, rng);
+  }
+}
+
 }  // namespace
 
 TEST_CASE("frame Jacobians match finite differences of forward kinematics",
           "[kinematics]") {
-  std::mt19937 rng(101);
   const double step = 1e-6;
-  for (const NamedModel& entry : test_models()) {
-    INFO(entry.name);
-    const ArmModel& model = entry.model;
-    ArmData data(model), probe(model);
+  for_each_random_state(101, [&](const ArmModel& model, ArmData& data,
+                                 std::mt19937& rng) {
     const int n = model.dof();
-    for (int state = 0; state < kStatesPerModel; ++state) {
-      const VectorXd q = random_vector(rng, n, 2.0);
-      natmo::forward_kinematics(model, data, q);
-      for (int frame = 0; frame < static_cast<int>(model.frames.size());
-           ++frame) {
-        INFO("frame " << model.frames[frame].name);
-        MatrixXd jacobian(6, n);
-        natmo::frame_jacobian(model, data, frame, jacobian);
-        MatrixXd numeric(6, n);
-        for (int j = 0; j < n; ++j) {
-          VectorXd q_plus = q, q_minus = q;
-          q_plus[j] += step;
-          q_minus[j] -= step;
-          natmo::forward_kinematics(model, probe, q_plus);
-          const Eigen::Isometry3d plus = natmo::frame_pose(model, probe, frame);
-          natmo::forward_kinematics(model, probe, q_minus);
-          const Eigen::Isometry3d minus =
-              natmo::frame_pose(model, probe, frame);
-          numeric.col(j).head<3>() =
-              (plus.translation() - minus.translation()) / (2.0 * step);
-          numeric.col(j).tail<3>() =
-              rotation_log(plus.linear(), minus.linear()) / (2.0 * step);
-        }
-        check_close(jacobian, numeric, 1e-7, "frame_jacobian vs FD");
-
-        // The point Jacobian of the frame origin is the linear block.
-        const natmo::Frame& f = model.frames[frame];
-        MatrixXd point(3, n);
-        natmo::point_jacobian(model, data, f.body, f.placement.translation(),
-                              point);
-        check_close(point, jacobian.topRows(3), 1e-12,
-                    "point_jacobian vs frame_jacobian");
+    ArmData probe(model);
+    const VectorXd q = random_vector(rng, n, 2.0);
+    natmo::forward_kinematics(model, data, q);
+    for (int frame = 0; frame < static_cast<int>(model.frames.size());
+         ++frame) {
+      INFO("frame " << model.frames[frame].name);
+      MatrixXd jacobian(6, n);
+      natmo::frame_jacobian(model, data, frame, jacobian);
+      MatrixXd numeric(6, n);
+      for (int j = 0; j < n; ++j) {
+        VectorXd q_plus = q, q_minus = q;
+        q_plus[j] += step;
+        q_minus[j] -= step;
+        natmo::forward_kinematics(model, probe, q_plus);
+        const Eigen::Isometry3d plus = natmo::frame_pose(model, probe, frame);
+        natmo::forward_kinematics(model, probe, q_minus);
+        const Eigen::Isometry3d minus = natmo::frame_pose(model, probe, frame);
+        numeric.col(j).head<3>() =
+            (plus.translation() - minus.translation()) / (2.0 * step);
+        numeric.col(j).tail<3>() =
+            rotation_log(plus.linear(), minus.linear()) / (2.0 * step);
       }
+      check_close(jacobian, numeric, 1e-7, "frame_jacobian vs FD");
+
+      // The point Jacobian of the frame origin is the linear block.
+      const natmo::Frame& f = model.frames[frame];
+      MatrixXd point(3, n);
+      natmo::point_jacobian(model, data, f.body, f.placement.translation(),
+                            point);
+      check_close(point, jacobian.topRows(3), 1e-12,
+                  "point_jacobian vs frame_jacobian");
     }
-  }
+  });
 }
 
 TEST_CASE("point Jacobians match finite differences for arbitrary points",
@@ -186,158 +195,127 @@ TEST_CASE("forward kinematics composes placement and joint motion",
 TEST_CASE(
     "the mass matrix is symmetric positive definite and equals RNEA columns",
     "[dynamics]") {
-  std::mt19937 rng(201);
-  for (const NamedModel& entry : test_models()) {
-    INFO(entry.name);
-    const ArmModel& model = entry.model;
-    ArmData data(model);
-    const int n = model.dof();
-    for (int state = 0; state < kStatesPerModel; ++state) {
-      const VectorXd q = random_vector(rng, n, 2.0);
-      const MatrixXd mass = natmo::mass_matrix(model, data, q);
-      CHECK((mass - mass.transpose()).norm() <= 1e-14 * mass.norm());
-      const Eigen::SelfAdjointEigenSolver<MatrixXd> eigen(mass);
-      INFO("eigenvalues " << eigen.eigenvalues().transpose());
-      CHECK(eigen.eigenvalues().minCoeff() > 0.0);
+  for_each_random_state(
+      201, [&](const ArmModel& model, ArmData& data, std::mt19937& rng) {
+        const int n = model.dof();
+        const VectorXd q = random_vector(rng, n, 2.0);
+        const MatrixXd mass = natmo::mass_matrix(model, data, q);
+        CHECK((mass - mass.transpose()).norm() <= 1e-14 * mass.norm());
+        const Eigen::SelfAdjointEigenSolver<MatrixXd> eigen(mass);
+        INFO("eigenvalues " << eigen.eigenvalues().transpose());
+        CHECK(eigen.eigenvalues().minCoeff() > 0.0);
 
-      const VectorXd zero = VectorXd::Zero(n);
-      const VectorXd g = natmo::gravity(model, data, q);
-      check_close(natmo::rnea(model, data, q, zero, zero), g, 1e-13,
-                  "rnea(q, 0, 0) vs gravity");
-      MatrixXd columns(n, n);
-      for (int j = 0; j < n; ++j) {
-        columns.col(j) =
-            natmo::rnea(model, data, q, zero, VectorXd::Unit(n, j)) - g;
-      }
-      check_close(mass, columns, 1e-11, "mass_matrix vs rnea columns");
-    }
-  }
+        const VectorXd zero = VectorXd::Zero(n);
+        const VectorXd g = natmo::gravity(model, data, q);
+        check_close(natmo::rnea(model, data, q, zero, zero), g, 1e-13,
+                    "rnea(q, 0, 0) vs gravity");
+        MatrixXd columns(n, n);
+        for (int j = 0; j < n; ++j) {
+          columns.col(j) =
+              natmo::rnea(model, data, q, zero, VectorXd::Unit(n, j)) - g;
+        }
+        check_close(mass, columns, 1e-11, "mass_matrix vs rnea columns");
+      });
 }
 
 TEST_CASE("coriolis and nonlinear effects are the velocity part of RNEA",
           "[dynamics]") {
-  std::mt19937 rng(202);
-  for (const NamedModel& entry : test_models()) {
-    INFO(entry.name);
-    const ArmModel& model = entry.model;
-    ArmData data(model);
-    const int n = model.dof();
-    for (int state = 0; state < kStatesPerModel; ++state) {
-      const VectorXd q = random_vector(rng, n, 2.0);
-      const VectorXd qd = random_vector(rng, n, 3.0);
-      const VectorXd zero = VectorXd::Zero(n);
-      const VectorXd g = natmo::gravity(model, data, q);
-      const VectorXd bias = natmo::rnea(model, data, q, qd, zero);
-      const VectorXd c = natmo::coriolis(model, data, q, qd);
-      check_close(c, bias - g, 1e-12, "coriolis vs rnea(q, qd, 0) - g");
-      check_close(natmo::nonlinear_effects(model, data, q, qd), bias, 1e-13,
-                  "nonlinear_effects vs rnea(q, qd, 0)");
-      // C(q, qd) qd is quadratic in qd.
-      check_close(natmo::coriolis(model, data, q, 2.0 * qd), 4.0 * c, 1e-12,
-                  "coriolis is quadratic in qd");
-    }
-  }
+  for_each_random_state(
+      202, [&](const ArmModel& model, ArmData& data, std::mt19937& rng) {
+        const int n = model.dof();
+        const VectorXd q = random_vector(rng, n, 2.0);
+        const VectorXd qd = random_vector(rng, n, 3.0);
+        const VectorXd zero = VectorXd::Zero(n);
+        const VectorXd g = natmo::gravity(model, data, q);
+        const VectorXd bias = natmo::rnea(model, data, q, qd, zero);
+        const VectorXd c = natmo::coriolis(model, data, q, qd);
+        check_close(c, bias - g, 1e-12, "coriolis vs rnea(q, qd, 0) - g");
+        check_close(natmo::nonlinear_effects(model, data, q, qd), bias, 1e-13,
+                    "nonlinear_effects vs rnea(q, qd, 0)");
+        // C(q, qd) qd is quadratic in qd.
+        check_close(natmo::coriolis(model, data, q, 2.0 * qd), 4.0 * c, 1e-12,
+                    "coriolis is quadratic in qd");
+      });
 }
 
 TEST_CASE("Mdot - 2C is skew: qd^T Mdot qd == 2 qd^T C(q, qd) qd",
           "[dynamics]") {
-  std::mt19937 rng(203);
   const double step = 1e-6;
-  for (const NamedModel& entry : test_models()) {
-    INFO(entry.name);
-    const ArmModel& model = entry.model;
-    ArmData data(model);
+  for_each_random_state(203, [&](const ArmModel& model, ArmData& data,
+                                 std::mt19937& rng) {
     const int n = model.dof();
-    for (int state = 0; state < kStatesPerModel; ++state) {
-      const VectorXd q = random_vector(rng, n, 2.0);
-      const VectorXd qd = random_vector(rng, n, 3.0);
-      const MatrixXd mass_plus = natmo::mass_matrix(model, data, q + step * qd);
-      const MatrixXd mass_minus =
-          natmo::mass_matrix(model, data, q - step * qd);
-      const MatrixXd mass_dot = (mass_plus - mass_minus) / (2.0 * step);
-      const double lhs = qd.dot(mass_dot * qd);
-      const double rhs = 2.0 * qd.dot(natmo::coriolis(model, data, q, qd));
-      INFO("qd^T Mdot qd = " << lhs << ", 2 qd^T C qd = " << rhs);
-      CHECK(std::abs(lhs - rhs) <= 1e-6 * (1.0 + std::abs(rhs)));
-    }
-  }
+    const VectorXd q = random_vector(rng, n, 2.0);
+    const VectorXd qd = random_vector(rng, n, 3.0);
+    const MatrixXd mass_plus = natmo::mass_matrix(model, data, q + step * qd);
+    const MatrixXd mass_minus = natmo::mass_matrix(model, data, q - step * qd);
+    const MatrixXd mass_dot = (mass_plus - mass_minus) / (2.0 * step);
+    const double lhs = qd.dot(mass_dot * qd);
+    const double rhs = 2.0 * qd.dot(natmo::coriolis(model, data, q, qd));
+    INFO("qd^T Mdot qd = " << lhs << ", 2 qd^T C qd = " << rhs);
+    CHECK(std::abs(lhs - rhs) <= 1e-6 * (1.0 + std::abs(rhs)));
+  });
 }
 
 TEST_CASE("forward dynamics inverts RNEA (ABA and CRBA)", "[dynamics]") {
-  std::mt19937 rng(204);
-  for (const NamedModel& entry : test_models()) {
-    INFO(entry.name);
-    const ArmModel& model = entry.model;
-    ArmData data(model);
-    const int n = model.dof();
-    for (int state = 0; state < kStatesPerModel; ++state) {
-      const VectorXd q = random_vector(rng, n, 2.0);
-      const VectorXd qd = random_vector(rng, n, 3.0);
-      const VectorXd tau = random_vector(rng, n, 20.0);
-      const VectorXd qdd_aba =
-          natmo::forward_dynamics_aba(model, data, q, qd, tau);
-      check_close(natmo::rnea(model, data, q, qd, qdd_aba), tau, 1e-10,
-                  "rnea(aba)");
-      const VectorXd qdd_crba =
-          natmo::forward_dynamics_crba(model, data, q, qd, tau);
-      check_close(natmo::rnea(model, data, q, qd, qdd_crba), tau, 1e-10,
-                  "rnea(crba)");
-      check_close(qdd_aba, qdd_crba, 1e-10, "aba vs crba");
-      check_close(natmo::forward_dynamics(model, data, q, qd, tau), qdd_aba,
-                  1e-10, "forward_dynamics vs aba");
-      // And the other way round: RNEA then forward dynamics.
-      const VectorXd qdd = random_vector(rng, n, 5.0);
-      const VectorXd torque = natmo::rnea(model, data, q, qd, qdd);
-      check_close(natmo::forward_dynamics(model, data, q, qd, torque), qdd,
-                  1e-9, "forward_dynamics(rnea)");
-    }
-  }
+  for_each_random_state(
+      204, [&](const ArmModel& model, ArmData& data, std::mt19937& rng) {
+        const int n = model.dof();
+        const VectorXd q = random_vector(rng, n, 2.0);
+        const VectorXd qd = random_vector(rng, n, 3.0);
+        const VectorXd tau = random_vector(rng, n, 20.0);
+        const VectorXd qdd_aba =
+            natmo::forward_dynamics_aba(model, data, q, qd, tau);
+        check_close(natmo::rnea(model, data, q, qd, qdd_aba), tau, 1e-10,
+                    "rnea(aba)");
+        const VectorXd qdd_crba =
+            natmo::forward_dynamics_crba(model, data, q, qd, tau);
+        check_close(natmo::rnea(model, data, q, qd, qdd_crba), tau, 1e-10,
+                    "rnea(crba)");
+        check_close(qdd_aba, qdd_crba, 1e-10, "aba vs crba");
+        check_close(natmo::forward_dynamics(model, data, q, qd, tau), qdd_aba,
+                    1e-10, "forward_dynamics vs aba");
+        // And the other way round: RNEA then forward dynamics.
+        const VectorXd qdd = random_vector(rng, n, 5.0);
+        const VectorXd torque = natmo::rnea(model, data, q, qd, qdd);
+        check_close(natmo::forward_dynamics(model, data, q, qd, torque), qdd,
+                    1e-9, "forward_dynamics(rnea)");
+      });
 }
 
 TEST_CASE("gravity is the gradient of the gravitational potential",
           "[dynamics]") {
   // M qdd + C qd + dU/dq = tau, so the holding torque g(q) is +dU/dq.
-  std::mt19937 rng(205);
   const double step = 1e-6;
-  for (const NamedModel& entry : test_models()) {
-    INFO(entry.name);
-    const ArmModel& model = entry.model;
-    ArmData data(model);
-    const int n = model.dof();
-    for (int state = 0; state < kStatesPerModel; ++state) {
-      const VectorXd q = random_vector(rng, n, 2.0);
-      VectorXd gradient(n);
-      for (int j = 0; j < n; ++j) {
-        VectorXd q_plus = q, q_minus = q;
-        q_plus[j] += step;
-        q_minus[j] -= step;
-        gradient[j] = (natmo::gravity_potential(model, data, q_plus) -
-                       natmo::gravity_potential(model, data, q_minus)) /
-                      (2.0 * step);
-      }
-      check_close(natmo::gravity(model, data, q), gradient, 1e-7,
-                  "gravity vs dU/dq");
-    }
-  }
+  for_each_random_state(
+      205, [&](const ArmModel& model, ArmData& data, std::mt19937& rng) {
+        const int n = model.dof();
+        const VectorXd q = random_vector(rng, n, 2.0);
+        VectorXd gradient(n);
+        for (int j = 0; j < n; ++j) {
+          VectorXd q_plus = q, q_minus = q;
+          q_plus[j] += step;
+          q_minus[j] -= step;
+          gradient[j] = (natmo::gravity_potential(model, data, q_plus) -
+                         natmo::gravity_potential(model, data, q_minus)) /
+                        (2.0 * step);
+        }
+        check_close(natmo::gravity(model, data, q), gradient, 1e-7,
+                    "gravity vs dU/dq");
+      });
 }
 
 TEST_CASE("kinetic energy is 1/2 qd^T M qd", "[dynamics]") {
-  std::mt19937 rng(206);
-  for (const NamedModel& entry : test_models()) {
-    INFO(entry.name);
-    const ArmModel& model = entry.model;
-    ArmData data(model);
-    const int n = model.dof();
-    for (int state = 0; state < kStatesPerModel; ++state) {
-      const VectorXd q = random_vector(rng, n, 2.0);
-      const VectorXd qd = random_vector(rng, n, 3.0);
-      const double expected =
-          0.5 * qd.dot(natmo::mass_matrix(model, data, q) * qd);
-      const double energy = natmo::kinetic_energy(model, data, q, qd);
-      INFO("T = " << energy << ", 1/2 qd^T M qd = " << expected);
-      CHECK(std::abs(energy - expected) <= 1e-12 * (1.0 + expected));
-    }
-  }
+  for_each_random_state(
+      206, [&](const ArmModel& model, ArmData& data, std::mt19937& rng) {
+        const int n = model.dof();
+        const VectorXd q = random_vector(rng, n, 2.0);
+        const VectorXd qd = random_vector(rng, n, 3.0);
+        const double expected =
+            0.5 * qd.dot(natmo::mass_matrix(model, data, q) * qd);
+        const double energy = natmo::kinetic_energy(model, data, q, qd);
+        INFO("T = " << energy << ", 1/2 qd^T M qd = " << expected);
+        CHECK(std::abs(energy - expected) <= 1e-12 * (1.0 + expected));
+      });
 }
 
 TEST_CASE("armature adds to the diagonal of M and to RNEA", "[dynamics]") {
@@ -518,8 +496,8 @@ TEST_CASE("the joint trig: four lanes equal fast_sincos, both near libm") {
       natmo::detail::fast_sincos(q[j], s, c);
       CHECK(data.sin_q[j] == s);
       CHECK(data.cos_q[j] == c);
-      worst = std::max({worst, std::abs(s - std::sin(q[j])),
-                        std::abs(c - std::cos(q[j]))});
+      worst = std::max(
+          {worst, std::abs(s - std::sin(q[j])), std::abs(c - std::cos(q[j]))});
     }
   }
   CHECK(worst < 5e-16);

@@ -7,8 +7,9 @@
 #include "natmo/ir/expr.hpp"
 #include "natmo/model/dynamics.hpp"
 #include "natmo/model/kinematics.hpp"
-#include "natmo/runtime/law.hpp"
 #include "natmo/model/robots.hpp"
+#include "natmo/runtime/law.hpp"
+#include "sim_test_tasks.hpp"
 
 namespace {
 
@@ -24,17 +25,11 @@ Eigen::VectorXd random_q(const natmo::ArmModel& model, std::mt19937& rng) {
 
 natmo::ir::SceneObject object(natmo::ir::ObjectShape shape,
                               Eigen::Vector3d at) {
-  natmo::ir::SceneObject o;
-  o.name = std::string(natmo::ir::to_string(shape));
-  o.shape = shape;
-  o.pose.translation() = at;
-  o.pose.linear() =
+  const Eigen::Matrix3d tilt =
       Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized())
           .toRotationMatrix();
-  o.radius = 0.08;
-  o.length = 0.5;
-  o.size = Eigen::Vector3d(0.3, 0.2, 0.1);
-  return o;
+  return sim_test::solid(shape, sim_test::at(at, tilt), 0.08, 0.5,
+                         Eigen::Vector3d(0.3, 0.2, 0.1));
 }
 
 // One term of every kind the law knows, on the given arm.

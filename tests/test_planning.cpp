@@ -8,10 +8,11 @@
 #include <cstdio>
 #include <random>
 
-#include "natmo/runtime/potentials.hpp"
 #include "natmo/model/kinematics.hpp"
-#include "natmo/planning/planning.hpp"
 #include "natmo/model/robots.hpp"
+#include "natmo/planning/planning.hpp"
+#include "natmo/runtime/potentials.hpp"
+#include "sim_test_tasks.hpp"
 
 namespace {
 
@@ -20,6 +21,9 @@ using natmo::Contact;
 using natmo::PlannerOptions;
 using natmo::PlanResult;
 using natmo::PlanStatus;
+using sim_test::box;
+using sim_test::cylinder;
+using sim_test::sphere;
 
 const natmo::ArmModel& panda() {
   static const natmo::ArmModel model = natmo::builtin_robot("panda");
@@ -31,38 +35,6 @@ Eigen::VectorXd vec(std::initializer_list<double> values) {
   Eigen::Index i = 0;
   for (double x : values) v[i++] = x;
   return v;
-}
-
-natmo::ir::SceneObject box(const std::string& name, const Eigen::Vector3d& at,
-                           const Eigen::Vector3d& size) {
-  natmo::ir::SceneObject object;
-  object.name = name;
-  object.shape = natmo::ir::ObjectShape::kBox;
-  object.pose.translation() = at;
-  object.size = size;
-  return object;
-}
-
-natmo::ir::SceneObject sphere(const std::string& name,
-                              const Eigen::Vector3d& at, double radius) {
-  natmo::ir::SceneObject object;
-  object.name = name;
-  object.shape = natmo::ir::ObjectShape::kSphere;
-  object.pose.translation() = at;
-  object.radius = radius;
-  return object;
-}
-
-natmo::ir::SceneObject cylinder(const std::string& name,
-                                const Eigen::Isometry3d& pose, double radius,
-                                double length) {
-  natmo::ir::SceneObject object;
-  object.name = name;
-  object.shape = natmo::ir::ObjectShape::kCylinder;
-  object.pose = pose;
-  object.radius = radius;
-  object.length = length;
-  return object;
 }
 
 // Uniform in the limits widened by `widen` of their range on each side.

@@ -7,10 +7,10 @@
 
 #include "natmo/model/dynamics.hpp"
 #include "natmo/model/kinematics.hpp"
-#include "natmo/runtime/law.hpp"
+#include "natmo/model/robots.hpp"
 #include "natmo/planning/planning.hpp"
 #include "natmo/planning/replan.hpp"
-#include "natmo/model/robots.hpp"
+#include "natmo/runtime/law.hpp"
 #include "natmo/runtime/simulation.hpp"
 #include "natmo/runtime/stall.hpp"
 #include "sim_test_tasks.hpp"
@@ -280,11 +280,7 @@ TEST_CASE("planner_timeout: no path exists around the ball") {
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
   // The ball sits in the sweep of link 1 and the shoulder cannot turn the
   // other way round (limits +-pi): the goal is valid but out of reach.
-  natmo::ir::Task task = sim_test::make_task(model, Eigen::Vector2d(0, 0), 10);
-  task.terms.push_back(
-      sim_test::joint_goal(model, Eigen::Vector2d(1.5, 0.0), 10));
-  task.objects.push_back(sim_test::sphere(
-      "ball", {0.5 * std::cos(0.75), 0.5 * std::sin(0.75), 0}, 0.1));
+  natmo::ir::Task task = sim_test::swing_through_ball(model);
   sim_test::add_avoid(task, model, 0.05, 0.15);
   task.replan.enabled = true;
   task.replan.time = 0.2;
@@ -403,7 +399,8 @@ TEST_CASE("start_in_collision: the stalled state is inside the margin") {
   INFO(describe(result));
   REQUIRE(result.status == RunStatus::kStartInCollision);
   REQUIRE(result.replans.size() == 1);
-  CHECK(result.replans[0].outcome == natmo::ir::ReplanOutcome::kStartInCollision);
+  CHECK(result.replans[0].outcome ==
+        natmo::ir::ReplanOutcome::kStartInCollision);
   CHECK(result.failure.find("ball") != std::string::npos);
   CHECK(result.failure.find("no valid configuration within 0 rad") !=
         std::string::npos);

@@ -31,12 +31,9 @@ long allocations_of_run(const natmo::ArmModel& model,
 
 TEST_CASE("the step loop does not allocate") {
   const natmo::ArmModel model = natmo::builtin_robot("panda");
-  Eigen::VectorXd start(7);
-  start << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
+  const Eigen::VectorXd start = sim_test::panda_start();
   natmo::ir::Task task = sim_test::make_task(model, start, 5.0);
-  natmo::ArmData data(model);
-  natmo::forward_kinematics(model, data, start);
-  const Eigen::Isometry3d tip = natmo::frame_pose(model, data, model.tip_frame);
+  const Eigen::Isometry3d tip = sim_test::tip_pose(model, start);
   task.terms.push_back(sim_test::point_goal(
       model, tip.translation() + Eigen::Vector3d(0.1, 0, 0), 100));
   task.terms.push_back(sim_test::orientation_goal(model, tip.linear(), 5));
@@ -88,8 +85,9 @@ TEST_CASE("the plant's hard stops do not allocate either") {
   const long long_run =
       allocations_of_run(model, task, options, 1.0, &long_hits);
   INFO("allocations: 0.2 s run " << short_run << ", 1 s run " << long_run
-       << "; stop hits " << short_hits << ", " << long_hits);
-  CHECK(short_hits > 50);  // it arrives at about 0.12 s
+                                 << "; stop hits " << short_hits << ", "
+                                 << long_hits);
+  CHECK(short_hits > 50);                // it arrives at about 0.12 s
   CHECK(long_hits == short_hits + 800);  // and stays held at every step
   CHECK(short_run > 0);
   CHECK(long_run == short_run);

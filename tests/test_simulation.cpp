@@ -20,18 +20,8 @@ using natmo::RunStatus;
 using natmo::SimulationOptions;
 using natmo::Simulator;
 
-Eigen::VectorXd panda_start() {
-  Eigen::VectorXd q(7);
-  q << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
-  return q;
-}
-
-Eigen::Isometry3d tip_pose(const natmo::ArmModel& model,
-                           const Eigen::VectorXd& q) {
-  natmo::ArmData data(model);
-  natmo::forward_kinematics(model, data, q);
-  return natmo::frame_pose(model, data, model.tip_frame);
-}
+using sim_test::panda_start;
+using sim_test::tip_pose;
 
 // Panda: reach 10-15 cm away, turn the hand a little, hold the null space.
 natmo::ir::Task panda_reach(const natmo::ArmModel& model, double damping,
@@ -528,13 +518,8 @@ TEST_CASE("plant options: payload, friction, quantisation, noise, delay") {
 
 TEST_CASE("penetration of a scene object is detected and reported") {
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
-  natmo::ir::Task task =
-      sim_test::make_task(model, Eigen::Vector2d(0, 0), 10.0);
-  task.terms.push_back(
-      sim_test::joint_goal(model, Eigen::Vector2d(1.5, 0), 10));
   // A ball in the sweep of link 1, no avoid terms.
-  task.objects.push_back(sim_test::sphere(
-      "ball", {0.5 * std::cos(0.75), 0.5 * std::sin(0.75), 0}, 0.1));
+  natmo::ir::Task task = sim_test::swing_through_ball(model);
   task.objects.push_back(sim_test::box("far_box", {5, 5, 0}, {0.2, 0.2, 0.2}));
   SECTION("the run ends collided at the first contact") {
     Simulator sim(model, task, {});

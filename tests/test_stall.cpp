@@ -150,12 +150,7 @@ TEST_CASE("a goal behind an obstacle in line: a spurious local minimum") {
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
   // Joint 1 must swing to 1.5 rad, through a ball in the sweep of link 1
   // (the ball sits at 0.5 m from the base, at 0.75 rad).
-  natmo::ir::Task task =
-      sim_test::make_task(model, Eigen::Vector2d(0, 0), 10.0);
-  task.terms.push_back(
-      sim_test::joint_goal(model, Eigen::Vector2d(1.5, 0.0), 10));
-  task.objects.push_back(sim_test::sphere(
-      "ball", {0.5 * std::cos(0.75), 0.5 * std::sin(0.75), 0}, 0.1));
+  natmo::ir::Task task = sim_test::swing_through_ball(model);
   sim_test::add_avoid(task, model, 0.05, 0.15);
   const natmo::RunResult result = run_task(model, task);
   INFO(describe(result));
@@ -269,13 +264,9 @@ TEST_CASE("stretched away from a target between base and tip: a saddle") {
 
 TEST_CASE("an unknown payload holds the arm off its goal: plant mismatch") {
   const natmo::ArmModel model = natmo::builtin_robot("panda");
-  Eigen::VectorXd start(7);
-  start << 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785;
+  const Eigen::VectorXd start = sim_test::panda_start();
   natmo::ir::Task task = sim_test::make_task(model, start, 5.0);
-  natmo::ArmData data(model);
-  natmo::forward_kinematics(model, data, start);
-  const Eigen::Vector3d tip =
-      natmo::frame_pose(model, data, model.tip_frame).translation();
+  const Eigen::Vector3d tip = sim_test::tip_pose(model, start).translation();
   task.terms.push_back(
       sim_test::point_goal(model, tip + Eigen::Vector3d(0.1, 0, 0), 200));
   task.terms.push_back(sim_test::joint_goal(model, start, 1.0));
