@@ -186,7 +186,7 @@ void bm_check(benchmark::State& state, const Bench* b) {
     state.PauseTiming();
     auto c = parse(b->text);
     state.ResumeTiming();
-    nc::check(*c);
+    nc::resolve_and_check(*c);
     benchmark::DoNotOptimize(c->arm.get());
     state.PauseTiming();
     c.reset();
@@ -207,7 +207,7 @@ void bm_check_and_lower(benchmark::State& state, const Bench* b) {
     state.PauseTiming();
     auto c = parse(b->text);
     state.ResumeTiming();
-    nc::check(*c);
+    nc::resolve_and_check(*c);
     natmo::ir::Program program = nc::lower(*c);
     benchmark::DoNotOptimize(program.tasks.data());
     state.PauseTiming();

@@ -83,7 +83,7 @@ std::map<DK, Maker> triggers() {
     write("cycle_a.natmo", "import \"cycle_b.natmo\"\n");
     write("cycle_b.natmo", "import \"cycle_a.natmo\"\n");
     auto c = load_file((temp_dir() / "cycle_a.natmo").string());
-    check(*c);
+    resolve_and_check(*c);
     return c;
   };
   t[DK::kSceneFileError] = text("scene s from \"no_such_scene.yaml\"\n");
@@ -93,7 +93,7 @@ std::map<DK, Maker> triggers() {
           "        - vertices: [[0, 0, 0]]\n");
     auto c =
         load_file(write("mesh.natmo", "scene s from \"mesh_scene.yaml\"\n"));
-    check(*c);
+    resolve_and_check(*c);
     return c;
   };
   t[DK::kDuplicateDefinition] = text(task("", "scene s {\n}\nscene s {\n}\n"));

@@ -46,7 +46,7 @@ task home {
 
 std::unique_ptr<nc::Compilation> checked(const std::string& text) {
   auto c = nc::load_string("test.natmo", text);
-  nc::check(*c);
+  nc::resolve_and_check(*c);
   std::string errors;
   for (const auto& d : c->diags.diagnostics()) {
     if (d.severity == nc::Severity::kError) errors += d.message + "\n";
@@ -373,7 +373,7 @@ TEST_CASE("the analysis says which theorem applies and what to do",
 TEST_CASE("lowering refuses compilations with errors", "[ir][lower]") {
   auto c = nc::load_string("bad.natmo",
                            "use robot panda\ntask t {\n  start q [0]\n}\n");
-  nc::check(*c);
+  nc::resolve_and_check(*c);
   REQUIRE(c->diags.has_errors());
   CHECK_THROWS_AS(nc::lower(*c), nc::LowerError);
 }

@@ -2,14 +2,20 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <set>
 #include <sstream>
 
 #include "natmo/compiler/analysis.hpp"
 #include "natmo/compiler/formatter.hpp"
 #include "natmo/compiler/lower.hpp"
+#include "natmo/compiler/overloaded.hpp"
 #include "natmo/compiler/parser.hpp"
+#include "natmo/compiler/scene_yaml.hpp"
 #include "natmo/compiler/sema.hpp"
+#include "natmo/model/robots.hpp"
 
 namespace natmo::compiler {
 
@@ -88,8 +94,133 @@ std::unique_ptr<Compilation> load(const std::string& name, std::string text) {
 
 }  // namespace
 
+// ---- Resolve: the robot and the scene files, loaded before the checks ----
+
+namespace {
+
+// `path` as written in the file of `range`: a relative path starts from
+// that file's folder.
+std::string relative_to(const Compilation& c, const ast::SourceRange& range,
+                        const std::string& path) {
+  if (std::filesystem::path(path).is_absolute()) return path;
+  if (range.begin.file < 0) return path;
+  const std::string dir =
+      std::filesystem::path(c.sources.file(range.begin.file).name)
+          .parent_path()
+          .string();
+  if (dir.empty()) return path;
+  return (std::filesystem::path(dir) / path).lexically_normal().string();
+}
+
+// Built-in robots by (name, tip), each built once per process: building one
+// parses its embedded URDF, which took about as long as checking a
+// 1,000-line task file. Models are immutable once built.
+std::shared_ptr<const ArmModel> cached_builtin_robot(const std::string& name,
+                                                     const std::string& tip) {
+  static std::mutex mutex;
+  static std::map<std::pair<std::string, std::string>,
+                  std::shared_ptr<const ArmModel>>
+      cache;
+  const std::lock_guard<std::mutex> lock(mutex);
+  std::shared_ptr<const ArmModel>& model = cache[{name, tip}];
+  if (!model)
+    model = std::make_shared<const ArmModel>(builtin_robot(name, tip));
+  return model;
+}
+
+// Loads the robot of `use` with `make(tip)`: first without the tip, then,
+// when the model has that frame, with it (the checks report a wrong tip).
+template <class Make>
+Compilation::LoadedRobot load_robot(const ast::UseRobot& use, Make make) {
+  Compilation::LoadedRobot loaded;
+  try {
+    loaded.arm = make("");
+  } catch (const ModelError& e) {
+    loaded.error = e.what();
+    return loaded;
+  }
+  if (!use.tip || !loaded.arm->find_frame(use.tip->text)) return loaded;
+  try {
+    loaded.arm_at_tip = make(use.tip->text);
+  } catch (const ModelError& e) {
+    loaded.tip_error = e.what();
+  }
+  return loaded;
+}
+
+// The robot `use` names, unless it is a `robot` block or an unknown name.
+std::optional<Compilation::LoadedRobot> resolve_robot(
+    const Compilation& c, const ast::UseRobot& use) {
+  const std::string& name = use.robot.text;
+  for (const ast::File& file : c.files) {
+    for (const ast::Item& item : file.items) {
+      const auto* decl = std::get_if<ast::RobotDecl>(&item);
+      if (decl && !use.robot_is_string && decl->name.text == name) {
+        return std::nullopt;
+      }
+    }
+  }
+  const bool is_path = use.robot_is_string ||
+                       name.find('/') != std::string::npos ||
+                       name.ends_with(".urdf");
+  if (is_path) {
+    const std::string source = relative_to(c, use.robot.range, name);
+    // Read here, so that messages name the file as written: the resolved
+    // path depends on the folder natmo runs in.
+    std::string urdf, why;
+    if (!read_text_file(source, &urdf, &why)) {
+      Compilation::LoadedRobot loaded;
+      loaded.source = source;
+      loaded.error =
+          "there is no such file or it cannot be read (a relative path "
+          "starts from the task file's folder)";
+      return loaded;
+    }
+    Compilation::LoadedRobot loaded =
+        load_robot(use, [&](const std::string& tip) {
+          return std::make_shared<const ArmModel>(
+              load_urdf_string(urdf, name, "", tip));
+        });
+    loaded.source = source;
+    return loaded;
+  }
+  if (!is_builtin_robot(name)) return std::nullopt;
+  Compilation::LoadedRobot loaded = load_robot(
+      use,
+      [&](const std::string& tip) { return cached_builtin_robot(name, tip); });
+  loaded.source = name;
+  return loaded;
+}
+
+}  // namespace
+
+void resolve_inputs(Compilation& c) {
+  for (ast::File& file : c.files) {
+    for (ast::Item& item : file.items) {
+      if (auto* use = std::get_if<ast::UseRobot>(&item)) {
+        if (!c.use_robot) c.use_robot = use;
+      } else if (auto* scene = std::get_if<ast::SceneDecl>(&item)) {
+        if (!scene->from_file) continue;
+        const std::string path =
+            relative_to(c, scene->from_file->range, scene->from_file->text);
+        SceneYamlResult read = read_scene_yaml(path, scene->from_file->range);
+        scene->objects = std::move(read.objects);
+        read.objects.clear();
+        c.scene_files[scene] = std::move(read);
+      }
+    }
+  }
+  if (c.use_robot) c.loaded_robot = resolve_robot(c, *c.use_robot);
+  c.inputs_resolved = true;
+}
+
+void resolve_and_check(Compilation& c) {
+  resolve_inputs(c);
+  check(c);
+}
+
 void check_if_parsed(Compilation& c) {
-  if (!c.files.empty() && !c.diags.has_errors()) check(c);
+  if (!c.files.empty() && !c.diags.has_errors()) resolve_and_check(c);
 }
 
 bool read_text_file(const std::string& path, std::string* text,

@@ -3,6 +3,7 @@
 // robot model, the scenes and tasks by name). The lowering reads it.
 #pragma once
 
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -10,6 +11,7 @@
 
 #include "natmo/compiler/ast.hpp"
 #include "natmo/compiler/diagnostic.hpp"
+#include "natmo/compiler/scene_yaml.hpp"
 #include "natmo/compiler/source.hpp"
 #include "natmo/model/arm_model.hpp"
 #include "natmo/model/robots.hpp"
@@ -26,11 +28,28 @@ struct Compilation {
   // The main file first, then imported files in the order first imported.
   std::vector<ast::File> files;
 
+  // ---- Filled by the driver's resolve step (resolve_inputs, driver.hpp) ----
+  bool inputs_resolved = false;
+  // The first `use robot` of the files (the checks report the others).
+  const ast::UseRobot* use_robot = nullptr;
+  // What that `use robot` loaded when it names a built-in robot or a URDF
+  // file; empty for a `robot` block (the checks build it) or an unknown name.
+  struct LoadedRobot {
+    std::string source;  // built-in name, or the URDF path as opened
+    std::shared_ptr<const ArmModel> arm;  // without the tip; null on error
+    std::string error;                    // why it did not load
+    // With `tip`, loaded when `arm` has that frame.
+    std::shared_ptr<const ArmModel> arm_at_tip;
+    std::string tip_error;
+  };
+  std::optional<LoadedRobot> loaded_robot;
+  // What each `scene NAME from "file"` read (its objects are in the scene).
+  std::map<const ast::SceneDecl*, SceneYamlResult> scene_files;
+
   // ---- Filled by check() (sema.hpp) ----
   bool checked = false;
   // The robot: null when none is selected or it failed to load.
   std::shared_ptr<const ArmModel> arm;
-  const ast::UseRobot* use_robot = nullptr;
   const ast::RobotDecl* robot_decl = nullptr;  // when a `robot` block is used
   std::optional<DhTable> dh_table;  // that block's table, SI (for the IR)
   std::string robot_name;           // as written in `use robot`

@@ -20,7 +20,16 @@ std::unique_ptr<Compilation> load_file(const std::string& path);
 std::unique_ptr<Compilation> load_string(const std::string& name,
                                          const std::string& text);
 
-// Runs the semantic checks unless loading already failed: after a syntax
+// The resolve step, before the checks: picks the first `use robot` and
+// loads the robot it names (a built-in robot, cached per process, or a URDF
+// file) and the files of `scene NAME from "FILE"` (relative paths start from
+// the file that names them). What fails to load is kept for the checks to
+// report in their order; nothing is reported here.
+void resolve_inputs(Compilation& c);
+// resolve_inputs, then the semantic checks (sema.hpp).
+void resolve_and_check(Compilation& c);
+
+// Resolves and checks unless loading already failed: after a syntax
 // error the tree is incomplete (a dropped statement would read as missing),
 // so checking it would report consequences of the same mistake.
 void check_if_parsed(Compilation& c);

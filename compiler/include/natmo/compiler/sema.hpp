@@ -1,4 +1,4 @@
-// The semantic checks: resolve the robot, scenes, frames and names, and check
+// The semantic checks (src/sema/): resolve frames and names, and check
 // sizes, units, limits and gains against the robot model, before lowering.
 // Each problem is a diagnostic (diagnostic_kind.def); checking goes on after
 // an error so that independent mistakes each report.
@@ -11,7 +11,9 @@
 
 namespace natmo::compiler {
 
-// Checks every file of `compilation` and fills its resolved fields.
+// Checks every file of `compilation` and fills its resolved fields. The
+// driver's resolve step (resolve_inputs) must have run: it loads the robot
+// and scene files; check() throws std::logic_error otherwise.
 void check(Compilation& compilation);
 
 // The planners `on stall replan with NAME` accepts.

@@ -1,0 +1,128 @@
+// `expect` statements and their random-start sampling.
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+
+#include "sema/checker.hpp"
+
+namespace natmo::compiler::sema {
+
+// One word of `words` (a stall class, a run status), else an error with
+// the list and a "did you mean".
+void Checker::known_word(const ast::Name& word,
+                         const std::vector<std::string>& words, DK unknown) {
+  if (std::find(words.begin(), words.end(), word.text) != words.end()) return;
+  d_.report(unknown, word.range, word.text, join(words));
+  did_you_mean(word, words);
+}
+
+void Checker::check_expect(const ast::Expect& e, const std::string& task,
+                           bool has_replan) {
+  using Kind = ast::Expect::Kind;
+  const std::string label =
+      fmt::format("`expect {}`", e.kind == Kind::kConverged ? "converged"
+                                 : e.kind == Kind::kEnergyNonincreasing
+                                     ? "energy nonincreasing"
+                                 : e.kind == Kind::kFinalQNear ? "final q near"
+                                                               : "max torque");
+  switch (e.kind) {
+    case Kind::kConverged:
+      if (e.within && quantity_ok(*e.within, Dimension::kTime,
+                                  "the time limit of `expect converged`")) {
+        positive(*e.within, "the time limit of `expect converged`");
+      }
+      // A length bounds point goals, an angle joint and orientation goals;
+      // the SI number applies to each goal in its own unit.
+      if (e.tolerance && (e.tolerance->dimension() == Dimension::kAngle ||
+                          quantity_ok(*e.tolerance, Dimension::kLength,
+                                      "the tolerance of `expect converged`"))) {
+        positive(*e.tolerance, "the tolerance of `expect converged`");
+      }
+      break;
+    case Kind::kNoCollision:
+      break;
+    case Kind::kStalled:
+      if (e.word) {
+        known_word(*e.word, known_stall_classes(), DK::kUnknownStallClass);
+      }
+      break;
+    case Kind::kEnergyNonincreasing:
+      if (e.tolerance && quantity_ok(*e.tolerance, Dimension::kEnergy,
+                                     "the tolerance of " + label)) {
+        positive(*e.tolerance, "the tolerance of " + label);
+      }
+      break;
+    case Kind::kReplans: {
+      const std::string what = "the number of replans";
+      if (quantity_ok(*e.bound, Dimension::kNone, what) &&
+          whole(*e.bound, what) && e.bound->value < 0) {
+        d_.report(DK::kNegative, e.bound->range, what, show(*e.bound));
+      }
+      if (!has_replan) {
+        d_.report(DK::kExpectWithoutReplan, e.range,
+                  c_.sources.statement_text(e.range), "is always met", task);
+      }
+      break;
+    }
+    case Kind::kStatus: {
+      known_word(*e.word, known_run_statuses(), DK::kUnknownRunStatus);
+      const std::optional<ir::RunStatus> status =
+          parse_enum<ir::RunStatus>(e.word->text);
+      if (!has_replan && status && ir::is_replanning_outcome(*status)) {
+        d_.report(DK::kExpectWithoutReplan, e.range,
+                  c_.sources.statement_text(e.range), "can never hold", task);
+      }
+      break;
+    }
+    case Kind::kFinalQNear: {
+      joint_vector(*e.q, label);
+      bool all_prismatic = true;
+      for (const Joint& joint : c_.arm->joints) {
+        all_prismatic = all_prismatic && joint.type == JointType::kPrismatic;
+      }
+      const std::string what = "the tolerance of " + label;
+      if (quantity_ok(*e.tolerance,
+                      all_prismatic ? Dimension::kLength : Dimension::kAngle,
+                      what)) {
+        positive(*e.tolerance, what);
+      }
+      break;
+    }
+    case Kind::kMaxTorque: {
+      const ast::Quantity& bound = *e.bound;
+      const std::string what = "the bound of " + label;
+      const Dimension dim = bound.dimension();
+      if (dim != Dimension::kNone && dim != Dimension::kTorque &&
+          dim != Dimension::kForce) {
+        d_.report(DK::kUnitMismatch, bound.range, what,
+                  "a torque (Nm) or a force (N)", show(bound),
+                  ast::dimension_name(dim));
+      } else {
+        positive(bound, what);
+      }
+      break;
+    }
+  }
+  if (e.sampling) check_sampling(*e.sampling);
+}
+
+void Checker::check_sampling(const ast::Sampling& sampling) {
+  const std::string what = "the number of random starts";
+  if (quantity_ok(sampling.count, Dimension::kNone, what) &&
+      positive(sampling.count, what)) {
+    whole(sampling.count, what);
+  }
+  const ast::Quantity& seed = sampling.seed;
+  std::uint64_t value = 0;
+  const char* first = seed.text.data();
+  const char* last = first + seed.text.size();
+  const auto [end, error] = std::from_chars(first, last, value);
+  if (seed.unit != ast::Unit::kNone || seed.text.empty() ||
+      !std::isdigit(static_cast<unsigned char>(seed.text[0])) ||
+      error != std::errc() || end != last) {
+    d_.report(DK::kInvalidSeed, seed.range, show(seed));
+  }
+}
+
+}  // namespace natmo::compiler::sema

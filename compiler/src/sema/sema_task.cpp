@@ -1,0 +1,294 @@
+// A task's statements, each against the robot and the task's scene.
+#include <cmath>
+
+#include "natmo/model/arm_data.hpp"
+#include "natmo/model/kinematics.hpp"
+#include "natmo/model/scene_geometry.hpp"
+#include "sema/checker.hpp"
+
+namespace natmo::compiler::sema {
+
+void Checker::check_task(ast::TaskDecl& task) {
+  const std::string& name = task.name.text;
+  TaskContext t(task, name);
+  t.label = fmt::format("task '{}'", name);
+  // The scene first: avoid statements before it still refer to it.
+  for (const ast::TaskStmt& stmt : task.body) {
+    if (const auto* ref = std::get_if<ast::SceneRef>(&stmt)) {
+      if (!single(t, "scene", ref->range)) continue;
+      t.scene = c_.find_scene(ref->scene.text);
+      if (!t.scene) {
+        d_.report(DK::kUnknownScene, ref->scene.range, ref->scene.text);
+        std::vector<std::string> names;
+        for (const ast::SceneDecl* s : c_.scenes) names.push_back(s->name.text);
+        did_you_mean(ref->scene, names);
+      }
+    }
+  }
+
+  if (!c_.arm) {
+    if (!c_.use_robot) {
+      d_.report(DK::kNoRobot, task.name.range, name,
+                join(builtin_robot_names()));
+    }
+    // Without a model nothing that depends on the robot can be checked.
+    return;
+  }
+  for (ast::TaskStmt& stmt : task.body) {
+    std::visit([&](auto& statement) { check_stmt(t, statement); }, stmt);
+  }
+  if (!task.find<ast::Start>()) {
+    d_.report(DK::kMissingStart, task.name.range, name);
+  }
+  if (!t.has_terms) d_.report(DK::kNoTerms, task.name.range, name);
+  if (!t.has_damping) d_.report(DK::kMissingDamping, task.name.range, name);
+}
+
+// Statements that a task has at most once: false (and an error) for a
+// repeat.
+bool Checker::single(TaskContext& t, const char* keyword,
+                     const ast::SourceRange& range) {
+  auto [it, inserted] = t.once.emplace(keyword, range);
+  if (!inserted) {
+    d_.report(DK::kDuplicateStatement, range, "task", t.name, keyword);
+    d_.report(DK::kPreviousStatement, it->second, keyword);
+  }
+  return inserted;
+}
+
+// Checked before the other statements (check_task).
+void Checker::check_stmt(TaskContext&, const ast::SceneRef&) {}
+
+void Checker::check_stmt(TaskContext& t, const ast::Start& start) {
+  if (!single(t, "start", start.range)) return;
+  if (auto q = joint_vector(start.q, "start q")) {
+    if (t.scene) check_start_collision(*q, *t.scene, start.q.range);
+  }
+}
+
+void Checker::check_stmt(TaskContext& t, const ast::JointGoal& goal) {
+  t.has_terms = true;
+  joint_vector(goal.q, "goal q");
+  spd_gain(goal.stiffness, c_.arm->dof(), "the stiffness of `goal q`",
+           joints_reason());
+}
+
+void Checker::check_stmt(TaskContext& t, ast::PointGoal& goal) {
+  t.has_terms = true;
+  const std::string label = fmt::format("`goal {}`", goal.point.frame.text);
+  goal.point.frame_index = resolve_frame(goal.point.frame);
+  if (goal.point.offset) {
+    vector3(*goal.point.offset, Dimension::kLength, "the offset of " + label,
+            "a position has 3");
+  }
+  vector3(goal.target, Dimension::kLength, "the target of " + label,
+          "a position has 3");
+  spd_gain(goal.stiffness, 3, "the stiffness of " + label,
+           "a position goal has 3 coordinates (3x3)");
+}
+
+void Checker::check_stmt(TaskContext& t, ast::Orient& orient) {
+  t.has_terms = true;
+  const std::string label = fmt::format("`orient {}`", orient.frame.text);
+  orient.frame_index = resolve_frame(orient.frame);
+  vector3(orient.rpy, Dimension::kAngle, "the rpy of " + label,
+          "roll, pitch, yaw are 3");
+  spd_gain(orient.stiffness, 3, "the stiffness of " + label,
+           "an orientation has 3 axes (3x3)");
+}
+
+void Checker::check_stmt(TaskContext& t, const ast::Avoid& avoid) {
+  check_avoid(avoid, t.scene, t.name);
+}
+
+void Checker::check_stmt(TaskContext& t, const ast::LimitsBarrier& limits) {
+  if (!single(t, "limits", limits.range)) return;
+  bool all_prismatic = true;
+  for (const Joint& joint : c_.arm->joints) {
+    all_prismatic = all_prismatic && joint.type == JointType::kPrismatic;
+  }
+  const char* what = "the limits margin";
+  if (quantity_ok(limits.margin,
+                  all_prismatic ? Dimension::kLength : Dimension::kAngle,
+                  what)) {
+    positive(limits.margin, what);
+  }
+  if (quantity_ok(limits.gain, Dimension::kNone, "the limits gain")) {
+    positive(limits.gain, "the limits gain");
+  }
+}
+
+void Checker::check_stmt(TaskContext& t, const ast::Potential& potential) {
+  t.has_terms = true;
+  define(t.potentials, "potential", potential.name);
+  check_expr(potential.body, potential.name.text);
+}
+
+void Checker::check_stmt(TaskContext& t, const ast::Damping& damping) {
+  if (!single(t, "damping", damping.range)) return;
+  t.has_damping = true;
+  const std::string what = "the damping of " + t.label;
+  auto m = gain(damping.gain, c_.arm->dof(), what, joints_reason());
+  if (!m) return;
+  if (m->isZero(0.0)) {
+    d_.report(DK::kZeroDamping, damping.gain.range, t.name);
+  } else {
+    spd(*m, what, damping.gain.range);
+  }
+}
+
+void Checker::check_stmt(TaskContext& t, const ast::GravityMode& gravity) {
+  single(t, "gravity", gravity.range);
+}
+
+void Checker::check_stmt(TaskContext& t, const ast::PlantPayload& payload) {
+  if (!single(t, "plant payload", payload.range)) return;
+  check_plant_payload(payload);
+}
+
+void Checker::check_stmt(TaskContext& t, const ast::PlantFeature& feature) {
+  single(t,
+         feature.kind == ast::PlantFeature::Kind::kStops ? "plant stops"
+                                                         : "plant friction",
+         feature.range);
+}
+
+void Checker::check_stmt(TaskContext& t, const ast::OnStall& stall) {
+  if (!single(t, "on stall", stall.range)) return;
+  check_on_stall(stall);
+}
+
+void Checker::check_stmt(TaskContext& t, const ast::Expect& expect) {
+  check_expect(expect, t.name, t.task.find<ast::OnStall>() != nullptr);
+}
+
+// The plant's payload is rigidly attached to the tip body (the simulator's
+// with_payload), so the tip must move; its inertia, when given, is a
+// physical one: symmetric positive definite.
+void Checker::check_plant_payload(const ast::PlantPayload& payload) {
+  const std::string what = "the payload mass";
+  if (quantity_ok(payload.mass, Dimension::kMass, what)) {
+    positive(payload.mass, what);
+  }
+  if (payload.com) {
+    vector3(*payload.com, Dimension::kLength, "the payload's centre of mass",
+            "a position has 3");
+  }
+  if (payload.inertia) {
+    const std::string inertia_what = "the payload inertia";
+    if (auto m = gain(*payload.inertia, 3, inertia_what, "an inertia is 3x3")) {
+      spd(*m, inertia_what, payload.inertia->range);
+    }
+  }
+  const ArmModel& arm = *c_.arm;
+  const bool tip_moves = arm.tip_frame >= 0 &&
+                         arm.tip_frame < static_cast<int>(arm.frames.size()) &&
+                         arm.frames[arm.tip_frame].body >= 0;
+  if (!tip_moves) {
+    const std::string tip =
+        arm.tip_frame >= 0 &&
+                arm.tip_frame < static_cast<int>(arm.frames.size())
+            ? arm.frames[arm.tip_frame].name
+            : arm.tip_link;
+    d_.report(DK::kPayloadOnFixedBase, payload.range, tip, c_.robot_name,
+              c_.robot_name);
+  }
+}
+
+void Checker::check_on_stall(const ast::OnStall& stall) {
+  const auto& planners = known_planners();
+  if (!stall.planner.text.empty() &&
+      std::find(planners.begin(), planners.end(), stall.planner.text) ==
+          planners.end()) {
+    d_.report(DK::kUnknownPlanner, stall.planner.range, stall.planner.text,
+              join(planners));
+    did_you_mean(stall.planner, planners);
+  }
+  if (stall.within && quantity_ok(*stall.within, Dimension::kTime,
+                                  "the planning time of `on stall`")) {
+    positive(*stall.within, "the planning time of `on stall`");
+  }
+  if (stall.attempts && quantity_ok(*stall.attempts, Dimension::kNone,
+                                    "the number of attempts")) {
+    if (positive(*stall.attempts, "the number of attempts")) {
+      whole(*stall.attempts, "the number of attempts");
+    }
+  }
+}
+
+int Checker::resolve_frame(const ast::Name& frame) {
+  if (auto index = c_.arm->find_frame(frame.text)) return *index;
+  if (frame.text == "tip") return c_.arm->tip_frame;
+  d_.report(DK::kUnknownFrame, frame.range, c_.robot_name, frame.text);
+  did_you_mean(frame, frame_names());
+  return -1;
+}
+
+void Checker::check_avoid(const ast::Avoid& avoid, const ast::SceneDecl* scene,
+                          const std::string& task) {
+  if (!scene) {
+    d_.report(DK::kNoSceneToAvoid, avoid.target.range, avoid.target.text, task);
+  } else if (!avoid.whole_scene) {
+    bool found = false;
+    std::vector<std::string> names;
+    for (const ast::Shape& shape : scene->objects) {
+      found = found || shape.name.text == avoid.target.text;
+      names.push_back(shape.name.text);
+    }
+    if (!found) {
+      d_.report(DK::kUnknownSceneObject, avoid.target.range, scene->name.text,
+                avoid.target.text);
+      did_you_mean(avoid.target, names);
+    }
+  }
+  if (quantity_ok(avoid.influence, Dimension::kLength,
+                  "the influence distance")) {
+    positive(avoid.influence, "the influence distance");
+  }
+  if (quantity_ok(avoid.gain, Dimension::kNone, "the avoidance gain")) {
+    positive(avoid.gain, "the avoidance gain");
+  }
+}
+
+// Exact tests of each collision primitive of a moving body at the start
+// (spheres, boxes, cylinders, capsules) against each checked object of the
+// scene, with the runtime's signed distances (natmo::distance: closed forms
+// for spheres, FCL otherwise); reports the deepest overlap. The fixed base
+// is skipped: it stands on the scene (a table, a floor) and no motion can
+// change that.
+void Checker::check_start_collision(const Eigen::VectorXd& q,
+                                    const ast::SceneDecl& scene,
+                                    const ast::SourceRange& range) {
+  const ArmModel& arm = *c_.arm;
+  auto it = scene_objects_.find(scene.name.text);
+  if (it == scene_objects_.end() || it->second.empty()) return;
+  ArmData data(arm);
+  forward_kinematics(arm, data, q);
+  double deepest = 0.0;
+  const CollisionShape* worst_shape = nullptr;
+  const SceneObject* worst_object = nullptr;
+  for (const CollisionShape& shape : arm.collisions) {
+    if (shape.body < 0) continue;
+    const Solid robot = Solid::placed(shape, data.body_pose[shape.body]);
+    const double robot_bound = robot.bounding_radius();
+    for (const SceneObject& object : it->second) {
+      // Far apart by the bounding spheres: no overlap, skip the exact test.
+      if ((robot.center() - object.pose.translation()).squaredNorm() >
+          std::pow(object.bound + robot_bound, 2)) {
+        continue;
+      }
+      const double depth = -distance(robot, object.solid).distance;
+      if (depth > deepest) {
+        deepest = depth;
+        worst_shape = &shape;
+        worst_object = &object;
+      }
+    }
+  }
+  if (worst_shape) {
+    d_.report(DK::kStartInCollision, range, worst_shape->link,
+              worst_object->shape->name.text, fmt::format("{:.3g}", deepest));
+  }
+}
+
+}  // namespace natmo::compiler::sema
