@@ -31,11 +31,11 @@
 #include <vector>
 
 #include "command.hpp"
-#include "natmo/planning/replan.hpp"
 #include "natmo/compiler/driver.hpp"
 #include "natmo/compiler/lower.hpp"
 #include "natmo/compiler/parser.hpp"
 #include "natmo/compiler/sema.hpp"
+#include "natmo/planning/replan.hpp"
 #include "natmo/runtime/expectations.hpp"
 
 namespace natmo::cli {
@@ -140,22 +140,6 @@ std::string first_line(const std::string& text) {
   return line;
 }
 
-// `file:LINE:COL: error: TEXT` (the lowering's messages have that form).
-CompileError parse_error_text(const std::string& text) {
-  static const std::regex located(R"(^.*:(\d+):(\d+): error: (.*)$)");
-  CompileError error;
-  const std::string line = first_line(text);
-  std::smatch m;
-  if (std::regex_match(line, m, located)) {
-    error.line = std::stoi(m[1].str());
-    error.column = std::stoi(m[2].str());
-    error.message = m[3].str();
-  } else {
-    error.message = line;
-  }
-  return error;
-}
-
 // Compiles the file: the checks, then the lowering of every task. Returns
 // the errors (empty when it compiled).
 std::vector<CompileError> compile_file(FileJob& job) {
@@ -184,7 +168,11 @@ std::vector<CompileError> compile_file(FileJob& job) {
     job.program = compiler::lower(c, {});
   } catch (const compiler::LowerError& e) {
     job.diagnostics = std::string(e.what()) + "\n";
-    errors.push_back(parse_error_text(e.what()));
+    CompileError error;
+    error.line = e.loc().line;
+    error.column = e.loc().line > 0 ? e.loc().column : 0;
+    error.message = first_line(e.message());
+    errors.push_back(std::move(error));
     return errors;
   }
   if (!c.arm) {

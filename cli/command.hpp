@@ -12,8 +12,9 @@ namespace natmo::cli {
 
 // Exit statuses shared by every subcommand.
 inline constexpr int kExitOk = 0;
-inline constexpr int kExitFailure = 1;  // the command ran and said "no"
-inline constexpr int kExitUsage = 2;    // bad input: options, names, files
+inline constexpr int kExitFailure = 1;   // the command ran and said "no"
+inline constexpr int kExitUsage = 2;     // bad input: options, names, files
+inline constexpr int kExitInternal = 3;  // a bug in natmo: please report it
 
 // An error in what the user typed or named. main() prints it as one line,
 // "natmo: error: <message>", and exits with kExitUsage. natmo::ModelError

@@ -61,7 +61,7 @@ int main(int argc, char** argv) {
     } catch (const std::exception& e) {
       // Not the user's fault: say so, so that it gets reported.
       fmt::print(stderr, "natmo: internal error: {}\n", e.what());
-      return natmo::cli::kExitFailure;
+      return natmo::cli::kExitInternal;
     }
   }
   fmt::print(stderr,

@@ -8,8 +8,8 @@
 #include "natmo/compiler/driver.hpp"
 #include "natmo/compiler/lower.hpp"
 #include "natmo/compiler/sema.hpp"
-#include "natmo/runtime/potentials.hpp"
 #include "natmo/model/arm_data.hpp"
+#include "natmo/runtime/potentials.hpp"
 
 namespace ir = natmo::ir;
 namespace nc = natmo::compiler;
@@ -299,7 +299,8 @@ task swing {
   CHECK(rebuilt.dof() == 2);
   CHECK(ir::to_json(ir::from_json(ir::to_json(p))) == ir::to_json(p));
 
-  const nc::StabilityReport r = nc::analyze(p.tasks[0], c->arm.get(), natmo_test::analysis_options());
+  const nc::StabilityReport r =
+      nc::analyze(p.tasks[0], c->arm.get(), natmo_test::analysis_options());
   CHECK(r.result == nc::StabilityResult::kTheorem1);
   CHECK(r.has(natmo::ir::FindingId::kTheorem1));
   CHECK(r.has(natmo::ir::FindingId::kSaturation));  // the effort limits
@@ -311,7 +312,8 @@ TEST_CASE("the analysis says which theorem applies and what to do",
   const ir::Program p = nc::lower(*c);
   const natmo::ArmModel* arm = c->arm.get();
 
-  const nc::StabilityReport reach = nc::analyze(p.tasks[0], arm, natmo_test::analysis_options());
+  const nc::StabilityReport reach =
+      nc::analyze(p.tasks[0], arm, natmo_test::analysis_options());
   CHECK(reach.result == nc::StabilityResult::kTheorem2);
   CHECK(reach.has(natmo::ir::FindingId::kSingularities));
   CHECK(reach.has(natmo::ir::FindingId::kStall));
@@ -323,7 +325,8 @@ TEST_CASE("the analysis says which theorem applies and what to do",
   CHECK(text.find("add `on stall replan") != std::string::npos);
   CHECK(text.find("[test.natmo:10:3]") != std::string::npos);
 
-  const nc::StabilityReport home = nc::analyze(p.tasks[1], arm, natmo_test::analysis_options());
+  const nc::StabilityReport home =
+      nc::analyze(p.tasks[1], arm, natmo_test::analysis_options());
   CHECK(home.result == nc::StabilityResult::kTheorem1);
   CHECK_FALSE(home.has(natmo::ir::FindingId::kStall));
   CHECK_FALSE(home.has(natmo::ir::FindingId::kSingularities));
@@ -336,7 +339,8 @@ TEST_CASE("the analysis says which theorem applies and what to do",
     text.replace(at, replace.size(), with);
     auto cc = checked(text);
     const ir::Program pp = nc::lower(*cc);
-    return nc::analyze(pp.tasks[1], cc->arm.get(), natmo_test::analysis_options());
+    return nc::analyze(pp.tasks[1], cc->arm.get(),
+                       natmo_test::analysis_options());
   };
   SECTION("no gravity compensation: sag") {
     const auto r = variant("  damping 10\n", "  damping 10\n  gravity none\n");
@@ -376,6 +380,41 @@ TEST_CASE("lowering refuses compilations with errors", "[ir][lower]") {
   nc::resolve_and_check(*c);
   REQUIRE(c->diags.has_errors());
   CHECK_THROWS_AS(nc::lower(*c), nc::LowerError);
+}
+
+TEST_CASE(
+    "a broken guarantee of the checks is an internal error, not a "
+    "user error",
+    "[ir][lower]") {
+  auto c = checked(kReach);
+  // A start vector of the wrong size, past the checks: the lowering asserts.
+  for (natmo::ast::Item& item : c->files[0].items) {
+    auto* task = std::get_if<natmo::ast::TaskDecl>(&item);
+    if (!task || task->name.text != "home") continue;
+    for (natmo::ast::TaskStmt& stmt : task->body) {
+      if (auto* start = std::get_if<natmo::ast::Start>(&stmt)) {
+        start->q.elements.resize(1);
+      }
+    }
+  }
+  try {
+    nc::lower(*c);
+    FAIL("lowering accepted an unchecked start vector");
+  } catch (const nc::InternalError& e) {
+    const std::string message = e.what();
+    CHECK(message.find("test.natmo:") == 0);
+    CHECK(message.find("internal error") != std::string::npos);
+  }
+  // A request that cannot be met stays a LowerError, without a place.
+  try {
+    nc::LowerOptions options;
+    options.task = "nosuch";
+    nc::lower(*checked(kReach), options);
+    FAIL("lowering accepted an unknown task");
+  } catch (const nc::LowerError& e) {
+    CHECK_FALSE(e.loc().valid());
+    CHECK(std::string(e.what()) == e.message());
+  }
 }
 
 TEST_CASE("explain covers every task of a compilation", "[ir][analysis]") {
@@ -550,12 +589,14 @@ task reach {
 }
 )");
   const ir::Program p = nc::lower(*c);
-  const nc::StabilityReport joints = nc::analyze(p.tasks[0], c->arm.get(), natmo_test::analysis_options());
+  const nc::StabilityReport joints =
+      nc::analyze(p.tasks[0], c->arm.get(), natmo_test::analysis_options());
   CHECK(joints.result == nc::StabilityResult::kTheorem1);
   CHECK(joints.has(natmo::ir::FindingId::kExpectSampled));
   CHECK(joints.has(natmo::ir::FindingId::kExpectStalled));
   CHECK(joints.has(natmo::ir::FindingId::kExpectTorque));
-  const nc::StabilityReport reach = nc::analyze(p.tasks[1], c->arm.get(), natmo_test::analysis_options());
+  const nc::StabilityReport reach =
+      nc::analyze(p.tasks[1], c->arm.get(), natmo_test::analysis_options());
   CHECK(reach.has(natmo::ir::FindingId::kExpectSampled));
   CHECK(reach.has(natmo::ir::FindingId::kExpectEnergy));
   for (const nc::Finding& f : reach.findings) {

@@ -6,13 +6,22 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <concepts>
 #include <map>
 #include <set>
 #include <string_view>
 
+#include "natmo/compiler/overloaded.hpp"
 #include "natmo/model/scene_geometry.hpp"
 
 namespace natmo::compiler {
+
+LowerError::LowerError(const std::string& message, ir::SourceLoc loc)
+    : std::runtime_error(loc.valid()
+                             ? fmt::format("{}: error: {}", loc.str(), message)
+                             : message),
+      message_(message),
+      loc_(std::move(loc)) {}
 
 namespace {
 
@@ -44,17 +53,26 @@ ir::SourceLoc loc(const LowerState& s, const ast::SourceRange& range) {
   return out;
 }
 
-[[noreturn]] void fail(const LowerState& s, const ast::SourceRange& range,
-                       const std::string& message) {
-  throw LowerError(fmt::format("{}: error: {}", loc(s, range).str(), message));
+// The checks (sema) are the one place for the user's mistakes; lowering
+// only asserts what they guarantee.
+[[noreturn]] void unchecked(const LowerState& s, const ast::SourceRange& range,
+                            const std::string& what) {
+  throw InternalError(
+      fmt::format("{}: internal error: {} (the checks should have caught it)",
+                  loc(s, range).str(), what));
+}
+
+void assert_checked(bool holds, const LowerState& s,
+                    const ast::SourceRange& range, const char* what) {
+  if (!holds) unchecked(s, range, what);
 }
 
 // A word of one of the IR's lists (natmo/ir/enums/*.def), which sema has
 // checked.
 template <typename E>
-E checked_word(const LowerState& s, const ast::Name& word, const char* what) {
+E checked_word(const LowerState& s, const ast::Name& word) {
   if (const std::optional<E> value = parse_enum<E>(word.text)) return *value;
-  fail(s, word.range, fmt::format("unknown {} '{}'", what, word.text));
+  unchecked(s, word.range, fmt::format("the word '{}'", word.text));
 }
 
 Eigen::VectorXd si_vector(const ast::Vector& v) {
@@ -65,27 +83,18 @@ Eigen::VectorXd si_vector(const ast::Vector& v) {
   return out;
 }
 
-Eigen::Vector3d si_vector3(const LowerState& s, const ast::Vector& v,
-                           const char* what) {
-  if (v.elements.size() != 3) {
-    fail(s, v.range,
-         fmt::format("{} needs 3 numbers, not {}", what, v.elements.size()));
-  }
+Eigen::Vector3d si_vector3(const LowerState& s, const ast::Vector& v) {
+  assert_checked(v.elements.size() == 3, s, v.range, "a vector of 3");
   return si_vector(v);
 }
 
-Eigen::VectorXd si_joint_vector(const LowerState& s, const ast::Vector& v,
-                                const char* what) {
-  if (static_cast<int>(v.elements.size()) != s.arm.dof()) {
-    fail(s, v.range,
-         fmt::format("{} has {} entries; the robot has {} joints", what,
-                     v.elements.size(), s.arm.dof()));
-  }
+Eigen::VectorXd si_joint_vector(const LowerState& s, const ast::Vector& v) {
+  assert_checked(static_cast<int>(v.elements.size()) == s.arm.dof(), s, v.range,
+                 "a joint vector of the robot's size");
   return si_vector(v);
 }
 
-Eigen::MatrixXd si_gain(const LowerState& s, const ast::Gain& g, int n,
-                        const char* what) {
+Eigen::MatrixXd si_gain(const LowerState& s, const ast::Gain& g, int n) {
   switch (g.kind) {
     case ast::Gain::Kind::kScalar:
       return g.scalar.si() * Eigen::MatrixXd::Identity(n, n);
@@ -100,15 +109,14 @@ Eigen::MatrixXd si_gain(const LowerState& s, const ast::Gain& g, int n,
       Eigen::MatrixXd m(n, n);
       for (int r = 0; r < n; ++r) {
         const ast::Vector& row = g.matrix.rows[r];
-        if (static_cast<int>(row.elements.size()) != n) {
-          fail(s, row.range, fmt::format("{} needs {} columns", what, n));
-        }
+        assert_checked(static_cast<int>(row.elements.size()) == n, s, row.range,
+                       "a square gain");
         for (int c = 0; c < n; ++c) m(r, c) = row.elements[c].si();
       }
       return m;
     }
   }
-  fail(s, g.range, fmt::format("{} must be {}x{}", what, n, n));
+  unchecked(s, g.range, "a gain of the place's size");
 }
 
 Eigen::Matrix3d rpy_matrix(const Eigen::Vector3d& rpy) {
@@ -123,8 +131,7 @@ int frame_index(const LowerState& s, const ast::Name& frame, int checked) {
   if (checked >= 0) return checked;
   if (auto index = s.arm.find_frame(frame.text)) return *index;
   if (frame.text == "tip" && s.arm.tip_frame >= 0) return s.arm.tip_frame;
-  fail(s, frame.range,
-       fmt::format("robot '{}' has no frame '{}'", s.arm.name, frame.text));
+  unchecked(s, frame.range, fmt::format("the frame '{}'", frame.text));
 }
 
 ir::SceneObject lower_shape(const LowerState& s, const ast::Shape& shape) {
@@ -145,10 +152,10 @@ ir::SceneObject lower_shape(const LowerState& s, const ast::Shape& shape) {
   Eigen::Vector3d at = Eigen::Vector3d::Zero(), rpy = Eigen::Vector3d::Zero();
   std::optional<Eigen::Vector3d> axis;
   for (const ast::ShapeProperty& p : shape.properties) {
-    if (p.key == "at" && p.vector) at = si_vector3(s, *p.vector, "at");
-    if (p.key == "rpy" && p.vector) rpy = si_vector3(s, *p.vector, "rpy");
-    if (p.key == "axis" && p.vector) axis = si_vector3(s, *p.vector, "axis");
-    if (p.key == "size" && p.vector) o.size = si_vector3(s, *p.vector, "size");
+    if (p.key == "at" && p.vector) at = si_vector3(s, *p.vector);
+    if (p.key == "rpy" && p.vector) rpy = si_vector3(s, *p.vector);
+    if (p.key == "axis" && p.vector) axis = si_vector3(s, *p.vector);
+    if (p.key == "size" && p.vector) o.size = si_vector3(s, *p.vector);
     if (p.key == "radius" && p.quantity) o.radius = p.quantity->si();
     if (p.key == "length" && p.quantity) o.length = p.quantity->si();
   }
@@ -156,7 +163,7 @@ ir::SceneObject lower_shape(const LowerState& s, const ast::Shape& shape) {
   o.pose.translation() = at;
   o.pose.linear() = rpy_matrix(rpy);
   if (axis) {
-    if (axis->norm() == 0.0) fail(s, shape.range, "the cylinder axis is zero");
+    assert_checked(axis->norm() != 0.0, s, shape.range, "a nonzero axis");
     o.pose.linear() = Eigen::Quaterniond::FromTwoVectors(
                           Eigen::Vector3d::UnitZ(), axis->normalized())
                           .toRotationMatrix();
@@ -177,9 +184,8 @@ std::string unique_name(std::set<std::string>& used, const std::string& base) {
 
 class ExprLowering {
  public:
-  ExprLowering(const LowerState& s, ir::TaskMap& map,
-               const std::string& potential)
-      : s_(s), map_(map), b_(map.expr), potential_(potential) {}
+  ExprLowering(const LowerState& s, ir::TaskMap& map)
+      : s_(s), map_(map), b_(map.expr) {}
 
   ir::NodeId lower(const ast::Expr& e) {
     switch (e.kind) {
@@ -187,20 +193,15 @@ class ExprLowering {
         return b_.constant(e.number * ast::unit_to_si(e.unit));
       case ast::ExprKind::kName:
         if (e.text == "pi") return b_.constant(M_PI);
-        fail(s_, e.range,
-             fmt::format("potential '{}' uses unknown variable '{}'",
-                         potential_, e.text));
+        unchecked(s_, e.range, fmt::format("the variable '{}'", e.text));
       case ast::ExprKind::kIndex: {
         const ast::Expr& base = e.args[0];
         const ast::Expr& index = e.args[1];
-        if (base.kind != ast::ExprKind::kName || base.text != "q" ||
-            index.kind != ast::ExprKind::kNumber ||
-            index.number != std::floor(index.number) || index.number < 0 ||
-            index.number >= s_.arm.dof()) {
-          fail(s_, e.range,
-               fmt::format("potential '{}': only q[0] .. q[{}] can be indexed",
-                           potential_, s_.arm.dof() - 1));
-        }
+        assert_checked(base.kind == ast::ExprKind::kName && base.text == "q" &&
+                           index.kind == ast::ExprKind::kNumber &&
+                           index.number == std::floor(index.number) &&
+                           index.number >= 0 && index.number < s_.arm.dof(),
+                       s_, e.range, "an index of q in range");
         const int i = static_cast<int>(index.number);
         return b_.variable(fmt::format("q[{}]", i), joints_input(), i);
       }
@@ -210,24 +211,17 @@ class ExprLowering {
                               : e.text == "y" ? 1
                               : e.text == "z" ? 2
                                               : -1;
-        if (base.kind != ast::ExprKind::kName || component < 0) {
-          fail(s_, e.range,
-               fmt::format("potential '{}': write FRAME.x, .y or .z",
-                           potential_));
-        }
+        assert_checked(base.kind == ast::ExprKind::kName && component >= 0, s_,
+                       e.range, "FRAME.x, .y or .z");
         const int frame = frame_index(s_, ast::Name{base.text, base.range}, -1);
         return b_.variable(fmt::format("{}.{}", base.text, e.text),
                            point_input(base.text, frame), component);
       }
       case ast::ExprKind::kCall: {
         ir::Op op{};
-        if (!ir::function_op(e.text, &op) ||
-            static_cast<int>(e.args.size()) != ir::arity(op)) {
-          fail(s_, e.name_range,
-               fmt::format("potential '{}': unknown function '{}' with {} "
-                           "arguments",
-                           potential_, e.text, e.args.size()));
-        }
+        assert_checked(ir::function_op(e.text, &op) &&
+                           static_cast<int>(e.args.size()) == ir::arity(op),
+                       s_, e.name_range, "a known function and its arguments");
         const ir::NodeId a = lower(e.args[0]);
         if (ir::arity(op) == 1) return b_.unary(op, a);
         return b_.binary(op, a, lower(e.args[1]));
@@ -253,10 +247,10 @@ class ExprLowering {
           default:
             break;
         }
-        fail(s_, e.range, fmt::format("unknown operator '{}'", e.op));
+        unchecked(s_, e.range, fmt::format("the operator '{}'", e.op));
       }
     }
-    fail(s_, e.range, "unknown expression");
+    unchecked(s_, e.range, "the expression kind");
   }
 
  private:
@@ -288,7 +282,6 @@ class ExprLowering {
   const LowerState& s_;
   ir::TaskMap& map_;
   ir::ExprBuilder b_;
-  const std::string& potential_;
   int joints_ = -1;
   std::map<std::string, int> points_;
 };
@@ -315,8 +308,7 @@ ir::Expectation lower_expectation(const LowerState& s, const ast::Expect& x) {
       break;
     case Kind::kStalled:
       e.kind = ir::ExpectKind::kStalled;
-      if (x.word)
-        e.stall_class = checked_word<ir::StallClass>(s, *x.word, "stall class");
+      if (x.word) e.stall_class = checked_word<ir::StallClass>(s, *x.word);
       break;
     case Kind::kEnergyNonincreasing:
       e.kind = ir::ExpectKind::kEnergyNonincreasing;
@@ -328,12 +320,11 @@ ir::Expectation lower_expectation(const LowerState& s, const ast::Expect& x) {
       break;
     case Kind::kStatus:
       e.kind = ir::ExpectKind::kStatus;
-      e.status = checked_word<ir::RunStatus>(s, *x.word, "run status");
+      e.status = checked_word<ir::RunStatus>(s, *x.word);
       break;
     case Kind::kFinalQNear:
       e.kind = ir::ExpectKind::kFinalQNear;
-      e.q_near =
-          si_joint_vector(s, *x.q, "the vector of `expect final q near`");
+      e.q_near = si_joint_vector(s, *x.q);
       e.tolerance = x.tolerance->si();
       break;
     case Kind::kMaxTorque:
@@ -349,6 +340,8 @@ ir::Expectation lower_expectation(const LowerState& s, const ast::Expect& x) {
   }
   return e;
 }
+
+ir::Task build_task(const LowerState& s, const ast::TaskDecl& decl);
 
 void pass_build(LowerState& s) {
   const Compilation& c = s.c;
@@ -382,164 +375,213 @@ void pass_build(LowerState& s) {
     p.scenes.push_back(std::move(scene));
   }
 
-  const int dof = s.arm.dof();
   for (const ast::TaskDecl* decl : s.tasks) {
-    ir::Task t;
-    t.name = decl->name.text;
-    t.loc = loc(s, decl->name.range);
-    t.start = Eigen::VectorXd::Zero(dof);
-    t.damping = Eigen::MatrixXd::Zero(dof, dof);
-    for (const ast::TaskStmt& stmt : decl->body) {
-      if (const auto* ref = std::get_if<ast::SceneRef>(&stmt)) {
-        t.scene = ref->scene.text;
-        auto it = std::find_if(
-            p.scenes.begin(), p.scenes.end(),
-            [&](const ir::Scene& sc) { return sc.name == t.scene; });
-        if (it == p.scenes.end()) {
-          fail(s, ref->scene.range, fmt::format("unknown scene '{}'", t.scene));
-        }
-        t.objects = it->objects;
-      } else if (const auto* start = std::get_if<ast::Start>(&stmt)) {
-        t.start = si_joint_vector(s, start->q, "start q");
-      } else if (const auto* damping = std::get_if<ast::Damping>(&stmt)) {
-        t.damping = si_gain(s, damping->gain, dof, "the damping");
-        t.damping_loc = loc(s, damping->range);
-      } else if (const auto* gravity = std::get_if<ast::GravityMode>(&stmt)) {
-        t.gravity = gravity->compensate ? ir::GravityMode::kCompensate
-                                        : ir::GravityMode::kNone;
-      } else if (const auto* payload = std::get_if<ast::PlantPayload>(&stmt)) {
-        ir::PlantPayload plant;
-        plant.mass = payload->mass.si();
-        if (payload->com) {
-          for (int i = 0; i < 3; ++i) {
-            plant.com[i] = payload->com->elements[i].si();
-          }
-        }
-        if (payload->inertia) {
-          plant.inertia =
-              si_gain(s, *payload->inertia, 3, "the payload inertia");
-        }
-        plant.loc = loc(s, payload->range);
-        t.plant_payload = plant;
-      } else if (const auto* feature = std::get_if<ast::PlantFeature>(&stmt)) {
-        (feature->kind == ast::PlantFeature::Kind::kStops ? t.plant_stops
-                                                          : t.plant_friction) =
-            loc(s, feature->range);
-      } else if (const auto* stall = std::get_if<ast::OnStall>(&stmt)) {
-        t.replan.enabled = true;
-        t.replan.planner =
-            stall->planner.text.empty()
-                ? kDefaultPlanner
-                : checked_word<ir::Planner>(s, stall->planner, "planner");
-        t.replan.time =
-            stall->within ? stall->within->si() : kDefaultReplanTime;
-        t.replan.attempts =
-            stall->attempts
-                ? static_cast<int>(std::lround(stall->attempts->si()))
-                : kDefaultReplanAttempts;
-        t.replan.loc = loc(s, stall->range);
-      } else if (const auto* expect = std::get_if<ast::Expect>(&stmt)) {
-        ir::Expectation e = lower_expectation(s, *expect);
-        t.expectations.push_back(e);
-      }
-    }
-    p.tasks.push_back(std::move(t));
+    p.tasks.push_back(build_task(s, *decl));
   }
 }
 
-void pass_terms(LowerState& s) {
+// The statements that become terms (pass `terms`) and those that set the
+// task up (pass `build`): each pass takes one group and skips the other, and
+// a statement kind in neither group fails to compile.
+template <class T, class... Ts>
+concept OneOf = (std::same_as<T, Ts> || ...);
+template <class T>
+concept TermStmt = OneOf<T, ast::JointGoal, ast::PointGoal, ast::Orient,
+                         ast::Avoid, ast::LimitsBarrier, ast::Potential>;
+template <class T>
+concept SettingStmt =
+    OneOf<T, ast::SceneRef, ast::Start, ast::Damping, ast::GravityMode,
+          ast::PlantPayload, ast::PlantFeature, ast::OnStall, ast::Expect>;
+
+ir::PlantPayload lower_payload(const LowerState& s,
+                               const ast::PlantPayload& payload) {
+  ir::PlantPayload plant;
+  plant.mass = payload.mass.si();
+  if (payload.com) {
+    for (int i = 0; i < 3; ++i) plant.com[i] = payload.com->elements[i].si();
+  }
+  if (payload.inertia) plant.inertia = si_gain(s, *payload.inertia, 3);
+  plant.loc = loc(s, payload.range);
+  return plant;
+}
+
+ir::ReplanSettings lower_on_stall(const LowerState& s,
+                                  const ast::OnStall& stall) {
+  ir::ReplanSettings replan;
+  replan.enabled = true;
+  replan.planner = stall.planner.text.empty()
+                       ? kDefaultPlanner
+                       : checked_word<ir::Planner>(s, stall.planner);
+  replan.time = stall.within ? stall.within->si() : kDefaultReplanTime;
+  replan.attempts = stall.attempts
+                        ? static_cast<int>(std::lround(stall.attempts->si()))
+                        : kDefaultReplanAttempts;
+  replan.loc = loc(s, stall.range);
+  return replan;
+}
+
+ir::Task build_task(const LowerState& s, const ast::TaskDecl& decl) {
   const int dof = s.arm.dof();
+  ir::Task t;
+  t.name = decl.name.text;
+  t.loc = loc(s, decl.name.range);
+  t.start = Eigen::VectorXd::Zero(dof);
+  t.damping = Eigen::MatrixXd::Zero(dof, dof);
+  for (const ast::TaskStmt& stmt : decl.body) {
+    std::visit(overloaded{
+                   [&](const ast::SceneRef& ref) {
+                     t.scene = ref.scene.text;
+                     const auto& scenes = s.program.scenes;
+                     auto it = std::find_if(scenes.begin(), scenes.end(),
+                                            [&](const ir::Scene& sc) {
+                                              return sc.name == t.scene;
+                                            });
+                     assert_checked(it != scenes.end(), s, ref.scene.range,
+                                    "a known scene");
+                     t.objects = it->objects;
+                   },
+                   [&](const ast::Start& start) {
+                     t.start = si_joint_vector(s, start.q);
+                   },
+                   [&](const ast::Damping& damping) {
+                     t.damping = si_gain(s, damping.gain, dof);
+                     t.damping_loc = loc(s, damping.range);
+                   },
+                   [&](const ast::GravityMode& gravity) {
+                     t.gravity = gravity.compensate
+                                     ? ir::GravityMode::kCompensate
+                                     : ir::GravityMode::kNone;
+                   },
+                   [&](const ast::PlantPayload& payload) {
+                     t.plant_payload = lower_payload(s, payload);
+                   },
+                   [&](const ast::PlantFeature& feature) {
+                     (feature.kind == ast::PlantFeature::Kind::kStops
+                          ? t.plant_stops
+                          : t.plant_friction) = loc(s, feature.range);
+                   },
+                   [&](const ast::OnStall& stall) {
+                     t.replan = lower_on_stall(s, stall);
+                   },
+                   [&](const ast::Expect& expect) {
+                     t.expectations.push_back(lower_expectation(s, expect));
+                   },
+                   [](const TermStmt auto&) {},  // pass `terms`
+               },
+               stmt);
+  }
+  return t;
+}
+
+// ---- The terms, one per goal, orient, avoid, limits or potential ----
+
+void lower_term(const LowerState& s, const ir::Task&,
+                const ast::JointGoal& goal, ir::Term& term) {
+  const int dof = s.arm.dof();
+  term.name = "goal_q";
+  term.statement = "goal";
+  term.loc = loc(s, goal.range);
+  term.map.kind = ir::MapKind::kJoints;
+  for (int j = 0; j < dof; ++j) term.map.joints.push_back(j);
+  term.potential.kind = ir::PotentialKind::kQuadratic;
+  term.potential.target = si_joint_vector(s, goal.q);
+  term.potential.stiffness = si_gain(s, goal.stiffness, dof);
+}
+
+void lower_term(const LowerState& s, const ir::Task&,
+                const ast::PointGoal& goal, ir::Term& term) {
+  term.name = "goal_" + goal.point.frame.text;
+  term.statement = "goal";
+  term.loc = loc(s, goal.range);
+  term.map.kind = ir::MapKind::kPoint;
+  term.map.frame = goal.point.frame.text;
+  term.map.frame_index =
+      frame_index(s, goal.point.frame, goal.point.frame_index);
+  if (goal.point.offset) {
+    term.map.offset = si_vector3(s, *goal.point.offset);
+  }
+  term.potential.kind = ir::PotentialKind::kQuadratic;
+  term.potential.target = si_vector3(s, goal.target);
+  term.potential.stiffness = si_gain(s, goal.stiffness, 3);
+}
+
+void lower_term(const LowerState& s, const ir::Task&, const ast::Orient& orient,
+                ir::Term& term) {
+  term.name = "orient_" + orient.frame.text;
+  term.statement = "orient";
+  term.loc = loc(s, orient.range);
+  term.map.kind = ir::MapKind::kOrientation;
+  term.map.frame = orient.frame.text;
+  term.map.frame_index = frame_index(s, orient.frame, orient.frame_index);
+  term.potential.kind = ir::PotentialKind::kOrientation;
+  term.potential.target_rotation = rpy_matrix(si_vector3(s, orient.rpy));
+  term.potential.rotation_stiffness = si_gain(s, orient.stiffness, 3);
+}
+
+void lower_term(const LowerState& s, const ir::Task& t, const ast::Avoid& avoid,
+                ir::Term& term) {
+  term.name =
+      "avoid_" + (avoid.whole_scene ? std::string("scene") : avoid.target.text);
+  term.statement = "avoid";
+  term.loc = loc(s, avoid.range);
+  term.map.kind = ir::MapKind::kDistance;
+  term.map.collision = ir::kAll;
+  term.map.object = ir::kAll;
+  if (!avoid.whole_scene) {
+    for (std::size_t i = 0; i < t.objects.size(); ++i) {
+      if (t.objects[i].name == avoid.target.text) {
+        term.map.object = static_cast<int>(i);
+        term.map.object_name = t.objects[i].name;
+      }
+    }
+    assert_checked(term.map.object != ir::kAll, s, avoid.target.range,
+                   "an object of the task's scene");
+  }
+  term.potential.kind = ir::PotentialKind::kFiras;
+  term.potential.eta = avoid.gain.si();
+  term.potential.rho0 = avoid.influence.si();
+}
+
+void lower_term(const LowerState& s, const ir::Task&,
+                const ast::LimitsBarrier& limits, ir::Term& term) {
+  term.name = "limits";
+  term.statement = "limits";
+  term.loc = loc(s, limits.range);
+  term.map.kind = ir::MapKind::kJoints;
+  for (int j = 0; j < s.arm.dof(); ++j) term.map.joints.push_back(j);
+  term.potential.kind = ir::PotentialKind::kBarrier;
+  term.potential.margin = limits.margin.si();
+  term.potential.gain = limits.gain.si();
+}
+
+void lower_term(const LowerState& s, const ir::Task&,
+                const ast::Potential& potential, ir::Term& term) {
+  term.name = potential.name.text;
+  term.statement = "potential";
+  term.loc = loc(s, potential.range);
+  term.map.kind = ir::MapKind::kExpression;
+  term.potential.kind = ir::PotentialKind::kExpression;
+  ExprLowering lowering(s, term.map);
+  const ir::NodeId root = lowering.lower(potential.body);
+  term.map.expr.root = root;
+}
+
+void pass_terms(LowerState& s) {
   for (std::size_t ti = 0; ti < s.tasks.size(); ++ti) {
     const ast::TaskDecl& decl = *s.tasks[ti];
     ir::Task& t = s.program.tasks[ti];
     std::set<std::string> used;
     for (const ast::TaskStmt& stmt : decl.body) {
-      ir::Term term;
-      if (const auto* goal = std::get_if<ast::JointGoal>(&stmt)) {
-        term.name = "goal_q";
-        term.statement = "goal";
-        term.loc = loc(s, goal->range);
-        term.map.kind = ir::MapKind::kJoints;
-        for (int j = 0; j < dof; ++j) term.map.joints.push_back(j);
-        term.potential.kind = ir::PotentialKind::kQuadratic;
-        term.potential.target = si_joint_vector(s, goal->q, "goal q");
-        term.potential.stiffness =
-            si_gain(s, goal->stiffness, dof, "the stiffness of goal q");
-      } else if (const auto* goal = std::get_if<ast::PointGoal>(&stmt)) {
-        term.name = "goal_" + goal->point.frame.text;
-        term.statement = "goal";
-        term.loc = loc(s, goal->range);
-        term.map.kind = ir::MapKind::kPoint;
-        term.map.frame = goal->point.frame.text;
-        term.map.frame_index =
-            frame_index(s, goal->point.frame, goal->point.frame_index);
-        if (goal->point.offset) {
-          term.map.offset = si_vector3(s, *goal->point.offset, "the offset");
-        }
-        term.potential.kind = ir::PotentialKind::kQuadratic;
-        term.potential.target = si_vector3(s, goal->target, "the goal point");
-        term.potential.stiffness =
-            si_gain(s, goal->stiffness, 3, "the stiffness of a point goal");
-      } else if (const auto* orient = std::get_if<ast::Orient>(&stmt)) {
-        term.name = "orient_" + orient->frame.text;
-        term.statement = "orient";
-        term.loc = loc(s, orient->range);
-        term.map.kind = ir::MapKind::kOrientation;
-        term.map.frame = orient->frame.text;
-        term.map.frame_index =
-            frame_index(s, orient->frame, orient->frame_index);
-        term.potential.kind = ir::PotentialKind::kOrientation;
-        term.potential.target_rotation =
-            rpy_matrix(si_vector3(s, orient->rpy, "rpy"));
-        term.potential.rotation_stiffness =
-            si_gain(s, orient->stiffness, 3, "the stiffness of orient");
-      } else if (const auto* avoid = std::get_if<ast::Avoid>(&stmt)) {
-        term.name = "avoid_" + (avoid->whole_scene ? std::string("scene")
-                                                   : avoid->target.text);
-        term.statement = "avoid";
-        term.loc = loc(s, avoid->range);
-        term.map.kind = ir::MapKind::kDistance;
-        term.map.collision = ir::kAll;
-        term.map.object = ir::kAll;
-        if (!avoid->whole_scene) {
-          for (std::size_t i = 0; i < t.objects.size(); ++i) {
-            if (t.objects[i].name == avoid->target.text) {
-              term.map.object = static_cast<int>(i);
-              term.map.object_name = t.objects[i].name;
-            }
-          }
-          if (term.map.object == ir::kAll) {
-            fail(s, avoid->target.range,
-                 fmt::format("scene '{}' has no object '{}'", t.scene,
-                             avoid->target.text));
-          }
-        }
-        term.potential.kind = ir::PotentialKind::kFiras;
-        term.potential.eta = avoid->gain.si();
-        term.potential.rho0 = avoid->influence.si();
-      } else if (const auto* limits = std::get_if<ast::LimitsBarrier>(&stmt)) {
-        term.name = "limits";
-        term.statement = "limits";
-        term.loc = loc(s, limits->range);
-        term.map.kind = ir::MapKind::kJoints;
-        for (int j = 0; j < dof; ++j) term.map.joints.push_back(j);
-        term.potential.kind = ir::PotentialKind::kBarrier;
-        term.potential.margin = limits->margin.si();
-        term.potential.gain = limits->gain.si();
-      } else if (const auto* potential = std::get_if<ast::Potential>(&stmt)) {
-        term.name = potential->name.text;
-        term.statement = "potential";
-        term.loc = loc(s, potential->range);
-        term.map.kind = ir::MapKind::kExpression;
-        term.potential.kind = ir::PotentialKind::kExpression;
-        ExprLowering lowering(s, term.map, potential->name.text);
-        const ir::NodeId root = lowering.lower(potential->body);
-        term.map.expr.root = root;
-      } else {
-        continue;  // settings were lowered by `build`
-      }
-      term.name = unique_name(used, term.name);
-      t.terms.push_back(std::move(term));
+      std::visit(overloaded{
+                     [&](const TermStmt auto& statement) {
+                       ir::Term term;
+                       lower_term(s, t, statement, term);
+                       term.name = unique_name(used, term.name);
+                       t.terms.push_back(std::move(term));
+                     },
+                     [](const SettingStmt auto&) {},  // pass `build`
+                 },
+                 stmt);
     }
   }
 }
@@ -596,7 +638,7 @@ void pass_avoid_pairs(LowerState& s) {
         collisions = natmo::selected_collisions(arm, map);
         chosen = natmo::selected_objects(map, objects);
       } catch (const std::invalid_argument& e) {
-        throw LowerError(
+        throw InternalError(
             fmt::format("{}: internal error: {}", term.loc.str(), e.what()));
       }
       int spheres = 0;
@@ -635,7 +677,7 @@ void pass_validate(LowerState& s) {
   if (problems.empty()) return;
   std::string message = "internal error: the lowered IR is invalid:";
   for (const std::string& p : problems) message += "\n  " + p;
-  throw LowerError(message);
+  throw InternalError(message);
 }
 
 struct NamedPass {

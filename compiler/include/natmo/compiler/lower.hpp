@@ -43,12 +43,27 @@ struct LowerOptions {
   std::string stop_after;
 };
 
-// A problem the checks should have caught but lowering found, or a request
-// that cannot be met (unknown task, errors in the compilation). The message
-// names the place (file:line:col) and what to do.
+// A request that cannot be met: an unknown task or pass, a compilation that
+// is unchecked, has errors or no robot. `loc` is the place in the task file
+// when the problem has one; what() is "file:line:col: error: message" then,
+// else the message.
 class LowerError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit LowerError(const std::string& message, ir::SourceLoc loc = {});
+  const ir::SourceLoc& loc() const { return loc_; }
+  const std::string& message() const { return message_; }
+
+ private:
+  std::string message_;
+  ir::SourceLoc loc_;
+};
+
+// An impossible state: something the checks guarantee (sizes, names, words)
+// does not hold, or the lowered IR is invalid. A bug in natmo, not in the
+// task file; the CLI reports it as an internal error.
+class InternalError : public std::logic_error {
+ public:
+  using std::logic_error::logic_error;
 };
 
 // Lowers `compilation`, which must be checked and free of errors.
