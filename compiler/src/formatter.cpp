@@ -6,6 +6,8 @@
 #include <iterator>
 #include <variant>
 
+#include "natmo/compiler/overloaded.hpp"
+
 namespace natmo::compiler {
 
 std::string format_quantity(const ast::Quantity& q) {
@@ -433,105 +435,136 @@ std::string format(const ast::File& file, const SourceManager& /*sources*/) {
   Emitter emit(file);
   bool previous_was_block = false;
   for (const ast::Item& item : file.items) {
-    if (const auto* import = std::get_if<ast::Import>(&item)) {
-      emit.entry(0, import->range.begin, "import " + quote(import->path.text),
-                 import->range.end, previous_was_block);
-      previous_was_block = false;
-    } else if (const auto* use = std::get_if<ast::UseRobot>(&item)) {
-      std::string text =
-          "use robot " +
-          (use->robot_is_string ? quote(use->robot.text) : use->robot.text);
-      if (use->tip) text += " tip " + format_name(*use->tip);
-      emit.entry(0, use->range.begin, text, use->range.end, previous_was_block);
-      previous_was_block = false;
-    } else if (const auto* scene = std::get_if<ast::SceneDecl>(&item)) {
-      if (scene->from_file) {
-        emit.entry(0, scene->range.begin,
-                   "scene " + scene->name.text + " from " +
-                       quote(scene->from_file->text),
-                   scene->range.end, previous_was_block);
-        previous_was_block = false;
-        continue;
-      }
-      emit.entry(0, scene->range.begin, "scene " + scene->name.text + " {",
-                 scene->name.range.end, true);
-      emit.open_block();
-      for (const ast::Shape& shape : scene->objects) {
-        emit.entry(1, shape.range.begin, format_shape(shape), shape.range.end);
-      }
-      const ast::SourceLoc close = closing_brace(scene->range);
-      emit.flush_comments_before(1, close.offset);
-      emit.entry(0, close, "}", scene->range.end);
-      previous_was_block = true;
-    } else if (const auto* robot = std::get_if<ast::RobotDecl>(&item)) {
-      emit.entry(0, robot->range.begin, "robot " + robot->name.text + " {",
-                 robot->name.range.end, true);
-      emit.open_block();
-      for (const ast::RobotStmt& stmt : robot->body) {
-        if (const auto* setting = std::get_if<ast::RobotSetting>(&stmt)) {
-          std::string text = setting->key + " ";
-          if (setting->key == "dh") {
-            text += setting->word;
-          } else {
-            text += format_vector(*setting->vector);
-            if (setting->rpy) text += " rpy " + format_vector(*setting->rpy);
-          }
-          emit.entry(1, setting->range.begin, text, setting->range.end);
-          continue;
-        }
-        const auto& joint = std::get<ast::DhJoint>(stmt);
-        std::string text = std::string("joint ") +
-                           (joint.prismatic ? "prismatic" : "revolute");
-        for (const ast::DhJoint::Param& param : joint.params) {
-          text += " " + param.key + " " + format_quantity(param.value);
-        }
-        if (joint.properties.empty() && joint.collisions.empty()) {
-          emit.entry(1, joint.range.begin, text, joint.range.end);
-          continue;
-        }
-        // The body's entries in source order: properties and shapes mixed.
-        struct Line {
-          ast::SourceRange range;
-          std::string text;
-        };
-        std::vector<Line> lines;
-        for (const auto& p : joint.properties) {
-          lines.push_back({p.range, format_link_property(p)});
-        }
-        for (const auto& s : joint.collisions)
-          lines.push_back({s.range, format_shape(s)});
-        std::sort(lines.begin(), lines.end(), [](const Line& a, const Line& b) {
-          return a.range.begin.offset < b.range.begin.offset;
-        });
-        ast::SourceLoc header_end = joint.params.empty()
-                                        ? joint.range.begin
-                                        : joint.params.back().value.range.end;
-        emit.entry(1, joint.range.begin, text + " {", header_end);
-        emit.open_block();
-        for (const Line& line : lines) {
-          emit.entry(2, line.range.begin, line.text, line.range.end);
-        }
-        const ast::SourceLoc close = closing_brace(joint.range);
-        emit.flush_comments_before(2, close.offset);
-        emit.entry(1, close, "}", joint.range.end);
-      }
-      const ast::SourceLoc close = closing_brace(robot->range);
-      emit.flush_comments_before(1, close.offset);
-      emit.entry(0, close, "}", robot->range.end);
-      previous_was_block = true;
-    } else if (const auto* task = std::get_if<ast::TaskDecl>(&item)) {
-      emit.entry(0, task->range.begin, "task " + task->name.text + " {",
-                 task->name.range.end, true);
-      emit.open_block();
-      for (const ast::TaskStmt& stmt : task->body) {
-        const ast::SourceRange range = task_stmt_range(stmt);
-        emit.entry(1, range.begin, format_task_stmt(stmt), range.end);
-      }
-      const ast::SourceLoc close = closing_brace(task->range);
-      emit.flush_comments_before(1, close.offset);
-      emit.entry(0, close, "}", task->range.end);
-      previous_was_block = true;
-    }
+    std::visit(
+        overloaded{
+            [&](const ast::Import& import) {
+              emit.entry(0, import.range.begin,
+                         "import " + quote(import.path.text), import.range.end,
+                         previous_was_block);
+              previous_was_block = false;
+            },
+            [&](const ast::UseRobot& use) {
+              std::string text =
+                  "use robot " + (use.robot_is_string ? quote(use.robot.text)
+                                                      : use.robot.text);
+              if (use.tip) text += " tip " + format_name(*use.tip);
+              emit.entry(0, use.range.begin, text, use.range.end,
+                         previous_was_block);
+              previous_was_block = false;
+            },
+            [&](const ast::SceneDecl& scene) {
+              if (scene.from_file) {
+                emit.entry(0, scene.range.begin,
+                           "scene " + scene.name.text + " from " +
+                               quote(scene.from_file->text),
+                           scene.range.end, previous_was_block);
+                previous_was_block = false;
+                return;
+              }
+              emit.entry(0, scene.range.begin,
+                         "scene " + scene.name.text + " {",
+                         scene.name.range.end, true);
+              emit.open_block();
+              for (const ast::Shape& shape : scene.objects) {
+                emit.entry(1, shape.range.begin, format_shape(shape),
+                           shape.range.end);
+              }
+              const ast::SourceLoc close = closing_brace(scene.range);
+              emit.flush_comments_before(1, close.offset);
+              emit.entry(0, close, "}", scene.range.end);
+              previous_was_block = true;
+            },
+            [&](const ast::RobotDecl& robot) {
+              emit.entry(0, robot.range.begin,
+                         "robot " + robot.name.text + " {",
+                         robot.name.range.end, true);
+              emit.open_block();
+              for (const ast::RobotStmt& stmt : robot.body) {
+                std::visit(
+                    overloaded{
+                        [&](const ast::RobotSetting& setting) {
+                          std::string text = setting.key + " ";
+                          if (setting.key == "dh") {
+                            text += setting.word;
+                          } else {
+                            text += format_vector(*setting.vector);
+                            if (setting.rpy)
+                              text += " rpy " + format_vector(*setting.rpy);
+                          }
+                          emit.entry(1, setting.range.begin, text,
+                                     setting.range.end);
+                        },
+                        [&](const ast::DhJoint& joint) {
+                          std::string text =
+                              std::string("joint ") +
+                              (joint.prismatic ? "prismatic" : "revolute");
+                          for (const ast::DhJoint::Param& param :
+                               joint.params) {
+                            text += " " + param.key + " " +
+                                    format_quantity(param.value);
+                          }
+                          if (joint.properties.empty() &&
+                              joint.collisions.empty()) {
+                            emit.entry(1, joint.range.begin, text,
+                                       joint.range.end);
+                            return;
+                          }
+                          // The body's entries in source order: properties and
+                          // shapes mixed.
+                          struct Line {
+                            ast::SourceRange range;
+                            std::string text;
+                          };
+                          std::vector<Line> lines;
+                          for (const auto& p : joint.properties) {
+                            lines.push_back({p.range, format_link_property(p)});
+                          }
+                          for (const auto& s : joint.collisions)
+                            lines.push_back({s.range, format_shape(s)});
+                          std::sort(lines.begin(), lines.end(),
+                                    [](const Line& a, const Line& b) {
+                                      return a.range.begin.offset <
+                                             b.range.begin.offset;
+                                    });
+                          ast::SourceLoc header_end =
+                              joint.params.empty()
+                                  ? joint.range.begin
+                                  : joint.params.back().value.range.end;
+                          emit.entry(1, joint.range.begin, text + " {",
+                                     header_end);
+                          emit.open_block();
+                          for (const Line& line : lines) {
+                            emit.entry(2, line.range.begin, line.text,
+                                       line.range.end);
+                          }
+                          const ast::SourceLoc close =
+                              closing_brace(joint.range);
+                          emit.flush_comments_before(2, close.offset);
+                          emit.entry(1, close, "}", joint.range.end);
+                        },
+                    },
+                    stmt);
+              }
+              const ast::SourceLoc close = closing_brace(robot.range);
+              emit.flush_comments_before(1, close.offset);
+              emit.entry(0, close, "}", robot.range.end);
+              previous_was_block = true;
+            },
+            [&](const ast::TaskDecl& task) {
+              emit.entry(0, task.range.begin, "task " + task.name.text + " {",
+                         task.name.range.end, true);
+              emit.open_block();
+              for (const ast::TaskStmt& stmt : task.body) {
+                const ast::SourceRange range = task_stmt_range(stmt);
+                emit.entry(1, range.begin, format_task_stmt(stmt), range.end);
+              }
+              const ast::SourceLoc close = closing_brace(task.range);
+              emit.flush_comments_before(1, close.offset);
+              emit.entry(0, close, "}", task.range.end);
+              previous_was_block = true;
+            },
+        },
+        item);
   }
   emit.finish();
   return emit.take();
@@ -558,64 +591,81 @@ std::string dump_ast(const ast::File& file, const SourceManager& sources) {
     out += text + " " + at(range) + "\n";
   };
   for (const ast::Item& item : file.items) {
-    if (const auto* import = std::get_if<ast::Import>(&item)) {
-      line(1, "Import " + quote(import->path.text), import->range);
-    } else if (const auto* use = std::get_if<ast::UseRobot>(&item)) {
-      line(1,
-           "UseRobot " +
-               (use->robot_is_string ? quote(use->robot.text)
-                                     : use->robot.text) +
-               (use->tip ? " tip=" + use->tip->text : ""),
-           use->range);
-    } else if (const auto* robot = std::get_if<ast::RobotDecl>(&item)) {
-      line(1, "RobotDecl " + robot->name.text, robot->range);
-      for (const ast::RobotStmt& stmt : robot->body) {
-        if (const auto* s = std::get_if<ast::RobotSetting>(&stmt)) {
-          std::string text = "RobotSetting " + s->key;
-          if (!s->word.empty()) text += " " + s->word;
-          if (s->vector) text += " " + format_vector(*s->vector);
-          if (s->rpy) text += " rpy=" + format_vector(*s->rpy);
-          line(2, text, s->range);
-        } else {
-          const auto& j = std::get<ast::DhJoint>(stmt);
-          std::string text = std::string("DhJoint ") +
-                             (j.prismatic ? "prismatic" : "revolute");
-          for (const auto& p : j.params)
-            text += " " + p.key + "=" + format_quantity(p.value);
-          line(2, text, j.range);
-          for (const auto& p : j.properties)
-            line(3, "LinkProperty " + format_link_property(p), p.range);
-          for (const auto& s : j.collisions)
-            line(3, "Collision " + format_shape(s), s.range);
-        }
-      }
-    } else if (const auto* scene = std::get_if<ast::SceneDecl>(&item)) {
-      line(1,
-           "SceneDecl " + scene->name.text +
-               (scene->from_file ? " from=" + quote(scene->from_file->text)
-                                 : ""),
-           scene->range);
-      for (const ast::Shape& shape : scene->objects) {
-        line(2, "Object " + format_shape(shape), shape.range);
-      }
-    } else if (const auto* task = std::get_if<ast::TaskDecl>(&item)) {
-      line(1, "TaskDecl " + task->name.text, task->range);
-      for (const ast::TaskStmt& stmt : task->body) {
-        static const char* kNames[] = {
-            "SceneRef",     "Start",       "JointGoal",     "PointGoal",
-            "Orient",       "Avoid",       "LimitsBarrier", "Potential",
-            "Damping",      "GravityMode", "OnStall",       "Expect",
-            "PlantPayload", "PlantFeature"};
-        static_assert(std::size(kNames) == std::variant_size_v<ast::TaskStmt>);
-        std::string text = std::string(kNames[stmt.index()]) + " ";
-        if (const auto* p = std::get_if<ast::Potential>(&stmt)) {
-          text += p->name.text + " = " + sexpr(p->body);
-        } else {
-          text += format_task_stmt(stmt);
-        }
-        line(2, text, task_stmt_range(stmt));
-      }
-    }
+    std::visit(
+        overloaded{
+            [&](const ast::Import& import) {
+              line(1, "Import " + quote(import.path.text), import.range);
+            },
+            [&](const ast::UseRobot& use) {
+              line(1,
+                   "UseRobot " +
+                       (use.robot_is_string ? quote(use.robot.text)
+                                            : use.robot.text) +
+                       (use.tip ? " tip=" + use.tip->text : ""),
+                   use.range);
+            },
+            [&](const ast::RobotDecl& robot) {
+              line(1, "RobotDecl " + robot.name.text, robot.range);
+              for (const ast::RobotStmt& stmt : robot.body) {
+                std::visit(
+                    overloaded{
+                        [&](const ast::RobotSetting& s) {
+                          std::string text = "RobotSetting " + s.key;
+                          if (!s.word.empty()) text += " " + s.word;
+                          if (s.vector) text += " " + format_vector(*s.vector);
+                          if (s.rpy) text += " rpy=" + format_vector(*s.rpy);
+                          line(2, text, s.range);
+                        },
+                        [&](const ast::DhJoint& j) {
+                          std::string text =
+                              std::string("DhJoint ") +
+                              (j.prismatic ? "prismatic" : "revolute");
+                          for (const auto& p : j.params)
+                            text +=
+                                " " + p.key + "=" + format_quantity(p.value);
+                          line(2, text, j.range);
+                          for (const auto& p : j.properties)
+                            line(3, "LinkProperty " + format_link_property(p),
+                                 p.range);
+                          for (const auto& s : j.collisions)
+                            line(3, "Collision " + format_shape(s), s.range);
+                        },
+                    },
+                    stmt);
+              }
+            },
+            [&](const ast::SceneDecl& scene) {
+              line(
+                  1,
+                  "SceneDecl " + scene.name.text +
+                      (scene.from_file ? " from=" + quote(scene.from_file->text)
+                                       : ""),
+                  scene.range);
+              for (const ast::Shape& shape : scene.objects) {
+                line(2, "Object " + format_shape(shape), shape.range);
+              }
+            },
+            [&](const ast::TaskDecl& task) {
+              line(1, "TaskDecl " + task.name.text, task.range);
+              for (const ast::TaskStmt& stmt : task.body) {
+                static const char* kNames[] = {
+                    "SceneRef",     "Start",       "JointGoal",     "PointGoal",
+                    "Orient",       "Avoid",       "LimitsBarrier", "Potential",
+                    "Damping",      "GravityMode", "OnStall",       "Expect",
+                    "PlantPayload", "PlantFeature"};
+                static_assert(std::size(kNames) ==
+                              std::variant_size_v<ast::TaskStmt>);
+                std::string text = std::string(kNames[stmt.index()]) + " ";
+                if (const auto* p = std::get_if<ast::Potential>(&stmt)) {
+                  text += p->name.text + " = " + sexpr(p->body);
+                } else {
+                  text += format_task_stmt(stmt);
+                }
+                line(2, text, task_stmt_range(stmt));
+              }
+            },
+        },
+        item);
   }
   return out;
 }
