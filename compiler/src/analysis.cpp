@@ -69,47 +69,68 @@ Roles classify(const ir::Task& task) {
   return r;
 }
 
-}  // namespace
+// One task's analysis: what the analyses share (the task, the model, the
+// terms by role, K1 and its goal) and the report they add findings to.
+struct Analysis {
+  Analysis(const ir::Task& task, const ArmModel* model,
+           const AnalysisOptions& options);
 
-std::string_view to_string(StabilityResult result) {
-  switch (result) {
-    case StabilityResult::kTheorem1:
-      return "Theorem 1";
-    case StabilityResult::kTheorem2:
-      return "Theorem 2";
-    case StabilityResult::kNone:
-      return "no theorem";
-  }
-  return "?";
-}
-
-bool StabilityReport::has(ir::FindingId id) const {
-  for (const Finding& f : findings) {
-    if (f.id == id) return true;
-  }
-  return false;
-}
-
-StabilityReport analyze(const ir::Task& task, const ArmModel* model,
-                        const AnalysisOptions& options) {
-  StabilityReport report;
-  report.task = task.name;
-  auto add = [&](Level severity, ir::FindingId id, std::string message,
-                 ir::SourceLoc loc = {}) {
+  void add(Level severity, ir::FindingId id, std::string message,
+           ir::SourceLoc loc = {}) {
     report.findings.push_back(
         {severity, id, std::move(message), std::move(loc)});
-  };
-  const int dof = static_cast<int>(task.start.size());
-  const Roles roles = classify(task);
-  if (model && model->dof() != dof) model = nullptr;  // not this task's arm
-  auto joint = [&](int j) {
+  }
+  std::string joint(int j) const {
     return model ? fmt::format("joint {} ({})", j, model->joints[j].name)
                  : fmt::format("joint {}", j);
-  };
+  }
+  Eigen::VectorXd start_torque() const;
 
+  // The analyses, in the order of kAnalyses.
+  void result();
+  void singularities();
+  void orientations();
+  void obstacles();
+  void gravity();
+  void payload();
+  void stops();
+  void friction();
+  void damping();
+  void torque_limits();
+  void barriers();
+  void expressions();
+  void expectations();
+  void lowering_notes();
+
+  const ir::Task& task;
+  const ArmModel* model;  // null, or not this task's arm: no numbers
+  const AnalysisOptions& options;
+  StabilityReport report;
+  int dof;
+  Roles roles;
   // K1: the joint-space quadratics summed (weights applied) and their goal.
-  Eigen::MatrixXd k1 = Eigen::MatrixXd::Zero(dof, dof);
-  Eigen::VectorXd k1_goal = Eigen::VectorXd::Zero(dof);
+  Eigen::MatrixXd k1;
+  Eigen::VectorXd k1_goal;
+  bool k1_spd = false;
+  bool damping_spd = false;
+  bool damping_zero = false;
+  bool compensated = false;
+  bool task_space = false;
+  bool has_goal = false;
+  bool convex_only = false;
+};
+
+Analysis::Analysis(const ir::Task& task, const ArmModel* model,
+                   const AnalysisOptions& options)
+    : task(task),
+      model(model),
+      options(options),
+      dof(static_cast<int>(task.start.size())),
+      roles(classify(task)) {
+  report.task = task.name;
+  if (this->model && this->model->dof() != dof) this->model = nullptr;
+  k1 = Eigen::MatrixXd::Zero(dof, dof);
+  k1_goal = Eigen::VectorXd::Zero(dof);
   for (const ir::Term* t : roles.joint_goals) {
     const auto& j = t->map.joints;
     for (std::size_t a = 0; a < j.size(); ++a) {
@@ -124,21 +145,32 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
     const Eigen::VectorXd kq = t->potential.stiffness * t->potential.target;
     for (std::size_t a = 0; a < j.size(); ++a) rhs[j[a]] += t->weight * kq[a];
   }
-  const bool k1_spd = !roles.joint_goals.empty() && spd(k1);
+  k1_spd = !roles.joint_goals.empty() && spd(k1);
   if (k1_spd) k1_goal = k1.llt().solve(rhs);
 
-  const bool damping_spd = spd(task.damping);
-  const bool damping_zero =
-      task.damping.size() == 0 || task.damping.isZero(0.0);
-  const bool compensated = task.gravity == ir::GravityMode::kCompensate;
-  const bool task_space =
-      !roles.point_goals.empty() || !roles.orientations.empty();
-  const bool has_goal =
+  damping_spd = spd(task.damping);
+  damping_zero = task.damping.size() == 0 || task.damping.isZero(0.0);
+  compensated = task.gravity == ir::GravityMode::kCompensate;
+  task_space = !roles.point_goals.empty() || !roles.orientations.empty();
+  has_goal =
       !roles.joint_goals.empty() || task_space || !roles.expressions.empty();
-  const bool convex_only = k1_spd && !task_space && roles.obstacles.empty() &&
-                           roles.expressions.empty();
+  convex_only = k1_spd && !task_space && roles.obstacles.empty() &&
+                roles.expressions.empty();
+}
 
-  // ---- Which result applies ----
+// The command at the start, g(q0) - grad phi(q0) (model and evaluator
+// given).
+Eigen::VectorXd Analysis::start_torque() const {
+  Eigen::VectorXd grad(dof);
+  options.task_potential(*model, task, task.start, grad);
+  Eigen::VectorXd tau = -grad;
+  ArmData data(*model);
+  if (compensated) tau += natmo::gravity(*model, data, task.start);
+  return tau;
+}
+
+// Which result applies: Theorem 1, Theorem 2 or none, and why.
+void Analysis::result() {
   if (!has_goal) {
     report.result = StabilityResult::kNone;
     report.summary =
@@ -171,8 +203,10 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
         "Theorem 2 applies: the arm converges to a critical point of the "
         "total potential; the goal is a stable one, but not the only one";
   }
+}
 
-  // ---- Task-space goals: singularities ----
+// Task-space goals: singularities.
+void Analysis::singularities() {
   for (const ir::Term* t : roles.point_goals) {
     std::string message = fmt::format(
         "task-space goal on '{}': the attracting set includes kinematic "
@@ -189,6 +223,10 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
     }
     add(Level::kAdvice, Id::kSingularities, message, t->loc);
   }
+}
+
+// Orientation goals: antipodal equilibria, or minima besides the goal.
+void Analysis::orientations() {
   for (const ir::Term* t : roles.orientations) {
     const Eigen::Matrix3d& k = t->potential.rotation_stiffness;
     const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(
@@ -211,8 +249,10 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
           t->loc);
     }
   }
+}
 
-  // ---- Obstacles: stall points ----
+// Obstacles: stall points.
+void Analysis::obstacles() {
   if (!roles.obstacles.empty()) {
     const ir::Term& first = *roles.obstacles.front();
     long pairs = 0;
@@ -235,8 +275,10 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
           first.loc);
     }
   }
+}
 
-  // ---- Gravity ----
+// Without gravity compensation: the sag at the goal.
+void Analysis::gravity() {
   if (!compensated) {
     std::string message =
         "gravity is not compensated: the equilibrium is shifted from the "
@@ -253,8 +295,10 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
     }
     add(Level::kWarning, Id::kSag, message + "; write `gravity compensate`");
   }
+}
 
-  // ---- The plant's payload ----
+// The plant's payload: the steady-state error it leaves.
+void Analysis::payload() {
   if (task.plant_payload) {
     const ir::PlantPayload& payload = *task.plant_payload;
     const double weight = payload.mass * (model ? model->gravity.norm() : 9.81);
@@ -322,8 +366,10 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
             "that includes the payload would)",
         payload.loc);
   }
+}
 
-  // ---- The plant's stops and friction ----
+// The plant's hard stops.
+void Analysis::stops() {
   if (task.plant_stops) {
     add(Level::kNote, Id::kStops,
         "`plant stops`: the simulated arm has hard stops at its joint limits; "
@@ -332,6 +378,10 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
         "at the stop (a joint_limit stall)",
         *task.plant_stops);
   }
+}
+
+// The plant's friction: where the arm may stick.
+void Analysis::friction() {
   if (task.plant_friction) {
     Eigen::VectorXd coulomb = Eigen::VectorXd::Zero(dof);
     if (model) {
@@ -374,8 +424,11 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
           *task.plant_friction);
     }
   }
+}
 
-  // ---- Damping ----
+// Damping: zero, not positive definite, or too high or too low for
+// the control period.
+void Analysis::damping() {
   if (damping_zero) {
     add(Level::kWarning, Id::kZeroDamping,
         "zero damping: the energy is conserved and the arm never settles; "
@@ -452,19 +505,10 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
       }
     }
   }
+}
 
-  // The command at the start, g(q0) - grad phi(q0) (model and evaluator
-  // given).
-  auto start_torque = [&]() {
-    Eigen::VectorXd grad(dof);
-    options.task_potential(*model, task, task.start, grad);
-    Eigen::VectorXd tau = -grad;
-    ArmData data(*model);
-    if (compensated) tau += natmo::gravity(*model, data, task.start);
-    return tau;
-  };
-
-  // ---- Torque limits ----
+// Torque limits: saturation, at the start when it can be evaluated.
+void Analysis::torque_limits() {
   const bool limited = task.effort_limits.size() == dof &&
                        (task.effort_limits.array() < 1e299).any();
   if (limited) {
@@ -500,8 +544,10 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
       add(Level::kNote, Id::kSaturation, message);
     }
   }
+}
 
-  // ---- Barriers and expressions ----
+// Joint-limit barriers, and a goal inside their margin.
+void Analysis::barriers() {
   for (const ir::Term* t : roles.barriers) {
     std::string message = fmt::format(
         "joint-limit barrier (margin {}, gain {:.3g}): convex and zero away "
@@ -523,6 +569,10 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
     }
     add(Level::kNote, Id::kBarrier, message, t->loc);
   }
+}
+
+// Expression potentials: smoothness, and the equilibrium they move.
+void Analysis::expressions() {
   for (const ir::Term* t : roles.expressions) {
     if (t->map.expr.uses_non_smooth()) {
       add(Level::kWarning, Id::kNonSmooth,
@@ -538,7 +588,10 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
                     t->name),
         t->loc);
   }
-  // ---- Expectations: what the theory says about them ----
+}
+
+// Expectations: what the theory says about them.
+void Analysis::expectations() {
   for (const ir::Expectation& e : task.expectations) {
     const bool theorem1 = report.result == StabilityResult::kTheorem1;
     if (e.kind == ir::ExpectKind::kConverged && e.random_starts > 0) {
@@ -602,11 +655,64 @@ StabilityReport analyze(const ir::Task& task, const ArmModel* model,
       }
     }
   }
+}
 
+// What the lowering noted (an avoid without pairs).
+void Analysis::lowering_notes() {
   for (const std::string& note : task.notes) {
     add(Level::kNote, Id::kLowering, note);
   }
-  return report;
+}
+
+struct NamedAnalysis {
+  const char* name;
+  void (Analysis::*run)();
+};
+
+// The analyses, in the order their findings print.
+constexpr NamedAnalysis kAnalyses[] = {
+    {"result", &Analysis::result},
+    {"singularities", &Analysis::singularities},
+    {"orientations", &Analysis::orientations},
+    {"obstacles", &Analysis::obstacles},
+    {"gravity", &Analysis::gravity},
+    {"payload", &Analysis::payload},
+    {"stops", &Analysis::stops},
+    {"friction", &Analysis::friction},
+    {"damping", &Analysis::damping},
+    {"torque_limits", &Analysis::torque_limits},
+    {"barriers", &Analysis::barriers},
+    {"expressions", &Analysis::expressions},
+    {"expectations", &Analysis::expectations},
+    {"lowering_notes", &Analysis::lowering_notes},
+};
+
+}  // namespace
+
+std::string_view to_string(StabilityResult result) {
+  switch (result) {
+    case StabilityResult::kTheorem1:
+      return "Theorem 1";
+    case StabilityResult::kTheorem2:
+      return "Theorem 2";
+    case StabilityResult::kNone:
+      return "no theorem";
+  }
+  return "?";
+}
+
+bool StabilityReport::has(ir::FindingId id) const {
+  for (const Finding& f : findings) {
+    if (f.id == id) return true;
+  }
+  return false;
+}
+
+StabilityReport analyze(const ir::Task& task, const ArmModel* model,
+                        const AnalysisOptions& options) {
+  Analysis analysis(task, model, options);
+  for (const NamedAnalysis& named : kAnalyses) (analysis.*named.run)();
+  return std::move(analysis.report);
 }
 
 std::string to_text(const StabilityReport& report) {
