@@ -7,11 +7,12 @@
 #include <random>
 
 #include "geometry_test_solids.hpp"
-#include "natmo/runtime/potentials.hpp"
+#include "natmo/model/broad_phase.hpp"
 #include "natmo/model/geometry.hpp"
 #include "natmo/model/kinematics.hpp"
-#include "natmo/runtime/law.hpp"
 #include "natmo/model/robots.hpp"
+#include "natmo/runtime/law.hpp"
+#include "natmo/runtime/potentials.hpp"
 
 using natmo::PreparedSolid;
 using natmo::Solid;
@@ -127,6 +128,17 @@ natmo::ir::Task obstacle_task(const natmo::ArmModel& model, double rho0) {
   return task;
 }
 
+// Uniform in the joint limits, clipped to [-2.5, 2.5].
+Eigen::VectorXd random_q(const natmo::ArmModel& model, std::mt19937& rng) {
+  Eigen::VectorXd q(model.dof());
+  for (int i = 0; i < model.dof(); ++i) {
+    const double lo = std::max(model.joints[i].lower, -2.5);
+    const double hi = std::min(model.joints[i].upper, 2.5);
+    q[i] = std::uniform_real_distribution<double>(lo, hi)(rng);
+  }
+  return q;
+}
+
 }  // namespace
 
 TEST_CASE(
@@ -145,12 +157,7 @@ TEST_CASE(
   std::mt19937 rng(5);
   long measured_total = 0;
   for (int trial = 0; trial < 40; ++trial) {
-    Eigen::VectorXd q(model.dof());
-    for (int i = 0; i < model.dof(); ++i) {
-      const double lo = std::max(model.joints[i].lower, -2.5);
-      const double hi = std::min(model.joints[i].upper, 2.5);
-      q[i] = std::uniform_real_distribution<double>(lo, hi)(rng);
-    }
+    const Eigen::VectorXd q = random_q(model, rng);
     law.evaluate(q);
     natmo::forward_kinematics(model, data, q);
     // Brute force: every pair's exact distance and FIRAS gradient, pulled
@@ -172,8 +179,8 @@ TEST_CASE(
           if (r.distance < rho0) ++within;
           if (std::abs(r.distance - rho0) < 1e-9) ++near_border;
           double d = 0.0;
-          value += natmo::firas_potential(r.distance, avoid.potential.eta,
-                                              rho0, &d);
+          value +=
+              natmo::firas_potential(r.distance, avoid.potential.eta, rho0, &d);
           if (d == 0.0) continue;
           natmo::point_jacobian(model, data, shape.body, sphere.center,
                                 jacobian);
@@ -193,4 +200,131 @@ TEST_CASE(
     measured_total += law.measured_pairs();
   }
   CHECK(measured_total > 0);  // the scene does reach the arm
+}
+
+TEST_CASE(
+    "the broad phase keeps every primitive pair closer than its margin, and "
+    "the deepest penetration is the brute-force one") {
+  const std::string robot =
+      GENERATE(as<std::string>{}, "panda", "iiwa14", "ur5e");
+  const auto clusters = GENERATE(natmo::PrimitiveClusters::kPerBody,
+                                 natmo::PrimitiveClusters::kPerLink);
+  const double margin = GENERATE(0.0, 0.05, -0.01);
+  const natmo::ArmModel model = natmo::builtin_robot(robot);
+  const natmo::ir::Task task = obstacle_task(model, 0.1);
+  std::vector<Solid> solids;
+  for (const auto& object : task.objects)
+    solids.push_back(natmo::scene_solid(object));
+  const natmo::BroadPhase phase =
+      natmo::primitive_broad_phase(model, solids, clusters, margin);
+  natmo::ArmData data(model);
+  std::mt19937 rng(6);
+  long kept_total = 0, close_total = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const Eigen::VectorXd q = random_q(model, rng);
+    natmo::forward_kinematics(model, data, q);
+    const int objects = static_cast<int>(solids.size());
+    std::vector<char> kept(model.collisions.size() * solids.size(), 0);
+    phase.for_each_candidate(
+        data.body_pose, [&](int cluster, const natmo::BroadPhase::Element& e,
+                            int object, const Eigen::Isometry3d& pose) {
+          const int body = model.collisions[e.id].body;
+          CHECK(phase.clusters()[cluster].body == body);
+          CHECK((pose.matrix() - data.body_pose[body].matrix()).norm() == 0.0);
+          kept[static_cast<size_t>(e.id) * objects + object] = 1;
+          ++kept_total;
+        });
+    // Brute force: every moving primitive against every object.
+    natmo::Penetration deepest;
+    for (int c = 0; c < static_cast<int>(model.collisions.size()); ++c) {
+      const natmo::CollisionShape& shape = model.collisions[c];
+      if (shape.body < 0) continue;
+      const Solid placed = Solid::placed(shape, data.body_pose[shape.body]);
+      const double pair_margin = shape.kind == natmo::ShapeKind::kSphere
+                                     ? margin
+                                     : std::max(margin, 0.0);
+      for (int k = 0; k < objects; ++k) {
+        const double d = natmo::distance(placed, solids[k]).distance;
+        if (-d > deepest.depth) deepest = {c, k, -d};
+        if (!(d < pair_margin)) continue;
+        ++close_total;
+        INFO(robot << " trial " << trial << " primitive " << c << " object "
+                   << k << " distance " << d << " margin " << pair_margin);
+        CHECK(kept[static_cast<size_t>(c) * objects + k] == 1);
+      }
+    }
+    if (margin == 0.0 && clusters == natmo::PrimitiveClusters::kPerBody) {
+      const natmo::Penetration found =
+          natmo::deepest_penetration(model, phase, data);
+      CHECK(found.collision == deepest.collision);
+      CHECK(found.object == deepest.object);
+      CHECK(found.depth == deepest.depth);
+      const natmo::Penetration again =
+          natmo::deepest_penetration(model, solids, q);
+      CHECK(again.collision == deepest.collision);
+      CHECK(again.depth == deepest.depth);
+    }
+  }
+  CHECK(close_total > 0);            // the scene does reach the arm
+  CHECK(kept_total < 60L * 59 * 4);  // and most pairs are culled
+}
+
+TEST_CASE(
+    "the broad phase keeps every sphere within its own margin, per cluster "
+    "object, and follows margin changes") {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<Solid> solids = random_solids(rng);
+  natmo::BroadPhase phase(solids);
+  // Two bodies of random spheres; body 0 against every object, body 1 in
+  // one cluster per object.
+  std::vector<natmo::BroadPhase::Element> elements;
+  int id = 0;
+  auto random_elements = [&](int count) {
+    elements.clear();
+    for (int i = 0; i < count; ++i) {
+      elements.push_back({id++, 0.3 * Eigen::Vector3d(u(rng), u(rng), u(rng)),
+                          0.02 + 0.05 * (u(rng) + 1.0), 0.1 * (u(rng) + 1.0)});
+    }
+    return std::span<const natmo::BroadPhase::Element>(elements);
+  };
+  phase.add_cluster(0, -1, random_elements(8));
+  for (int k = 0; k < static_cast<int>(solids.size()); ++k)
+    phase.add_cluster(1, k, random_elements(5), Eigen::Vector3d::Zero());
+  // Narrow a few margins, to zero for one.
+  phase.set_margin(3, 0.0);
+  phase.set_margin(10, 0.01);
+  for (const auto& cluster : phase.clusters()) {
+    double largest = 0.0;
+    for (int e = cluster.begin; e < cluster.end; ++e)
+      largest = std::max(largest, phase.elements()[e].margin);
+    CHECK(cluster.margin == largest);
+  }
+  long close_total = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const std::vector<Eigen::Isometry3d> poses = {random_pose(rng, 0.8),
+                                                  random_pose(rng, 0.8)};
+    std::vector<std::pair<int, int>> kept;
+    phase.for_each_candidate(
+        poses,
+        [&](int, const natmo::BroadPhase::Element& e, int object,
+            const Eigen::Isometry3d&) { kept.emplace_back(e.id, object); });
+    for (const auto& cluster : phase.clusters()) {
+      for (int e = cluster.begin; e < cluster.end; ++e) {
+        const natmo::BroadPhase::Element& element = phase.elements()[e];
+        for (int k = 0; k < static_cast<int>(solids.size()); ++k) {
+          if (cluster.object >= 0 && cluster.object != k) continue;
+          const double d =
+              natmo::sphere_distance(poses[cluster.body] * element.center,
+                                     element.radius, solids[k])
+                  .distance;
+          if (!(d < element.margin)) continue;
+          ++close_total;
+          CHECK(std::find(kept.begin(), kept.end(), std::pair(element.id, k)) !=
+                kept.end());
+        }
+      }
+    }
+  }
+  CHECK(close_total > 20);
 }

@@ -8,10 +8,10 @@
 #include <cstdio>
 #include <random>
 
-#include "natmo/runtime/potentials.hpp"
 #include "natmo/model/kinematics.hpp"
-#include "natmo/planning/planning.hpp"
 #include "natmo/model/robots.hpp"
+#include "natmo/planning/planning.hpp"
+#include "natmo/runtime/potentials.hpp"
 
 namespace {
 
@@ -146,6 +146,29 @@ TEST_CASE("valid() follows the brute-force rule on random panda states",
   CHECK(object > 0);
   CHECK(self > 0);
   CHECK(checker.checks() == 2000);
+}
+
+TEST_CASE("valid() follows the brute-force rule for wide and negative margins",
+          "[planning][collision]") {
+  const natmo::ArmModel& model = panda();
+  const std::vector<natmo::ir::SceneObject> objects = {
+      sphere("ball", {0.45, 0.2, 0.5}, 0.12),
+      box("table", {0.5, -0.4, 0.15}, {0.4, 0.3, 0.3})};
+  const double margin = GENERATE(0.0, 0.06, -0.005);
+  CollisionChecker checker(model, objects,
+                           {.margin = margin, .self_collision = false});
+  std::mt19937 rng(20251217);
+  int agree = 0, object = 0;
+  for (int k = 0; k < 800; ++k) {
+    const Eigen::VectorXd q = random_q(model, rng, 0.0);
+    const bool rule = checker.min_object_clearance(q) >= margin;
+    const Contact contact = checker.first_contact(q);
+    if (rule == (contact.kind == Contact::Kind::kNone)) ++agree;
+    object += contact.kind == Contact::Kind::kObject;
+  }
+  INFO("margin " << margin);
+  CHECK(agree == 800);
+  CHECK(object > 20);
 }
 
 TEST_CASE("The panda's ready pose and the MotionBenchMaker start are free",

@@ -20,6 +20,7 @@
 
 #include "natmo/compiler/scene_yaml.hpp"
 #include "natmo/model/arm_data.hpp"
+#include "natmo/model/broad_phase.hpp"
 #include "natmo/model/geometry.hpp"
 #include "natmo/model/kinematics.hpp"
 #include "natmo/model/scene_geometry.hpp"
@@ -1160,32 +1161,14 @@ class Checker {
     const ArmModel& arm = *c_.arm;
     auto it = scene_objects_.find(scene.name.text);
     if (it == scene_objects_.end() || it->second.empty()) return;
-    ArmData data(arm);
-    forward_kinematics(arm, data, q);
-    double deepest = 0.0;
-    const CollisionShape* worst_shape = nullptr;
-    const SceneObject* worst_object = nullptr;
-    for (const CollisionShape& shape : arm.collisions) {
-      if (shape.body < 0) continue;
-      const Solid robot = Solid::placed(shape, data.body_pose[shape.body]);
-      const double robot_bound = robot.bounding_radius();
-      for (const SceneObject& object : it->second) {
-        // Far apart by the bounding spheres: no overlap, skip the exact test.
-        if ((robot.center() - object.pose.translation()).squaredNorm() >
-            std::pow(object.bound + robot_bound, 2)) {
-          continue;
-        }
-        const double depth = -distance(robot, object.solid).distance;
-        if (depth > deepest) {
-          deepest = depth;
-          worst_shape = &shape;
-          worst_object = &object;
-        }
-      }
-    }
-    if (worst_shape) {
-      d_.report(DK::kStartInCollision, range, worst_shape->link,
-                worst_object->shape->name.text, fmt::format("{:.3g}", deepest));
+    std::vector<Solid> solids;
+    for (const SceneObject& object : it->second) solids.push_back(object.solid);
+    const Penetration worst = deepest_penetration(arm, solids, q);
+    if (worst.collision >= 0) {
+      d_.report(DK::kStartInCollision, range,
+                arm.collisions[worst.collision].link,
+                it->second[worst.object].shape->name.text,
+                fmt::format("{:.3g}", worst.depth));
     }
   }
 

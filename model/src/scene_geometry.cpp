@@ -11,10 +11,10 @@
 
 namespace natmo {
 
-using ir::TaskMap;
-using ir::SceneObject;
 using ir::kAll;
 using ir::kListed;
+using ir::SceneObject;
+using ir::TaskMap;
 
 Solid scene_solid(const ir::SceneObject& object) {
   switch (object.shape) {
@@ -26,6 +26,15 @@ Solid scene_solid(const ir::SceneObject& object) {
       return Solid::cylinder(object.pose, object.radius, object.length);
   }
   return Solid::sphere(object.pose.translation(), object.radius);
+}
+
+std::vector<Solid> scene_solids(const std::vector<ir::SceneObject>& objects) {
+  std::vector<Solid> solids;
+  solids.reserve(objects.size());
+  for (const ir::SceneObject& object : objects) {
+    solids.push_back(scene_solid(object));
+  }
+  return solids;
 }
 
 double object_distance(const SceneObject& object, const Eigen::Vector3d& point,

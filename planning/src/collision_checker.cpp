@@ -1,29 +1,21 @@
 // CollisionChecker: whole-arm validity of configurations for the planner.
 // Robot primitives are placed by forward kinematics and tested against the
-// scene objects and against each other, behind two levels of bounding-sphere
-// culling (one sphere per body, then one per primitive), as law.cpp and
-// simulation.cpp cull their obstacle terms.
+// scene objects (behind the obstacle broad phase, model/broad_phase.hpp) and
+// against each other (behind two levels of bounding-sphere culling: one
+// sphere per link, then one per primitive).
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-#include "natmo/runtime/potentials.hpp"
+#include "natmo/model/broad_phase.hpp"
 #include "natmo/model/kinematics.hpp"
 #include "natmo/planning/planning.hpp"
+#include "natmo/runtime/potentials.hpp"
 
 namespace natmo {
 namespace {
-
-std::vector<Solid> scene_solids(const std::vector<ir::SceneObject>& objects) {
-  std::vector<Solid> solids;
-  solids.reserve(objects.size());
-  for (const ir::SceneObject& object : objects) {
-    solids.push_back(scene_solid(object));
-  }
-  return solids;
-}
 
 bool is_allowed(const ArmModel& model, int body_a, int body_b) {
   const std::pair<int, int> key{std::min(body_a, body_b),
@@ -115,14 +107,12 @@ CollisionChecker::CollisionChecker(const ArmModel& model,
     : model_(model),
       objects_(std::move(objects)),
       options_(options),
-      data_(model) {
+      data_(model),
+      object_phase_(primitive_broad_phase(
+          model, objects_, PrimitiveClusters::kPerLink, options.margin)) {
   const int count = static_cast<int>(model.collisions.size());
   placed_.resize(count);
   primitive_bound_.assign(count, 0.0);
-  for (const Solid& object : objects_) {
-    object_bound_.push_back(object.bounding_radius());
-    prepared_.emplace_back(object);
-  }
 
   // Group the primitives by URDF link (a body may carry several merged
   // links, e.g. link 7 with the hand and fingers: finer groups cull more),
@@ -236,43 +226,21 @@ Contact CollisionChecker::first_contact(
   }
   place(q);
 
+  // The first pair closer than the margin, in the broad phase's order.
   const double margin = options_.margin;
-  const double cull_margin = std::max(margin, 0.0);
-  const int objects = static_cast<int>(objects_.size());
-  for (size_t g = 0; g < groups_.size(); ++g) {
-    const BodyGroup& group = groups_[g];
-    if (group.body < 0) continue;  // the base cannot move into anything
-    for (int k = 0; k < objects; ++k) {
-      const Eigen::Vector3d object_center = objects_[k].center();
-      if (!near(group_center_[g], object_center,
-                group.bound + object_bound_[k] + cull_margin))
-        continue;
-      for (int p = group.begin; p < group.end; ++p) {
-        const Primitive& primitive = primitives_[p];
-        const Solid& solid = placed_[primitive.collision];
-        if (!near(solid.center(), object_center,
-                  primitive.bound + object_bound_[k] + cull_margin))
-          continue;
-        // A sphere by its centre's distance in the object's frame; the
-        // exact distance only for the contact's report.
-        if (solid.kind == ShapeKind::kSphere &&
-            prepared_[k].outside_distance(
-                prepared_[k].to_local(solid.center())) -
-                    solid.radius >=
-                margin) {
-          continue;
-        }
-        const double d = natmo::distance(solid, objects_[k]).distance;
-        if (d < margin) {
-          contact.kind = Contact::Kind::kObject;
-          contact.collision = primitive.collision;
-          contact.other = k;
-          contact.distance = d;
-          return contact;
-        }
-      }
-    }
-  }
+  object_phase_.for_each_candidate(
+      data_.body_pose, [&](int, const BroadPhase::Element& element, int object,
+                           const Eigen::Isometry3d&) {
+        const double d =
+            natmo::distance(placed_[element.id], objects_[object]).distance;
+        if (!(d < margin)) return true;
+        contact.kind = Contact::Kind::kObject;
+        contact.collision = element.id;
+        contact.other = object;
+        contact.distance = d;
+        return false;
+      });
+  if (contact.kind != Contact::Kind::kNone) return contact;
 
   if (!options_.self_collision) return contact;
   for (const GroupPair& pair : group_pairs_) {

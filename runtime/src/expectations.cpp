@@ -8,11 +8,13 @@
 #include <exception>
 #include <random>
 
-#include "natmo/runtime/potentials.hpp"
 #include "natmo/model/arm_data.hpp"
+#include "natmo/model/broad_phase.hpp"
 #include "natmo/model/geometry.hpp"
 #include "natmo/model/kinematics.hpp"
+#include "natmo/model/scene_geometry.hpp"
 #include "natmo/runtime/law.hpp"
+#include "natmo/runtime/potentials.hpp"
 
 namespace natmo {
 namespace {
@@ -280,10 +282,9 @@ void check_replans(const ir::Expectation& e, const RunRecord& record,
 void check_status(const ir::Expectation& e, const RunRecord& record,
                   ExpectationOutcome& out) {
   if (!record.error.empty()) {
-    set_verdict(
-        out, false,
-        fmt::format("{} (expected status {})", describe_end(record),
-                    to_string(e.status)));
+    set_verdict(out, false,
+                fmt::format("{} (expected status {})", describe_end(record),
+                            to_string(e.status)));
     return;
   }
   set_verdict(out, record.result.status == e.status,
@@ -431,7 +432,8 @@ std::string describe(const ir::Expectation& e) {
       break;
     case ir::ExpectKind::kStalled:
       text += "stalled";
-      if (e.stall_class) text += fmt::format(" as {}", to_string(*e.stall_class));
+      if (e.stall_class)
+        text += fmt::format(" as {}", to_string(*e.stall_class));
       break;
     case ir::ExpectKind::kEnergyNonincreasing:
       text += "energy nonincreasing";
@@ -467,18 +469,7 @@ bool penetrates_scene(const ArmModel& model,
                       const std::vector<ir::SceneObject>& objects,
                       const Eigen::VectorXd& q) {
   if (objects.empty() || model.collisions.empty()) return false;
-  ArmData data(model);
-  forward_kinematics(model, data, q);
-  for (const ir::SceneObject& object : objects) {
-    const Solid solid = scene_solid(object);
-    for (const CollisionShape& shape : model.collisions) {
-      if (shape.body < 0) continue;
-      const Solid placed = Solid::placed(
-          shape, data.body_pose[static_cast<std::size_t>(shape.body)]);
-      if (distance(placed, solid).distance < 0.0) return true;
-    }
-  }
-  return false;
+  return deepest_penetration(model, scene_solids(objects), q).collision >= 0;
 }
 
 std::vector<Eigen::VectorXd> draw_random_starts(const ArmModel& model,

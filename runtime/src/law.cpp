@@ -7,6 +7,7 @@
 
 #include "natmo/model/dynamics.hpp"
 #include "natmo/model/kinematics.hpp"
+#include "natmo/model/scene_geometry.hpp"
 
 namespace natmo {
 namespace {
@@ -22,7 +23,8 @@ Law::Law(const ArmModel& model, const ir::Task& task)
       task_(task),
       dof_(model.dof()),
       data_(model),
-      work_(model.dof()) {
+      work_(model.dof()),
+      broad_phase_(scene_solids(task.objects)) {
   const int n = dof_;
   if (task.start.size() != n) {
     throw LawError(fmt::format(
@@ -40,11 +42,6 @@ Law::Law(const ArmModel& model, const ir::Task& task)
   effort_limit_.resize(n);
   for (int i = 0; i < n; ++i) effort_limit_[i] = model.joints[i].effort_limit;
 
-  objects_.reserve(task.objects.size());
-  for (const ir::SceneObject& object : task.objects) {
-    objects_.emplace_back(scene_solid(object));
-  }
-
   // Sort each term into its fast path, or the generic one.
   auto check_body = [&](const ir::Term& term, int body) {
     if (body < -1 || body >= n) {
@@ -56,8 +53,9 @@ Law::Law(const ArmModel& model, const ir::Task& task)
 
   // The obstacle group of each (body, object), by (body + 1) * objects +
   // object: -1 until its first pair.
-  const int object_count = static_cast<int>(objects_.size());
+  const int object_count = static_cast<int>(task.objects.size());
   std::vector<int> group_of(static_cast<size_t>(n + 1) * object_count, -1);
+  std::vector<ObstacleGroup> groups;
 
   for (int t = 0; t < static_cast<int>(task.terms.size()); ++t) {
     const ir::Term& term = task.terms[t];
@@ -123,55 +121,19 @@ Law::Law(const ArmModel& model, const ir::Task& task)
             group_of[static_cast<size_t>(pair.body + 1) * object_count +
                      pair.object];
         if (group < 0) {
-          group = static_cast<int>(groups_.size());
-          groups_.push_back({pair.body,
-                             pair.object,
-                             Eigen::Vector3d::Zero(),
-                             0.0,
-                             0.0,
-                             0.0,
-                             {}});
+          group = static_cast<int>(groups.size());
+          groups.push_back({pair.body, pair.object, {}, {}});
         }
-        groups_[group].pairs.push_back(
-            {t, pair.center, pair.radius, pot.eta, pot.rho0});
+        groups[group].pairs.push_back({-1, pair.center, pair.radius, pot.rho0});
+        groups[group].terms.push_back({t, pot.eta});
       }
     } else {
       generic_terms_.push_back(t);
     }
   }
 
-  // Bounding spheres of each group's robot spheres, grown by the influence
-  // distance and the object's own bound: farther than that, no pair acts.
-  for (ObstacleGroup& group : groups_) {
-    // The centre is the mean of all the body's spheres (against any
-    // object), so that evaluate() places it once per body.
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    int count = 0;
-    for (const ObstacleGroup& other : groups_) {
-      if (other.body != group.body) continue;
-      for (const ObstaclePair& pair : other.pairs) mean += pair.center;
-      count += static_cast<int>(other.pairs.size());
-    }
-    mean /= static_cast<double>(count);
-    double bound = 0.0, rho0 = 0.0;
-    for (const ObstaclePair& pair : group.pairs) {
-      bound = std::max(bound, (pair.center - mean).norm() + pair.radius);
-      rho0 = std::max(rho0, pair.rho0);
-    }
-    group.bound_center = mean;
-    group.bound_radius = bound;
-    group.rho0 = rho0;
-    group.reach = bound + rho0 + objects_[group.object].bounding_radius();
-  }
-  // One body's groups next to each other (they share the bound centre),
-  // the body order kept.
-  std::stable_sort(groups_.begin(), groups_.end(),
-                   [](const ObstacleGroup& a, const ObstacleGroup& b) {
-                     return a.body < b.body;
-                   });
-  size_t pair_count = 0;
-  for (const ObstacleGroup& group : groups_) pair_count += group.pairs.size();
-  measured_terms_.reserve(pair_count);  // evaluate() never allocates
+  add_obstacle_clusters(groups);
+  measured_terms_.reserve(pairs_.size());  // evaluate() never allocates
 
   body_force_.assign(n, Eigen::Vector3d::Zero());
   body_moment_.assign(n, Eigen::Vector3d::Zero());
@@ -180,6 +142,32 @@ Law::Law(const ArmModel& model, const ir::Task& task)
   term_values_ =
       Eigen::VectorXd::Zero(static_cast<Eigen::Index>(task.terms.size()));
   object_values_ = Eigen::VectorXd::Zero(object_count);
+}
+
+void Law::add_obstacle_clusters(std::vector<ObstacleGroup>& groups) {
+  // One body's groups next to each other, the body order kept.
+  std::stable_sort(groups.begin(), groups.end(),
+                   [](const ObstacleGroup& a, const ObstacleGroup& b) {
+                     return a.body < b.body;
+                   });
+  for (const ObstacleGroup& group : groups) {
+    // The ball's centre is the mean of all the body's spheres (against any
+    // object): the same for each of the body's groups.
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    int count = 0;
+    for (const ObstacleGroup& other : groups) {
+      if (other.body != group.body) continue;
+      for (const BroadPhase::Element& pair : other.pairs) mean += pair.center;
+      count += static_cast<int>(other.pairs.size());
+    }
+    mean /= static_cast<double>(count);
+    std::vector<BroadPhase::Element> elements = group.pairs;
+    for (size_t i = 0; i < elements.size(); ++i) {
+      elements[i].id = static_cast<int>(pairs_.size());
+      pairs_.push_back(group.terms[i]);
+    }
+    broad_phase_.add_cluster(group.body, group.object, elements, mean);
+  }
 }
 
 void Law::add_point_force(int body, const Eigen::Vector3d& point,
@@ -203,6 +191,35 @@ void Law::pull_back_wrenches() {
       gradient_[j] += z.dot(moment - pose.translation().cross(force));
     }
   }
+}
+
+// The obstacle pairs' values and their forces on the bodies, at the body
+// poses of the last forward kinematics.
+void Law::evaluate_obstacles() {
+  const std::vector<ir::Term>& terms = task_.terms;
+  // Pairs farther apart than their influence distance are exactly zero:
+  // the broad phase hands on only the others.
+  measured_pairs_ = 0;
+  broad_phase_.for_each_candidate(
+      data_.body_pose, [&](int cluster, const BroadPhase::Element& element,
+                           int object, const Eigen::Isometry3d& pose) {
+        const ObstaclePair& pair = pairs_[element.id];
+        ++measured_pairs_;
+        const Eigen::Vector3d c = pose * element.center;
+        const DistanceResult r =
+            broad_phase_.objects()[object].sphere_distance(c, element.radius);
+        double d = 0.0;
+        const double value =
+            natmo::firas_potential(r.distance, pair.eta, element.margin, &d);
+        const double w = terms[pair.term].weight;
+        term_values_[pair.term] += w * value;
+        object_values_[object] += w * value;
+        measured_terms_.push_back(pair.term);
+        if (d != 0.0) {
+          add_point_force(broad_phase_.clusters()[cluster].body, c,
+                          (w * d) * r.normal);
+        }
+      });
 }
 
 double Law::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
@@ -248,8 +265,9 @@ double Law::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
     for (size_t a = 0; a < barrier.joints.size(); ++a) {
       const int j = barrier.joints[a];
       double d = 0.0;
-      value += natmo::barrier_potential(q[j], barrier.lower[a], barrier.upper[a],
-                                     barrier.margin, barrier.gain, &d);
+      value +=
+          natmo::barrier_potential(q[j], barrier.lower[a], barrier.upper[a],
+                                   barrier.margin, barrier.gain, &d);
       gradient_[j] += w * d;
     }
     term_values_[barrier.term] = w * value;
@@ -276,56 +294,14 @@ double Law::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
     if (goal.body >= 0) body_moment_[goal.body] += w * g;
   }
 
-  measured_pairs_ = 0;
-  static const Eigen::Isometry3d kBasePose = Eigen::Isometry3d::Identity();
-  int bound_body = -2;  // the body whose bound centre `bound` is
-  Eigen::Vector3d bound = Eigen::Vector3d::Zero();
-  for (const ObstacleGroup& group : groups_) {
-    const PreparedSolid& object = objects_[group.object];
-    const Eigen::Isometry3d& pose =
-        group.body < 0 ? kBasePose : data_.body_pose[group.body];
-    // Groups of one body are adjacent and share their bound's centre.
-    if (group.body != bound_body) {
-      bound_body = group.body;
-      bound = pose * group.bound_center;
-    }
-    // The body's ball against the object's bounding sphere, then against
-    // the object itself: most groups stop here.
-    if ((bound - object.center()).squaredNorm() >= group.reach * group.reach)
-      continue;
-    if (object.outside_distance(object.to_local(bound)) - group.bound_radius >=
-        group.rho0) {
-      continue;
-    }
-    // The body frame in the object's frame: one affine map per sphere, and
-    // its centre's distance decides whether the pair is within influence
-    // (farther than rho0 its FIRAS term and force are exactly zero).
-    const Eigen::Matrix3d rotation = object.rotation_to_local() * pose.linear();
-    const Eigen::Vector3d offset = object.to_local(pose.translation());
-    for (const ObstaclePair& pair : group.pairs) {
-      const Eigen::Vector3d local = rotation * pair.center + offset;
-      if (object.outside_distance(local) - pair.radius >= pair.rho0) continue;
-      ++measured_pairs_;
-      const Eigen::Vector3d c = pose * pair.center;
-      const DistanceResult r = object.sphere_distance(c, pair.radius);
-      double d = 0.0;
-      const double value =
-          natmo::firas_potential(r.distance, pair.eta, pair.rho0, &d);
-      const double w = terms[pair.term].weight;
-      term_values_[pair.term] += w * value;
-      object_values_[group.object] += w * value;
-      measured_terms_.push_back(pair.term);
-      if (d != 0.0) add_point_force(group.body, c, (w * d) * r.normal);
-    }
-  }
-
+  evaluate_obstacles();
   pull_back_wrenches();
 
   for (int t : generic_terms_) {
     const ir::Term& term = terms[t];
     term_values_[t] =
-        term.weight * natmo::term_potential(model_, data_, term, task_.objects, q,
-                                         term.weight, gradient_, work_);
+        term.weight * natmo::term_potential(model_, data_, term, task_.objects,
+                                            q, term.weight, gradient_, work_);
   }
 
   potential_ = term_values_.sum();
@@ -346,29 +322,26 @@ int Law::cap_influence_at(const Eigen::Ref<const Eigen::VectorXd>& q_ref,
   forward_kinematics(model_, data_, q_ref);
   static const Eigen::Isometry3d kBasePose = Eigen::Isometry3d::Identity();
   int narrowed = 0;
-  for (ObstacleGroup& group : groups_) {
-    const PreparedSolid& object = objects_[group.object];
+  for (const BroadPhase::Cluster& cluster : broad_phase_.clusters()) {
+    const PreparedSolid& object = broad_phase_.objects()[cluster.object];
     const Eigen::Isometry3d& pose =
-        group.body < 0 ? kBasePose : data_.body_pose[group.body];
-    double rho0 = 0.0;
-    for (ObstaclePair& pair : group.pairs) {
+        cluster.body < 0 ? kBasePose : data_.body_pose[cluster.body];
+    for (int e = cluster.begin; e < cluster.end; ++e) {
+      const BroadPhase::Element& element = broad_phase_.elements()[e];
       const DistanceResult r =
-          object.sphere_distance(pose * pair.center, pair.radius);
+          object.sphere_distance(pose * element.center, element.radius);
       const double cap = fraction * std::max(0.0, r.distance);
-      if (cap < pair.rho0) {
+      if (cap < element.margin) {
         // The barrier keeps its shape, scaled to the narrower range:
         // phi = eta / (2 rho0^2) (rho0 / rho - 1)^2 keeps eta / rho0^2, so a
         // narrow barrier is not also a far stiffer one (which the sampled
         // controller would chatter against).
-        const double scale = cap / pair.rho0;
-        pair.eta *= scale * scale;
-        pair.rho0 = cap;
+        const double scale = cap / element.margin;
+        pairs_[element.id].eta *= scale * scale;
+        broad_phase_.set_margin(e, cap);
         ++narrowed;
       }
-      rho0 = std::max(rho0, pair.rho0);
     }
-    group.rho0 = rho0;
-    group.reach = group.bound_radius + rho0 + object.bounding_radius();
   }
   return narrowed;
 }

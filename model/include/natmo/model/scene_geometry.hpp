@@ -15,16 +15,18 @@
 
 namespace natmo {
 
-// A scene object of the IR as a solid for the distance functions.
+// A scene object of the IR as a solid for the distance functions; a
+// scene's objects, in order.
 Solid scene_solid(const ir::SceneObject& object);
+std::vector<Solid> scene_solids(const std::vector<ir::SceneObject>& objects);
 
 // ---- Geometry ----
 
 // Signed distance from a point (base frame) to an object's surface: positive
 // outside, negative inside; writes its gradient (unit outward normal). The
 // gradient is continuous outside the object.
-double object_distance(const ir::SceneObject& object, const Eigen::Vector3d& point,
-                       Eigen::Vector3d* grad);
+double object_distance(const ir::SceneObject& object,
+                       const Eigen::Vector3d& point, Eigen::Vector3d* grad);
 
 struct CoverSphere {
   Eigen::Vector3d center;  // in the body frame of the primitive
@@ -52,7 +54,8 @@ struct DistancePair {
 // own. The objects a distance map takes, of a task with `objects` objects.
 // Both throw std::invalid_argument naming an index outside the model or the
 // objects (or a list entry given twice).
-std::vector<int> selected_collisions(const ArmModel& model, const ir::TaskMap& map);
+std::vector<int> selected_collisions(const ArmModel& model,
+                                     const ir::TaskMap& map);
 std::vector<int> selected_objects(const ir::TaskMap& map, int objects);
 
 // The pairs of a distance map: the map itself for one pair; for a
@@ -60,6 +63,7 @@ std::vector<int> selected_objects(const ir::TaskMap& map, int objects);
 // cover. How many there are (TaskMap::pair_count of a lowered selection).
 std::vector<DistancePair> distance_pairs(const ArmModel& model,
                                          const ir::TaskMap& map, int objects);
-int distance_pair_count(const ArmModel& model, const ir::TaskMap& map, int objects);
+int distance_pair_count(const ArmModel& model, const ir::TaskMap& map,
+                        int objects);
 
 }  // namespace natmo

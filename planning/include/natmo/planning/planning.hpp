@@ -26,6 +26,7 @@
 #include "natmo/ir/ir.hpp"
 #include "natmo/model/arm_data.hpp"
 #include "natmo/model/arm_model.hpp"
+#include "natmo/model/broad_phase.hpp"
 #include "natmo/model/geometry.hpp"
 
 namespace natmo {
@@ -109,10 +110,8 @@ class CollisionChecker {
   std::vector<BodyGroup> groups_;
   std::vector<GroupPair> group_pairs_;
   std::vector<Eigen::Vector3d> group_center_;  // world, at the current q
-  std::vector<double> object_bound_;
-  // The objects with their inverse poses: a robot sphere is tested by its
-  // centre's distance in the object's frame (no witness points).
-  std::vector<PreparedSolid> prepared_;
+  // The moving primitives against the objects, clustered per link.
+  BroadPhase object_phase_;
   std::vector<double> primitive_bound_;    // per collision index
   std::vector<std::string> object_names_;  // IR constructor only
   long checks_ = 0;

@@ -7,12 +7,11 @@
 // forces and moments on their bodies, pulled back to joint torques in one
 // backward sweep (z_j . ((p - o_j) x f) for a revolute joint, z_j . f for a
 // prismatic one): no Jacobian matrix is formed for them. Obstacle pairs
-// farther apart than their influence distance are culled per body (bounding
-// spheres, then the body's bounding ball against the object itself) and then
-// per sphere (its centre's distance to the object, in the object's frame,
-// without witness points): only pairs within influence reach the exact
-// closed form. Terms without a fast path (expressions) go through the IR's
-// generic evaluation.
+// farther apart than their influence distance are culled by the obstacle
+// broad phase (model/broad_phase.hpp: per body and object, then per sphere,
+// the margins being the influence distances): only pairs within influence
+// reach the exact closed form. Terms without a fast path (expressions) go
+// through the IR's generic evaluation.
 #pragma once
 
 #include <Eigen/Core>
@@ -21,9 +20,10 @@
 #include <vector>
 
 #include "natmo/ir/ir.hpp"
-#include "natmo/runtime/potentials.hpp"
 #include "natmo/model/arm_data.hpp"
+#include "natmo/model/broad_phase.hpp"
 #include "natmo/model/geometry.hpp"
+#include "natmo/runtime/potentials.hpp"
 
 namespace natmo {
 
@@ -113,22 +113,23 @@ class Law {
     Eigen::VectorXd lower, upper;
     double margin, gain;
   };
-  struct ObstaclePair {      // one robot sphere against the group's object
-    int term;                // the IR term it belongs to (one of its pairs)
-    Eigen::Vector3d center;  // in the body frame
-    double radius, eta, rho0;
+  struct ObstaclePair {  // one robot sphere against an object
+    int term;            // the IR term it belongs to (one of its pairs)
+    double eta;          // its gain (the influence distance is its margin)
   };
-  struct ObstacleGroup {  // the pairs of one body against one object
+  // The pairs of one body against one object, while the law is built: the
+  // spheres as broad-phase elements (margin rho0), and their terms.
+  struct ObstacleGroup {
     int body, object;
-    Eigen::Vector3d bound_center;  // in the body frame, one per body
-    double bound_radius;  // a ball about bound_center holding every sphere
-    double rho0;          // the largest influence distance of the pairs
-    double reach;         // bound_radius + rho0 + the object's bounding radius
-    std::vector<ObstaclePair> pairs;
+    std::vector<BroadPhase::Element> pairs;
+    std::vector<ObstaclePair> terms;
   };
 
+  // One broad-phase cluster per group, a body's next to each other.
+  void add_obstacle_clusters(std::vector<ObstacleGroup>& groups);
   void add_point_force(int body, const Eigen::Vector3d& point,
                        const Eigen::Vector3d& force);
+  void evaluate_obstacles();
   void pull_back_wrenches();
 
   const ArmModel& model_;
@@ -141,8 +142,9 @@ class Law {
   std::vector<PointGoal> point_goals_;
   std::vector<OrientationGoal> orientation_goals_;
   std::vector<Barrier> barriers_;
-  std::vector<ObstacleGroup> groups_;
-  std::vector<PreparedSolid> objects_;
+  // The obstacle pairs, by broad-phase element id.
+  BroadPhase broad_phase_;
+  std::vector<ObstaclePair> pairs_;
   std::vector<int> generic_terms_;   // evaluated by natmo::term_potential
   std::vector<int> measured_terms_;  // obstacle terms set by evaluate(),
                                      // once per measured pair

@@ -1,0 +1,168 @@
+// The obstacle broad phase: which (robot element, scene object) pairs can be
+// closer than a margin at a configuration, by bounding balls, before the
+// exact distance. One mechanism for the law's obstacle terms (elements are
+// the spheres of distance pairs, margins their influence distances), the
+// simulator's penetration watch and the planner's collision checker
+// (elements are collision primitives), the compiler's start-collision test
+// and the expectations' start draws.
+//
+//   BroadPhase phase(objects);                    // once per model + scene
+//   phase.add_cluster(body, -1, elements);        // the elements of one body
+//   phase.for_each_candidate(data.body_pose,      // per configuration
+//       [&](int cluster, const BroadPhase::Element& e, int object,
+//           const Eigen::Isometry3d& body_pose) { ... exact distance ... });
+//
+// Elements are grouped into clusters on one body (or the base, -1), each
+// with a ball in the body frame that holds all of them. Per cluster and
+// object (every object, or the cluster's own), three tests, cheapest first,
+// each dropping the pair only when its lower bound on the distance is at
+// least the margin: the cluster's ball against the object's bounding ball;
+// the ball against the object itself (PreparedSolid::outside_distance of its
+// centre, in the object's frame); then each element's ball against the
+// object. The visitor sees the rest, in cluster, object, element order.
+//
+// A ball's distance to an object bounds the distance of everything inside
+// it from below, so a visitor that keeps a pair only when its exact distance
+// is below the element's margin finds the same pairs as without culling.
+// (For a negative margin that holds for the bounding-ball test, not for the
+// outside distance, which is 0 inside the object: clusters use
+// max(0, margin), and an element may be given a negative margin only where
+// the caller accepts that, as the checker's robot spheres do.)
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <span>
+#include <type_traits>
+#include <vector>
+
+#include "natmo/ir/ir.hpp"
+#include "natmo/model/arm_data.hpp"
+#include "natmo/model/arm_model.hpp"
+#include "natmo/model/geometry.hpp"
+
+namespace natmo {
+
+class BroadPhase {
+ public:
+  // One robot element: a ball in its body's frame holding it.
+  struct Element {
+    int id = -1;  // the caller's index (a collision primitive, a pair)
+    Eigen::Vector3d center = Eigen::Vector3d::Zero();
+    double radius = 0.0;
+    double margin = 0.0;  // pairs at least this far apart are dropped
+  };
+  struct Cluster {
+    int body = -1;    // -1: the base (world frame)
+    int object = -1;  // the one object it is tested against; -1: every one
+    Eigen::Vector3d center = Eigen::Vector3d::Zero();  // body frame
+    double radius = 0.0;     // a ball about center holding every element
+    double margin = 0.0;     // max(0, the elements' margins)
+    int begin = 0, end = 0;  // range in elements()
+  };
+
+  explicit BroadPhase(const std::vector<Solid>& objects);
+
+  // Adds the elements of one body as a cluster about `center` (body frame);
+  // returns its index. Without a centre, the mean of the elements' centres.
+  // Throws std::invalid_argument for an empty list or an object index
+  // outside the scene.
+  int add_cluster(int body, int object, std::span<const Element> elements);
+  int add_cluster(int body, int object, std::span<const Element> elements,
+                  const Eigen::Vector3d& center);
+  // Changes an element's margin (index into elements()); its cluster's
+  // margin follows.
+  void set_margin(int element, double margin);
+
+  const std::vector<Cluster>& clusters() const { return clusters_; }
+  const std::vector<Element>& elements() const { return elements_; }
+  const std::vector<PreparedSolid>& objects() const { return objects_; }
+
+  // Calls visit(cluster index, element, object index, body pose) for every
+  // pair the tests above keep, at the body poses of a configuration
+  // (ArmData::body_pose). A visitor that returns bool ends the walk by
+  // returning false. Allocates nothing.
+  template <class Visit>
+  void for_each_candidate(const std::vector<Eigen::Isometry3d>& body_pose,
+                          Visit&& visit) const;
+
+ private:
+  std::vector<PreparedSolid> objects_;
+  std::vector<Cluster> clusters_;
+  std::vector<Element> elements_;
+};
+
+// How the collision primitives of a model are clustered: per body, or per
+// URDF link of a body (a body may carry several merged links, e.g. a wrist
+// with the hand and fingers: finer clusters cull more).
+enum class PrimitiveClusters { kPerBody, kPerLink };
+
+// The broad phase of a model's collision primitives on moving bodies (the
+// fixed base cannot move into anything) against `objects`, element id the
+// ArmModel::collisions index, clusters in order of first appearance. Each
+// element's ball is the primitive's bounding sphere; its margin is `margin`
+// for spheres and max(0, margin) for the other shapes.
+BroadPhase primitive_broad_phase(const ArmModel& model,
+                                 const std::vector<Solid>& objects,
+                                 PrimitiveClusters clusters, double margin);
+
+// The deepest overlap of a moving collision primitive with an object at
+// the poses of `data` (set by forward kinematics), by the exact signed
+// distance (natmo::distance), from a broad phase of primitive_broad_phase
+// with margin 0. depth 0 and indices -1 when nothing overlaps. Of equal
+// depths, the lowest (collision, object).
+struct Penetration {
+  int collision = -1;
+  int object = -1;
+  double depth = 0.0;  // > 0 when found [m]
+};
+Penetration deepest_penetration(const ArmModel& model, const BroadPhase& phase,
+                                const ArmData& data);
+// The same from the model, the scene and a configuration (builds the broad
+// phase and the kinematics: for one-off checks).
+Penetration deepest_penetration(const ArmModel& model,
+                                const std::vector<Solid>& objects,
+                                const Eigen::VectorXd& q);
+
+template <class Visit>
+void BroadPhase::for_each_candidate(
+    const std::vector<Eigen::Isometry3d>& body_pose, Visit&& visit) const {
+  static const Eigen::Isometry3d kBasePose = Eigen::Isometry3d::Identity();
+  const int object_count = static_cast<int>(objects_.size());
+  for (int c = 0; c < static_cast<int>(clusters_.size()); ++c) {
+    const Cluster& cluster = clusters_[c];
+    const Eigen::Isometry3d& pose =
+        cluster.body < 0 ? kBasePose : body_pose[cluster.body];
+    const Eigen::Vector3d center = pose * cluster.center;
+    const int first = cluster.object < 0 ? 0 : cluster.object;
+    const int last = cluster.object < 0 ? object_count : cluster.object + 1;
+    for (int k = first; k < last; ++k) {
+      const PreparedSolid& object = objects_[k];
+      const double reach =
+          cluster.radius + cluster.margin + object.bounding_radius();
+      if ((center - object.center()).squaredNorm() >= reach * reach) continue;
+      if (object.outside_distance(object.to_local(center)) - cluster.radius >=
+          cluster.margin) {
+        continue;
+      }
+      // The body frame in the object's frame: one affine map per element.
+      const Eigen::Matrix3d rotation =
+          object.rotation_to_local() * pose.linear();
+      const Eigen::Vector3d offset = object.to_local(pose.translation());
+      for (int e = cluster.begin; e < cluster.end; ++e) {
+        const Element& element = elements_[e];
+        const Eigen::Vector3d local = rotation * element.center + offset;
+        if (object.outside_distance(local) - element.radius >= element.margin)
+          continue;
+        if constexpr (std::is_same_v<decltype(visit(c, element, k, pose)),
+                                     bool>) {
+          if (!visit(c, element, k, pose)) return;
+        } else {
+          visit(c, element, k, pose);
+        }
+      }
+    }
+  }
+}
+
+}  // namespace natmo

@@ -1,0 +1,141 @@
+// The obstacle broad phase (see broad_phase.hpp).
+#include "natmo/model/broad_phase.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+#include "natmo/model/kinematics.hpp"
+
+namespace natmo {
+
+BroadPhase::BroadPhase(const std::vector<Solid>& objects) {
+  objects_.reserve(objects.size());
+  for (const Solid& object : objects) objects_.emplace_back(object);
+}
+
+int BroadPhase::add_cluster(int body, int object,
+                            std::span<const Element> elements) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Element& e : elements) mean += e.center;
+  mean /= static_cast<double>(elements.size());
+  return add_cluster(body, object, elements, mean);
+}
+
+int BroadPhase::add_cluster(int body, int object,
+                            std::span<const Element> elements,
+                            const Eigen::Vector3d& center) {
+  if (elements.empty()) {
+    throw std::invalid_argument("BroadPhase::add_cluster: no elements");
+  }
+  if (object < -1 || object >= static_cast<int>(objects_.size())) {
+    throw std::invalid_argument(
+        fmt::format("BroadPhase::add_cluster: object {}, but the scene has {}",
+                    object, objects_.size()));
+  }
+  Cluster cluster;
+  cluster.body = body;
+  cluster.object = object;
+  cluster.center = center;
+  cluster.begin = static_cast<int>(elements_.size());
+  for (const Element& e : elements) {
+    cluster.radius =
+        std::max(cluster.radius, (e.center - center).norm() + e.radius);
+    cluster.margin = std::max(cluster.margin, e.margin);
+    elements_.push_back(e);
+  }
+  cluster.end = static_cast<int>(elements_.size());
+  clusters_.push_back(cluster);
+  return static_cast<int>(clusters_.size()) - 1;
+}
+
+void BroadPhase::set_margin(int element, double margin) {
+  if (element < 0 || element >= static_cast<int>(elements_.size())) {
+    throw std::invalid_argument(
+        fmt::format("BroadPhase::set_margin: element {}, but there are {}",
+                    element, elements_.size()));
+  }
+  elements_[element].margin = margin;
+  for (Cluster& cluster : clusters_) {
+    if (element < cluster.begin || element >= cluster.end) continue;
+    cluster.margin = 0.0;
+    for (int e = cluster.begin; e < cluster.end; ++e) {
+      cluster.margin = std::max(cluster.margin, elements_[e].margin);
+    }
+  }
+}
+
+BroadPhase primitive_broad_phase(const ArmModel& model,
+                                 const std::vector<Solid>& objects,
+                                 PrimitiveClusters clusters, double margin) {
+  // Cluster keys in order of first appearance: (body, first primitive).
+  const int count = static_cast<int>(model.collisions.size());
+  std::vector<int> first_of_cluster;
+  std::vector<int> cluster_of(count, -1);
+  for (int c = 0; c < count; ++c) {
+    const CollisionShape& shape = model.collisions[c];
+    if (shape.body < 0) continue;
+    int g = 0;
+    for (; g < static_cast<int>(first_of_cluster.size()); ++g) {
+      const CollisionShape& first = model.collisions[first_of_cluster[g]];
+      if (first.body == shape.body &&
+          (clusters == PrimitiveClusters::kPerBody || first.link == shape.link))
+        break;
+    }
+    if (g == static_cast<int>(first_of_cluster.size())) {
+      first_of_cluster.push_back(c);
+    }
+    cluster_of[c] = g;
+  }
+  BroadPhase phase(objects);
+  std::vector<BroadPhase::Element> elements;
+  for (int g = 0; g < static_cast<int>(first_of_cluster.size()); ++g) {
+    elements.clear();
+    for (int c = 0; c < count; ++c) {
+      if (cluster_of[c] != g) continue;
+      const CollisionShape& shape = model.collisions[c];
+      const double bound =
+          Solid::placed(shape, Eigen::Isometry3d::Identity()).bounding_radius();
+      const double element_margin =
+          shape.kind == ShapeKind::kSphere ? margin : std::max(margin, 0.0);
+      elements.push_back(
+          {c, shape.origin.translation(), bound, element_margin});
+    }
+    phase.add_cluster(model.collisions[first_of_cluster[g]].body, -1, elements);
+  }
+  return phase;
+}
+
+Penetration deepest_penetration(const ArmModel& model, const BroadPhase& phase,
+                                const ArmData& data) {
+  Penetration deepest;
+  phase.for_each_candidate(
+      data.body_pose, [&](int, const BroadPhase::Element& element, int object,
+                          const Eigen::Isometry3d& pose) {
+        const Solid robot = Solid::placed(model.collisions[element.id], pose);
+        const double depth =
+            -distance(robot, phase.objects()[object].solid()).distance;
+        const bool deeper = depth > deepest.depth ||
+                            (depth == deepest.depth && depth > 0.0 &&
+                             std::pair(element.id, object) <
+                                 std::pair(deepest.collision, deepest.object));
+        if (deeper) deepest = {element.id, object, depth};
+      });
+  return deepest;
+}
+
+Penetration deepest_penetration(const ArmModel& model,
+                                const std::vector<Solid>& objects,
+                                const Eigen::VectorXd& q) {
+  if (objects.empty()) return {};
+  ArmData data(model);
+  forward_kinematics(model, data, q);
+  return deepest_penetration(
+      model,
+      primitive_broad_phase(model, objects, PrimitiveClusters::kPerBody, 0.0),
+      data);
+}
+
+}  // namespace natmo
