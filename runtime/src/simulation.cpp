@@ -8,12 +8,16 @@
 #include <cmath>
 #include <exception>
 #include <limits>
+#include <memory>
+#include <optional>
 #include <random>
 
+#include "natmo/model/broad_phase.hpp"
 #include "natmo/model/dynamics.hpp"
 #include "natmo/model/geometry.hpp"
 #include "natmo/model/joint_stops.hpp"
 #include "natmo/model/kinematics.hpp"
+#include "natmo/model/scene_geometry.hpp"
 #include "natmo/runtime/law.hpp"
 
 namespace natmo {
@@ -112,65 +116,11 @@ void add_task_plant_features(const ir::Task& task, PlantOptions& plant) {
   if (task.plant_friction) plant.friction = true;
 }
 
-// Everything the run loop needs, sized once.
-struct Simulator::State {
-  State(const ArmModel& model, const ir::Task& task, const ArmModel& plant,
-        double no_progress_window, double slow_progress_window,
-        double slow_progress_fraction)
-      : law(model, task),
-        goals(model, task),
-        stall(task.stall, no_progress_window, slow_progress_window,
-              slow_progress_fraction),
-        plant_data(plant),
-        stops(plant),
-        rng(1) {}
+namespace {
 
-  Law law;
-  GoalMonitor goals;
-  StallDetector stall;
-  ArmData plant_data;
-  JointStops stops;  // the plant's hard stops (PlantOptions::joint_stops)
-  std::mt19937_64 rng;
-  std::normal_distribution<double> normal{0.0, 1.0};
-
-  // Continuous state and RK4 stages.
-  Eigen::VectorXd q, qd, q_stage, qd_stage, qdd[4], dq[4];
-  Eigen::VectorXd tau_hold, tau_total, friction, smoothing;
-  Eigen::VectorXd q_sensed, qd_sensed, q_delayed, qd_delayed;
-  bool have_delayed = false;
-  Eigen::MatrixXd damping;
-
-  // Penetration checks: the moving collision primitives grouped by body.
-  struct Primitive {
-    int index;
-    Eigen::Vector3d center;  // in the body frame
-    double bound;
-  };
-  struct Body {
-    int body;
-    Eigen::Vector3d center;  // in the body frame
-    double bound;
-    std::vector<Primitive> primitives;
-  };
-  std::vector<Body> bodies;
-  std::vector<Solid> objects;
-  std::vector<double> object_bound;
-  std::vector<PreparedSolid> prepared;  // objects with their inverse poses
-  std::vector<int>
-      open_event;  // per (primitive, object): CollisionEvent index or -1
-  std::vector<unsigned char> touched;  // scratch: pair penetrating this step
-  int open_count = 0;                  // events still open
-
-  // Replanning: the plan being followed (null: the task's own law drives)
-  // and the term values it reports in the task's term order.
-  std::unique_ptr<WaypointFollower> plan;
-  Eigen::VectorXd term_values;
-};
-
-Simulator::Simulator(const ArmModel& model, const ir::Task& task,
-                     SimulationOptions options)
-    : model_(model), task_(task), options_(std::move(options)) {
-  const SimulationOptions& o = options_;
+// Throws SimulationError for options the run cannot honour.
+void check_options(const ArmModel& model, const ir::Task& task,
+                   const SimulationOptions& o) {
   auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
   if (!positive(o.dt)) {
     throw SimulationError(
@@ -248,6 +198,907 @@ Simulator::Simulator(const ArmModel& model, const ir::Task& task,
         fmt::format("task '{}': the start configuration {} is not finite",
                     task.name, vector_text(task.start)));
   }
+}
+
+// ---- The plant ----
+
+// The simulated arm: the plant model's rigid-body dynamics under a command,
+// with the model's friction and the hard stops when the options ask for
+// them. The controller never sees this data.
+class Plant {
+ public:
+  Plant(const ArmModel& model, const PlantOptions& options)
+      : model_(model),
+        options_(options),
+        data_(model),
+        stops_(model),
+        friction_(Eigen::VectorXd::Zero(model.dof())),
+        tau_total_(Eigen::VectorXd::Zero(model.dof())) {}
+
+  const ArmModel& model() const { return model_; }
+  ArmData& data() { return data_; }
+
+  // Friction smoothing per joint at the start q: v_s, raised where
+  // c / (v_s M_jj) would make the step too stiff for the explicit
+  // integrator. Empty without friction.
+  Eigen::VectorXd start_friction(const Eigen::VectorXd& q, double dt) {
+    if (!options_.friction) return {};
+    const int n = model_.dof();
+    smoothing_.setConstant(n, options_.friction_smoothing);
+    const Eigen::MatrixXd& mass = mass_matrix(model_, data_, q);
+    for (int j = 0; j < n; ++j) {
+      const double stiff = model_.joints[j].coulomb_friction * dt / mass(j, j);
+      smoothing_[j] = std::max(smoothing_[j], stiff);
+    }
+    return smoothing_;
+  }
+
+  // qdd at (q, qd) under the command `tau`.
+  void acceleration(const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                    const Eigen::VectorXd& tau, Eigen::VectorXd& qdd) {
+    if (options_.friction) {
+      for (int j = 0; j < model_.dof(); ++j) {
+        const Joint& joint = model_.joints[j];
+        friction_[j] =
+            -joint.viscous_friction * qd[j] -
+            joint.coulomb_friction * std::tanh(qd[j] / smoothing_[j]);
+      }
+      tau_total_ = tau + friction_;
+      qdd = forward_dynamics(model_, data_, q, qd, tau_total_);
+    } else {
+      qdd = forward_dynamics(model_, data_, q, qd, tau);
+    }
+    if (options_.joint_stops) {
+      stops_.constrain_acceleration(model_, data_, q, qd, qdd);
+    }
+  }
+
+  // After a step: a joint past a limit is put back on it (inelastic
+  // impact). True when a stop held a joint.
+  bool apply_stops(Eigen::VectorXd& q, Eigen::VectorXd& qd) {
+    return options_.joint_stops &&
+           stops_.clamp_and_impact(model_, data_, q, qd);
+  }
+
+ private:
+  const ArmModel& model_;
+  const PlantOptions& options_;
+  ArmData data_;
+  JointStops stops_;
+  Eigen::VectorXd friction_, tau_total_, smoothing_;
+};
+
+// ---- The integrator steps ----
+
+// One step of the state (q, qd) of `plant`, with the stage buffers sized
+// once. `stage_torque(q, qd)` is the command at an RK4 stage after the
+// first: the held one, or the law's with continuous control.
+class Stepper {
+ public:
+  explicit Stepper(int n) : q_stage_(n), qd_stage_(n) {
+    for (int k = 0; k < 4; ++k) {
+      qdd_[k].setZero(n);
+      dq_[k].setZero(n);
+    }
+  }
+
+  template <class StageTorque>
+  void rk4(Plant& plant, double h, const Eigen::VectorXd& tau,
+           StageTorque&& stage_torque, Eigen::VectorXd& q,
+           Eigen::VectorXd& qd) {
+    // Stage 1 at (q, qd): with continuous control the sample's torque.
+    plant.acceleration(q, qd, tau, qdd_[0]);
+    dq_[0] = qd;
+    q_stage_ = q + (0.5 * h) * dq_[0];
+    qd_stage_ = qd + (0.5 * h) * qdd_[0];
+    dq_[1] = qd_stage_;
+    plant.acceleration(q_stage_, qd_stage_, stage_torque(q_stage_, qd_stage_),
+                       qdd_[1]);
+    q_stage_ = q + (0.5 * h) * dq_[1];
+    qd_stage_ = qd + (0.5 * h) * qdd_[1];
+    dq_[2] = qd_stage_;
+    plant.acceleration(q_stage_, qd_stage_, stage_torque(q_stage_, qd_stage_),
+                       qdd_[2]);
+    q_stage_ = q + h * dq_[2];
+    qd_stage_ = qd + h * qdd_[2];
+    dq_[3] = qd_stage_;
+    plant.acceleration(q_stage_, qd_stage_, stage_torque(q_stage_, qd_stage_),
+                       qdd_[3]);
+    q += (h / 6.0) * (dq_[0] + 2.0 * dq_[1] + 2.0 * dq_[2] + dq_[3]);
+    qd += (h / 6.0) * (qdd_[0] + 2.0 * qdd_[1] + 2.0 * qdd_[2] + qdd_[3]);
+  }
+
+  // Semi-implicit (symplectic) Euler: velocity first, then position.
+  void semi_implicit_euler(Plant& plant, double h, const Eigen::VectorXd& tau,
+                           Eigen::VectorXd& q, Eigen::VectorXd& qd) {
+    plant.acceleration(q, qd, tau, qdd_[0]);
+    qd += h * qdd_[0];
+    q += h * qd;
+  }
+
+ private:
+  Eigen::VectorXd q_stage_, qd_stage_, qdd_[4], dq_[4];
+};
+
+// ---- The sensor model ----
+
+// What the controller sees of the true state: q rounded to the encoder
+// resolution, qd with Gaussian noise, both one sample late with delay.
+class SensorModel {
+ public:
+  SensorModel(const PlantOptions& options, int n)
+      : options_(options),
+        q_(Eigen::VectorXd::Zero(n)),
+        qd_(Eigen::VectorXd::Zero(n)),
+        q_delayed_(Eigen::VectorXd::Zero(n)),
+        qd_delayed_(Eigen::VectorXd::Zero(n)),
+        rng_(1) {}
+
+  bool exact() const {
+    return options_.encoder_resolution == 0.0 &&
+           options_.velocity_noise == 0.0 && !options_.delay;
+  }
+  void reset(std::uint64_t seed) {
+    have_delayed_ = false;
+    rng_.seed(seed);
+    normal_.reset();
+  }
+
+  // Measures (q, qd); q() and qd() are then what the controller sees.
+  void sense(const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
+    const double r = options_.encoder_resolution;
+    const double noise = options_.velocity_noise;
+    for (Eigen::Index j = 0; j < q.size(); ++j) {
+      q_[j] = r > 0.0 ? r * std::round(q[j] / r) : q[j];
+      qd_[j] = qd[j] + noise * (noise > 0.0 ? normal_(rng_) : 0.0);
+    }
+    if (options_.delay) {
+      if (!have_delayed_) {
+        q_delayed_ = q_;
+        qd_delayed_ = qd_;
+        have_delayed_ = true;
+      }
+      q_delayed_.swap(q_);  // use the previous, keep this one
+      qd_delayed_.swap(qd_);
+    }
+  }
+  const Eigen::VectorXd& q() const { return q_; }
+  const Eigen::VectorXd& qd() const { return qd_; }
+
+ private:
+  const PlantOptions& options_;
+  Eigen::VectorXd q_, qd_, q_delayed_, qd_delayed_;
+  bool have_delayed_ = false;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
+};
+
+// ---- The energy watch ----
+
+// E at each control sample into EnergyWatch: its start, largest rise
+// between samples (not across a switch of the potential) and deviation.
+class EnergyTracker {
+ public:
+  void reset() { first_ = true; }
+
+  // `law_switched`: the potential jumped since the last sample; consumed.
+  void sample(double t, double energy, bool& law_switched, EnergyWatch& e) {
+    if (first_) {
+      e.initial = energy;
+      e.max_increase = -std::numeric_limits<double>::infinity();
+      first_ = false;
+    } else if (law_switched) {
+      // A new waypoint law: its potential differs by a constant and more;
+      // that jump is not the dynamics adding energy.
+      law_switched = false;
+    } else {
+      const double increase = energy - previous_;
+      if (increase > e.max_increase) {
+        e.max_increase = increase;
+        e.max_increase_time = t;
+      }
+    }
+    e.max_deviation = std::max(e.max_deviation, std::abs(energy - e.initial));
+    e.final = energy;
+    previous_ = energy;
+  }
+
+ private:
+  bool first_ = true;
+  double previous_ = 0.0;
+};
+
+// The relative figures of the watch and why dE/dt = -qd^T K2 qd need not
+// hold in this run (EnergyWatch::exact, note).
+void finish_energy_watch(const SimulationOptions& o, bool sensing_exact,
+                         const RunResult& result, EnergyWatch& e) {
+  if (result.control_samples <= 1) e.max_increase = 0.0;
+  const double scale = std::max(std::abs(e.initial), EnergyWatch::kEnergyFloor);
+  e.max_increase_relative = e.max_increase / scale;
+  e.max_deviation_relative = e.max_deviation / scale;
+  std::vector<std::string> why;
+  if (o.plant.payload.mass != 0.0)
+    why.push_back("the plant carries a payload the law does not know");
+  if (o.plant.friction) why.push_back("the plant has friction");
+  if (!sensing_exact)
+    why.push_back("the controller senses a quantised, noisy or delayed state");
+  if (!o.continuous_control) {
+    why.push_back(
+        "the command is held between control samples (zero-order hold), so E "
+        "may rise by "
+        "O(dt) per sample");
+  }
+  if (result.saturated_samples > 0)
+    why.push_back("the command saturated at effort limits");
+  if (result.stop_hits > 0)
+    why.push_back("a joint was held at a hard stop (its limit)");
+  if (!result.replans.empty())
+    why.push_back(
+        "replanning switched the potential between waypoint laws (the jumps "
+        "are not counted)");
+  e.exact = why.empty();
+  for (size_t i = 0; i < why.size(); ++i) e.note += (i ? "; " : "") + why[i];
+}
+
+// ---- The penetration watch ----
+
+// Penetrations of scene objects by the collision primitives on moving bodies
+// (the fixed base cannot move into anything, so a base overlapping e.g. its
+// table is not reported), as CollisionEvents that open when a pair first
+// penetrates and close when it is clear again.
+class PenetrationWatch {
+ public:
+  PenetrationWatch(const ArmModel& model, const ir::Task& task)
+      : model_(model),
+        task_(task),
+        phase_(primitive_broad_phase(model, scene_solids(task.objects),
+                                     PrimitiveClusters::kPerBody, 0.0)),
+        open_event_(model.collisions.size() * task.objects.size(), -1),
+        touched_(open_event_.size(), 0) {}
+
+  void reset() {
+    std::fill(open_event_.begin(), open_event_.end(), -1);
+    std::fill(touched_.begin(), touched_.end(), 0);
+    open_count_ = 0;
+  }
+
+  // At time t with the body poses of the current q; true when a new
+  // penetration started.
+  bool check(double t, const std::vector<Eigen::Isometry3d>& poses,
+             std::vector<CollisionEvent>& events);
+
+ private:
+  const ArmModel& model_;
+  const ir::Task& task_;
+  BroadPhase phase_;
+  std::vector<int> open_event_;         // per (primitive, object): event or -1
+  std::vector<unsigned char> touched_;  // scratch: pair penetrating now
+  int open_count_ = 0;                  // events still open
+};
+
+bool PenetrationWatch::check(double t,
+                             const std::vector<Eigen::Isometry3d>& poses,
+                             std::vector<CollisionEvent>& events) {
+  const int objects = static_cast<int>(phase_.objects().size());
+  if (objects == 0) return false;
+  bool started = false;
+  phase_.for_each_candidate(poses, [&](int, const BroadPhase::Element& element,
+                                       int k, const Eigen::Isometry3d& pose) {
+    const int c = element.id;
+    const Solid solid = Solid::placed(model_.collisions[c], pose);
+    const double distance =
+        natmo::distance(solid, phase_.objects()[k].solid()).distance;
+    if (!(distance < 0.0)) return;
+    const size_t pair = static_cast<size_t>(c) * objects + k;
+    touched_[pair] = 1;
+    int& open = open_event_[pair];
+    if (open >= 0) {
+      events[open].depth = std::max(events[open].depth, -distance);
+      return;
+    }
+    ++open_count_;
+    CollisionEvent event;
+    event.t = t;
+    event.collision = c;
+    event.link = model_.collisions[c].link;
+    event.object = k;
+    event.object_name = task_.objects[k].name;
+    event.depth = -distance;
+    open = static_cast<int>(events.size());
+    events.push_back(std::move(event));
+    started = true;
+  });
+  // Close the events of pairs that came apart (only when some are open).
+  if (open_count_ > 0) {
+    for (size_t pair = 0; pair < open_event_.size(); ++pair) {
+      if (open_event_[pair] >= 0 && !touched_[pair]) {
+        events[open_event_[pair]].end_time = t;
+        open_event_[pair] = -1;
+        --open_count_;
+      }
+      touched_[pair] = 0;
+    }
+  }
+  return started;
+}
+
+// ---- The replanning supervisor ----
+
+// What drives the arm: the task's law, or the current waypoint's while a
+// replanned path is followed.
+struct Drive {
+  Law* law = nullptr;
+  bool law_switched = false;  // the potential jumped: skip one energy step
+  std::unique_ptr<WaypointFollower> plan;
+  void switch_to(Law& next) {
+    law = &next;
+    law_switched = true;
+  }
+};
+
+// `on stall replan`: a stall of the task's law, or a plan whose waypoint was
+// not reached in time, plans again from the current q while replans remain
+// (SimulationOptions::replanner), and the arm follows the path waypoint by
+// waypoint (WaypointFollower) back to the task's law. Each replan is a
+// ReplanEvent. Allocates once per replan, never between replans.
+class ReplanSupervisor {
+ public:
+  ReplanSupervisor(const ArmModel& model, const ir::Task& task,
+                   const SimulationOptions& options, Law& task_law,
+                   StallDetector& stall, Drive& drive)
+      : model_(model),
+        task_(task),
+        o_(options),
+        task_law_(task_law),
+        stall_(stall),
+        drive_(drive) {}
+
+  // Plans from q at t and starts following the path. A planning failure
+  // returns the status that ends the run (result.failure says why).
+  std::optional<RunStatus> replan(double t, const Eigen::VectorXd& q,
+                                  StallClass cause, const std::string& why,
+                                  RunResult& result);
+  // One control sample on the plan: switches waypoints in their funnels,
+  // hands back to the task's law after the last, replans when one times
+  // out.
+  std::optional<RunStatus> follow(double t, const Eigen::VectorXd& q,
+                                  const Eigen::VectorXd& qd, RunResult& result);
+
+ private:
+  void start_following(double t, const Eigen::VectorXd& q, int index,
+                       const ReplanPlan& plan, const std::string& why,
+                       ReplanEvent& event);
+  RunStatus planning_failed(double t, int index, const ReplanPlan& plan,
+                            ReplanEvent& event, RunResult& result);
+  void leave_plan() {
+    drive_.switch_to(task_law_);
+    stall_.reset();
+    drive_.plan.reset();
+  }
+
+  const ArmModel& model_;
+  const ir::Task& task_;
+  const SimulationOptions& o_;
+  Law& task_law_;
+  StallDetector& stall_;
+  Drive& drive_;
+};
+
+std::optional<RunStatus> ReplanSupervisor::replan(double t,
+                                                  const Eigen::VectorXd& q,
+                                                  StallClass cause,
+                                                  const std::string& why,
+                                                  RunResult& result) {
+  const ir::ReplanSettings& settings = task_.replan;
+  // A planner time-out tries again, with the next seed, while attempts
+  // remain: a sampling planner that timed out once may well succeed on a
+  // second draw.
+  for (;;) {
+    const int index = static_cast<int>(result.replans.size()) + 1;
+    if (index > settings.attempts) {
+      result.failure = fmt::format(
+          "{} after {} replan{} (the task allows {}); raise `attempts`, "
+          "move the start or the obstacles",
+          why, settings.attempts, settings.attempts == 1 ? "" : "s",
+          settings.attempts);
+      return RunStatus::kFailed;
+    }
+    ReplanEvent event;
+    event.index = index;
+    event.t = t;
+    event.cause = cause;
+    event.planner = settings.planner;
+    // Distinct, reproducible streams per replan.
+    const std::uint64_t ik_seed = o_.seed * 1000003u + 7919u * index;
+    const std::uint64_t planner_seed = o_.seed + static_cast<unsigned>(index);
+    const ReplanPlan plan =
+        o_.replanner->plan(model_, task_, q, ik_seed, planner_seed);
+    event.status = plan.status;
+    event.planning_time = plan.planning_time;
+    event.ik_time = plan.ik_time;
+    event.simplify_time = plan.simplify_time;
+    event.ik_solutions = plan.ik_solutions;
+    if (plan.status == PlanStatus::kSolved) {
+      start_following(t, q, index, plan, why, event);
+      result.replans.push_back(std::move(event));
+      return std::nullopt;
+    }
+    if (plan.status == PlanStatus::kTimeout && index < settings.attempts) {
+      event.outcome = ir::ReplanOutcome::kPlannerTimeout;
+      event.end_time = t;
+      event.message = plan.message;
+      result.replans.push_back(std::move(event));
+      continue;
+    }
+    return planning_failed(t, index, plan, event, result);
+  }
+}
+
+void ReplanSupervisor::start_following(double t, const Eigen::VectorXd& q,
+                                       int index, const ReplanPlan& plan,
+                                       const std::string& why,
+                                       ReplanEvent& event) {
+  std::vector<Eigen::VectorXd> waypoints(plan.path.begin() + 1,
+                                         plan.path.end());
+  if (waypoints.empty()) waypoints.push_back(plan.path.back());
+  event.path_length = plan.length;
+  event.waypoints = static_cast<int>(waypoints.size());
+  event.message = fmt::format(
+      "{}: planned {} waypoint{} ({:.3f} rad, clearance {:.1f} mm) in "
+      "{:.1f} ms",
+      why, waypoints.size(), waypoints.size() == 1 ? "" : "s", plan.length,
+      1e3 * plan.margin, 1e3 * plan.planning_time);
+  event.start_offset = plan.start_offset;
+  if (plan.start_offset > 0.0) {
+    event.message += fmt::format(
+        ", from a valid configuration {:.3f} rad away (the stalled one "
+        "is not valid: {})",
+        plan.start_offset, plan.start_contact);
+  }
+  drive_.plan = std::make_unique<WaypointFollower>(
+      model_, task_, waypoints, waypoint_stiffness(model_, task_, q), index,
+      o_.follow, t, plan.guard);
+  if (o_.goal_influence_cap > 0.0)
+    drive_.plan->cap_influence(q, o_.goal_influence_cap);
+  drive_.plan->set_scaled_saturation(o_.scaled_saturation);
+  drive_.switch_to(drive_.plan->law());
+}
+
+RunStatus ReplanSupervisor::planning_failed(double t, int index,
+                                            const ReplanPlan& plan,
+                                            ReplanEvent& event,
+                                            RunResult& result) {
+  RunStatus status = RunStatus::kFailed;
+  switch (plan.status) {
+    case PlanStatus::kTimeout:
+      status = RunStatus::kPlannerTimeout;
+      event.outcome = ir::ReplanOutcome::kPlannerTimeout;
+      break;
+    case PlanStatus::kNoIkSolution:
+      status = RunStatus::kNoIkSolution;
+      event.outcome = ir::ReplanOutcome::kNoIkSolution;
+      break;
+    case PlanStatus::kStartInCollision:
+      status = RunStatus::kStartInCollision;
+      event.outcome = ir::ReplanOutcome::kStartInCollision;
+      break;
+    default:
+      event.outcome = plan_failure_outcome(plan.status);
+      break;
+  }
+  event.end_time = t;
+  event.message = plan.message;
+  result.failure = fmt::format("replan {} at t = {:.3f} s ({}): {}", index, t,
+                               to_string(task_.replan.planner), plan.message);
+  if (plan.status == PlanStatus::kTimeout && index > 1)
+    result.failure += fmt::format(" (all {} attempts timed out)", index);
+  result.replans.push_back(std::move(event));
+  return status;
+}
+
+std::optional<RunStatus> ReplanSupervisor::follow(double t,
+                                                  const Eigen::VectorXd& q,
+                                                  const Eigen::VectorXd& qd,
+                                                  RunResult& result) {
+  WaypointFollower& plan = *drive_.plan;
+  switch (plan.update(t, q, qd)) {
+    case WaypointFollower::Step::kFollowing:
+      return std::nullopt;
+    case WaypointFollower::Step::kSwitched:
+      drive_.switch_to(plan.law());
+      return std::nullopt;
+    case WaypointFollower::Step::kArrived: {
+      ReplanEvent& event = result.replans.back();
+      event.outcome = ir::ReplanOutcome::kReached;
+      event.end_time = t;
+      leave_plan();
+      return std::nullopt;
+    }
+    case WaypointFollower::Step::kTimedOut: {
+      ReplanEvent& event = result.replans.back();
+      const int k = plan.current();
+      const std::string why = fmt::format(
+          "plan {} stalled: waypoint {} of {} not reached within {} s "
+          "(||q - q_{}|| = {:.3g} rad)",
+          event.index, k + 1, plan.size(), o_.follow.waypoint_timeout, k + 1,
+          (q - plan.waypoint(k)).norm());
+      event.outcome = ir::ReplanOutcome::kStalled;
+      event.end_time = t;
+      event.message += "; " + why;
+      leave_plan();
+      return replan(t, q, StallClass::kUnclassified, why, result);
+    }
+  }
+  return std::nullopt;
+}
+
+// ---- The run ----
+
+// Everything a run needs, sized once by the constructor.
+struct SimState {
+  SimState(const ArmModel& model, const ir::Task& task, const ArmModel& plant,
+           const SimulationOptions& options, double no_progress_window,
+           double slow_progress_window)
+      : law(model, task),
+        goals(model, task),
+        stall(task.stall, no_progress_window, slow_progress_window,
+              options.slow_progress_fraction),
+        plant(plant, options.plant),
+        sensors(options.plant, model.dof()),
+        stepper(model.dof()),
+        penetration(model, task),
+        replanning(model, task, options, law, stall, drive),
+        q(Eigen::VectorXd::Zero(model.dof())),
+        qd(Eigen::VectorXd::Zero(model.dof())),
+        tau_hold(Eigen::VectorXd::Zero(model.dof())),
+        term_values(Eigen::VectorXd::Zero(
+            static_cast<Eigen::Index>(task.terms.size()))) {}
+
+  Law law;  // the task's
+  GoalMonitor goals;
+  StallDetector stall;
+  Plant plant;
+  SensorModel sensors;
+  Stepper stepper;
+  PenetrationWatch penetration;
+  EnergyTracker energy;
+  Drive drive;
+  ReplanSupervisor replanning;
+  Eigen::VectorXd q, qd;     // the true state
+  Eigen::VectorXd tau_hold;  // the command, held between control samples
+  // The term values a plan reports, in the task's term order.
+  Eigen::VectorXd term_values;
+};
+
+// One run of the loop (see simulation.hpp): the state, the clock and the
+// result, and the steps of the loop as members.
+class RunLoop {
+ public:
+  RunLoop(const ArmModel& model, const ir::Task& task,
+          const SimulationOptions& options, SimState& state,
+          RunObserver* observer)
+      : model_(model),
+        task_(task),
+        o_(options),
+        s_(state),
+        observer_(observer),
+        substeps_(o_.continuous_control
+                      ? 1
+                      : std::max(1L, std::lround(o_.control_period / o_.dt))),
+        total_steps_(std::lround(o_.duration / o_.dt)) {}
+
+  RunResult run();
+
+ private:
+  void start();
+  void integrate(long step);
+  void control_sample();
+  void after_sample();
+  void watch_stall(double speed, bool goals_met);
+  void log_sample();
+  bool state_trouble();
+  void finish();
+
+  void end_run(RunStatus status) {
+    result_.status = status;
+    stop_ = true;
+  }
+  void end_if(std::optional<RunStatus> status) {
+    if (status) end_run(*status);
+  }
+  void diverge(std::string reason) {
+    Divergence d;
+    d.t = t_;
+    d.reason = std::move(reason);
+    d.q = s_.q;
+    d.qd = s_.qd;
+    result_.divergence = std::move(d);
+    end_run(RunStatus::kDiverged);
+  }
+  Law& law() { return *s_.drive.law; }
+
+  const ArmModel& model_;
+  const ir::Task& task_;
+  const SimulationOptions& o_;
+  SimState& s_;
+  RunObserver* observer_;
+  const long substeps_, total_steps_;
+
+  RunResult result_;
+  double t_ = 0.0;
+  bool stop_ = false;
+  std::exception_ptr observer_error_;
+  // At the last control sample.
+  double potential_ = 0.0, kinetic_ = 0.0, energy_ = 0.0;
+  long since_log_ = 0;
+  bool last_logged_ = false;
+};
+
+RunResult RunLoop::run() {
+  const auto wall_start = std::chrono::steady_clock::now();
+  start();
+  try {
+    // t = 0.
+    control_sample();
+    if (!all_finite(s_.tau_hold)) {
+      diverge(fmt::format("the law's torque is not finite at the start {}",
+                          vector_text(s_.q)));
+    } else {
+      after_sample();
+    }
+    for (long step = 0; !stop_ && step < total_steps_; ++step) integrate(step);
+  } catch (const std::domain_error& error) {
+    diverge(fmt::format("the dynamics failed: {}", error.what()));
+  } catch (const std::runtime_error& error) {
+    diverge(fmt::format("numerical failure: {}", error.what()));
+  }
+  finish();
+  result_.wall_seconds = std::chrono::duration<double>(
+                             std::chrono::steady_clock::now() - wall_start)
+                             .count();
+  return std::move(result_);
+}
+
+// From task.start at rest, the task's law driving.
+void RunLoop::start() {
+  result_.energy.gravity_included = task_.gravity == ir::GravityMode::kNone;
+  s_.q = task_.start;
+  s_.qd.setZero();
+  s_.sensors.reset(o_.seed);
+  s_.stall.reset();
+  s_.penetration.reset();
+  s_.energy.reset();
+  s_.drive.plan.reset();
+  s_.drive.law = &s_.law;
+  s_.drive.law_switched = false;
+  result_.friction_smoothing = s_.plant.start_friction(s_.q, o_.dt);
+}
+
+// One integration step, then the checks of the new state and, when due, a
+// control sample (zero-order hold between samples).
+void RunLoop::integrate(long step) {
+  const double h = o_.dt;
+  if (o_.integrator == Integrator::kRk4) {
+    auto stage_torque =
+        [&](const Eigen::VectorXd& q,
+            const Eigen::VectorXd& qd) -> const Eigen::VectorXd& {
+      if (!o_.continuous_control) return s_.tau_hold;
+      s_.tau_hold = law().torque(q, qd);
+      if (law().saturated()) ++result_.saturated_samples;
+      return s_.tau_hold;
+    };
+    s_.stepper.rk4(s_.plant, h, s_.tau_hold, stage_torque, s_.q, s_.qd);
+  } else {
+    s_.stepper.semi_implicit_euler(s_.plant, h, s_.tau_hold, s_.q, s_.qd);
+  }
+  t_ = static_cast<double>(step + 1) * o_.dt;
+  ++result_.steps;
+  if (state_trouble()) {
+    stop_ = true;
+    return;
+  }
+  if (s_.plant.apply_stops(s_.q, s_.qd)) ++result_.stop_hits;
+
+  const bool sample_due = o_.continuous_control ||
+                          (step + 1) % substeps_ == 0 ||
+                          step + 1 == total_steps_;
+  if (sample_due) {
+    control_sample();
+    if (!all_finite(s_.tau_hold)) {
+      diverge(fmt::format("the law's torque became non-finite at q = {}",
+                          vector_text(s_.q)));
+      return;
+    }
+    after_sample();
+    return;
+  }
+  ArmData& data = s_.plant.data();
+  forward_kinematics(s_.plant.model(), data, s_.q);
+  if (s_.penetration.check(t_, data.body_pose, result_.collisions) &&
+      o_.stop_on_collision) {
+    end_run(RunStatus::kCollided);
+    control_sample();  // so that the last logged line is this state
+    last_logged_ = false;
+  }
+}
+
+// One control sample at the current (t, q, qd): the command, the energy,
+// the goal errors. Leaves the law's data at the true q.
+void RunLoop::control_sample() {
+  const bool sensing_exact = s_.sensors.exact();
+  if (sensing_exact) {
+    s_.tau_hold = law().torque(s_.q, s_.qd);
+  } else {
+    s_.sensors.sense(s_.q, s_.qd);
+    s_.tau_hold = law().torque(s_.sensors.q(), s_.sensors.qd());
+  }
+  ++result_.control_samples;
+  if (law().saturated()) ++result_.saturated_samples;
+  potential_ = sensing_exact ? law().potential() : law().evaluate(s_.q);
+  const ArmModel& plant = s_.plant.model();
+  ArmData& data = s_.plant.data();
+  kinetic_ = kinetic_energy(plant, data, s_.q, s_.qd);
+  energy_ = potential_ + kinetic_;
+  if (result_.energy.gravity_included)
+    energy_ += gravity_potential(plant, data, s_.q);
+  s_.goals.update(law().data(), s_.q);
+  s_.energy.sample(t_, energy_, s_.drive.law_switched, result_.energy);
+}
+
+// Decisions after a control sample: collision, convergence, stall, log.
+// control_sample() left the law's body poses at the true q: the
+// penetration check reuses them.
+void RunLoop::after_sample() {
+  if (s_.penetration.check(t_, law().data().body_pose, result_.collisions) &&
+      o_.stop_on_collision) {
+    end_run(RunStatus::kCollided);
+  }
+  const double speed = s_.qd.norm();
+  const bool goals_met = s_.goals.all_met();
+  if (!stop_ && goals_met && speed < o_.convergence_speed) {
+    if (!result_.time_to_converge) result_.time_to_converge = t_;
+    if (o_.stop_at_convergence) end_run(RunStatus::kConverged);
+  }
+  // PathFollowOptions::plan_at_start (natmo bench mbm --mode plan): plan once
+  // before the first move, then follow the path as after a stall.
+  if (!stop_ && o_.follow.plan_at_start && task_.replan.enabled &&
+      result_.replans.empty() && !s_.drive.plan) {
+    end_if(s_.replanning.replan(t_, s_.q, StallClass::kUnclassified,
+                                "planned from the start", result_));
+  }
+  if (!stop_ && s_.drive.plan) {
+    end_if(s_.replanning.follow(t_, s_.q, s_.qd, result_));
+  } else if (!stop_) {
+    watch_stall(speed, goals_met);
+  }
+  last_logged_ = false;
+  if (o_.log_every > 0 && (since_log_++ % o_.log_every == 0 || stop_)) {
+    log_sample();
+    last_logged_ = true;
+  }
+  if (!stop_ && observer_ && observer_->interrupt_requested()) {
+    end_run(RunStatus::kInterrupted);
+  }
+}
+
+// The stall detector on the task's law: a stall is classified and replanned
+// from (`on stall replan`) or ends the run.
+void RunLoop::watch_stall(double speed, bool goals_met) {
+  if (!s_.stall.update(t_, speed, potential_, goals_met)) return;
+  if (s_.goals.empty()) {
+    // Nothing to reach: at rest with no progress is the end state.
+    if (!result_.time_to_converge) result_.time_to_converge = t_;
+    if (o_.stop_at_convergence) end_run(RunStatus::kConverged);
+    return;
+  }
+  StallEvent event;
+  event.t = t_;
+  event.window_start = s_.stall.window_start();
+  event.speed = speed;
+  event.progress = s_.stall.last_progress();
+  event.q = s_.q;
+  event.diagnosis = classify_stall(s_.law, s_.goals, s_.q, o_.classifier);
+  result_.stalls.push_back(std::move(event));
+  const StallClass kind = result_.stalls.back().diagnosis.kind;
+  if (task_.replan.enabled) {
+    end_if(s_.replanning.replan(
+        t_, s_.q, kind,
+        fmt::format("stalled ({}) at t = {:.3f} s", to_string(kind), t_),
+        result_));
+  } else if (o_.stop_on_stall) {
+    end_run(RunStatus::kStalled);
+  }
+}
+
+void RunLoop::log_sample() {
+  if (!observer_ || o_.log_every == 0) return;
+  const Eigen::VectorXd* term_values = &s_.law.term_values();
+  std::string_view mode = "law";
+  if (s_.drive.plan) {
+    // The waypoint law's terms, back in the task's order (its goals are
+    // not active while the plan drives: 0).
+    const std::vector<int>& term_of = s_.drive.plan->term_of();
+    const Eigen::VectorXd& values = law().term_values();
+    s_.term_values.setZero();
+    for (size_t i = 0; i < term_of.size(); ++i) {
+      if (term_of[i] >= 0) s_.term_values[term_of[i]] = values[i];
+    }
+    term_values = &s_.term_values;
+    mode = s_.drive.plan->mode();
+  }
+  const Sample sample{
+      t_,       s_.q,    s_.qd, s_.tau_hold,  potential_,
+      kinetic_, energy_, mode,  *term_values, law().object_values()};
+  try {
+    observer_->on_sample(sample);
+  } catch (...) {
+    // The observer's own failure (e.g. a full disk) is not numerical
+    // trouble: end the loop and hand it back to the caller unchanged.
+    observer_error_ = std::current_exception();
+    stop_ = true;
+  }
+  ++result_.logged_samples;
+}
+
+// A non-finite or blown-up state ends the run as diverged.
+bool RunLoop::state_trouble() {
+  if (!all_finite(s_.q) || !all_finite(s_.qd)) {
+    diverge("the state became non-finite (NaN or infinity)");
+    return true;
+  }
+  const double top = s_.qd.cwiseAbs().maxCoeff();
+  if (top > o_.max_joint_speed) {
+    int j = 0;
+    s_.qd.cwiseAbs().maxCoeff(&j);
+    diverge(fmt::format(
+        "joint '{}' reached {:.3g} rad/s, beyond the blow-up bound {:.3g} "
+        "rad/s; reduce dt or the gains",
+        model_.joints[j].name, top, o_.max_joint_speed));
+    return true;
+  }
+  return false;
+}
+
+// The end state, the last trajectory line and the energy watch's verdict.
+void RunLoop::finish() {
+  if (!stop_) {
+    // The duration elapsed.
+    result_.status = result_.time_to_converge && s_.goals.all_met()
+                         ? RunStatus::kConverged
+                         : RunStatus::kTimeout;
+  }
+  // The last state ends the trajectory, unless it is the diverged one (the
+  // trajectory never holds a non-finite or blown-up line).
+  if (result_.status != RunStatus::kDiverged && !last_logged_ &&
+      !observer_error_)
+    log_sample();
+  if (observer_error_) std::rethrow_exception(observer_error_);
+
+  if (s_.drive.plan && !result_.replans.empty()) {
+    // The run ended while following a plan.
+    ReplanEvent& event = result_.replans.back();
+    event.outcome = path_outcome(result_.status);
+    if (result_.status == RunStatus::kConverged) event.end_time = t_;
+  }
+  result_.end_time = t_;
+  result_.final_q = s_.q;
+  result_.final_qd = s_.qd;
+  result_.final_speed = s_.qd.norm();
+  result_.final_errors = s_.goals.errors();
+  finish_energy_watch(o_, s_.sensors.exact(), result_, result_.energy);
+}
+
+}  // namespace
+
+struct Simulator::State : SimState {
+  using SimState::SimState;
+};
+
+Simulator::Simulator(const ArmModel& model, const ir::Task& task,
+                     SimulationOptions options)
+    : model_(model), task_(task), options_(std::move(options)) {
+  const SimulationOptions& o = options_;
+  check_options(model, task, o);
   try {
     plant_model_ = with_payload(model, o.plant.payload);
   } catch (const ModelError& e) {
@@ -257,67 +1108,19 @@ Simulator::Simulator(const ArmModel& model, const ir::Task& task,
   // `on stall replan` a stall ends the run, and it should be declared at
   // rest, where it is classified best.
   const bool replan = task.replan.enabled;
-  state_ = std::make_unique<State>(
-      model, task, plant_model_, replan ? o.no_progress_window : 0.0,
-      replan ? o.slow_progress_window : 0.0, o.slow_progress_fraction);
-  State& s = *state_;
-
-  const int n = model.dof();
-  for (auto* v :
-       {&s.q, &s.qd, &s.q_stage, &s.qd_stage, &s.tau_hold, &s.tau_total,
-        &s.friction, &s.q_sensed, &s.qd_sensed, &s.q_delayed, &s.qd_delayed}) {
-    v->setZero(n);
-  }
-  for (int k = 0; k < 4; ++k) {
-    s.qdd[k].setZero(n);
-    s.dq[k].setZero(n);
-  }
-  s.damping =
-      task.damping.size() == 0 ? Eigen::MatrixXd::Zero(n, n) : task.damping;
-
-  // Robot primitives on moving bodies (the fixed base cannot move into
-  // anything, so a base overlapping e.g. its table is not reported).
-  for (int c = 0; c < static_cast<int>(model.collisions.size()); ++c) {
-    const CollisionShape& shape = model.collisions[c];
-    if (shape.body < 0) continue;
-    auto body = std::find_if(
-        s.bodies.begin(), s.bodies.end(),
-        [&](const State::Body& b) { return b.body == shape.body; });
-    if (body == s.bodies.end()) {
-      s.bodies.push_back({shape.body, Eigen::Vector3d::Zero(), 0.0, {}});
-      body = s.bodies.end() - 1;
-    }
-    const double bound =
-        Solid::placed(shape, Eigen::Isometry3d::Identity()).bounding_radius();
-    body->primitives.push_back({c, shape.origin.translation(), bound});
-  }
-  for (State::Body& body : s.bodies) {
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (const auto& p : body.primitives) mean += p.center;
-    mean /= static_cast<double>(body.primitives.size());
-    double bound = 0.0;
-    for (const auto& p : body.primitives) {
-      bound = std::max(bound, (p.center - mean).norm() + p.bound);
-    }
-    body.center = mean;
-    body.bound = bound;
-  }
-  for (const ir::SceneObject& object : task.objects) {
-    s.objects.push_back(scene_solid(object));
-    s.object_bound.push_back(s.objects.back().bounding_radius());
-    s.prepared.emplace_back(s.objects.back());
-  }
-  s.open_event.assign(model.collisions.size() * task.objects.size(), -1);
-  s.touched.assign(s.open_event.size(), 0);
-  s.term_values.setZero(static_cast<Eigen::Index>(task.terms.size()));
-  s.law.set_scaled_saturation(o.scaled_saturation);
+  state_ = std::make_unique<State>(model, task, plant_model_, o,
+                                   replan ? o.no_progress_window : 0.0,
+                                   replan ? o.slow_progress_window : 0.0);
+  Law& law = state_->law;
+  law.set_scaled_saturation(o.scaled_saturation);
   if (o.goal_influence_cap > 0.0) {
+    const int n = model.dof();
     const Eigen::VectorXd goal = full_joint_goal(model, task);
-    if (goal.size() == n) s.law.cap_influence_at(goal, o.goal_influence_cap);
+    if (goal.size() == n) law.cap_influence_at(goal, o.goal_influence_cap);
     // And at the start: a barrier already pushing at t = 0 kicks the light
     // wrist links before the goal's pull has built up any motion.
     if (task.start.size() == n)
-      s.law.cap_influence_at(task.start, o.goal_influence_cap);
+      law.cap_influence_at(task.start, o.goal_influence_cap);
   }
 }
 
@@ -338,599 +1141,7 @@ RunResult Simulator::run(const std::function<bool(const Sample&)>& on_sample) {
 }
 
 RunResult Simulator::run(RunObserver* observer) {
-  const auto wall_start = std::chrono::steady_clock::now();
-  const SimulationOptions& o = options_;
-  State& s = *state_;
-  const ArmModel& plant = plant_model_;
-  const int n = model_.dof();
-  const double dt = o.dt;
-  const bool rk4 = o.integrator == Integrator::kRk4;
-  const bool continuous = o.continuous_control;
-  const bool sensing_exact = o.plant.encoder_resolution == 0.0 &&
-                             o.plant.velocity_noise == 0.0 && !o.plant.delay;
-  const bool gravity_included = task_.gravity == ir::GravityMode::kNone;
-  const long substeps =
-      continuous ? 1 : std::max(1L, std::lround(o.control_period / o.dt));
-  const long total_steps = std::lround(o.duration / dt);
-
-  RunResult result;
-  result.energy.gravity_included = gravity_included;
-  s.q = task_.start;
-  s.qd.setZero();
-  s.have_delayed = false;
-  s.rng.seed(o.seed);
-  s.normal.reset();
-  s.stall.reset();
-  std::fill(s.open_event.begin(), s.open_event.end(), -1);
-  std::fill(s.touched.begin(), s.touched.end(), 0);
-  s.open_count = 0;
-  s.plan.reset();
-  // The law driving the arm: the task's, or the current waypoint's while a
-  // replanned path is followed.
-  Law* law = &s.law;
-  bool law_switched = false;  // the potential jumped: skip one energy step
-
-  // Friction smoothing per joint: v_s, raised where c / (v_s M_jj) would
-  // make the step too stiff for the explicit integrator.
-  if (o.plant.friction) {
-    s.smoothing.setConstant(n, o.plant.friction_smoothing);
-    const Eigen::MatrixXd& mass = mass_matrix(plant, s.plant_data, s.q);
-    for (int j = 0; j < n; ++j) {
-      const double stiff = plant.joints[j].coulomb_friction * dt / mass(j, j);
-      s.smoothing[j] = std::max(s.smoothing[j], stiff);
-    }
-    result.friction_smoothing = s.smoothing;
-  }
-
-  auto friction_into = [&](const Eigen::VectorXd& qd, Eigen::VectorXd& out) {
-    for (int j = 0; j < n; ++j) {
-      const Joint& joint = plant.joints[j];
-      out[j] = -joint.viscous_friction * qd[j] -
-               joint.coulomb_friction * std::tanh(qd[j] / s.smoothing[j]);
-    }
-  };
-
-  // qdd of the plant at (q, qd) under the command `tau`.
-  auto acceleration = [&](const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
-                          const Eigen::VectorXd& tau, Eigen::VectorXd& qdd) {
-    if (o.plant.friction) {
-      friction_into(qd, s.friction);
-      s.tau_total = tau + s.friction;
-      qdd = forward_dynamics(plant, s.plant_data, q, qd, s.tau_total);
-    } else {
-      qdd = forward_dynamics(plant, s.plant_data, q, qd, tau);
-    }
-    if (o.plant.joint_stops) {
-      s.stops.constrain_acceleration(plant, s.plant_data, q, qd, qdd);
-    }
-  };
-  auto stage_torque = [&](const Eigen::VectorXd& q,
-                          const Eigen::VectorXd& qd) -> const Eigen::VectorXd& {
-    if (!continuous) return s.tau_hold;
-    s.tau_total = law->torque(q, qd);
-    if (law->saturated()) ++result.saturated_samples;
-    s.tau_hold = s.tau_total;
-    return s.tau_hold;
-  };
-
-  bool stop = false;
-  double t = 0.0;
-  std::exception_ptr observer_error;
-  auto end_run = [&](RunStatus status) {
-    result.status = status;
-    stop = true;
-  };
-  auto diverge = [&](std::string reason) {
-    Divergence d;
-    d.t = t;
-    d.reason = std::move(reason);
-    d.q = s.q;
-    d.qd = s.qd;
-    result.divergence = std::move(d);
-    end_run(RunStatus::kDiverged);
-  };
-
-  // One control sample at the current (t, q, qd): the command, the energy,
-  // the goal errors. Leaves the law's data at the true q.
-  double potential = 0.0, kinetic = 0.0, energy = 0.0, previous_energy = 0.0;
-  bool first_sample = true;
-  long since_log = 0;
-  bool last_logged = false;
-  auto control_sample = [&]() {
-    if (sensing_exact) {
-      s.tau_hold = law->torque(s.q, s.qd);
-    } else {
-      for (int j = 0; j < n; ++j) {
-        const double r = o.plant.encoder_resolution;
-        s.q_sensed[j] = r > 0.0 ? r * std::round(s.q[j] / r) : s.q[j];
-        s.qd_sensed[j] =
-            s.qd[j] +
-            o.plant.velocity_noise *
-                (o.plant.velocity_noise > 0.0 ? s.normal(s.rng) : 0.0);
-      }
-      if (o.plant.delay) {
-        if (!s.have_delayed) {
-          s.q_delayed = s.q_sensed;
-          s.qd_delayed = s.qd_sensed;
-          s.have_delayed = true;
-        }
-        s.q_delayed.swap(s.q_sensed);  // use the previous, keep this one
-        s.qd_delayed.swap(s.qd_sensed);
-      }
-      s.tau_hold = law->torque(s.q_sensed, s.qd_sensed);
-    }
-    ++result.control_samples;
-    if (law->saturated()) ++result.saturated_samples;
-    potential = sensing_exact ? law->potential() : law->evaluate(s.q);
-    kinetic = kinetic_energy(plant, s.plant_data, s.q, s.qd);
-    energy = potential + kinetic;
-    if (gravity_included) energy += gravity_potential(plant, s.plant_data, s.q);
-    s.goals.update(law->data(), s.q);
-
-    EnergyWatch& e = result.energy;
-    if (first_sample) {
-      e.initial = energy;
-      e.max_increase = -std::numeric_limits<double>::infinity();
-      first_sample = false;
-    } else if (law_switched) {
-      // A new waypoint law: its potential differs by a constant and more;
-      // that jump is not the dynamics adding energy.
-      law_switched = false;
-    } else {
-      const double increase = energy - previous_energy;
-      if (increase > e.max_increase) {
-        e.max_increase = increase;
-        e.max_increase_time = t;
-      }
-    }
-    e.max_deviation = std::max(e.max_deviation, std::abs(energy - e.initial));
-    e.final = energy;
-    previous_energy = energy;
-  };
-
-  auto log_sample = [&]() {
-    if (!observer || o.log_every == 0) return;
-    const Eigen::VectorXd* term_values = &s.law.term_values();
-    std::string_view mode = "law";
-    if (s.plan) {
-      // The waypoint law's terms, back in the task's order (its goals are
-      // not active while the plan drives: 0).
-      const std::vector<int>& term_of = s.plan->term_of();
-      const Eigen::VectorXd& values = law->term_values();
-      s.term_values.setZero();
-      for (size_t i = 0; i < term_of.size(); ++i) {
-        if (term_of[i] >= 0) s.term_values[term_of[i]] = values[i];
-      }
-      term_values = &s.term_values;
-      mode = s.plan->mode();
-    }
-    const Sample sample{
-        t,       s.q,    s.qd, s.tau_hold,   potential,
-        kinetic, energy, mode, *term_values, law->object_values()};
-    try {
-      observer->on_sample(sample);
-    } catch (...) {
-      // The observer's own failure (e.g. a full disk) is not numerical
-      // trouble: end the loop and hand it back to the caller unchanged.
-      observer_error = std::current_exception();
-      stop = true;
-    }
-    ++result.logged_samples;
-  };
-
-  // Penetration of scene objects at the current q; `poses` hold the body
-  // poses there. Returns true when a new penetration started.
-  auto check_penetration = [&](const std::vector<Eigen::Isometry3d>& poses) {
-    if (s.objects.empty()) return false;
-    bool started = false;
-    const int objects = static_cast<int>(s.objects.size());
-    for (const State::Body& body : s.bodies) {
-      const Eigen::Isometry3d& pose = poses[body.body];
-      const Eigen::Vector3d body_center = pose * body.center;
-      for (int k = 0; k < objects; ++k) {
-        const Eigen::Vector3d object_center = s.objects[k].center();
-        const double reach = body.bound + s.object_bound[k];
-        if ((body_center - object_center).squaredNorm() >= reach * reach)
-          continue;
-        // Then the body's and each primitive's bounding ball against the
-        // object itself, in the object's frame (no witness points): a ball
-        // farther away than its radius holds nothing that penetrates.
-        const PreparedSolid& prepared = s.prepared[k];
-        if (prepared.outside_distance(prepared.to_local(body_center)) >
-            body.bound) {
-          continue;
-        }
-        const Eigen::Matrix3d rotation =
-            prepared.rotation_to_local() * pose.linear();
-        const Eigen::Vector3d offset = prepared.to_local(pose.translation());
-        for (const State::Primitive& p : body.primitives) {
-          if (prepared.outside_distance(rotation * p.center + offset) >
-              p.bound) {
-            continue;
-          }
-          const Solid solid = Solid::placed(model_.collisions[p.index], pose);
-          const double distance = natmo::distance(solid, s.objects[k]).distance;
-          if (!(distance < 0.0)) continue;
-          const size_t pair = static_cast<size_t>(p.index) * objects + k;
-          s.touched[pair] = 1;
-          int& open = s.open_event[pair];
-          if (open < 0) {
-            ++s.open_count;
-            CollisionEvent event;
-            event.t = t;
-            event.collision = p.index;
-            event.link = model_.collisions[p.index].link;
-            event.object = k;
-            event.object_name = task_.objects[k].name;
-            event.depth = -distance;
-            open = static_cast<int>(result.collisions.size());
-            result.collisions.push_back(std::move(event));
-            started = true;
-          } else {
-            CollisionEvent& event = result.collisions[open];
-            event.depth = std::max(event.depth, -distance);
-          }
-        }
-      }
-    }
-    // Close the events of pairs that came apart (only when some are open).
-    if (s.open_count > 0) {
-      for (size_t pair = 0; pair < s.open_event.size(); ++pair) {
-        if (s.open_event[pair] >= 0 && !s.touched[pair]) {
-          result.collisions[s.open_event[pair]].end_time = t;
-          s.open_event[pair] = -1;
-          --s.open_count;
-        }
-        s.touched[pair] = 0;
-      }
-    }
-    return started;
-  };
-
-  // Replanning (`on stall replan`). A stall of the task's law, or a plan
-  // whose waypoint was not reached in time, plans again from the current q
-  // while replans remain; a planning failure ends the run with its status.
-  // Allocates (once per replan), never between replans.
-  // A std::function: a planner time-out tries again by calling it anew.
-  std::function<void(StallClass, const std::string&)> replan;
-  replan = [&](StallClass cause, const std::string& why) {
-    const int index = static_cast<int>(result.replans.size()) + 1;
-    const ir::ReplanSettings& settings = task_.replan;
-    if (index > settings.attempts) {
-      result.failure = fmt::format(
-          "{} after {} replan{} (the task allows {}); raise `attempts`, "
-          "move the start or the obstacles",
-          why, settings.attempts, settings.attempts == 1 ? "" : "s",
-          settings.attempts);
-      end_run(RunStatus::kFailed);
-      return;
-    }
-    ReplanEvent event;
-    event.index = index;
-    event.t = t;
-    event.cause = cause;
-    event.planner = settings.planner;
-    // Distinct, reproducible streams per replan.
-    const std::uint64_t ik_seed = o.seed * 1000003u + 7919u * index;
-    const std::uint64_t planner_seed = o.seed + static_cast<unsigned>(index);
-    ReplanPlan plan =
-        o.replanner->plan(model_, task_, s.q, ik_seed, planner_seed);
-    event.status = plan.status;
-    event.planning_time = plan.planning_time;
-    event.ik_time = plan.ik_time;
-    event.simplify_time = plan.simplify_time;
-    event.ik_solutions = plan.ik_solutions;
-    if (plan.status == PlanStatus::kSolved) {
-      std::vector<Eigen::VectorXd> waypoints(plan.path.begin() + 1,
-                                             plan.path.end());
-      if (waypoints.empty()) waypoints.push_back(plan.path.back());
-      event.path_length = plan.length;
-      event.waypoints = static_cast<int>(waypoints.size());
-      event.message = fmt::format(
-          "{}: planned {} waypoint{} ({:.3f} rad, clearance {:.1f} mm) in "
-          "{:.1f} ms",
-          why, waypoints.size(), waypoints.size() == 1 ? "" : "s", plan.length,
-          1e3 * plan.margin, 1e3 * plan.planning_time);
-      event.start_offset = plan.start_offset;
-      if (plan.start_offset > 0.0) {
-        event.message += fmt::format(
-            ", from a valid configuration {:.3f} rad away (the stalled one "
-            "is not valid: {})",
-            plan.start_offset, plan.start_contact);
-      }
-      s.plan = std::make_unique<WaypointFollower>(
-          model_, task_, waypoints, waypoint_stiffness(model_, task_, s.q),
-          index, o.follow, t, plan.guard);
-      if (o.goal_influence_cap > 0.0)
-        s.plan->cap_influence(s.q, o.goal_influence_cap);
-      s.plan->set_scaled_saturation(o.scaled_saturation);
-      law = &s.plan->law();
-      law_switched = true;
-      result.replans.push_back(std::move(event));
-      return;
-    }
-    if (plan.status == PlanStatus::kTimeout && index < settings.attempts) {
-      // Another attempt, with the next seed: a sampling planner that timed
-      // out once may well succeed on a second draw.
-      event.outcome = ir::ReplanOutcome::kPlannerTimeout;
-      event.end_time = t;
-      event.message = plan.message;
-      result.replans.push_back(std::move(event));
-      replan(cause, why);
-      return;
-    }
-    RunStatus status = RunStatus::kFailed;
-    switch (plan.status) {
-      case PlanStatus::kTimeout:
-        status = RunStatus::kPlannerTimeout;
-        event.outcome = ir::ReplanOutcome::kPlannerTimeout;
-        break;
-      case PlanStatus::kNoIkSolution:
-        status = RunStatus::kNoIkSolution;
-        event.outcome = ir::ReplanOutcome::kNoIkSolution;
-        break;
-      case PlanStatus::kStartInCollision:
-        status = RunStatus::kStartInCollision;
-        event.outcome = ir::ReplanOutcome::kStartInCollision;
-        break;
-      default:
-        event.outcome = plan_failure_outcome(plan.status);
-        break;
-    }
-    event.end_time = t;
-    event.message = plan.message;
-    result.failure = fmt::format("replan {} at t = {:.3f} s ({}): {}", index, t,
-                                 to_string(settings.planner), plan.message);
-    if (plan.status == PlanStatus::kTimeout && index > 1)
-      result.failure += fmt::format(" (all {} attempts timed out)", index);
-    result.replans.push_back(std::move(event));
-    end_run(status);
-  };
-
-  // One control sample on a plan: switch waypoints in their funnels, hand
-  // back to the task's law after the last, replan when one times out.
-  auto follow_plan = [&]() {
-    WaypointFollower& plan = *s.plan;
-    switch (plan.update(t, s.q, s.qd)) {
-      case WaypointFollower::Step::kFollowing:
-        return;
-      case WaypointFollower::Step::kSwitched:
-        law = &plan.law();
-        law_switched = true;
-        return;
-      case WaypointFollower::Step::kArrived: {
-        ReplanEvent& event = result.replans.back();
-        event.outcome = ir::ReplanOutcome::kReached;
-        event.end_time = t;
-        law = &s.law;
-        law_switched = true;
-        s.stall.reset();
-        s.plan.reset();
-        return;
-      }
-      case WaypointFollower::Step::kTimedOut: {
-        ReplanEvent& event = result.replans.back();
-        const int k = plan.current();
-        const std::string why = fmt::format(
-            "plan {} stalled: waypoint {} of {} not reached within {} s "
-            "(||q - q_{}|| = {:.3g} rad)",
-            event.index, k + 1, plan.size(), o.follow.waypoint_timeout, k + 1,
-            (s.q - plan.waypoint(k)).norm());
-        event.outcome = ir::ReplanOutcome::kStalled;
-        event.end_time = t;
-        event.message += "; " + why;
-        law = &s.law;
-        law_switched = true;
-        s.stall.reset();
-        s.plan.reset();
-        replan(StallClass::kUnclassified, why);
-        return;
-      }
-    }
-  };
-
-  // Decisions after a control sample: collision, convergence, stall, log.
-  // control_sample() left the law's body poses at the true q: the
-  // penetration check reuses them.
-  auto after_sample = [&]() {
-    if (check_penetration(law->data().body_pose) && o.stop_on_collision) {
-      end_run(RunStatus::kCollided);
-    }
-    const double speed = s.qd.norm();
-    const bool goals_met = s.goals.all_met();
-    if (!stop && goals_met && speed < o.convergence_speed) {
-      if (!result.time_to_converge) result.time_to_converge = t;
-      if (o.stop_at_convergence) end_run(RunStatus::kConverged);
-    }
-    // PathFollowOptions::plan_at_start (natmo bench mbm --mode plan): plan once
-    // before the first move, then follow the path as after a stall.
-    if (!stop && o.follow.plan_at_start && task_.replan.enabled &&
-        result.replans.empty() && !s.plan) {
-      replan(StallClass::kUnclassified, "planned from the start");
-    }
-    if (!stop && s.plan) {
-      follow_plan();
-    } else if (!stop && s.stall.update(t, speed, potential, goals_met)) {
-      if (s.goals.empty()) {
-        // Nothing to reach: at rest with no progress is the end state.
-        if (!result.time_to_converge) result.time_to_converge = t;
-        if (o.stop_at_convergence) end_run(RunStatus::kConverged);
-      } else {
-        StallEvent event;
-        event.t = t;
-        event.window_start = s.stall.window_start();
-        event.speed = speed;
-        event.progress = s.stall.last_progress();
-        event.q = s.q;
-        event.diagnosis = classify_stall(s.law, s.goals, s.q, o.classifier);
-        result.stalls.push_back(std::move(event));
-        if (task_.replan.enabled) {
-          replan(
-              result.stalls.back().diagnosis.kind,
-              fmt::format("stalled ({}) at t = {:.3f} s",
-                          to_string(result.stalls.back().diagnosis.kind), t));
-        } else if (o.stop_on_stall) {
-          end_run(RunStatus::kStalled);
-        }
-      }
-    }
-    last_logged = false;
-    if (o.log_every > 0 && (since_log++ % o.log_every == 0 || stop)) {
-      log_sample();
-      last_logged = true;
-    }
-    if (!stop && observer && observer->interrupt_requested()) {
-      end_run(RunStatus::kInterrupted);
-    }
-  };
-
-  auto state_trouble = [&]() -> bool {
-    if (!all_finite(s.q) || !all_finite(s.qd)) {
-      diverge("the state became non-finite (NaN or infinity)");
-      return true;
-    }
-    const double top = s.qd.cwiseAbs().maxCoeff();
-    if (top > o.max_joint_speed) {
-      int j = 0;
-      s.qd.cwiseAbs().maxCoeff(&j);
-      diverge(fmt::format(
-          "joint '{}' reached {:.3g} rad/s, beyond the blow-up bound {:.3g} "
-          "rad/s; reduce dt or the gains",
-          model_.joints[j].name, top, o.max_joint_speed));
-      return true;
-    }
-    return false;
-  };
-
-  long step = 0;
-  try {
-    // t = 0.
-    control_sample();
-    if (!all_finite(s.tau_hold)) {
-      diverge(fmt::format("the law's torque is not finite at the start {}",
-                          vector_text(s.q)));
-    } else {
-      after_sample();
-    }
-    for (; !stop && step < total_steps; ++step) {
-      const double h = dt;
-      if (rk4) {
-        // Stage 1 at (q, qd): with continuous control the sample's torque.
-        acceleration(s.q, s.qd, s.tau_hold, s.qdd[0]);
-        s.dq[0] = s.qd;
-        s.q_stage = s.q + (0.5 * h) * s.dq[0];
-        s.qd_stage = s.qd + (0.5 * h) * s.qdd[0];
-        s.dq[1] = s.qd_stage;
-        acceleration(s.q_stage, s.qd_stage, stage_torque(s.q_stage, s.qd_stage),
-                     s.qdd[1]);
-        s.q_stage = s.q + (0.5 * h) * s.dq[1];
-        s.qd_stage = s.qd + (0.5 * h) * s.qdd[1];
-        s.dq[2] = s.qd_stage;
-        acceleration(s.q_stage, s.qd_stage, stage_torque(s.q_stage, s.qd_stage),
-                     s.qdd[2]);
-        s.q_stage = s.q + h * s.dq[2];
-        s.qd_stage = s.qd + h * s.qdd[2];
-        s.dq[3] = s.qd_stage;
-        acceleration(s.q_stage, s.qd_stage, stage_torque(s.q_stage, s.qd_stage),
-                     s.qdd[3]);
-        s.q += (h / 6.0) * (s.dq[0] + 2.0 * s.dq[1] + 2.0 * s.dq[2] + s.dq[3]);
-        s.qd +=
-            (h / 6.0) * (s.qdd[0] + 2.0 * s.qdd[1] + 2.0 * s.qdd[2] + s.qdd[3]);
-      } else {
-        // Semi-implicit (symplectic) Euler: velocity first, then position.
-        acceleration(s.q, s.qd, s.tau_hold, s.qdd[0]);
-        s.qd += h * s.qdd[0];
-        s.q += h * s.qd;
-      }
-      t = static_cast<double>(step + 1) * dt;
-      ++result.steps;
-      if (state_trouble()) break;
-      if (o.plant.joint_stops &&
-          s.stops.clamp_and_impact(plant, s.plant_data, s.q, s.qd)) {
-        ++result.stop_hits;
-      }
-
-      const bool sample_due =
-          continuous || (step + 1) % substeps == 0 || step + 1 == total_steps;
-      if (sample_due) {
-        control_sample();
-        if (!all_finite(s.tau_hold)) {
-          diverge(fmt::format("the law's torque became non-finite at q = {}",
-                              vector_text(s.q)));
-          break;
-        }
-        after_sample();
-      } else {
-        forward_kinematics(plant, s.plant_data, s.q);
-        if (check_penetration(s.plant_data.body_pose) && o.stop_on_collision) {
-          end_run(RunStatus::kCollided);
-          control_sample();  // so that the last logged line is this state
-          last_logged = false;
-        }
-      }
-    }
-  } catch (const std::domain_error& error) {
-    diverge(fmt::format("the dynamics failed: {}", error.what()));
-  } catch (const std::runtime_error& error) {
-    diverge(fmt::format("numerical failure: {}", error.what()));
-  }
-
-  if (!stop) {
-    // The duration elapsed.
-    result.status = result.time_to_converge && s.goals.all_met()
-                        ? RunStatus::kConverged
-                        : RunStatus::kTimeout;
-  }
-  // The last state ends the trajectory, unless it is the diverged one (the
-  // trajectory never holds a non-finite or blown-up line).
-  if (result.status != RunStatus::kDiverged && !last_logged && !observer_error)
-    log_sample();
-  if (observer_error) std::rethrow_exception(observer_error);
-
-  if (s.plan && !result.replans.empty()) {
-    // The run ended while following a plan.
-    ReplanEvent& event = result.replans.back();
-    event.outcome = path_outcome(result.status);
-    if (result.status == RunStatus::kConverged) event.end_time = t;
-  }
-  result.end_time = t;
-  result.final_q = s.q;
-  result.final_qd = s.qd;
-  result.final_speed = s.qd.norm();
-  result.final_errors = s.goals.errors();
-
-  EnergyWatch& e = result.energy;
-  if (result.control_samples <= 1) e.max_increase = 0.0;
-  const double scale = std::max(std::abs(e.initial), EnergyWatch::kEnergyFloor);
-  e.max_increase_relative = e.max_increase / scale;
-  e.max_deviation_relative = e.max_deviation / scale;
-  std::vector<std::string> why;
-  if (o.plant.payload.mass != 0.0)
-    why.push_back("the plant carries a payload the law does not know");
-  if (o.plant.friction) why.push_back("the plant has friction");
-  if (!sensing_exact)
-    why.push_back("the controller senses a quantised, noisy or delayed state");
-  if (!continuous) {
-    why.push_back(
-        "the command is held between control samples (zero-order hold), so E "
-        "may rise by "
-        "O(dt) per sample");
-  }
-  if (result.saturated_samples > 0)
-    why.push_back("the command saturated at effort limits");
-  if (result.stop_hits > 0)
-    why.push_back("a joint was held at a hard stop (its limit)");
-  if (!result.replans.empty())
-    why.push_back(
-        "replanning switched the potential between waypoint laws (the jumps "
-        "are not counted)");
-  e.exact = why.empty();
-  for (size_t i = 0; i < why.size(); ++i) e.note += (i ? "; " : "") + why[i];
-
-  result.wall_seconds = std::chrono::duration<double>(
-                            std::chrono::steady_clock::now() - wall_start)
-                            .count();
-  return result;
+  return RunLoop(model_, task_, options_, *state_, observer).run();
 }
 
 }  // namespace natmo

@@ -18,8 +18,8 @@
 // stalls, and hands a Sample to the observer every `log_every` samples.
 // After every integration step it checks the state for numerical trouble and
 // every robot collision primitive (on moving bodies) against every scene
-// object for penetration (bounding spheres per body, then per primitive,
-// then the exact distance).
+// object for penetration (the obstacle broad phase of model/broad_phase.hpp,
+// clustered per body, then the exact distance).
 //
 // Ending a run: converged (stop_at_convergence), stalled (stop_on_stall; the
 // stall is classified, see stall.hpp), collided (stop_on_collision),
