@@ -2,6 +2,7 @@
 #include "natmo/model/goals.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace natmo {
 
@@ -25,6 +26,46 @@ bool is_goal_term(const ir::Term& term) {
   }
   return map == ir::MapKind::kOrientation &&
          pot == ir::PotentialKind::kOrientation;
+}
+
+Eigen::Vector3d map_point(const ir::TaskMap& map, const ArmData& data) {
+  return map.body < 0 ? map.point
+                      : Eigen::Vector3d(data.body_pose[map.body] * map.point);
+}
+
+Eigen::Matrix3d map_rotation(const ArmModel& model, const ir::TaskMap& map,
+                             const ArmData& data) {
+  const Eigen::Matrix3d placement =
+      model.frames[map.frame_index].placement.linear();
+  return map.body < 0
+             ? placement
+             : Eigen::Matrix3d(data.body_pose[map.body].linear() * placement);
+}
+
+double joint_goal_error(const ir::Term& goal,
+                        const Eigen::Ref<const Eigen::VectorXd>& q) {
+  const std::vector<int>& joints = goal.map.joints;
+  double sum = 0.0;
+  for (size_t a = 0; a < joints.size(); ++a) {
+    const double e = q[joints[a]] - goal.potential.target[a];
+    sum += e * e;
+  }
+  return std::sqrt(sum);
+}
+
+double point_goal_error(const ir::Term& goal, const Eigen::Vector3d& point) {
+  return (point - goal.potential.target.head<3>()).norm();
+}
+
+double orientation_goal_error(const ir::Term& goal,
+                              const Eigen::Matrix3d& rotation) {
+  const Eigen::Matrix3d r =
+      goal.potential.target_rotation.transpose() * rotation;
+  // atan2 of sin and cos stays accurate where acos or asin alone would not.
+  const Eigen::Vector3d axis_sin(r(2, 1) - r(1, 2), r(0, 2) - r(2, 0),
+                                 r(1, 0) - r(0, 1));
+  const double cosine = 0.5 * (r.trace() - 1.0);
+  return std::atan2(0.5 * axis_sin.norm(), cosine);
 }
 
 int full_joint_goal_term(const ArmModel& model, const ir::Task& task) {

@@ -11,6 +11,7 @@
 #include <limits>
 #include <random>
 
+#include "natmo/model/goals.hpp"
 #include "natmo/model/kinematics.hpp"
 #include "natmo/planning/planning.hpp"
 #include "natmo/runtime/stall.hpp"
@@ -48,15 +49,12 @@ double residuals(const ArmData& data, const std::vector<IkGoal>& goals,
         for (int a = 0; a < goal.rows; ++a) {
           r[goal.row + a] = q[map.joints[a]] - pot.target[a];
         }
-        error = r.segment(goal.row, goal.rows).norm();
+        error = joint_goal_error(*goal.term, q);
         break;
       case GoalKind::kPoint: {
-        const Eigen::Vector3d p =
-            map.body < 0
-                ? map.point
-                : Eigen::Vector3d(data.body_pose[map.body] * map.point);
+        const Eigen::Vector3d p = map_point(map, data);
         r.segment<3>(goal.row) = p - pot.target.head<3>();
-        error = r.segment<3>(goal.row).norm();
+        error = point_goal_error(*goal.term, p);
         break;
       }
       case GoalKind::kOrientation: {
@@ -69,7 +67,7 @@ double residuals(const ArmData& data, const std::vector<IkGoal>& goals,
         // where the angular-velocity Jacobian acts.
         const Eigen::Vector3d log = rotation_log(target.transpose() * rotation);
         r.segment<3>(goal.row) = target * log;
-        error = log.norm();
+        error = orientation_goal_error(*goal.term, rotation);
         break;
       }
     }

@@ -10,21 +10,13 @@
 #include <cmath>
 #include <limits>
 
-#include "natmo/runtime/potentials.hpp"
 #include "natmo/model/kinematics.hpp"
+#include "natmo/runtime/potentials.hpp"
 
 namespace natmo {
 namespace {
 
 constexpr double kNoLimit = 1e299;
-
-// The angle of a rotation matrix, robust near 0 and pi.
-double rotation_angle(const Eigen::Matrix3d& r) {
-  const Eigen::Vector3d axis_sin(r(2, 1) - r(1, 2), r(0, 2) - r(2, 0),
-                                 r(1, 0) - r(0, 1));
-  const double cosine = 0.5 * (r.trace() - 1.0);
-  return std::atan2(0.5 * axis_sin.norm(), cosine);
-}
 
 // Joint j's distance to the limit the goals push it towards and the size of
 // that push (positive: into the limit), given the goals' gradient.
@@ -76,36 +68,17 @@ void GoalMonitor::update(const ArmData& data,
                          const Eigen::Ref<const Eigen::VectorXd>& q) {
   for (GoalError& goal : errors_) {
     const ir::Term& term = task_.terms[goal.term];
-    const ir::TaskMap& map = term.map;
     switch (goal.kind) {
-      case GoalKind::kJoints: {
-        double sum = 0.0;
-        for (size_t a = 0; a < map.joints.size(); ++a) {
-          const double e = q[map.joints[a]] - term.potential.target[a];
-          sum += e * e;
-        }
-        goal.error = std::sqrt(sum);
+      case GoalKind::kJoints:
+        goal.error = joint_goal_error(term, q);
         break;
-      }
-      case GoalKind::kPoint: {
-        const Eigen::Vector3d p =
-            map.body < 0
-                ? map.point
-                : Eigen::Vector3d(data.body_pose[map.body] * map.point);
-        goal.error = (p - term.potential.target.head<3>()).norm();
+      case GoalKind::kPoint:
+        goal.error = point_goal_error(term, map_point(term.map, data));
         break;
-      }
-      case GoalKind::kOrientation: {
-        const Eigen::Matrix3d placement =
-            model_.frames[map.frame_index].placement.linear();
-        const Eigen::Matrix3d r =
-            map.body < 0 ? placement
-                         : Eigen::Matrix3d(data.body_pose[map.body].linear() *
-                                           placement);
+      case GoalKind::kOrientation:
         goal.error =
-            rotation_angle(term.potential.target_rotation.transpose() * r);
+            orientation_goal_error(term, map_rotation(model_, term.map, data));
         break;
-      }
     }
   }
 }
@@ -199,20 +172,16 @@ bool StallDetector::update(double t, double speed, double potential,
 
 // ---- classify_stall ----
 
-StallDiagnosis classify_stall(Law& law, const GoalMonitor& goals,
-                              const Eigen::Ref<const Eigen::VectorXd>& q_in,
-                              const StallClassifierSettings& settings) {
-  const ArmModel& model = law.model();
-  const ir::Task& task = law.task();
-  const int n = law.dof();
-  const Eigen::VectorXd q = q_in;
-  StallDiagnosis d;
+namespace {
 
-  d.potential = law.evaluate(q);
-  const Eigen::VectorXd total_gradient = law.gradient();
-  d.total_gradient_norm = total_gradient.norm();
-
-  // The goals' gradient, and for each task-space goal its pull f and Jacobian.
+// The goals' gradient (returned; its norm in d) and, for each task-space
+// goal, its pull f in task space and through its Jacobian: the pull scale,
+// and the unmet goal whose pull J^T f vanishes most.
+Eigen::VectorXd measure_goal_pulls(const ArmModel& model, const ir::Task& task,
+                                   const GoalMonitor& goals,
+                                   const Eigen::VectorXd& q,
+                                   StallDiagnosis& d) {
+  const int n = model.dof();
   ArmData data(model);
   forward_kinematics(model, data, q);
   natmo::TermWorkspace work(n);
@@ -224,7 +193,7 @@ StallDiagnosis classify_stall(Law& law, const GoalMonitor& goals,
     const ir::Term& term = task.terms[goal.term];
     Eigen::VectorXd term_gradient = Eigen::VectorXd::Zero(n);
     natmo::term_potential(model, data, term, task.objects, q, term.weight,
-                       term_gradient, work);
+                          term_gradient, work);
     goal_gradient += term_gradient;
     if (goal.kind == GoalKind::kJoints) {
       // J is a selection (sigma = 1): the pull is K (q - q*) itself.
@@ -235,25 +204,15 @@ StallDiagnosis classify_stall(Law& law, const GoalMonitor& goals,
     if (goal.kind == GoalKind::kPoint) {
       task_jacobian.resize(3, n);
       point_jacobian(model, data, term.map.body, term.map.point, task_jacobian);
-      const Eigen::Vector3d p =
-          term.map.body < 0
-              ? term.map.point
-              : Eigen::Vector3d(data.body_pose[term.map.body] * term.map.point);
       f = term.weight * term.potential.stiffness *
-          (p - term.potential.target.head<3>());
+          (map_point(term.map, data) - term.potential.target.head<3>());
     } else {
       frame_jacobian(model, data, term.map.frame_index, jacobian);
       task_jacobian = jacobian.bottomRows(3);
-      const Eigen::Matrix3d placement =
-          model.frames[term.map.frame_index].placement.linear();
-      const Eigen::Matrix3d r =
-          term.map.body < 0
-              ? placement
-              : Eigen::Matrix3d(data.body_pose[term.map.body].linear() *
-                                placement);
       Eigen::Vector3d g;
-      natmo::orientation_potential(r, term.potential.target_rotation,
-                                term.potential.rotation_stiffness, &g);
+      natmo::orientation_potential(map_rotation(model, term.map, data),
+                                   term.potential.target_rotation,
+                                   term.potential.rotation_stiffness, &g);
       f = term.weight * g;
     }
     const Eigen::JacobiSVD<Eigen::MatrixXd> svd(task_jacobian);
@@ -274,7 +233,14 @@ StallDiagnosis classify_stall(Law& law, const GoalMonitor& goals,
     }
   }
   d.goal_gradient_norm = goal_gradient.norm();
+  return goal_gradient;
+}
 
+// The extreme eigenvalues of the Hessian of phi at q; leaves the law at q.
+void measure_curvature(Law& law, const Eigen::VectorXd& q,
+                       const StallClassifierSettings& settings,
+                       StallDiagnosis& d) {
+  const int n = law.dof();
   // Hessian of phi by central differences of the analytic gradient.
   Eigen::MatrixXd hessian(n, n);
   Eigen::VectorXd qh = q;
@@ -294,64 +260,65 @@ StallDiagnosis classify_stall(Law& law, const GoalMonitor& goals,
       symmetric, Eigen::EigenvaluesOnly);
   d.hessian_min_eigenvalue = eigen.eigenvalues()[0];
   d.hessian_max_eigenvalue = eigen.eigenvalues()[n - 1];
-  const double curvature_scale = std::max(std::abs(d.hessian_min_eigenvalue),
-                                          std::abs(d.hessian_max_eigenvalue));
+}
 
-  // 1. Goal reached.
-  if (goals.all_met()) {
-    d.kind = StallClass::kGoalReached;
-    d.reason = "every goal is within its tolerance";
-    return d;
+// Test 2: not at a critical point of phi, something outside the potential
+// holds the arm. A joint on its hard limit that phi drives further in is the
+// plant's stop doing so (a plant with hard stops), reported as a joint limit;
+// else a plant mismatch.
+void held_off_critical_point(const ArmModel& model, const Eigen::VectorXd& q,
+                             const Eigen::VectorXd& total_gradient,
+                             const Eigen::VectorXd& goal_gradient, double scale,
+                             const StallClassifierSettings& settings,
+                             StallDiagnosis& d) {
+  const int n = model.dof();
+  double best_force = 0.0;
+  for (int j = 0; j < n; ++j) {
+    const double force = -total_gradient[j];
+    const double hard =
+        force > 0.0 ? model.joints[j].upper : model.joints[j].lower;
+    if (!(std::abs(hard) < kNoLimit)) continue;
+    const double distance = force > 0.0 ? hard - q[j] : q[j] - hard;
+    if (distance < settings.hard_limit_margin &&
+        std::abs(force) >= settings.balance * scale &&
+        std::abs(force) >= settings.limit_push_share * d.total_gradient_norm &&
+        std::abs(force) > best_force) {
+      best_force = std::abs(force);
+      d.joint = j;
+      d.joint_name = model.joints[j].name;
+      d.limit_distance = distance;
+      d.goal_push = std::abs(-goal_gradient[j]);
+    }
   }
-  const double scale = std::max(d.pull_scale, 1e-12);
-
-  // 2. Not at a critical point of phi: something outside the potential holds
-  // it. A joint on its hard limit that phi drives further in is the plant's
-  // stop doing so (a plant with hard stops), reported as a joint limit.
-  if (d.total_gradient_norm > settings.balance * scale) {
-    double best_force = 0.0;
-    for (int j = 0; j < n; ++j) {
-      const double force = -total_gradient[j];
-      const double hard =
-          force > 0.0 ? model.joints[j].upper : model.joints[j].lower;
-      if (!(std::abs(hard) < kNoLimit)) continue;
-      const double distance = force > 0.0 ? hard - q[j] : q[j] - hard;
-      if (distance < settings.hard_limit_margin &&
-          std::abs(force) >= settings.balance * scale &&
-          std::abs(force) >=
-              settings.limit_push_share * d.total_gradient_norm &&
-          std::abs(force) > best_force) {
-        best_force = std::abs(force);
-        d.joint = j;
-        d.joint_name = model.joints[j].name;
-        d.limit_distance = distance;
-        d.goal_push = std::abs(-goal_gradient[j]);
-      }
-    }
-    if (d.joint >= 0) {
-      d.kind = StallClass::kJointLimit;
-      d.reason = fmt::format(
-          "joint '{}' rests on its {} limit ({:.3g} from it): the potential "
-          "drives it further with {:.3g} ({:.0f}% of ||grad phi|| = {:.3g}) "
-          "and the stop holds it",
-          d.joint_name, total_gradient[d.joint] < 0.0 ? "upper" : "lower",
-          d.limit_distance, best_force,
-          100.0 * best_force / std::max(d.total_gradient_norm, 1e-300),
-          d.total_gradient_norm);
-      return d;
-    }
-    d.kind = StallClass::kPlantMismatch;
+  if (d.joint >= 0) {
+    d.kind = StallClass::kJointLimit;
     d.reason = fmt::format(
-        "the arm is at rest but ||grad phi|| = {:.3g} is {:.3g} of the goals' "
-        "pull {:.3g}: "
-        "forces the law does not model (friction, an unknown payload, torque "
-        "saturation) "
-        "hold it",
-        d.total_gradient_norm, d.total_gradient_norm / scale, d.pull_scale);
-    return d;
+        "joint '{}' rests on its {} limit ({:.3g} from it): the potential "
+        "drives it further with {:.3g} ({:.0f}% of ||grad phi|| = {:.3g}) "
+        "and the stop holds it",
+        d.joint_name, total_gradient[d.joint] < 0.0 ? "upper" : "lower",
+        d.limit_distance, best_force,
+        100.0 * best_force / std::max(d.total_gradient_norm, 1e-300),
+        d.total_gradient_norm);
+    return;
   }
+  d.kind = StallClass::kPlantMismatch;
+  d.reason = fmt::format(
+      "the arm is at rest but ||grad phi|| = {:.3g} is {:.3g} of the goals' "
+      "pull {:.3g}: "
+      "forces the law does not model (friction, an unknown payload, torque "
+      "saturation) "
+      "hold it",
+      d.total_gradient_norm, d.total_gradient_norm / scale, d.pull_scale);
+}
 
-  // 3. A joint held at a limit against the goals' push.
+// Test 3: a joint held at a limit (hard, or a barrier's zone) against the
+// goals' push. True when classified.
+bool held_at_limit(const ArmModel& model, const ir::Task& task,
+                   const Eigen::VectorXd& q,
+                   const Eigen::VectorXd& goal_gradient, double scale,
+                   const StallClassifierSettings& settings, StallDiagnosis& d) {
+  const int n = model.dof();
   double best_push = 0.0;
   for (int j = 0; j < n; ++j) {
     // The goals' generalised force on joint j is -goal_gradient[j].
@@ -405,8 +372,52 @@ StallDiagnosis classify_stall(Law& law, const GoalMonitor& goals,
         goal_gradient[d.joint] < 0.0 ? "upper" : "lower", d.goal_push,
         100.0 * d.goal_push / std::max(d.goal_gradient_norm, 1e-300),
         d.goal_gradient_norm);
+    return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+StallDiagnosis classify_stall(Law& law, const GoalMonitor& goals,
+                              const Eigen::Ref<const Eigen::VectorXd>& q_in,
+                              const StallClassifierSettings& settings) {
+  const ArmModel& model = law.model();
+  const ir::Task& task = law.task();
+  const Eigen::VectorXd q = q_in;
+  StallDiagnosis d;
+
+  d.potential = law.evaluate(q);
+  const Eigen::VectorXd total_gradient = law.gradient();
+  d.total_gradient_norm = total_gradient.norm();
+
+  const Eigen::VectorXd goal_gradient =
+      measure_goal_pulls(model, task, goals, q, d);
+
+  measure_curvature(law, q, settings, d);
+  const double curvature_scale = std::max(std::abs(d.hessian_min_eigenvalue),
+                                          std::abs(d.hessian_max_eigenvalue));
+
+  // 1. Goal reached.
+  if (goals.all_met()) {
+    d.kind = StallClass::kGoalReached;
+    d.reason = "every goal is within its tolerance";
     return d;
   }
+  const double scale = std::max(d.pull_scale, 1e-12);
+
+  // 2. Not at a critical point of phi: something outside the potential holds
+  // it. A joint on its hard limit that phi drives further in is the plant's
+  // stop doing so (a plant with hard stops), reported as a joint limit.
+  if (d.total_gradient_norm > settings.balance * scale) {
+    held_off_critical_point(model, q, total_gradient, goal_gradient, scale,
+                            settings, d);
+    return d;
+  }
+
+  // 3. A joint held at a limit against the goals' push.
+  if (held_at_limit(model, task, q, goal_gradient, scale, settings, d))
+    return d;
 
   // 4. An unstable critical point.
   if (d.hessian_min_eigenvalue <

@@ -9,6 +9,7 @@
 #include <string_view>
 
 #include "natmo/ir/ir.hpp"
+#include "natmo/model/arm_data.hpp"
 #include "natmo/model/arm_model.hpp"
 
 namespace natmo {
@@ -30,6 +31,23 @@ struct GoalError {
 
 // True for the terms GoalMonitor and classify_stall count as goals.
 bool is_goal_term(const ir::Term& term);
+
+// Where a point map's point is (base frame) and how an orientation map's
+// frame is turned (base frame), at the body poses of `data` (set by forward
+// kinematics).
+Eigen::Vector3d map_point(const ir::TaskMap& map, const ArmData& data);
+Eigen::Matrix3d map_rotation(const ArmModel& model, const ir::TaskMap& map,
+                             const ArmData& data);
+
+// The error of each kind of goal term: ||q_sel - q*|| (rad) of a joint goal
+// at q; ||p - p*|| (m) of a point goal at its point p (map_point); the angle
+// (rad) of R*^T R of an orientation goal at its frame's rotation R
+// (map_rotation), robust near 0 and pi.
+double joint_goal_error(const ir::Term& goal,
+                        const Eigen::Ref<const Eigen::VectorXd>& q);
+double point_goal_error(const ir::Term& goal, const Eigen::Vector3d& point);
+double orientation_goal_error(const ir::Term& goal,
+                              const Eigen::Matrix3d& rotation);
 
 // The index of the task's joint goal term (quadratic on kJoints) when it
 // selects every joint and is the task's only goal term, else -1.
