@@ -129,11 +129,20 @@ void BroadPhase::for_each_candidate(
     const std::vector<Eigen::Isometry3d>& body_pose, Visit&& visit) const {
   static const Eigen::Isometry3d kBasePose = Eigen::Isometry3d::Identity();
   const int object_count = static_cast<int>(objects_.size());
+  // Clusters of one body about one centre (the law's, one per object) place
+  // it once.
+  int placed_body = -2;
+  Eigen::Vector3d placed_local = Eigen::Vector3d::Zero();
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
   for (int c = 0; c < static_cast<int>(clusters_.size()); ++c) {
     const Cluster& cluster = clusters_[c];
     const Eigen::Isometry3d& pose =
         cluster.body < 0 ? kBasePose : body_pose[cluster.body];
-    const Eigen::Vector3d center = pose * cluster.center;
+    if (cluster.body != placed_body || cluster.center != placed_local) {
+      placed_body = cluster.body;
+      placed_local = cluster.center;
+      center = pose * cluster.center;
+    }
     const int first = cluster.object < 0 ? 0 : cluster.object;
     const int last = cluster.object < 0 ? object_count : cluster.object + 1;
     for (int k = first; k < last; ++k) {
