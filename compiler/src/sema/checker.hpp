@@ -53,7 +53,6 @@ inline Eigen::Matrix3d rpy_matrix(const Eigen::Vector3d& rpy) {
 struct SceneObject {
   const ast::Shape* shape = nullptr;
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  double bound = 0.0;  // radius of a sphere about pose's origin that holds it
   Eigen::Vector3d size = Eigen::Vector3d::Zero();  // box edges
   double radius = 0.0, length = 0.0;
   Solid solid;  // the same object for the runtime's distance functions
