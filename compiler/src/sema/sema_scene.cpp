@@ -100,10 +100,6 @@ bool Checker::shape_ok(const ast::Shape& shape, SceneObject& object) {
       : shape.kind == ast::ShapeKind::kSphere
           ? Solid::sphere(object.pose.translation(), object.radius)
           : Solid::cylinder(object.pose, object.radius, object.length);
-  object.bound = shape.kind == ast::ShapeKind::kBox ? object.size.norm() / 2
-                 : shape.kind == ast::ShapeKind::kSphere
-                     ? object.radius
-                     : std::hypot(object.radius, object.length / 2);
   return ok;
 }
 
