@@ -7,6 +7,7 @@ add_library(natmo_runtime
   src/law.cpp
   src/potentials.cpp
   src/path_following.cpp
+  src/path_timing.cpp
   src/simulation.cpp
   src/stall.cpp
   src/expectations.cpp
