@@ -260,10 +260,10 @@ int main(int argc, char** argv) {
     std::printf("%s: natmo vs KDL worst relative disagreement %.1e\n",
                 name.c_str(), disagreement);
     if (!(disagreement < 1e-8))
-      std::fprintf(stderr,
-                   "bench_dynamics: WARNING: natmo and KDL disagree on %s; "
-                   "run test_kdl_oracle\n",
-                   name.c_str());
+      std::fprintf(
+          stderr,
+          "bench_dynamics: WARNING: natmo and KDL disagree on %s; run test_kdl_oracle\n",
+          name.c_str());
   }
 
   const std::vector<OpSpec> ops = operations();
@@ -283,9 +283,7 @@ int main(int argc, char** argv) {
   benchmark::RunSpecifiedBenchmarks(&reporter);
 
   std::printf(
-      "\nMedians of CPU time per call over the repetitions, natmo and KDL in "
-      "the same run.\nTargets (panda_arm): natmo median <= target and KDL / "
-      "natmo >= %.0f.\n\n",
+      "\nMedians of CPU time per call over the repetitions, natmo and KDL in the same run.\nTargets (panda_arm): natmo median <= target and KDL / natmo >= %.0f.\n\n",
       kMinSpeedup);
   std::printf("%-17s %-10s %10s %10s %8s %8s  %s\n", "op", "robot", "natmo ns",
               "KDL ns", "KDL/nat", "target", "result");

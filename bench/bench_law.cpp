@@ -431,9 +431,7 @@ struct LawBench {
       std::printf(" %s %.3f", task.objects[o].name.c_str(), object_distance[o]);
     std::printf("\n");
     std::printf(
-        "panda: %d obstacle pairs; per state on average %.1f within the "
-        "influence distance (%.0f cm), %.1f measured exactly by natmo after "
-        "culling; closest distance %.3f m; %ld of %d states saturate\n",
+        "panda: %d obstacle pairs; per state on average %.1f within the influence distance (%.0f cm), %.1f measured exactly by natmo after culling; closest distance %.3f m; %ld of %d states saturate\n",
         peer.pair_count(), static_cast<double>(active) / kStateCount,
         100 * kInfluence, static_cast<double>(measured) / kStateCount,
         min_distance, saturated, kStateCount);
@@ -528,18 +526,17 @@ int main(int argc, char** argv) {
   std::printf("panda: natmo vs KDL+FCL max torque difference %.1e N m\n",
               disagreement);
   if (!(disagreement <= kAgreement)) {
-    std::fprintf(stderr,
-                 "bench_law: natmo and the KDL+FCL peer disagree by %.1e N m "
-                 "(> %.0e): the comparison is meaningless\n",
-                 disagreement, kAgreement);
+    std::fprintf(
+        stderr,
+        "bench_law: natmo and the KDL+FCL peer disagree by %.1e N m (> %.0e): the comparison is meaningless\n",
+        disagreement, kAgreement);
     return 1;
   }
   {
     natmo::Simulator simulator(bench.model, bench.task, simulation_options());
     const natmo::RunResult result = simulator.run();
     std::printf(
-        "simulation: %s at t = %.3f s, %ld steps, %ld control samples, %zu "
-        "collisions, %ld saturated samples, final speed %.2e rad/s\n",
+        "simulation: %s at t = %.3f s, %ld steps, %ld control samples, %zu collisions, %ld saturated samples, final speed %.2e rad/s\n",
         std::string(natmo::to_string(result.status)).c_str(), result.end_time,
         result.steps, result.control_samples, result.collisions.size(),
         result.saturated_samples, result.final_speed);

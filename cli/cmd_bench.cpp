@@ -28,14 +28,14 @@
 
 #include "command.hpp"
 #include "json_output.hpp"
-#include "natmo/mbm/mbm_problem.hpp"
 #include "natmo/compiler/driver.hpp"
 #include "natmo/compiler/lower.hpp"
 #include "natmo/compiler/sema.hpp"
-#include "natmo/runtime/law.hpp"
+#include "natmo/mbm/mbm_problem.hpp"
+#include "natmo/model/robots.hpp"
 #include "natmo/planning/planning.hpp"
 #include "natmo/planning/replan.hpp"
-#include "natmo/model/robots.hpp"
+#include "natmo/runtime/law.hpp"
 #include "natmo/runtime/simulation.hpp"
 #include "text_table.hpp"
 
@@ -677,9 +677,7 @@ int run_bench(const BenchOptions& options) {
 
   if (!options.quiet) {
     std::printf(
-        "natmo bench mbm: %zu problems from '%s', %d valid, %d with a start "
-        "or goal invalid for the panda's spheres (not counted), %d "
-        "unreadable; %d job%s, %.1f s\n",
+        "natmo bench mbm: %zu problems from '%s', %d valid, %d with a start or goal invalid for the panda's spheres (not counted), %d unreadable; %d job%s, %.1f s\n",
         problems.size(), options.dir.c_str(), valid, invalid, errors, jobs,
         jobs == 1 ? "" : "s", wall);
     table.print(stdout);
@@ -710,30 +708,29 @@ Command add_bench_command(CLI::App& natmo) {
   bench->require_subcommand(1, 1);
   CLI::App* app = bench->add_subcommand(
       "mbm",
-      "Run MotionBenchMaker problems (scene/request YAML) on the panda: "
-      "natural motion, with replanning, and plan-then-follow.");
-  app->add_option("DIR", options->dir,
-                  "Folder of problem families (sceneNNNN.yaml + "
-                  "requestNNNN.yaml), or one family's folder")
+      "Run MotionBenchMaker problems (scene/request YAML) on the panda: natural motion, with replanning, and plan-then-follow.");
+  app->add_option(
+         "DIR", options->dir,
+         "Folder of problem families (sceneNNNN.yaml + requestNNNN.yaml), or one family's folder")
       ->required();
   app->add_option("--limit", options->limit,
                   "The first N problems of each family (default: all)");
   app->add_option("--family", options->families,
                   "Only these families (repeat or comma-separate)")
       ->delimiter(',');
-  app->add_option("--mode", options->modes,
-                  "potential, hybrid, plan (repeat or comma-separate; "
-                  "default: all three)")
+  app->add_option(
+         "--mode", options->modes,
+         "potential, hybrid, plan (repeat or comma-separate; default: all three)")
       ->delimiter(',');
   app->add_option("--jobs", options->jobs, "Threads (each runs whole problems)")
       ->capture_default_str();
-  app->add_option("--json", options->json,
-                  "Write the results here (default bench_mbm.json, in --out "
-                  "when given)");
+  app->add_option(
+      "--json", options->json,
+      "Write the results here (default bench_mbm.json, in --out when given)");
   app->add_option("--out", options->out, "Folder for the JSON results");
-  app->add_option("--write-tasks", options->tasks_dir,
-                  "Folder to write each problem's task file into (the hybrid "
-                  "task; rerun one with natmo run)")
+  app->add_option(
+         "--write-tasks", options->tasks_dir,
+         "Folder to write each problem's task file into (the hybrid task; rerun one with natmo run)")
       ->check(CLI::ExistingDirectory);
   app->add_flag("--progress", options->progress,
                 "Progress bar even when stderr is not a terminal");
@@ -765,22 +762,22 @@ Command add_bench_command(CLI::App& natmo) {
       ->capture_default_str();
   app->add_option("--plan-time", t.plan_time, "Planning time per attempt [s]")
       ->capture_default_str();
-  app->add_option("--goal-cap", t.goal_cap,
-                  "Cap each obstacle pair's influence at this fraction of its "
-                  "clearance at the goal (0: off)");
+  app->add_option(
+      "--goal-cap", t.goal_cap,
+      "Cap each obstacle pair's influence at this fraction of its clearance at the goal (0: off)");
   app->add_option("--margin", t.margin, "Planner clearance to objects [m]");
   app->add_option("--resolution", t.resolution,
                   "Planner motion check step [rad]");
-  app->add_flag("--scaled-saturation", t.scaled_saturation,
-                "Meet the effort limits by scaling the whole feedback torque "
-                "(keeps its direction) instead of clipping each joint");
+  app->add_flag(
+      "--scaled-saturation", t.scaled_saturation,
+      "Meet the effort limits by scaling the whole feedback torque (keeps its direction) instead of clipping each joint");
   app->add_option("--funnel-distance", t.funnel_distance,
                   "Distance to a waypoint that switches to the next [rad]");
   app->add_option("--funnel-speed", t.funnel_speed,
                   "Joint speed below which a waypoint may switch [rad/s]");
-  app->add_option("--spacing", t.spacing,
-                  "Largest joint-space step between waypoints [rad] (0: as "
-                  "planned)");
+  app->add_option(
+      "--spacing", t.spacing,
+      "Largest joint-space step between waypoints [rad] (0: as planned)");
   app->add_option("--attempts", t.attempts, "Replans allowed per run")
       ->capture_default_str();
   return {bench, [options, app] {

@@ -21,9 +21,9 @@ Command add_compile_command(CLI::App& natmo) {
   std::vector<std::string> passes = {"parse", "check"};
   for (const std::string& pass : compiler::lowering_passes())
     passes.push_back(pass);
-  app->add_option("--dump-after", options->dump_after,
-                  "Print the program after this pass (parse, check, or a "
-                  "lowering pass)")
+  app->add_option(
+         "--dump-after", options->dump_after,
+         "Print the program after this pass (parse, check, or a lowering pass)")
       ->check(CLI::IsMember(passes));
   return {app, [options] {
             return compiler::run_compile(*options, std::cout, std::cerr);

@@ -207,8 +207,7 @@ void print_table(const Inspection& in) {
   print_matrix(in.tip_pose, {}, {"x axis", "y axis", "z axis", "origin [m]"});
 
   fmt::print(
-      "\ntip Jacobian (base frame; rows vx vy vz [m/s], wx wy wz "
-      "[rad/s] per unit joint rate)\n");
+      "\ntip Jacobian (base frame; rows vx vy vz [m/s], wx wy wz [rad/s] per unit joint rate)\n");
   print_matrix(in.jacobian, {"vx", "vy", "vz", "wx", "wy", "wz"}, joint_labels);
 
   fmt::print("\nmass matrix M(q), armature included [kg m^2 | kg]\n");

@@ -387,8 +387,7 @@ std::string human_summary(const ir::Task& task, const RunResult& r) {
                      r.divergence->reason);
   }
   s += fmt::format(
-      "  energy: {:.6g} J -> {:.6g} J, largest increase {:.3g} J ({:.3g} "
-      "relative){}\n",
+      "  energy: {:.6g} J -> {:.6g} J, largest increase {:.3g} J ({:.3g} relative){}\n",
       r.energy.initial, r.energy.final, r.energy.max_increase,
       r.energy.max_increase_relative,
       r.energy.exact ? "" : " [" + r.energy.note + "]");
@@ -435,8 +434,7 @@ int run_task(const RunOptions& options) {
   if (!options.payload.empty()) {
     if (options.payload.size() != 1 && options.payload.size() != 4) {
       throw UsageError(
-          "--payload takes MASS or MASS,X,Y,Z (kg, then the COM in the tip "
-          "frame, m)");
+          "--payload takes MASS or MASS,X,Y,Z (kg, then the COM in the tip frame, m)");
     }
     if (!(options.payload[0] > 0))
       throw UsageError("--payload: the mass must be positive");
@@ -509,9 +507,9 @@ Command add_run_command(CLI::App& natmo) {
   CLI::App* app = natmo.add_subcommand(
       "run",
       "Run a task's feedback law on the simulated arm (exit 0: goal reached).");
-  app->add_option("FILE", options->file,
-                  "Task file (.natmo), or its IR (.json, from natmo compile "
-                  "--emit json)")
+  app->add_option(
+         "FILE", options->file,
+         "Task file (.natmo), or its IR (.json, from natmo compile --emit json)")
       ->required();
   app->add_option("--task", options->task,
                   "Task to run (default: the file's only task)");
@@ -532,9 +530,9 @@ Command add_run_command(CLI::App& natmo) {
                   "Write DIR/trajectory.csv and DIR/summary.json");
   app->add_flag("--quiet", options->quiet, "No progress bar and no summary");
   app->add_flag("--json", options->json, "Print the summary as JSON");
-  app->add_option("--payload", options->payload,
-                  "Tip payload unknown to the controller: MASS[,X,Y,Z] (kg, m "
-                  "in the tip frame); replaces the task's `plant payload`")
+  app->add_option(
+         "--payload", options->payload,
+         "Tip payload unknown to the controller: MASS[,X,Y,Z] (kg, m in the tip frame); replaces the task's `plant payload`")
       ->delimiter(',');
   app->add_flag(
       "--payload-known", options->payload_known,
@@ -553,12 +551,12 @@ Command add_run_command(CLI::App& natmo) {
                 "With `on stall replan`: plan from the start before moving");
   app->add_option("--planner-margin", options->planner_margin,
                   "Clearance the replanner keeps from the objects [m]");
-  app->add_option("--waypoint-spacing", options->waypoint_spacing,
-                  "Largest step between waypoints of a plan [rad] (0: as "
-                  "planned)");
-  app->add_option("--goal-influence-cap", options->goal_influence_cap,
-                  "Cap each obstacle pair's influence at this fraction of its "
-                  "clearance at the joint goal (0: off)");
+  app->add_option(
+      "--waypoint-spacing", options->waypoint_spacing,
+      "Largest step between waypoints of a plan [rad] (0: as planned)");
+  app->add_option(
+      "--goal-influence-cap", options->goal_influence_cap,
+      "Cap each obstacle pair's influence at this fraction of its clearance at the joint goal (0: off)");
   return {app, [options] { return run_task(*options); }};
 }
 

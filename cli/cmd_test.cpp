@@ -232,10 +232,9 @@ void check_fail_file(FileJob& job) {
   if (expected.empty()) {
     job.lines.push_back(
         {Verdict::kFail, 1, "compile", "expect-error",
-         fmt::format("a fail_ file needs a '# expect-error: LINE:COL: TEXT' "
-                     "comment naming the error it must produce; it produced: "
-                     "{}",
-                     list_errors(errors))});
+         fmt::format(
+             "a fail_ file needs a '# expect-error: LINE:COL: TEXT' comment naming the error it must produce; it produced: {}",
+             list_errors(errors))});
     return;
   }
   std::vector<bool> used(errors.size(), false);
@@ -262,11 +261,11 @@ void check_fail_file(FileJob& job) {
   }
   for (std::size_t i = 0; i < errors.size(); ++i) {
     if (used[i]) continue;
-    job.lines.push_back({Verdict::kFail, errors[i].line, "compile",
-                         "unexpected error",
-                         fmt::format("unexpected error {}{} (add an "
-                                     "'# expect-error:' comment for it)",
-                                     errors[i].where(), errors[i].message)});
+    job.lines.push_back(
+        {Verdict::kFail, errors[i].line, "compile", "unexpected error",
+         fmt::format(
+             "unexpected error {}{} (add an '# expect-error:' comment for it)",
+             errors[i].where(), errors[i].message)});
   }
 }
 
@@ -410,15 +409,13 @@ std::string junit_xml(const std::vector<FileReport>& files) {
   }
   std::string xml = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
   xml += fmt::format(
-      "<testsuites name=\"natmo test\" tests=\"{}\" failures=\"{}\" "
-      "skipped=\"{}\" errors=\"0\" time=\"{:.3f}\">\n",
+      "<testsuites name=\"natmo test\" tests=\"{}\" failures=\"{}\" skipped=\"{}\" errors=\"0\" time=\"{:.3f}\">\n",
       all.total(), all.failed, all.skipped, all_seconds);
   for (const FileReport& f : files) {
     Counts counts;
     for (const Line& l : f.lines) counts.add(l.verdict);
     xml += fmt::format(
-        "  <testsuite name=\"{}\" tests=\"{}\" failures=\"{}\" skipped=\"{}\" "
-        "errors=\"0\" time=\"{:.3f}\">\n",
+        "  <testsuite name=\"{}\" tests=\"{}\" failures=\"{}\" skipped=\"{}\" errors=\"0\" time=\"{:.3f}\">\n",
         xml_escape(f.path), counts.total(), counts.failed, counts.skipped,
         f.seconds);
     for (const Line& l : f.lines) {
@@ -426,8 +423,7 @@ std::string junit_xml(const std::vector<FileReport>& files) {
           l.line > 0 ? fmt::format("{}: {} (line {})", l.label, l.text, l.line)
                      : fmt::format("{}: {}", l.label, l.text);
       xml += fmt::format(
-          "    <testcase name=\"{}\" classname=\"{}\" file=\"{}\" "
-          "line=\"{}\"",
+          "    <testcase name=\"{}\" classname=\"{}\" file=\"{}\" line=\"{}\"",
           xml_escape(name), xml_escape(f.path + "." + l.label),
           xml_escape(f.path), l.line);
       if (l.verdict == Verdict::kPass) {
@@ -600,8 +596,7 @@ int run_tests(const TestOptions& options) {
   std::size_t task_count = 0;
   for (FileJob* file : kept) task_count += file->tasks.size();
   std::cerr << fmt::format(
-      "natmo test: {} file{}, {} task{}, {} simulation{} in {:.1f} s over {} "
-      "job{}\n",
+      "natmo test: {} file{}, {} task{}, {} simulation{} in {:.1f} s over {} job{}\n",
       kept.size(), kept.size() == 1 ? "" : "s", task_count,
       task_count == 1 ? "" : "s", runs.size(), runs.size() == 1 ? "" : "s",
       std::chrono::duration<double>(std::chrono::steady_clock::now() - begin)
@@ -623,8 +618,7 @@ Command add_test_command(CLI::App& natmo) {
   auto options = std::make_shared<TestOptions>();
   CLI::App* app = natmo.add_subcommand(
       "test",
-      "Check the expectations of task files (exit 0: all held, 1: some "
-      "failed).");
+      "Check the expectations of task files (exit 0: all held, 1: some failed).");
   app->add_option("PATH", options->paths,
                   "Task files, or folders searched recursively for *.natmo")
       ->required();
@@ -634,9 +628,9 @@ Command add_test_command(CLI::App& natmo) {
   app->add_option("--junit", options->junit, "Write a JUnit XML report here");
   app->add_option("--filter", options->filter,
                   "Keep files whose path, or tasks whose name, contains TEXT");
-  app->add_option("--duration", options->duration,
-                  "Simulated time of every run [s] (default: 1.5x the task's "
-                  "largest `within`, else 10 s)")
+  app->add_option(
+         "--duration", options->duration,
+         "Simulated time of every run [s] (default: 1.5x the task's largest `within`, else 10 s)")
       ->check(CLI::PositiveNumber);
   return {app, [options] { return run_tests(*options); }};
 }

@@ -64,8 +64,8 @@ int main(int argc, char** argv) {
       return natmo::cli::kExitInternal;
     }
   }
-  fmt::print(stderr,
-             "natmo: error: no subcommand given; run 'natmo --help' for the "
-             "list\n");
+  fmt::print(
+      stderr,
+      "natmo: error: no subcommand given; run 'natmo --help' for the list\n");
   return kExitUsage;
 }

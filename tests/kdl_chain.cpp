@@ -109,9 +109,9 @@ KdlChain kdl_chain_from_urdf(const std::string& urdf_xml,
       case urdf::Joint::FIXED:
         break;
       default:
-        throw std::runtime_error("kdl_chain: joint '" + joint.name +
-                                 "' is neither revolute, continuous, "
-                                 "prismatic nor fixed");
+        throw std::runtime_error(
+            "kdl_chain: joint '" + joint.name +
+            "' is neither revolute, continuous, prismatic nor fixed");
     }
     // The inertia of a KDL segment is expressed in its tip frame, which is
     // the child link frame here.

@@ -131,28 +131,24 @@ TEST_CASE("the builder honours base and tip") {
 }
 
 TEST_CASE("builder errors name the fault and the fix") {
-  CHECK_THROWS_WITH(sample_tree().build("", "tipp"),
-                    "unknown tip link 'tipp' (did you mean 'tip'?); links: "
-                    "'base', 'a', 'a_tool', "
-                    "'b', 'tip', 'finger'");
-  CHECK_THROWS_WITH(sample_tree().build("b", "a"),
-                    "no path from base link 'b' to tip link 'a': the tip must "
-                    "lie below the base "
-                    "in the link tree");
+  CHECK_THROWS_WITH(
+      sample_tree().build("", "tipp"),
+      "unknown tip link 'tipp' (did you mean 'tip'?); links: 'base', 'a', 'a_tool', 'b', 'tip', 'finger'");
+  CHECK_THROWS_WITH(
+      sample_tree().build("b", "a"),
+      "no path from base link 'b' to tip link 'a': the tip must lie below the base in the link tree");
   ArmModelBuilder no_inertial = sample_tree();
   no_inertial.add_link({"c", std::nullopt, {}});
   no_inertial.add_joint(joint("j3", ArmModelBuilder::JointKind::kRevolute,
                               "tip", "c", {0, 0, 0}));
   CHECK_THROWS_WITH(
       no_inertial.build("", "c"),
-      "link 'c' has no <inertial>: every link moved by a joint needs mass and "
-      "inertia for dynamics; add <inertial> with <mass>, <origin> and "
-      "<inertia> to it");
+      "link 'c' has no <inertial>: every link moved by a joint needs mass and inertia for dynamics; add <inertial> with <mass>, <origin> and <inertia> to it");
   ArmModelBuilder two_roots = sample_tree();
   two_roots.add_link({"stray", std::nullopt, {}});
-  CHECK_THROWS_WITH(two_roots.build(),
-                    "robot 'sample' has 2 root links ('base', 'stray'): a "
-                    "model must be one tree");
+  CHECK_THROWS_WITH(
+      two_roots.build(),
+      "robot 'sample' has 2 root links ('base', 'stray'): a model must be one tree");
   ArmModelBuilder bad_axis = sample_tree();
   bad_axis.add_link({"d", point_mass(1, {0, 0, 0}), {}});
   bad_axis.add_joint(joint("j4", ArmModelBuilder::JointKind::kRevolute, "tip",

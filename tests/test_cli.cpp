@@ -438,9 +438,10 @@ TEST_CASE("run warns when the damping is too high for the control period",
   fs::remove(task_path);
   INFO("stderr (1 ms): " << chatter.err);
   CHECK(chatter.status == 1);  // the chattering wrist never settles
-  CHECK_THAT(chatter.err,
-             Catch::Contains(":5:3: warning: the damping is too high for a "
-                             "1 ms control period"));
+  CHECK_THAT(
+      chatter.err,
+      Catch::Contains(
+          ":5:3: warning: the damping is too high for a 1 ms control period"));
   CHECK_THAT(chatter.err, Catch::Contains("joint 6 (panda_joint7)"));
   INFO("stderr (0.2 ms): " << fine.err);
   CHECK(fine.status == 0);
@@ -459,9 +460,10 @@ TEST_CASE("run warns when the stiffness is too high for the damping", "[cli]") {
   fs::remove(stiff);
   fs::remove(moderate);
   INFO("stderr (1e5): " << grows.err);
-  CHECK_THAT(grows.err,
-             Catch::Contains(":4:3: warning: the goal stiffness is too high "
-                             "for its damping at a 1 ms control period"));
+  CHECK_THAT(
+      grows.err,
+      Catch::Contains(
+          ":4:3: warning: the goal stiffness is too high for its damping at a 1 ms control period"));
   CHECK_THAT(grows.err,
              Catch::Contains("K1 T / 2 = 50 is above its damping 8"));
   INFO("stderr (5000): " << fine.err);
@@ -528,10 +530,11 @@ TEST_CASE("run reports an IR file it cannot use with status 2", "[cli]") {
     fs::remove(path);
     CHECK(run.status == 2);
     CHECK(run.out.empty());
-    CHECK_THAT(run.err,
-               Catch::StartsWith("natmo: error: '" + path.string() +
-                                 "' is not a valid natmo IR: task reach: "
-                                 "start has 7 entries, the robot 3 joints"));
+    CHECK_THAT(
+        run.err,
+        Catch::StartsWith(
+            "natmo: error: '" + path.string() +
+            "' is not a valid natmo IR: task reach: start has 7 entries, the robot 3 joints"));
   }
   SECTION("no such file") {
     const RunResult run = run_natmo({"run", "no_such_task.ir.json"});

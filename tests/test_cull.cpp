@@ -22,8 +22,7 @@ using geometry_test::random_pose;
 using geometry_test::random_solids;
 
 TEST_CASE(
-    "the cull distance of a point is the exact distance clamped at zero, for "
-    "every shape") {
+    "the cull distance of a point is the exact distance clamped at zero, for every shape") {
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   int inside[4] = {0, 0, 0, 0}, outside[4] = {0, 0, 0, 0};
@@ -136,8 +135,7 @@ Eigen::VectorXd random_q(const natmo::ArmModel& model, std::mt19937& rng) {
 }  // namespace
 
 TEST_CASE(
-    "the law measures exactly the pairs within influence, with the brute-force "
-    "gradient") {
+    "the law measures exactly the pairs within influence, with the brute-force gradient") {
   const std::string robot =
       GENERATE(as<std::string>{}, "panda", "iiwa14", "ur5e");
   const natmo::ArmModel model = natmo::builtin_robot(robot);
@@ -197,8 +195,7 @@ TEST_CASE(
 }
 
 TEST_CASE(
-    "the broad phase keeps every primitive pair closer than its margin, and "
-    "the deepest penetration is the brute-force one") {
+    "the broad phase keeps every primitive pair closer than its margin, and the deepest penetration is the brute-force one") {
   const std::string robot =
       GENERATE(as<std::string>{}, "panda", "iiwa14", "ur5e");
   const auto clusters = GENERATE(natmo::PrimitiveClusters::kPerBody,
@@ -264,8 +261,7 @@ TEST_CASE(
 }
 
 TEST_CASE(
-    "the broad phase keeps every sphere within its own margin, per cluster "
-    "object, and follows margin changes") {
+    "the broad phase keeps every sphere within its own margin, per cluster object, and follows margin changes") {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   std::vector<Solid> solids = random_solids(rng);

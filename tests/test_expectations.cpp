@@ -19,8 +19,8 @@
 #include <vector>
 
 #include "natmo/compiler/driver.hpp"
-#include "natmo/runtime/expectations.hpp"
 #include "natmo/model/robots.hpp"
+#include "natmo/runtime/expectations.hpp"
 #include "natmo/runtime/simulation.hpp"
 #include "natmo_process.hpp"
 #include "sim_test_tasks.hpp"
@@ -397,10 +397,7 @@ TEST_CASE("URDF models load from several threads at once") {
   // urdfdom reports through console_bridge's one global handler; the loader
   // serialises its capture, so every thread gets its own error text.
   const std::string broken =
-      "<robot name=\"r\"><link name=\"a\"/><joint name=\"j\" "
-      "type=\"revolute\"><parent link=\"a\"/><child link=\"missing\"/>"
-      "<axis xyz=\"0 0 1\"/><limit lower=\"0\" upper=\"1\" effort=\"1\" "
-      "velocity=\"1\"/></joint></robot>";
+      "<robot name=\"r\"><link name=\"a\"/><joint name=\"j\" type=\"revolute\"><parent link=\"a\"/><child link=\"missing\"/><axis xyz=\"0 0 1\"/><limit lower=\"0\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint></robot>";
   std::string serial_error;
   try {
     natmo::load_urdf_string(broken, "broken.urdf");
@@ -521,11 +518,10 @@ TEST_CASE("natmo test leaves out files without a task of their own") {
   dir.write("parts/shelf.natmo",
             "scene shelf {\n  sphere ball at [2, 2, 0] radius 0.1\n}\n");
   dir.write("parts/partner.natmo", "import \"../fail_cycle.natmo\"\n");
-  dir.write("fail_cycle.natmo",
-            "# expect-error: import cycle: '../fail_cycle.natmo' is already "
-            "being imported (it imports this file, directly or through its "
-            "imports); remove one of the imports\n"
-            "import \"parts/partner.natmo\"\n");
+  dir.write(
+      "fail_cycle.natmo",
+      "# expect-error: import cycle: '../fail_cycle.natmo' is already being imported (it imports this file, directly or through its imports); remove one of the imports\n"
+      "import \"parts/partner.natmo\"\n");
   const Exec r = run_natmo({"test", dir.path.string(), "--jobs", "1"});
   INFO(r.out << r.err);
   const std::vector<std::string> lines = lines_of(r.out);
@@ -673,10 +669,11 @@ TEST_CASE("natmo test: fail_ files must fail with the expected error") {
   CHECK_THAT(lines[0],
              Catch::StartsWith("FAIL " + d +
                                "broken.natmo:1  compile: does not compile: "));
-  CHECK_THAT(lines[1],
-             Catch::StartsWith("FAIL " + d +
-                               "fail_compiles.natmo:1  compile: expected error "
-                               "1:1: something; got: no error"));
+  CHECK_THAT(
+      lines[1],
+      Catch::StartsWith(
+          "FAIL " + d +
+          "fail_compiles.natmo:1  compile: expected error 1:1: something; got: no error"));
   CHECK_THAT(lines[2],
              Catch::StartsWith(
                  "FAIL " + d +
@@ -685,11 +682,12 @@ TEST_CASE("natmo test: fail_ files must fail with the expected error") {
         "PASS " + d + "fail_right.natmo:1  compile: error " + moved);
   CHECK(lines[4] ==
         "PASS " + d + "fail_text_only.natmo:1  compile: error " + moved);
-  CHECK_THAT(lines[5],
-             Catch::StartsWith("FAIL " + d +
-                               "fail_wrong.natmo:1  compile: expected error "
-                               "2:11: unknown robot 'panda'; got: " +
-                               moved));
+  CHECK_THAT(
+      lines[5],
+      Catch::StartsWith(
+          "FAIL " + d +
+          "fail_wrong.natmo:1  compile: expected error 2:11: unknown robot 'panda'; got: " +
+          moved));
   // The error it did produce was expected by no comment.
   CHECK_THAT(lines[6],
              Catch::StartsWith(

@@ -138,8 +138,7 @@ std::map<DK, Maker> triggers() {
       "use robot panda_arm tip panda_link0\ntask t {\n  start q []\n"
       "  damping 1\n  plant payload 2 kg\n}\n");
   t[DK::kLimitsReversed] = text(
-      "robot r {\n  joint revolute a 1 {\n    mass 1\n    limits 1 to -1\n  "
-      "}\n}\n"
+      "robot r {\n  joint revolute a 1 {\n    mass 1\n    limits 1 to -1\n  }\n}\n"
       "use robot r\n");
   t[DK::kMissingShapeProperty] =
       text(scene_task("  sphere ball at [1, 1, 1]\n"));
@@ -148,9 +147,8 @@ std::map<DK, Maker> triggers() {
   t[DK::kDuplicateProperty] =
       text(scene_task("  sphere ball at [1, 1, 1] at [1, 1, 2] radius 0.1\n"));
   t[DK::kUnitMismatch] = text(task("  limits margin 3 cm gain 1\n"));
-  t[DK::kUnitNotAllowed] =
-      text(task("  expect converged tolerance 1 mm\n  on stall replan with rrt "
-                "attempts 2 s\n"));
+  t[DK::kUnitNotAllowed] = text(task(
+      "  expect converged tolerance 1 mm\n  on stall replan with rrt attempts 2 s\n"));
   t[DK::kExprUnitMismatch] = text(task("  potential p = q[0] - 1 m\n"));
   t[DK::kUnknownFunction] = text(task("  potential p = sine(q[0])\n"));
   t[DK::kUnknownVariable] = text(task("  potential p = x^2\n"));
@@ -230,11 +228,11 @@ TEST_CASE("diagnostics: printed form", "[front][diagnostics]") {
   const auto c2 = compile(
       "use robot panda\nscene s {\n}\ntask t {\n" + kStart + kGoal + kDamping +
       "  scene s\n  avoid scene influence 12 deg gain 0.05\n}\n");
-  CHECK(c2->diags.render() ==
-        "t.natmo:9:25: error: the influence distance must be a length, but `12 "
-        "deg` is an angle\n"
-        "  avoid scene influence 12 deg gain 0.05\n"
-        "                        ^~~~~~\n");
+  CHECK(
+      c2->diags.render() ==
+      "t.natmo:9:25: error: the influence distance must be a length, but `12 deg` is an angle\n"
+      "  avoid scene influence 12 deg gain 0.05\n"
+      "                        ^~~~~~\n");
 }
 
 TEST_CASE("diagnostics: did you mean", "[front][diagnostics]") {
@@ -253,11 +251,9 @@ TEST_CASE(
   const auto c =
       compile(task("  orient tip to rpy [0, 0, 0] stiffness diag(1, -2, 1)\n"));
   REQUIRE(c->diags.has(DK::kMatrixNotPositiveDefinite));
-  CHECK(c->diags.diagnostics()[0].message ==
-        "the stiffness of `orient tip` is not positive definite (Cholesky "
-        "fails): its "
-        "smallest eigenvalue is -2; use a symmetric matrix with positive "
-        "eigenvalues");
+  CHECK(
+      c->diags.diagnostics()[0].message ==
+      "the stiffness of `orient tip` is not positive definite (Cholesky fails): its smallest eigenvalue is -2; use a symmetric matrix with positive eigenvalues");
   // A full matrix with a negative eigenvalue: [[1, 2], [2, 1]] has -1.
   const auto full = compile(
       "use robot planar2r\ntask t {\n  start q [0, 0]\n"
@@ -289,30 +285,24 @@ TEST_CASE("diagnostics: expectation checks name the place and the fix",
   };
   const Case cases[] = {
       {"  expect stalled as saddel\n", DK::kUnknownStallClass,
-       "unknown stall class 'saddel'; stall classes: local_minimum, saddle, "
-       "singularity, joint_limit, plant_mismatch, unclassified"},
+       "unknown stall class 'saddel'; stall classes: local_minimum, saddle, singularity, joint_limit, plant_mismatch, unclassified"},
       {"  expect final q near [0, 0] tolerance 0.01\n", DK::kVectorSize,
        "`expect final q near` has 2 values, but robot 'panda' has 7 joints"},
       {"  expect final q near [0, 0, 0, -1, 0, 1, 0] tolerance 1 cm\n",
        DK::kUnitMismatch,
-       "the tolerance of `expect final q near` must be an angle, but `1 cm` "
-       "is a length"},
+       "the tolerance of `expect final q near` must be an angle, but `1 cm` is a length"},
       {"  expect max torque <= 3 deg\n", DK::kUnitMismatch,
-       "the bound of `expect max torque` must be a torque (Nm) or a force "
-       "(N), but `3 deg` is an angle"},
+       "the bound of `expect max torque` must be a torque (Nm) or a force (N), but `3 deg` is an angle"},
       {"  expect energy nonincreasing tolerance 2 s\n", DK::kUnitMismatch,
-       "the tolerance of `expect energy nonincreasing` must be an energy, "
-       "but `2 s` is a time"},
+       "the tolerance of `expect energy nonincreasing` must be an energy, but `2 s` is a time"},
       {"  expect converged within 2 m\n", DK::kUnitMismatch,
-       "the time limit of `expect converged` must be a time, but `2 m` is a "
-       "length"},
+       "the time limit of `expect converged` must be a time, but `2 m` is a length"},
       {"  expect max torque <= 0\n", DK::kNotPositive,
        "the bound of `expect max torque` must be positive, but is 0"},
       {"  expect converged from 0 random starts seed 1\n", DK::kNotPositive,
        "the number of random starts must be positive, but is 0"},
       {"  expect converged from 10 random starts seed 1.5\n", DK::kInvalidSeed,
-       "the seed must be a whole number from 0 to 18446744073709551615 (e.g. "
-       "`seed 7`), but is 1.5"},
+       "the seed must be a whole number from 0 to 18446744073709551615 (e.g. `seed 7`), but is 1.5"},
       {"  on stall replan\n  expect replans <= 0.5\n", DK::kNotWholeNumber,
        "the number of replans must be a whole number, but is 0.5"},
   };
@@ -359,18 +349,17 @@ TEST_CASE("diagnostics: unknown names in expectations suggest the near one",
 
 TEST_CASE("diagnostics: replanning outcomes without `on stall replan` warn",
           "[front][diagnostics][expect]") {
-  const auto c =
-      compile(task("  expect status failed\n  expect status "
-                   "timeout\n  expect replans <= 2\n"));
+  const auto c = compile(task(
+      "  expect status failed\n  expect status timeout\n  expect replans <= 2\n"));
   CHECK_FALSE(c->diags.has_errors());
   REQUIRE(kinds(*c) ==
           std::vector<DK>{DK::kExpectWithoutReplan, DK::kExpectWithoutReplan});
-  CHECK(c->diags.diagnostics()[0].message ==
-        "`expect status failed` can never hold: task 't' has no `on stall "
-        "replan`");
-  CHECK(c->diags.diagnostics()[1].message ==
-        "`expect replans <= 2` is always met: task 't' has no `on stall "
-        "replan`");
+  CHECK(
+      c->diags.diagnostics()[0].message ==
+      "`expect status failed` can never hold: task 't' has no `on stall replan`");
+  CHECK(
+      c->diags.diagnostics()[1].message ==
+      "`expect replans <= 2` is always met: task 't' has no `on stall replan`");
   // `on stall replan` after the expectation counts too.
   CHECK(compile(task("  expect replans <= 2\n  on stall replan\n"))
             ->diags.render() == "");

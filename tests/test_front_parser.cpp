@@ -227,32 +227,24 @@ TEST_CASE("parser: broken expectations report once, with a near word",
   };
   const Case cases[] = {
       {"expect colision",
-       "expected `converged`, `no`, `stalled`, `energy`, "
-       "`replans`, `status`, `final` or `max` but found `colision`",
+       "expected `converged`, `no`, `stalled`, `energy`, `replans`, `status`, `final` or `max` but found `colision`",
        ""},
       {"expect stalld",
-       "expected `converged`, `no`, `stalled`, `energy`, "
-       "`replans`, `status`, `final` or `max` but found `stalld`",
+       "expected `converged`, `no`, `stalled`, `energy`, `replans`, `status`, `final` or `max` but found `stalld`",
        "did you mean `stalled`?"},
       {"expect converged tolerence 1 mm",
-       "expected `within`, `tolerance`, "
-       "`from` or a new line but found `tolerence`",
+       "expected `within`, `tolerance`, `from` or a new line but found `tolerence`",
        "did you mean `tolerance`?"},
       {"expect replans 2", "expected `<=` but found the number `2`", ""},
       {"expect max torque < 2", "unexpected character '<'", ""},
       {"expect converged from 5 random starts",
-       "expected `within limits` or "
-       "`seed` but found a new line",
-       ""},
+       "expected `within limits` or `seed` but found a new line", ""},
       {"expect no collision from 5 random starts within limits sed 2",
        "expected `seed` but found `sed`", "did you mean `seed`?"},
       {"expect final q near [0, 0]",
-       "expected `tolerance` but found a new "
-       "line",
-       ""},
+       "expected `tolerance` but found a new line", ""},
       {"on stall replan wth rrt",
-       "expected `with`, `within`, `attempts` or a "
-       "new line but found `wth`",
+       "expected `with`, `within`, `attempts` or a new line but found `wth`",
        "did you mean `with`?"},
   };
   for (const Case& c : cases) {
@@ -299,9 +291,8 @@ TEST_CASE("parser: the formatter's infix keeps the tree", "[front][parser]") {
 
 TEST_CASE("parser: recovery gives one message per mistake", "[front][parser]") {
   SECTION("a broken statement does not hide the next one") {
-    auto p =
-        run("task t {\n  goal tip [1, 2, 3] stiffness 1\n  damping\n  start q "
-            "[0]\n}\n");
+    auto p = run(
+        "task t {\n  goal tip [1, 2, 3] stiffness 1\n  damping\n  start q [0]\n}\n");
     CHECK(kinds(*p) ==
           std::vector<DiagnosticKind>{DiagnosticKind::kExpectedToken,
                                       DiagnosticKind::kExpectedToken});
@@ -310,9 +301,8 @@ TEST_CASE("parser: recovery gives one message per mistake", "[front][parser]") {
     CHECK(std::holds_alternative<ast::Start>(task.body[0]));
   }
   SECTION("independent mistakes in different blocks each report") {
-    auto p =
-        run("scene s {\n  sphere b at [0, 0] radius\n}\ntask t {\n  gaol q "
-            "[0]\n}\n");
+    auto p = run(
+        "scene s {\n  sphere b at [0, 0] radius\n}\ntask t {\n  gaol q [0]\n}\n");
     CHECK(kinds(*p) ==
           std::vector<DiagnosticKind>{DiagnosticKind::kExpectedToken,
                                       DiagnosticKind::kUnknownStatement,

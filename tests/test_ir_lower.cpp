@@ -173,11 +173,14 @@ task t {
   CHECK(avoid->map.object_name == "wall");
   CHECK(avoid->map.pair_count == 0);
   REQUIRE(p.tasks[0].notes.size() == 1);
-  CHECK(p.tasks[0].notes[0].find("`avoid` has no effect: the robot has no "
-                                 "collision primitives on its moving links") !=
-        std::string::npos);
-  CHECK(ir::to_text(p).find("map distance every collision sphere to object "
-                            "wall (#1): 0 pairs\n") != std::string::npos);
+  CHECK(
+      p.tasks[0].notes[0].find(
+          "`avoid` has no effect: the robot has no collision primitives on its moving links") !=
+      std::string::npos);
+  CHECK(
+      ir::to_text(p).find(
+          "map distance every collision sphere to object wall (#1): 0 pairs\n") !=
+      std::string::npos);
 }
 
 TEST_CASE("lowering runs named passes and can stop after each", "[ir][lower]") {
@@ -383,8 +386,7 @@ TEST_CASE("lowering refuses compilations with errors", "[ir][lower]") {
 }
 
 TEST_CASE(
-    "a broken guarantee of the checks is an internal error, not a "
-    "user error",
+    "a broken guarantee of the checks is an internal error, not a user error",
     "[ir][lower]") {
   auto c = checked(kReach);
   // A start vector of the wrong size, past the checks: the lowering asserts.
@@ -505,9 +507,9 @@ task t {
   CHECK(e[0].random_starts == 100);
   CHECK(e[0].within_limits);
   CHECK(e[0].seed == 7u);
-  CHECK(e[0].text ==
-        "expect converged within 8 s from 100 random starts within limits "
-        "seed 7");
+  CHECK(
+      e[0].text ==
+      "expect converged within 8 s from 100 random starts within limits seed 7");
   CHECK(e[0].loc.str() == "test.natmo:7:3");
   CHECK(e[1].tolerance == Approx(0.5 * M_PI / 180).epsilon(1e-15));
   CHECK(e[1].random_starts == 0);

@@ -216,12 +216,18 @@ TEST_CASE("IR text is stable", "[ir][print]") {
         std::string::npos);
   CHECK(text.find("d/dq[1] = 4 * (q[1] - 0.7853981634)") != std::string::npos);
   CHECK(text.find("@ reach.natmo:10:3") != std::string::npos);
-  CHECK(text.find("map distance every collision sphere to every scene "
-                  "object: 24 pairs\n") != std::string::npos);
-  CHECK(text.find("map distance every collision sphere to object post (#1): "
-                  "8 pairs\n") != std::string::npos);
-  CHECK(text.find("map distance the spheres of collisions [1] to objects "
-                  "[0, 2]: 8 pairs\n") != std::string::npos);
+  CHECK(
+      text.find(
+          "map distance every collision sphere to every scene object: 24 pairs\n") !=
+      std::string::npos);
+  CHECK(
+      text.find(
+          "map distance every collision sphere to object post (#1): 8 pairs\n") !=
+      std::string::npos);
+  CHECK(
+      text.find(
+          "map distance the spheres of collisions [1] to objects [0, 2]: 8 pairs\n") !=
+      std::string::npos);
   // Printing what was read back from JSON gives the same text.
   CHECK(ir::to_text(ir::from_json(ir::to_json(p))) == text);
 }
@@ -320,24 +326,19 @@ TEST_CASE("every expectation kind prints and round-trips through JSON",
   add(ir::ExpectKind::kMaxTorque, "expect max torque <= 87")->max_torque = 87;
 
   const std::string text = ir::to_text(p);
-  for (const char* line : {
-           "  expect converged within 8 tolerance 0.001 from 100 random "
-           "starts within limits seed 18446744073709551615  @ "
-           "reach.natmo:32:3\n",
-           "  expect no_collision from 20 random starts seed 0  @ "
-           "reach.natmo:33:3\n",
-           "  expect stalled as saddle  @ reach.natmo:34:3\n",
-           "  expect stalled as any  @ reach.natmo:35:3\n",
-           "  expect energy_nonincreasing tolerance default  @ "
-           "reach.natmo:36:3\n",
-           "  expect energy_nonincreasing tolerance 1e-09  @ "
-           "reach.natmo:37:3\n",
-           "  expect replans <= 2  @ reach.natmo:38:3\n",
-           "  expect status planner_timeout  @ reach.natmo:39:3\n",
-           "  expect final_q_near [0.1, -0.7853981634] tolerance 0.01  @ "
-           "reach.natmo:40:3\n",
-           "  expect max_torque <= 87  @ reach.natmo:41:3\n",
-       }) {
+  for (
+      const char* line : {
+          "  expect converged within 8 tolerance 0.001 from 100 random starts within limits seed 18446744073709551615  @ reach.natmo:32:3\n",
+          "  expect no_collision from 20 random starts seed 0  @ reach.natmo:33:3\n",
+          "  expect stalled as saddle  @ reach.natmo:34:3\n",
+          "  expect stalled as any  @ reach.natmo:35:3\n",
+          "  expect energy_nonincreasing tolerance default  @ reach.natmo:36:3\n",
+          "  expect energy_nonincreasing tolerance 1e-09  @ reach.natmo:37:3\n",
+          "  expect replans <= 2  @ reach.natmo:38:3\n",
+          "  expect status planner_timeout  @ reach.natmo:39:3\n",
+          "  expect final_q_near [0.1, -0.7853981634] tolerance 0.01  @ reach.natmo:40:3\n",
+          "  expect max_torque <= 87  @ reach.natmo:41:3\n",
+      }) {
     INFO(line);
     CHECK(text.find(line) != std::string::npos);
   }
@@ -419,9 +420,10 @@ TEST_CASE("a plant payload prints, round-trips and is validated",
   payload.loc = {"reach.natmo", 12, 3};
   p.tasks[0].plant_payload = payload;
   const std::string text = ir::to_text(p);
-  CHECK(text.find("plant payload mass 2.5 com [0, 0.01, 0.05] inertia "
-                  "diag(0.004, 0.004, 0.002)  @ reach.natmo:12:3") !=
-        std::string::npos);
+  CHECK(
+      text.find(
+          "plant payload mass 2.5 com [0, 0.01, 0.05] inertia diag(0.004, 0.004, 0.002)  @ reach.natmo:12:3") !=
+      std::string::npos);
 
   const std::string json = ir::to_json(p);
   const ir::Program back = ir::from_json(json);

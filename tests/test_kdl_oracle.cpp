@@ -318,8 +318,7 @@ constexpr const char* kFixtureUrdf = R"(<?xml version="1.0"?>
 }  // namespace
 
 TEST_CASE(
-    "KDL oracle conventions: Jacobian is [linear; angular] at the tip, base "
-    "frame",
+    "KDL oracle conventions: Jacobian is [linear; angular] at the tip, base frame",
     "[kdl]") {
   // Checks the oracle itself against finite differences of its own FK, so
   // that a misread KDL convention cannot pass as agreement.

@@ -330,8 +330,7 @@ TEST_CASE("culling far obstacles changes nothing") {
 }
 
 TEST_CASE(
-    "the torque is gravity minus damping minus the gradient, saturated at the "
-    "limits") {
+    "the torque is gravity minus damping minus the gradient, saturated at the limits") {
   const natmo::ArmModel model = natmo::builtin_robot("panda_arm");
   natmo::ir::Task task = every_kind_task(model, 0.1);
   natmo::Law law(model, task);

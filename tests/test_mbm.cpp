@@ -15,12 +15,12 @@
 #include <string>
 #include <vector>
 
-#include "natmo/mbm/mbm_problem.hpp"
 #include "natmo/compiler/driver.hpp"
 #include "natmo/compiler/lower.hpp"
 #include "natmo/compiler/sema.hpp"
-#include "natmo/planning/planning.hpp"
+#include "natmo/mbm/mbm_problem.hpp"
 #include "natmo/model/robots.hpp"
+#include "natmo/planning/planning.hpp"
 #include "natmo_process.hpp"
 
 namespace {
@@ -90,14 +90,13 @@ TEST_CASE("mbm: request values come back in the model's joint order", "[mbm]") {
     const fs::path path = dir / "request0001.yaml";
     write(path, request_yaml(start_names, start, goal_names, goal));
 
-    const natmo::MbmRequest request =
-        natmo::read_mbm_request(path.string());
+    const natmo::MbmRequest request = natmo::read_mbm_request(path.string());
     CHECK(request.start.size() == 9);
     CHECK(request.goal.size() == 7);
-    const Eigen::VectorXd q_start = natmo::mbm_joint_vector(
-        model, request.start, "start", path.string());
-    const Eigen::VectorXd q_goal = natmo::mbm_joint_vector(
-        model, request.goal, "goal", path.string());
+    const Eigen::VectorXd q_start =
+        natmo::mbm_joint_vector(model, request.start, "start", path.string());
+    const Eigen::VectorXd q_goal =
+        natmo::mbm_joint_vector(model, request.goal, "goal", path.string());
     REQUIRE(q_start.size() == model.dof());
     for (int j = 0; j < model.dof(); ++j) {
       const std::string& joint = model.joints[j].name;
@@ -118,8 +117,7 @@ TEST_CASE("mbm: bad requests are errors naming the file and the field",
   auto message_of = [&](const std::string& text) {
     write(path, text);
     try {
-      const natmo::MbmRequest r =
-          natmo::read_mbm_request(path.string());
+      const natmo::MbmRequest r = natmo::read_mbm_request(path.string());
       natmo::mbm_joint_vector(model, r.start, "start", path.string());
       natmo::mbm_joint_vector(model, r.goal, "goal", path.string());
     } catch (const MbmError& e) {
@@ -152,8 +150,10 @@ TEST_CASE("mbm: bad requests are errors naming the file and the field",
   std::string text = request_yaml(seven, zeros, seven, zeros);
   text.replace(text.find("position: 0"), 11, "position: left");
   m = message_of(text);
-  CHECK(m.find("goal_constraints[0].joint_constraints[0].position is not a "
-               "number") != std::string::npos);
+  CHECK(
+      m.find(
+          "goal_constraints[0].joint_constraints[0].position is not a number") !=
+      std::string::npos);
 
   m = message_of(
       "start_state:\n  joint_state:\n    name: [a, b]\n    position: [1]\n"
@@ -229,8 +229,7 @@ TEST_CASE("mbm: the mini problems compile and their states are valid",
     CHECK(boxes == 2);
     CHECK(cylinders == 1);
 
-    const natmo::MbmRequest request =
-        natmo::read_mbm_request(p.request);
+    const natmo::MbmRequest request = natmo::read_mbm_request(p.request);
     natmo::CollisionChecker checker(model, objects);
     const Eigen::VectorXd start =
         natmo::mbm_joint_vector(model, request.start, "start", p.request);
@@ -295,8 +294,9 @@ TEST_CASE("mbm: natmo bench mbm rejects bad options with a message",
           "[mbm][cli]") {
   Run run = run_natmo({"bench", "mbm", kMini.string(), "--mode", "fastest"});
   CHECK(run.status == 2);
-  CHECK(run.err.find("--mode: 'fastest' is not one of potential, hybrid, "
-                     "plan") != std::string::npos);
+  CHECK(
+      run.err.find("--mode: 'fastest' is not one of potential, hybrid, plan") !=
+      std::string::npos);
   run = run_natmo({"bench", "mbm", kMini.string(), "--family", "kitchen"});
   CHECK(run.status == 2);
   CHECK(run.err.find("no family 'kitchen'") != std::string::npos);

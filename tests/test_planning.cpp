@@ -553,8 +553,7 @@ TEST_CASE("Planning speed on the wall problem", "[.speed]") {
     brute.push_back(seconds_since(start) / states.size());
   }
   std::printf(
-      "valid(): median %.2f us, min %.2f us; brute force median %.2f us, "
-      "min %.2f us; ratio of medians %.1f (%d valid, %g)\n",
+      "valid(): median %.2f us, min %.2f us; brute force median %.2f us, min %.2f us; ratio of medians %.1f (%d valid, %g)\n",
       1e6 * median(culled),
       1e6 * *std::min_element(culled.begin(), culled.end()),
       1e6 * median(brute), 1e6 * *std::min_element(brute.begin(), brute.end()),
@@ -582,9 +581,7 @@ TEST_CASE("Planning speed on the wall problem", "[.speed]") {
     }
     REQUIRE(solved > 0);
     std::printf(
-        "%s: %d/101 solved; solve median %.2f ms (min %.2f), simplify median "
-        "%.2f ms, whole call median %.2f ms (min %.2f); %.0f checks; length "
-        "median %.2f rad\n",
+        "%s: %d/101 solved; solve median %.2f ms (min %.2f), simplify median %.2f ms, whole call median %.2f ms (min %.2f); %.0f checks; length median %.2f rad\n",
         planner.c_str(), solved, 1e3 * median(solve),
         1e3 * *std::min_element(solve.begin(), solve.end()),
         1e3 * median(simplify), 1e3 * median(total),

@@ -315,8 +315,7 @@ TEST_CASE("densify_path: evenly spaced points on each segment, ends kept") {
 }
 
 TEST_CASE(
-    "the goal influence cap keeps a joint goal near an obstacle the "
-    "minimum") {
+    "the goal influence cap keeps a joint goal near an obstacle the minimum") {
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
   // The goal puts the tip 2 cm (surface to surface) from a ball, well
   // inside the 15 cm influence: uncapped, the barrier pushes at the goal.

@@ -338,90 +338,74 @@ TEST_CASE("the URDF loader reads every feature of the fixture", "[robots]") {
 TEST_CASE("URDF errors name the file, the element and the fix",
           "[robots][errors]") {
   const std::string malformed = fixture("malformed.urdf");
-  CHECK(error_of([&] { natmo::load_urdf_file(malformed); }) ==
-        malformed +
-            ": malformed XML at line 4: <link>, which starts there, is closed "
-            "by the "
-            "wrong end tag; fix the XML syntax there");
+  CHECK(
+      error_of([&] { natmo::load_urdf_file(malformed); }) ==
+      malformed +
+          ": malformed XML at line 4: <link>, which starts there, is closed by the wrong end tag; fix the XML syntax there");
 
   const std::string no_inertial = fixture("no_inertial.urdf");
-  CHECK(error_of([&] { natmo::load_urdf_file(no_inertial); }) ==
-        no_inertial +
-            ": link 'arm' has no <inertial>: every link moved by a joint needs "
-            "mass and inertia "
-            "for dynamics; add <inertial> with <mass>, <origin> and <inertia> "
-            "to it");
+  CHECK(
+      error_of([&] { natmo::load_urdf_file(no_inertial); }) ==
+      no_inertial +
+          ": link 'arm' has no <inertial>: every link moved by a joint needs mass and inertia for dynamics; add <inertial> with <mass>, <origin> and <inertia> to it");
 
   const std::string missing_limits = fixture("missing_limits.urdf");
-  CHECK(error_of([&] { natmo::load_urdf_file(missing_limits); }) ==
-        missing_limits +
-            ": not a valid URDF: Joint [shoulder] is of type REVOLUTE but it "
-            "does not specify "
-            "limits; joint xml is not initialized correctly");
+  CHECK(
+      error_of([&] { natmo::load_urdf_file(missing_limits); }) ==
+      missing_limits +
+          ": not a valid URDF: Joint [shoulder] is of type REVOLUTE but it does not specify limits; joint xml is not initialized correctly");
 
   const std::string floating = fixture("floating.urdf");
-  CHECK(error_of([&] { natmo::load_urdf_file(floating); }) ==
-        floating +
-            ": joint 'free' is floating, which natmo does not support: an arm "
-            "model has "
-            "revolute, continuous, prismatic and fixed joints only");
+  CHECK(
+      error_of([&] { natmo::load_urdf_file(floating); }) ==
+      floating +
+          ": joint 'free' is floating, which natmo does not support: an arm model has revolute, continuous, prismatic and fixed joints only");
 
   const std::string bad_extension = fixture("bad_extension.urdf");
-  CHECK(error_of([&] { natmo::load_urdf_file(bad_extension); }) ==
-        bad_extension +
-            ": line 14: <natmo><armature> names unknown joint 'sholder' (did "
-            "you mean "
-            "'shoulder'?)");
+  CHECK(
+      error_of([&] { natmo::load_urdf_file(bad_extension); }) ==
+      bad_extension +
+          ": line 14: <natmo><armature> names unknown joint 'sholder' (did you mean 'shoulder'?)");
 
   const std::string features = fixture("features.urdf");
-  CHECK(error_of([&] { natmo::load_urdf_file(features, "", "tol"); }) ==
-        features +
-            ": unknown tip link 'tol' (did you mean 'tool'?); links: 'base', "
-            "'upper', "
-            "'elbow_plate', 'fore', 'slide', 'camera', 'tool'");
-  CHECK(error_of([&] { natmo::load_urdf_file(features, "uper"); }) ==
-        features +
-            ": unknown base link 'uper' (did you mean 'upper'?); links: "
-            "'base', 'upper', "
-            "'elbow_plate', 'fore', 'slide', 'camera', 'tool'");
-  CHECK(error_of([&] { natmo::load_urdf_file(features, "fore", "camera"); }) ==
-        features +
-            ": no path from base link 'fore' to tip link 'camera': the tip "
-            "must lie below the "
-            "base in the link tree");
+  CHECK(
+      error_of([&] { natmo::load_urdf_file(features, "", "tol"); }) ==
+      features +
+          ": unknown tip link 'tol' (did you mean 'tool'?); links: 'base', 'upper', 'elbow_plate', 'fore', 'slide', 'camera', 'tool'");
+  CHECK(
+      error_of([&] { natmo::load_urdf_file(features, "uper"); }) ==
+      features +
+          ": unknown base link 'uper' (did you mean 'upper'?); links: 'base', 'upper', 'elbow_plate', 'fore', 'slide', 'camera', 'tool'");
+  CHECK(
+      error_of([&] { natmo::load_urdf_file(features, "fore", "camera"); }) ==
+      features +
+          ": no path from base link 'fore' to tip link 'camera': the tip must lie below the base in the link tree");
 
-  CHECK(error_of([] { natmo::load_urdf_file("no/such/arm.urdf"); }) ==
-        "cannot open URDF file 'no/such/arm.urdf': No such file or directory; "
-        "check the path");
+  CHECK(
+      error_of([] { natmo::load_urdf_file("no/such/arm.urdf"); }) ==
+      "cannot open URDF file 'no/such/arm.urdf': No such file or directory; check the path");
 
-  CHECK(error_of([] {
-          natmo::load_urdf_string("<robot name=\"x\"><link name=\"a\"/>");
-        }) ==
-        "<urdf>: malformed XML at line 1: an element is not closed, or text "
-        "follows the root "
-        "element; fix the XML syntax there");
-  CHECK(error_of([] { natmo::load_urdf_string("<robot name=x></robot>"); }) ==
-        "<urdf>: malformed XML at line 1: an attribute of <robot> is malformed "
-        "(each needs "
-        "name=\"value\"); fix the XML syntax there");
-  CHECK(error_of([] {
-          natmo::load_urdf_string("<?xml version=\"1.0\"?><arm/>", "mine.urdf");
-        }) ==
-        "mine.urdf: not a URDF: the top-level element must be <robot "
-        "name=\"...\">");
-  CHECK(error_of([] { natmo::load_urdf_string(""); }) ==
-        "<urdf>: malformed XML at line 0: the document is empty; fix the XML "
-        "syntax there");
+  CHECK(
+      error_of([] {
+        natmo::load_urdf_string("<robot name=\"x\"><link name=\"a\"/>");
+      }) ==
+      "<urdf>: malformed XML at line 1: an element is not closed, or text follows the root element; fix the XML syntax there");
+  CHECK(
+      error_of([] { natmo::load_urdf_string("<robot name=x></robot>"); }) ==
+      "<urdf>: malformed XML at line 1: an attribute of <robot> is malformed (each needs name=\"value\"); fix the XML syntax there");
+  CHECK(
+      error_of([] {
+        natmo::load_urdf_string("<?xml version=\"1.0\"?><arm/>", "mine.urdf");
+      }) ==
+      "mine.urdf: not a URDF: the top-level element must be <robot name=\"...\">");
+  CHECK(
+      error_of([] { natmo::load_urdf_string(""); }) ==
+      "<urdf>: malformed XML at line 0: the document is empty; fix the XML syntax there");
 }
 
 TEST_CASE("<natmo> extension errors are specific", "[robots][errors]") {
   const std::string head =
-      "<robot name=\"r\"><link name=\"a\"/><link name=\"b\"><inertial><mass "
-      "value=\"1\"/>"
-      "<inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" "
-      "izz=\"1\"/></inertial></link>"
-      "<joint name=\"j\" type=\"continuous\"><parent link=\"a\"/><child "
-      "link=\"b\"/></joint>";
+      "<robot name=\"r\"><link name=\"a\"/><link name=\"b\"><inertial><mass value=\"1\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial></link><joint name=\"j\" type=\"continuous\"><parent link=\"a\"/><child link=\"b\"/></joint>";
   auto with = [&](const std::string& ext) {
     return head + "<natmo>" + ext + "</natmo></robot>";
   };
@@ -436,21 +420,19 @@ TEST_CASE("<natmo> extension errors are specific", "[robots][errors]") {
           natmo::load_urdf_string(with("<armature joint=\"j\"/>"));
         }) ==
         "<urdf>: line 1: <natmo><armature> needs the attribute value=\"...\"");
-  CHECK(error_of(
-            [&] { natmo::load_urdf_string(with("<gravity xyz=\"0 0\"/>")); }) ==
-        "<urdf>: line 1: <natmo><gravity> xyz=\"0 0\" must be three numbers "
-        "separated by spaces");
-  CHECK(error_of([&] {
-          natmo::load_urdf_string(
-              with("<capsule link=\"c\" radius=\"1\" length=\"1\"/>"));
-        }) ==
-        "<urdf>: line 1: <natmo><capsule> names unknown link 'c' (did you mean "
-        "'a'?)");
+  CHECK(
+      error_of(
+          [&] { natmo::load_urdf_string(with("<gravity xyz=\"0 0\"/>")); }) ==
+      "<urdf>: line 1: <natmo><gravity> xyz=\"0 0\" must be three numbers separated by spaces");
+  CHECK(
+      error_of([&] {
+        natmo::load_urdf_string(
+            with("<capsule link=\"c\" radius=\"1\" length=\"1\"/>"));
+      }) ==
+      "<urdf>: line 1: <natmo><capsule> names unknown link 'c' (did you mean 'a'?)");
   CHECK(
       error_of([&] { natmo::load_urdf_string(with("<tipp link=\"b\"/>")); }) ==
-      "<urdf>: line 1: unknown element <tipp> in <natmo>; expected tip, "
-      "gravity, armature, "
-      "capsule or disable_collisions");
+      "<urdf>: line 1: unknown element <tipp> in <natmo>; expected tip, gravity, armature, capsule or disable_collisions");
   // A valid extension on the same robot.
   const ArmModel ok = natmo::load_urdf_string(
       with("<armature joint=\"j\" value=\"0.125\"/><gravity xyz=\"1 2 3\"/>"));
@@ -462,40 +444,24 @@ TEST_CASE("load_robot takes a built-in name or a path", "[robots][errors]") {
   CHECK(natmo::load_robot("planar2r").dof() == 2);
   CHECK(natmo::load_robot("panda", "panda_link8").tip_link == "panda_link8");
   CHECK(natmo::load_robot(fixture("features.urdf")).dof() == 3);
-  CHECK(error_of([] { natmo::load_robot("pandaa"); }) ==
-        "unknown robot 'pandaa' (did you mean 'panda'?); built-in robots: "
-        "iiwa14, panda, "
-        "panda_arm, planar2r, planar3r, puma560, ur5e; or give the path of a "
-        ".urdf file");
-  CHECK(error_of([] { natmo::builtin_robot_urdf("ur5"); }) ==
-        "unknown robot 'ur5' (did you mean 'ur5e'?); built-in robots: iiwa14, "
-        "panda, "
-        "panda_arm, planar2r, planar3r, puma560, ur5e; or give the path of a "
-        ".urdf file");
-  CHECK(error_of([] { natmo::load_robot("arm.urdf"); }) ==
-        "cannot open URDF file 'arm.urdf': No such file or directory; check "
-        "the path");
-  CHECK(error_of([] { natmo::builtin_robot("panda", "panda_hnd"); }) ==
-        "built-in robot 'panda': unknown tip link 'panda_hnd' (did you mean "
-        "'panda_hand'?); "
-        "links: 'panda_link0', 'panda_link1', 'panda_link2', 'panda_link3', "
-        "'panda_link4', "
-        "'panda_link5', 'panda_link6', 'panda_link7', 'panda_link8', "
-        "'panda_hand', "
-        "'panda_leftfinger', 'panda_rightfinger', 'panda_hand_tcp'");
+  CHECK(
+      error_of([] { natmo::load_robot("pandaa"); }) ==
+      "unknown robot 'pandaa' (did you mean 'panda'?); built-in robots: iiwa14, panda, panda_arm, planar2r, planar3r, puma560, ur5e; or give the path of a .urdf file");
+  CHECK(
+      error_of([] { natmo::builtin_robot_urdf("ur5"); }) ==
+      "unknown robot 'ur5' (did you mean 'ur5e'?); built-in robots: iiwa14, panda, panda_arm, planar2r, planar3r, puma560, ur5e; or give the path of a .urdf file");
+  CHECK(
+      error_of([] { natmo::load_robot("arm.urdf"); }) ==
+      "cannot open URDF file 'arm.urdf': No such file or directory; check the path");
+  CHECK(
+      error_of([] { natmo::builtin_robot("panda", "panda_hnd"); }) ==
+      "built-in robot 'panda': unknown tip link 'panda_hnd' (did you mean 'panda_hand'?); links: 'panda_link0', 'panda_link1', 'panda_link2', 'panda_link3', 'panda_link4', 'panda_link5', 'panda_link6', 'panda_link7', 'panda_link8', 'panda_hand', 'panda_leftfinger', 'panda_rightfinger', 'panda_hand_tcp'");
 }
 
 TEST_CASE("an <inertial> origin moves the COM and rotates the inertia",
           "[robots]") {
   const ArmModel model = natmo::load_urdf_string(
-      "<robot name=\"r\"><link name=\"a\"/><link name=\"b\"><inertial>"
-      "<origin xyz=\"0.1 0.2 0.3\" rpy=\"0 0 1.5707963267948966\"/><mass "
-      "value=\"2\"/>"
-      "<inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.02\" iyz=\"0\" "
-      "izz=\"0.03\"/>"
-      "</inertial></link><joint name=\"j\" type=\"continuous\"><parent "
-      "link=\"a\"/>"
-      "<child link=\"b\"/><axis xyz=\"0 0 1\"/></joint></robot>");
+      "<robot name=\"r\"><link name=\"a\"/><link name=\"b\"><inertial><origin xyz=\"0.1 0.2 0.3\" rpy=\"0 0 1.5707963267948966\"/><mass value=\"2\"/><inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.02\" iyz=\"0\" izz=\"0.03\"/></inertial></link><joint name=\"j\" type=\"continuous\"><parent link=\"a\"/><child link=\"b\"/><axis xyz=\"0 0 1\"/></joint></robot>");
   REQUIRE(model.dof() == 1);
   const natmo::Inertial& inertial = model.joints[0].inertial;
   CHECK(inertial.mass == 2.0);

@@ -408,10 +408,9 @@ TEST_CASE("the DH builder: prismatic rows, names and input errors",
   bad.lower = 1.0;
   bad.upper = -1.0;
   swapped.rows = {bad};
-  CHECK_THROWS_WITH(natmo::build_dh_model(swapped),
-                    "DH table 'dh_arm', row 1 (joint1): lower limit 1 is above "
-                    "upper limit -1; "
-                    "swap them");
+  CHECK_THROWS_WITH(
+      natmo::build_dh_model(swapped),
+      "DH table 'dh_arm', row 1 (joint1): lower limit 1 is above upper limit -1; swap them");
 }
 
 TEST_CASE("UR5e: robots/ur5e.urdf reproduces UR's published DH kinematics",

@@ -90,8 +90,7 @@ TEST_CASE("without damping, continuous control and RK4 conserve the energy") {
     CHECK(result.energy.initial == Approx(recorder.energy.front()));
   }
   SECTION(
-      "planar2r without gravity compensation: E includes the gravity "
-      "potential") {
+      "planar2r without gravity compensation: E includes the gravity potential") {
     const natmo::ArmModel model = natmo::builtin_robot("planar2r");
     natmo::ir::Task task =
         sim_test::make_task(model, Eigen::Vector2d(0.3, -0.4), 0.0);

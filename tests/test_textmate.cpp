@@ -61,9 +61,10 @@ std::regex compile(const std::string& pattern) {
   try {
     return std::regex(pattern, std::regex::ECMAScript);
   } catch (const std::regex_error& e) {
-    FAIL("the pattern `" << pattern << "` is not ECMAScript (" << e.what()
-                         << "): keep the grammar's patterns to the subset "
-                            "that std::regex compiles");
+    FAIL(
+        "the pattern `"
+        << pattern << "` is not ECMAScript (" << e.what()
+        << "): keep the grammar's patterns to the subset that std::regex compiles");
   }
   return {};
 }
@@ -301,8 +302,7 @@ TEST_CASE("textmate: the compiler's keyword list is the grammar's words",
   std::set_difference(listed.begin(), listed.end(), ebnf.begin(), ebnf.end(),
                       std::back_inserter(stale));
   INFO(
-      "in grammar/natmo.ebnf but not in compiler::keywords() "
-      "(compiler/src/keywords.cpp): "
+      "in grammar/natmo.ebnf but not in compiler::keywords() (compiler/src/keywords.cpp): "
       << joined(unlisted));
   CHECK(unlisted.empty());
   INFO("in compiler::keywords() but no longer in grammar/natmo.ebnf: "
@@ -318,8 +318,7 @@ TEST_CASE("textmate: every keyword is highlighted", "[textmate]") {
   const json grammar = load_grammar();
   const std::vector<std::string> missing = missing_keywords(grammar);
   INFO(
-      "keywords that grammar/natmo.tmLanguage.json does not highlight "
-      "(add them to a keyword pattern): "
+      "keywords that grammar/natmo.tmLanguage.json does not highlight (add them to a keyword pattern): "
       << joined(missing));
   CHECK(missing.empty());
 

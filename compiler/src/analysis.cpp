@@ -174,8 +174,7 @@ void Analysis::result() {
   if (!has_goal) {
     report.result = StabilityResult::kNone;
     report.summary =
-        "no goal term (goal, orient or potential): the arm settles wherever "
-        "the remaining terms balance";
+        "no goal term (goal, orient or potential): the arm settles wherever the remaining terms balance";
   } else if (!damping_spd || !compensated || task.plant_payload) {
     // A payload the law does not model breaks exact compensation of the
     // plant's gravity as much as `gravity none` does.
@@ -189,19 +188,16 @@ void Analysis::result() {
   } else if (convex_only) {
     report.result = StabilityResult::kTheorem1;
     report.summary =
-        "Theorem 1 applies: the joint-space goal is globally asymptotically "
-        "stable (K1, K2 positive definite, gravity compensated)";
+        "Theorem 1 applies: the joint-space goal is globally asymptotically stable (K1, K2 positive definite, gravity compensated)";
     add(Level::kNote, Id::kTheorem1,
-        fmt::format("K1 (smallest eigenvalue {:.4g}) and K2 (smallest "
-                    "eigenvalue {:.4g}) are positive definite and gravity is "
-                    "compensated: every start converges to the goal",
-                    min_eigenvalue(k1), min_eigenvalue(task.damping)),
+        fmt::format(
+            "K1 (smallest eigenvalue {:.4g}) and K2 (smallest eigenvalue {:.4g}) are positive definite and gravity is compensated: every start converges to the goal",
+            min_eigenvalue(k1), min_eigenvalue(task.damping)),
         roles.joint_goals.front()->loc);
   } else {
     report.result = StabilityResult::kTheorem2;
     report.summary =
-        "Theorem 2 applies: the arm converges to a critical point of the "
-        "total potential; the goal is a stable one, but not the only one";
+        "Theorem 2 applies: the arm converges to a critical point of the total potential; the goal is a stable one, but not the only one";
   }
 }
 
@@ -209,16 +205,11 @@ void Analysis::result() {
 void Analysis::singularities() {
   for (const ir::Term* t : roles.point_goals) {
     std::string message = fmt::format(
-        "task-space goal on '{}': the attracting set includes kinematic "
-        "singularities, where J^T K (y - y*) = 0 with y != y* (spurious "
-        "equilibria, e.g. the arm stretched out or folded). Start away from "
-        "them, or add a weak joint-space posture term (`goal q [...] "
-        "stiffness ...`)",
+        "task-space goal on '{}': the attracting set includes kinematic singularities, where J^T K (y - y*) = 0 with y != y* (spurious equilibria, e.g. the arm stretched out or folded). Start away from them, or add a weak joint-space posture term (`goal q [...] stiffness ...`)",
         t->map.frame);
     if (dof > 3) {
       message += fmt::format(
-          "; with {} joints for 3 coordinates the goal is a {}-dimensional "
-          "set of configurations and the arm stops anywhere on it",
+          "; with {} joints for 3 coordinates the goal is a {}-dimensional set of configurations and the arm stops anywhere on it",
           dof, dof - 3);
     }
     add(Level::kAdvice, Id::kSingularities, message, t->loc);
@@ -234,18 +225,15 @@ void Analysis::orientations() {
                                    .eigenvalues();
     if (ev[2] > ev[0] + ev[1]) {
       add(Level::kWarning, Id::kOrientationMinima,
-          fmt::format("orientation stiffness of '{}': its largest eigenvalue "
-                      "({:.4g}) exceeds the sum of the other two ({:.4g}), so "
-                      "the potential has minima other than the goal; use "
-                      "more even stiffnesses",
-                      t->map.frame, ev[2], ev[0] + ev[1]),
+          fmt::format(
+              "orientation stiffness of '{}': its largest eigenvalue ({:.4g}) exceeds the sum of the other two ({:.4g}), so the potential has minima other than the goal; use more even stiffnesses",
+              t->map.frame, ev[2], ev[0] + ev[1]),
           t->loc);
     } else {
       add(Level::kNote, Id::kOrientationAntipodes,
-          fmt::format("orientation of '{}': the rotations by 180 deg about "
-                      "the stiffness axes are unstable equilibria; the goal "
-                      "is the only minimum",
-                      t->map.frame),
+          fmt::format(
+              "orientation of '{}': the rotations by 180 deg about the stiffness axes are unstable equilibria; the goal is the only minimum",
+              t->map.frame),
           t->loc);
     }
   }
@@ -260,9 +248,7 @@ void Analysis::obstacles() {
       pairs += t->map.is_selection() ? t->map.pair_count : 1;
     }
     const std::string what = fmt::format(
-        "{} obstacle pair(s) (FIRAS, influence {:.3g} m): attraction and "
-        "repulsion can balance away from the goal, so stall points (local "
-        "minima) are possible",
+        "{} obstacle pair(s) (FIRAS, influence {:.3g} m): attraction and repulsion can balance away from the goal, so stall points (local minima) are possible",
         pairs, first.potential.rho0);
     if (task.replan.enabled) {
       add(Level::kNote, Id::kStall,
@@ -281,16 +267,13 @@ void Analysis::obstacles() {
 void Analysis::gravity() {
   if (!compensated) {
     std::string message =
-        "gravity is not compensated: the equilibrium is shifted from the "
-        "goal by gravity (sag), and stability needs the goal stiffness to "
-        "dominate the gravity torque";
+        "gravity is not compensated: the equilibrium is shifted from the goal by gravity (sag), and stability needs the goal stiffness to dominate the gravity torque";
     if (model && k1_spd) {
       ArmData data(*model);
       const Eigen::VectorXd g = natmo::gravity(*model, data, k1_goal);
       const Eigen::VectorXd sag = k1.llt().solve(g);
       message += fmt::format(
-          "; at the goal the sag is about {} (largest "
-          "joint offset, K1^-1 g(q*))",
+          "; at the goal the sag is about {} (largest joint offset, K1^-1 g(q*))",
           deg(sag.cwiseAbs().maxCoeff()));
     }
     add(Level::kWarning, Id::kSag, message + "; write `gravity compensate`");
@@ -303,11 +286,7 @@ void Analysis::payload() {
     const ir::PlantPayload& payload = *task.plant_payload;
     const double weight = payload.mass * (model ? model->gravity.norm() : 9.81);
     std::string message = fmt::format(
-        "`plant payload`: the simulated arm carries {:.4g} kg at the tip "
-        "that the law does not model, so gravity compensation misses its "
-        "weight ({:.3g} N) and the arm settles where the goal's pull holds "
-        "it: a steady-state error under gravity (a stall classified "
-        "plant_mismatch), not the goal",
+        "`plant payload`: the simulated arm carries {:.4g} kg at the tip that the law does not model, so gravity compensation misses its weight ({:.3g} N) and the arm settles where the goal's pull holds it: a steady-state error under gravity (a stall classified plant_mismatch), not the goal",
         payload.mass, weight);
     if (model && k1_spd && roles.point_goals.empty() &&
         roles.orientations.empty()) {
@@ -337,13 +316,11 @@ void Analysis::payload() {
         }
         if (settled && q.allFinite()) {
           message += fmt::format(
-              "; it rests where K1 (q - q*) = -g_payload(q), {} from the goal "
-              "(largest joint offset)",
+              "; it rests where K1 (q - q*) = -g_payload(q), {} from the goal (largest joint offset)",
               deg((q - k1_goal).cwiseAbs().maxCoeff()));
         } else {
           message += fmt::format(
-              "; at the goal the offset is about {} (largest joint offset, "
-              "to first order: K1^-1 g_payload(q*))",
+              "; at the goal the offset is about {} (largest joint offset, to first order: K1^-1 g_payload(q*))",
               deg((first_order - k1_goal).cwiseAbs().maxCoeff()));
         }
       } catch (const ModelError&) {
@@ -356,14 +333,12 @@ void Analysis::payload() {
       const Eigen::Vector3d offset =
           goal.potential.stiffness.llt().solve(payload.mass * g);
       message += fmt::format(
-          "; the goal on '{}' alone would hold it about {:.3g} m off "
-          "(K^-1 m g)",
+          "; the goal on '{}' alone would hold it about {:.3g} m off (K^-1 m g)",
           goal.map.frame, offset.norm() / goal.weight);
     }
     add(Level::kWarning, Id::kPayload,
         message +
-            "; the law cannot remove it (integral action or a model "
-            "that includes the payload would)",
+            "; the law cannot remove it (integral action or a model that includes the payload would)",
         payload.loc);
   }
 }
@@ -372,10 +347,7 @@ void Analysis::payload() {
 void Analysis::stops() {
   if (task.plant_stops) {
     add(Level::kNote, Id::kStops,
-        "`plant stops`: the simulated arm has hard stops at its joint limits; "
-        "an impact or a held joint only removes energy, so the energy bound "
-        "still holds, and a goal that pulls a joint past its limit ends held "
-        "at the stop (a joint_limit stall)",
+        "`plant stops`: the simulated arm has hard stops at its joint limits; an impact or a held joint only removes energy, so the energy bound still holds, and a goal that pulls a joint past its limit ends held at the stop (a joint_limit stall)",
         *task.plant_stops);
   }
 }
@@ -391,19 +363,14 @@ void Analysis::friction() {
     }
     if (model && (dof == 0 || coulomb.maxCoeff() <= 0.0)) {
       add(Level::kNote, Id::kFriction,
-          "`plant friction`: the model's joints have viscous friction only, "
-          "which adds to the damping: the energy falls faster and the "
-          "theorems still hold",
+          "`plant friction`: the model's joints have viscous friction only, which adds to the damping: the energy falls faster and the theorems still hold",
           *task.plant_friction);
     } else {
       // The plant's Coulomb friction is smoothed (tanh below
       // PlantOptions::friction_smoothing), so it only dissipates: the
       // theorems hold for the simulated arm, but slowly near the goal.
       std::string message =
-          "`plant friction`: the simulated arm has its model's viscous and "
-          "Coulomb friction, which the law does not cancel; where the goal's "
-          "pull is below the Coulomb friction a real arm sticks, short of the "
-          "goal";
+          "`plant friction`: the simulated arm has its model's viscous and Coulomb friction, which the law does not cancel; where the goal's pull is below the Coulomb friction a real arm sticks, short of the goal";
       if (model && k1_spd && roles.point_goals.empty() &&
           roles.orientations.empty()) {
         // At rest |(K1 (q - q*))_i| <= Fc_i for every joint i: a box in
@@ -418,9 +385,7 @@ void Analysis::friction() {
       }
       add(Level::kWarning, Id::kFriction,
           message +
-              "; the simulated friction is smoothed below 1e-3 rad/s, so "
-              "there the arm creeps on to the goal, slowly, instead of "
-              "sticking; a stiffer goal narrows that band",
+              "; the simulated friction is smoothed below 1e-3 rad/s, so there the arm creeps on to the goal, slowly, instead of sticking; a stiffer goal narrows that band",
           *task.plant_friction);
     }
   }
@@ -431,18 +396,16 @@ void Analysis::friction() {
 void Analysis::damping() {
   if (damping_zero) {
     add(Level::kWarning, Id::kZeroDamping,
-        "zero damping: the energy is conserved and the arm never settles; "
-        "give `damping` positive values",
+        "zero damping: the energy is conserved and the arm never settles; give `damping` positive values",
         task.damping_loc);
   } else if (!damping_spd) {
     const double lambda = min_eigenvalue(task.damping);
     add(Level::kWarning, Id::kDampingNotSpd,
-        fmt::format("the damping K2 is not positive definite (smallest "
-                    "eigenvalue {:.4g}): {}",
-                    lambda,
-                    lambda < 0 ? "it injects energy, the motion can grow"
-                               : "some motions are undamped and may "
-                                 "oscillate forever"),
+        fmt::format(
+            "the damping K2 is not positive definite (smallest eigenvalue {:.4g}): {}",
+            lambda,
+            lambda < 0 ? "it injects energy, the motion can grow"
+                       : "some motions are undamped and may oscillate forever"),
         task.damping_loc);
   } else if (model && dof > 0) {
     // The controller holds its torque over a control period T: a damping
@@ -461,13 +424,7 @@ void Analysis::damping() {
         modes.eigenvectors().col(dof - 1).cwiseAbs().maxCoeff(&worst);
         add(Level::kWarning, Id::kSampledDamping,
             fmt::format(
-                "the damping is too high for a {} ms control period: its "
-                "fastest motion, mostly {}, decays at K2/M = {:.3g} 1/s, and "
-                "a damping torque held for T overshoots where T K2/M > 2 "
-                "(here {:.3g}): that joint chatters, the torque saturates and "
-                "the energy rises; lower its damping below about 2 M_jj / T "
-                "= {:.3g} {} (M_jj at the start), or run with a shorter "
-                "--control-period",
+                "the damping is too high for a {} ms control period: its fastest motion, mostly {}, decays at K2/M = {:.3g} 1/s, and a damping torque held for T overshoots where T K2/M > 2 (here {:.3g}): that joint chatters, the torque saturates and the energy rises; lower its damping below about 2 M_jj / T = {:.3g} {} (M_jj at the start), or run with a shorter --control-period",
                 period * 1e3, joint(worst), rate, rate * period,
                 2.0 * mass(worst, worst) / period,
                 model->joints[worst].type == JointType::kPrismatic
@@ -493,12 +450,7 @@ void Analysis::damping() {
       if (worst >= 0) {
         add(Level::kWarning, Id::kSampledStiffness,
             fmt::format(
-                "the goal stiffness is too high for its damping at a {} ms "
-                "control period: on {}, K1 T / 2 = {:.3g} is above its "
-                "damping {:.3g}, so the spring torque held for T feeds in "
-                "more energy each sample than the damping takes out and the "
-                "motion grows; raise that joint's damping above K1 T / 2, "
-                "lower the stiffness, or run with a shorter --control-period",
+                "the goal stiffness is too high for its damping at a {} ms control period: on {}, K1 T / 2 = {:.3g} is above its damping {:.3g}, so the spring torque held for T feeds in more energy each sample than the damping takes out and the motion grows; raise that joint's damping above K1 T / 2, lower the stiffness, or run with a shorter --control-period",
                 period * 1e3, joint(worst), k1(worst, worst) * period / 2.0,
                 task.damping(worst, worst)),
             roles.joint_goals.front()->loc);
@@ -513,9 +465,7 @@ void Analysis::torque_limits() {
                        (task.effort_limits.array() < 1e299).any();
   if (limited) {
     std::string message =
-        "the arm has torque limits: where the commanded torque saturates the "
-        "theorems do not hold (the potential no longer decreases as "
-        "designed)";
+        "the arm has torque limits: where the commanded torque saturates the theorems do not hold (the potential no longer decreases as designed)";
     if (model && options.task_potential) {
       const Eigen::VectorXd tau = start_torque();
       int worst = 0;
@@ -529,14 +479,12 @@ void Analysis::torque_limits() {
       }
       if (ratio > 1.0) {
         message += fmt::format(
-            "; at the start {} needs {:.4g} N m against a limit of "
-            "{:.4g}: lower the stiffness or start closer to the goal",
+            "; at the start {} needs {:.4g} N m against a limit of {:.4g}: lower the stiffness or start closer to the goal",
             joint(worst), tau[worst], task.effort_limits[worst]);
         add(Level::kWarning, Id::kSaturation, message);
       } else {
         message += fmt::format(
-            "; at the start the torques are within the limits (at most "
-            "{:.0f}% on {}), the damping torque adds while moving",
+            "; at the start the torques are within the limits (at most {:.0f}% on {}), the damping torque adds while moving",
             100.0 * ratio, joint(worst));
         add(Level::kNote, Id::kSaturation, message);
       }
@@ -550,8 +498,7 @@ void Analysis::torque_limits() {
 void Analysis::barriers() {
   for (const ir::Term* t : roles.barriers) {
     std::string message = fmt::format(
-        "joint-limit barrier (margin {}, gain {:.3g}): convex and zero away "
-        "from the limits, it keeps the arm inside them",
+        "joint-limit barrier (margin {}, gain {:.3g}): convex and zero away from the limits, it keeps the arm inside them",
         deg(t->potential.margin), t->potential.gain);
     if (k1_spd) {
       for (std::size_t i = 0; i < t->map.joints.size(); ++i) {
@@ -560,8 +507,7 @@ void Analysis::barriers() {
         if (q - t->potential.lower[i] < t->potential.margin ||
             t->potential.upper[i] - q < t->potential.margin) {
           message += fmt::format(
-              "; the goal of {} lies inside the "
-              "margin, so the equilibrium moves off it",
+              "; the goal of {} lies inside the margin, so the equilibrium moves off it",
               joint(j));
           break;
         }
@@ -576,16 +522,15 @@ void Analysis::expressions() {
   for (const ir::Term* t : roles.expressions) {
     if (t->map.expr.uses_non_smooth()) {
       add(Level::kWarning, Id::kNonSmooth,
-          fmt::format("potential '{}' uses abs, min or max: its gradient "
-                      "jumps where their arguments cross, which the theorems "
-                      "exclude (they need a smooth potential)",
-                      t->name),
+          fmt::format(
+              "potential '{}' uses abs, min or max: its gradient jumps where their arguments cross, which the theorems exclude (they need a smooth potential)",
+              t->name),
           t->loc);
     }
     add(Level::kNote, Id::kExpression,
-        fmt::format("potential '{}' is added to the total: the goal stays an "
-                    "equilibrium only where its gradient vanishes",
-                    t->name),
+        fmt::format(
+            "potential '{}' is added to the total: the goal stays an equilibrium only where its gradient vanishes",
+            t->name),
         t->loc);
   }
 }
@@ -597,43 +542,37 @@ void Analysis::expectations() {
     if (e.kind == ir::ExpectKind::kConverged && e.random_starts > 0) {
       if (theorem1) {
         add(Level::kNote, Id::kExpectSampled,
-            fmt::format("`{}`: Theorem 1 predicts that every one of the {} "
-                        "starts converges",
-                        e.text, e.random_starts),
+            fmt::format(
+                "`{}`: Theorem 1 predicts that every one of the {} starts converges",
+                e.text, e.random_starts),
             e.loc);
       } else {
         add(Level::kAdvice, Id::kExpectSampled,
-            fmt::format("`{}`: no theorem promises convergence from every "
-                        "start here (singular configurations, stall points, "
-                        "limits); some of the {} starts may stall",
-                        e.text, e.random_starts),
+            fmt::format(
+                "`{}`: no theorem promises convergence from every start here (singular configurations, stall points, limits); some of the {} starts may stall",
+                e.text, e.random_starts),
             e.loc);
       }
     } else if (e.kind == ir::ExpectKind::kConverged && task.plant_payload) {
       add(Level::kWarning, Id::kExpectConvergedPayload,
-          fmt::format("`{}`: the plant's payload leaves a steady-state "
-                      "error, so the arm settles off the goal unless the "
-                      "tolerance is above that error",
-                      e.text),
+          fmt::format(
+              "`{}`: the plant's payload leaves a steady-state error, so the arm settles off the goal unless the tolerance is above that error",
+              e.text),
           e.loc);
     } else if (e.kind == ir::ExpectKind::kStalled && theorem1 &&
                !task.replan.enabled) {
       add(Level::kWarning, Id::kExpectStalled,
-          fmt::format("`{}`: Theorem 1 says this task converges from every "
-                      "start, so it should not stall",
-                      e.text),
+          fmt::format(
+              "`{}`: Theorem 1 says this task converges from every start, so it should not stall",
+              e.text),
           e.loc);
     } else if (e.kind == ir::ExpectKind::kEnergyNonincreasing) {
       std::string message = fmt::format(
-          "`{}`: the total energy (kinetic + potential) has the rate "
-          "-qdot^T K2 qdot under continuous control; natmo test checks the "
-          "largest rise per control sample, which the sampled-and-held "
-          "torque and the integrator may cause",
+          "`{}`: the total energy (kinetic + potential) has the rate -qdot^T K2 qdot under continuous control; natmo test checks the largest rise per control sample, which the sampled-and-held torque and the integrator may cause",
           e.text);
       if (!compensated) {
         message +=
-            "; gravity is not compensated, so gravity's work can "
-            "raise it";
+            "; gravity is not compensated, so gravity's work can raise it";
         add(Level::kWarning, Id::kExpectEnergy, message, e.loc);
       } else if (!damping_spd) {
         message += "; the damping is not positive definite, so it can rise";
@@ -648,9 +587,9 @@ void Analysis::expectations() {
       const double peak = tau.size() ? tau.cwiseAbs().maxCoeff(&worst) : 0.0;
       if (peak > e.max_torque) {
         add(Level::kWarning, Id::kExpectTorque,
-            fmt::format("`{}`: already at the start {} needs {:.4g} N m; "
-                        "lower the stiffness or start closer to the goal",
-                        e.text, joint(static_cast<int>(worst)), peak),
+            fmt::format(
+                "`{}`: already at the start {} needs {:.4g} N m; lower the stiffness or start closer to the goal",
+                e.text, joint(static_cast<int>(worst)), peak),
             e.loc);
       }
     }

@@ -172,8 +172,7 @@ std::optional<Compilation::LoadedRobot> resolve_robot(
       Compilation::LoadedRobot loaded;
       loaded.source = source;
       loaded.error =
-          "there is no such file or it cannot be read (a relative path "
-          "starts from the task file's folder)";
+          "there is no such file or it cannot be read (a relative path starts from the task file's folder)";
       return loaded;
     }
     Compilation::LoadedRobot loaded =

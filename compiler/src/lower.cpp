@@ -653,9 +653,9 @@ void pass_avoid_pairs(LowerState& s) {
       if (map.pair_count == 0) {
         t.notes.push_back(fmt::format(
             "{}: `avoid` has no effect: {}", term.loc.str(),
-            chosen.empty() ? "the scene has no objects"
-                           : "the robot has no collision primitives on its "
-                             "moving links"));
+            chosen.empty()
+                ? "the scene has no objects"
+                : "the robot has no collision primitives on its moving links"));
       }
     }
   }

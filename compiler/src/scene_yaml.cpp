@@ -153,8 +153,7 @@ SceneYamlResult read_scene_yaml(const std::string& path,
     }
   } catch (const YAML::BadFile&) {
     result.error =
-        "there is no such file or it cannot be read (a relative path starts "
-        "from the folder of the file that names it)";
+        "there is no such file or it cannot be read (a relative path starts from the folder of the file that names it)";
   } catch (const YAML::Exception& e) {
     result.error = e.what();
   }

@@ -416,10 +416,9 @@ double evaluate(const Expr& expr, const Eigen::Ref<const Eigen::VectorXd>& x,
       case Op::kVar: {
         // x holds one value per variable, in expr.vars order.
         if (n.var < 0 || n.var >= x.size()) {
-          throw std::invalid_argument(
-              fmt::format("natmo::ir::evaluate: variable {} has no value "
-                          "({} given)",
-                          n.var, x.size()));
+          throw std::invalid_argument(fmt::format(
+              "natmo::ir::evaluate: variable {} has no value ({} given)", n.var,
+              x.size()));
         }
         values[i] = x[n.var];
         break;
@@ -438,8 +437,7 @@ double evaluate_with_gradient(const Expr& expr,
   if (gradient.size() != static_cast<Eigen::Index>(expr.vars.size()) ||
       expr.gradient.size() != expr.vars.size()) {
     throw std::invalid_argument(
-        "natmo::ir::evaluate_with_gradient: gradient size differs from the "
-        "number of variables (was the expression differentiated?)");
+        "natmo::ir::evaluate_with_gradient: gradient size differs from the number of variables (was the expression differentiated?)");
   }
   const double value = evaluate(expr, x, values);
   for (std::size_t v = 0; v < expr.gradient.size(); ++v) {

@@ -124,17 +124,16 @@ void validate_distance(const TaskMap& map, int objects,
     return;
   }
   if (nested) {
-    out.push_back(where +
-                  ": a distance selection cannot be an expression "
-                  "input (only one pair)");
+    out.push_back(
+        where +
+        ": a distance selection cannot be an expression input (only one pair)");
   }
   if (map.collision == kListed) {
     validate_list(map.collisions, -1, "collision", where, out);
   } else if (map.collision != kAll) {
     out.push_back(
-        fmt::format("{}: collision {} is not an index, kAll or "
-                    "kListed",
-                    where, map.collision));
+        fmt::format("{}: collision {} is not an index, kAll or kListed", where,
+                    map.collision));
   }
   if (map.object == kListed) {
     validate_list(map.objects, objects, "object", where, out);
@@ -142,9 +141,8 @@ void validate_distance(const TaskMap& map, int objects,
     object_index(map.object);
   }
   if (map.pair_count < 0) {
-    out.push_back(where +
-                  ": pairs not counted (lowered without the avoid_pairs "
-                  "pass?)");
+    out.push_back(
+        where + ": pairs not counted (lowered without the avoid_pairs pass?)");
   }
 }
 
@@ -170,10 +168,8 @@ void validate_map(const TaskMap& map, int dof, int objects,
         out.push_back(fmt::format("{}: body {} out of range", where, map.body));
       }
       if (nested && map.kind == MapKind::kOrientation) {
-        out.push_back(
-            fmt::format("{}: an orientation cannot be an "
-                        "expression input",
-                        where));
+        out.push_back(fmt::format(
+            "{}: an orientation cannot be an expression input", where));
       }
       break;
     case MapKind::kDistance:
@@ -202,8 +198,7 @@ void validate_map(const TaskMap& map, int dof, int objects,
             in.kind == MapKind::kJoints && in.joints.empty() ? dof : in.dim();
         if (v.component < 0 || v.component >= dim) {
           out.push_back(
-              fmt::format("{}: variable {} component {} outside "
-                          "its input",
+              fmt::format("{}: variable {} component {} outside its input",
                           where, v.name, v.component));
         }
       }
@@ -233,10 +228,8 @@ std::vector<std::string> validate(const Program& program) {
   for (const Task& task : program.tasks) {
     const std::string t = "task " + task.name;
     if (task.start.size() != dof) {
-      out.push_back(
-          fmt::format("{}: start has {} entries, the robot {} "
-                      "joints",
-                      t, task.start.size(), dof));
+      out.push_back(fmt::format("{}: start has {} entries, the robot {} joints",
+                                t, task.start.size(), dof));
     }
     if (task.damping.rows() != dof || task.damping.cols() != dof) {
       out.push_back(fmt::format("{}: damping is {}x{}, not {}x{}", t,
@@ -248,8 +241,7 @@ std::vector<std::string> validate(const Program& program) {
       if (!(payload.mass > 0.0) || !std::isfinite(payload.mass) ||
           !payload.com.allFinite() || !payload.inertia.allFinite()) {
         out.push_back(fmt::format(
-            "{}: plant payload mass {} must be positive and finite, its COM "
-            "and inertia finite",
+            "{}: plant payload mass {} must be positive and finite, its COM and inertia finite",
             t, payload.mass));
       }
     }
@@ -296,8 +288,7 @@ std::vector<std::string> validate(const Program& program) {
         case PotentialKind::kExpression:
           if (term.map.kind != MapKind::kExpression) {
             out.push_back(where +
-                          ": expression potential on a non-expression "
-                          "map");
+                          ": expression potential on a non-expression map");
           }
           break;
       }

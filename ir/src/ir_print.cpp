@@ -173,8 +173,7 @@ std::string map_text(const TaskMap& m, int dof) {
     case MapKind::kDistance:
       if (m.is_selection()) return selection_text(m);
       return fmt::format(
-          "distance collision {} sphere {} on {} (body {}) centre {} radius {} "
-          "to object {} (#{})",
+          "distance collision {} sphere {} on {} (body {}) centre {} radius {} to object {} (#{})",
           m.collision, m.sphere, m.link, m.body, vec(m.point), num(m.radius),
           m.object_name, m.object);
     case MapKind::kExpression:

@@ -216,8 +216,7 @@ ArmModel ArmModelBuilder::build(const std::string& base_in,
     tip = it->second;
     if (depth[tip] == -1) {
       throw ModelError(fmt::format(
-          "no path from base link '{}' to tip link '{}': the tip must lie "
-          "below the base in the link tree",
+          "no path from base link '{}' to tip link '{}': the tip must lie below the base in the link tree",
           links_[base].name, tip_in));
     }
   } else {
@@ -292,9 +291,7 @@ ArmModel ArmModelBuilder::build(const std::string& base_in,
     body_T_link[child].linear() = align.transpose();
     if (!links_[child].inertial) {
       throw ModelError(fmt::format(
-          "link '{}' has no <inertial>: every link moved by a joint needs mass "
-          "and inertia for "
-          "dynamics; add <inertial> with <mass>, <origin> and <inertia> to it",
+          "link '{}' has no <inertial>: every link moved by a joint needs mass and inertia for dynamics; add <inertial> with <mass>, <origin> and <inertia> to it",
           spec.child));
     }
   }

@@ -28,8 +28,7 @@ ModelError unknown_robot(const std::string& name) {
     probe.frames.push_back({builtin, -1, {}});
   }
   return ModelError(fmt::format(
-      "unknown robot '{}' (did you mean '{}'?); built-in robots: {}; "
-      "or give the path of a .urdf file",
+      "unknown robot '{}' (did you mean '{}'?); built-in robots: {}; or give the path of a .urdf file",
       name, probe.closest_frame_name(name), names_list()));
 }
 

@@ -68,23 +68,20 @@ void check_row(const DhTable& table, const DhRow& row, int index) {
   const bool finite = std::isfinite(row.a) && std::isfinite(row.alpha) &&
                       std::isfinite(row.d) && std::isfinite(row.theta);
   if (!finite) {
-    throw ModelError(
-        fmt::format("DH table '{}', row {} (joint{}): a, alpha, d and theta "
-                    "must be finite numbers",
-                    table.name, index, index));
+    throw ModelError(fmt::format(
+        "DH table '{}', row {} (joint{}): a, alpha, d and theta must be finite numbers",
+        table.name, index, index));
   }
   if (!(row.inertial.mass >= 0.0) || !row.inertial.com.allFinite() ||
       !row.inertial.inertia.allFinite()) {
-    throw ModelError(
-        fmt::format("DH table '{}', row {} (link{}): the mass must be >= 0 and "
-                    "the COM and inertia finite",
-                    table.name, index, index));
+    throw ModelError(fmt::format(
+        "DH table '{}', row {} (link{}): the mass must be >= 0 and the COM and inertia finite",
+        table.name, index, index));
   }
   if (row.lower > row.upper) {
-    throw ModelError(
-        fmt::format("DH table '{}', row {} (joint{}): lower limit {} is above "
-                    "upper limit {}; swap them",
-                    table.name, index, index, row.lower, row.upper));
+    throw ModelError(fmt::format(
+        "DH table '{}', row {} (joint{}): lower limit {} is above upper limit {}; swap them",
+        table.name, index, index, row.lower, row.upper));
   }
 }
 

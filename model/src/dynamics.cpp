@@ -275,8 +275,7 @@ void crba_body_pass(ArmData& data, const ConstVectorRef& q) {
   throw std::domain_error(
       std::string(function) + ": the mass matrix of '" + model.name +
       "' is singular at joint '" + model.joints[joint].name +
-      "': the bodies it moves have no inertia about its axis; give them mass "
-      "and inertia or give the joint an armature");
+      "': the bodies it moves have no inertia about its axis; give them mass and inertia or give the joint an armature");
 }
 
 // Solves M x = rhs in place through the lower Cholesky factor of M; M is 6-7

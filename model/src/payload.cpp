@@ -16,11 +16,9 @@ ArmModel with_payload(const ArmModel& model, const Payload& payload) {
   if (model.tip_frame < 0 ||
       model.tip_frame >= static_cast<int>(model.frames.size()) ||
       model.frames[model.tip_frame].body < 0) {
-    throw ModelError(
-        fmt::format("payload: the tip of '{}' is on the fixed base, so a "
-                    "payload there cannot move; "
-                    "choose a tip on a moving link",
-                    model.name));
+    throw ModelError(fmt::format(
+        "payload: the tip of '{}' is on the fixed base, so a payload there cannot move; choose a tip on a moving link",
+        model.name));
   }
   const Frame& tip = model.frames[model.tip_frame];
   Inertial added;

@@ -229,10 +229,9 @@ class ExtensionReader {
     Eigen::Vector3d v;
     std::string rest;
     if (!(in >> v.x() >> v.y() >> v.z()) || (in >> rest) || !v.allFinite()) {
-      throw ModelError(
-          fmt::format("{}: line {}: <natmo><{}> {}=\"{}\" must be three "
-                      "numbers separated by spaces",
-                      source_, e.GetLineNum(), e.Name(), attribute, text));
+      throw ModelError(fmt::format(
+          "{}: line {}: <natmo><{}> {}=\"{}\" must be three numbers separated by spaces",
+          source_, e.GetLineNum(), e.Name(), attribute, text));
     }
     return v;
   }
@@ -303,11 +302,9 @@ Extension read_extension(const tinyxml2::XMLElement& robot,
         ext.disabled_collisions.emplace_back(reader.link(*e, "link1"),
                                              reader.link(*e, "link2"));
       } else {
-        throw ModelError(
-            fmt::format("{}: line {}: unknown element <{}> in <natmo>; "
-                        "expected tip, gravity, armature, "
-                        "capsule or disable_collisions",
-                        source, e->GetLineNum(), tag));
+        throw ModelError(fmt::format(
+            "{}: line {}: unknown element <{}> in <natmo>; expected tip, gravity, armature, capsule or disable_collisions",
+            source, e->GetLineNum(), tag));
       }
     }
   }
@@ -407,9 +404,7 @@ ArmModel load_urdf_string(const std::string& urdf_xml,
         break;
       default:
         throw ModelError(fmt::format(
-            "{}: joint '{}' is {}, which natmo does not support: an arm model "
-            "has revolute, "
-            "continuous, prismatic and fixed joints only",
+            "{}: joint '{}' is {}, which natmo does not support: an arm model has revolute, continuous, prismatic and fixed joints only",
             source, name,
             joint->type == urdf::Joint::FLOATING ? "floating" : "planar"));
     }
@@ -428,11 +423,9 @@ ArmModel load_urdf_string(const std::string& urdf_xml,
     }
     if (auto it = ext.armature.find(name); it != ext.armature.end()) {
       if (spec.kind == ArmModelBuilder::JointKind::kFixed) {
-        throw ModelError(
-            fmt::format("{}: <natmo><armature joint=\"{}\"> names a fixed "
-                        "joint; armature belongs to "
-                        "moving joints",
-                        source, name));
+        throw ModelError(fmt::format(
+            "{}: <natmo><armature joint=\"{}\"> names a fixed joint; armature belongs to moving joints",
+            source, name));
       }
       spec.armature = it->second;
     }

@@ -257,14 +257,11 @@ IkResult solve_goal_region(const ArmModel& model, const ir::Task& task,
   if (result.solutions.empty()) {
     if (result.converged > 0) {
       result.message = fmt::format(
-          "{} of {} inverse-kinematics seeds reached the goals of task '{}', "
-          "but none is collision free (the first: {})",
+          "{} of {} inverse-kinematics seeds reached the goals of task '{}', but none is collision free (the first: {})",
           result.converged, result.attempts, task.name, first_invalid);
     } else {
       result.message = fmt::format(
-          "none of {} inverse-kinematics seeds reached the goals of task '{}' "
-          "(the closest stopped at {:.3g} times its tolerance): the goal may "
-          "be out of reach",
+          "none of {} inverse-kinematics seeds reached the goals of task '{}' (the closest stopped at {:.3g} times its tolerance): the goal may be out of reach",
           result.attempts, task.name, closest);
     }
   }

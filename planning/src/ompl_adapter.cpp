@@ -224,16 +224,17 @@ PlanResult plan_joint_path(const ArmModel& model, CollisionChecker& checker,
         fmt::format("unknown planner '{}'; the planners are: {}", name, names));
   }
   if (checker.model().dof() != n) {
-    return failure(PlanStatus::kError, name,
-                   fmt::format("the collision checker was made for an arm "
-                               "with {} joints, but this one has {}",
-                               checker.model().dof(), n));
+    return failure(
+        PlanStatus::kError, name,
+        fmt::format(
+            "the collision checker was made for an arm with {} joints, but this one has {}",
+            checker.model().dof(), n));
   }
   if (start.size() != n) {
-    return failure(PlanStatus::kError, name,
-                   fmt::format("the start has {} joint values, but the arm "
-                               "has {} joints",
-                               start.size(), n));
+    return failure(
+        PlanStatus::kError, name,
+        fmt::format("the start has {} joint values, but the arm has {} joints",
+                    start.size(), n));
   }
   if (goals.empty()) {
     return failure(PlanStatus::kGoalInCollision, name,
@@ -241,10 +242,10 @@ PlanResult plan_joint_path(const ArmModel& model, CollisionChecker& checker,
   }
   for (size_t g = 0; g < goals.size(); ++g) {
     if (goals[g].size() != n) {
-      return failure(PlanStatus::kError, name,
-                     fmt::format("goal {} has {} joint values, but the arm "
-                                 "has {} joints",
-                                 g + 1, goals[g].size(), n));
+      return failure(
+          PlanStatus::kError, name,
+          fmt::format("goal {} has {} joint values, but the arm has {} joints",
+                      g + 1, goals[g].size(), n));
     }
   }
   const Contact start_contact = checker.first_contact(start);
@@ -269,9 +270,9 @@ PlanResult plan_joint_path(const ArmModel& model, CollisionChecker& checker,
         goals.size() == 1
             ? fmt::format("the goal configuration is invalid: {}",
                           first_goal_problem)
-            : fmt::format("all {} goal configurations are invalid (the first: "
-                          "{})",
-                          goals.size(), first_goal_problem));
+            : fmt::format(
+                  "all {} goal configurations are invalid (the first: {})",
+                  goals.size(), first_goal_problem));
   }
 
   silence_ompl();

@@ -125,8 +125,7 @@ ReplanPlan plan_from_stall(const ArmModel& model, const ir::Task& task,
     if (!found) {
       plan.status = PlanStatus::kStartInCollision;
       plan.message = fmt::format(
-          "cannot plan from the stalled configuration: {} (planner margin {} "
-          "m), and no valid configuration within {} rad of it",
+          "cannot plan from the stalled configuration: {} (planner margin {} m), and no valid configuration within {} rad of it",
           plan.start_contact, check.margin, radius_max);
       plan.planning_time = seconds_since(start);
       return plan;
@@ -153,9 +152,7 @@ ReplanPlan plan_from_stall(const ArmModel& model, const ir::Task& task,
       plan.message =
           region.message.empty()
               ? fmt::format(
-                    "inverse kinematics found no valid configuration "
-                    "that meets the goals ({} seeds, {} reached the "
-                    "target but were invalid)",
+                    "inverse kinematics found no valid configuration that meets the goals ({} seeds, {} reached the target but were invalid)",
                     region.attempts, region.converged)
               : region.message;
       plan.planning_time = seconds_since(start);
@@ -187,8 +184,9 @@ ReplanPlan plan_from_stall(const ArmModel& model, const ir::Task& task,
     if (plan.start_offset > 0.0) plan.path.insert(plan.path.begin(), q);
     plan.length = path_length(plan.path);
   } else if (plan.message.empty()) {
-    plan.message = fmt::format("the planner {} ended with {}", to_string(settings.planner),
-                               to_string(result.status));
+    plan.message =
+        fmt::format("the planner {} ended with {}", to_string(settings.planner),
+                    to_string(result.status));
   }
   plan.planning_time = seconds_since(start);
   return plan;
@@ -220,8 +218,7 @@ std::shared_ptr<const Replanner> make_replanner(ReplanOptions options) {
       !(options.start_search_radius >= 0.0) ||
       !(options.waypoint_spacing >= 0.0)) {
     throw SimulationError(
-        "replan options: the resolution must be positive, the margin, start "
-        "search radius and waypoint spacing >= 0");
+        "replan options: the resolution must be positive, the margin, start search radius and waypoint spacing >= 0");
   }
   return std::make_shared<const StallReplanner>(options);
 }

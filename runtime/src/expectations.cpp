@@ -255,8 +255,7 @@ void check_energy(const ir::Expectation& e, const RunRecord& record,
           ? fmt::format("energy rose by at most {} J at {} s",
                         number(w.max_increase), number(w.max_increase_time))
           : fmt::format(
-                "energy fell at every control sample (largest "
-                "change {} J)",
+                "energy fell at every control sample (largest change {} J)",
                 number(w.max_increase));
   const std::string note = w.exact || w.note.empty() ? "" : "; " + w.note;
   set_verdict(out, w.max_increase <= out.bound,
@@ -301,18 +300,18 @@ void check_final_q(const ir::Expectation& e, const ArmModel& model,
   }
   const Eigen::VectorXd& q = record.result.final_q;
   if (e.q_near.size() != q.size()) {
-    set_verdict(out, false,
-                fmt::format("the expected q has {} entries but {} has {} "
-                            "joints; give one value per joint",
-                            e.q_near.size(), model.name, q.size()));
+    set_verdict(
+        out, false,
+        fmt::format(
+            "the expected q has {} entries but {} has {} joints; give one value per joint",
+            e.q_near.size(), model.name, q.size()));
     return;
   }
   out.measured = (q - e.q_near).norm();
   out.bound = e.tolerance;
   set_verdict(
       out, out.measured <= out.bound,
-      fmt::format("final q {} rad from the target (bound {} rad); "
-                  "final q {}",
+      fmt::format("final q {} rad from the target (bound {} rad); final q {}",
                   number(out.measured), number(out.bound), vector_text(q)));
 }
 
@@ -560,8 +559,7 @@ ExpectationPlan plan_expectations(const ArmModel& model, const ir::Task& task,
                            e.seed, options.max_redraws, &set.redrawn);
     if (static_cast<int>(starts.size()) < set.count) {
       set.error = fmt::format(
-          "only {} of {} random starts were clear of the scene after {} "
-          "draws in collision",
+          "only {} of {} random starts were clear of the scene after {} draws in collision",
           starts.size(), set.count, set.redrawn);
     }
     set.count = static_cast<int>(starts.size());

@@ -110,9 +110,7 @@ Law::Law(const ArmModel& model, const ir::Task& task)
       if (map.is_selection() &&
           static_cast<int>(pairs.size()) != map.pair_count) {
         throw LawError(fmt::format(
-            "{}term '{}' selects {} pairs of this arm's collision spheres and "
-            "the scene's objects, but it was lowered with {} pairs (for "
-            "another robot?)",
+            "{}term '{}' selects {} pairs of this arm's collision spheres and the scene's objects, but it was lowered with {} pairs (for another robot?)",
             where(term), term.name, pairs.size(), map.pair_count));
       }
       for (const natmo::DistancePair& pair : pairs) {

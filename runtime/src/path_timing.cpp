@@ -66,15 +66,14 @@ TimedPath::TimedPath(const std::vector<Eigen::VectorXd>& waypoints,
   dof_ = static_cast<int>(waypoints.front().size());
   for (const Eigen::VectorXd& q : waypoints) {
     if (q.size() != dof_ || !q.allFinite())
-      throw PathTimingError(fmt::format(
-          "path waypoints must all have {} finite entries", dof_));
+      throw PathTimingError(
+          fmt::format("path waypoints must all have {} finite entries", dof_));
   }
   if (velocity_limits.size() != dof_ || !positive_finite(velocity_limits) ||
       acceleration_limits.size() != dof_ ||
       !positive_finite(acceleration_limits)) {
     throw PathTimingError(fmt::format(
-        "path timing needs {} positive, finite velocity and acceleration "
-        "limits",
+        "path timing needs {} positive, finite velocity and acceleration limits",
         dof_));
   }
   if (!(options.max_deviation > 0.0) || !(options.grid_step > 0.0))
@@ -128,9 +127,9 @@ void TimedPath::build_geometry(const std::vector<Eigen::VectorXd>& waypoints,
       continue;
     }
     const double half = angle / 2.0;
-    const double reach =
-        std::min({in.norm() / 2.0, out.norm() / 2.0,
-                  options.max_deviation * std::sin(half) / (1.0 - std::cos(half))});
+    const double reach = std::min(
+        {in.norm() / 2.0, out.norm() / 2.0,
+         options.max_deviation * std::sin(half) / (1.0 - std::cos(half))});
     const double radius = reach / std::tan(half);
     const Eigen::VectorXd arc_start = points[i] - reach * y1;
     add_segment(from, arc_start);
@@ -139,8 +138,7 @@ void TimedPath::build_geometry(const std::vector<Eigen::VectorXd>& waypoints,
     arc.s0 = length_;
     arc.length = radius * angle;
     arc.radius = radius;
-    arc.center =
-        points[i] + (y2 - y1).normalized() * (reach / std::sin(half));
+    arc.center = points[i] + (y2 - y1).normalized() * (reach / std::sin(half));
     arc.x = (arc_start - arc.center) / radius;
     arc.y = y1;
     arc.start = arc_start;
@@ -297,9 +295,8 @@ void TimedPath::sample(double t, PathState& state) const {
   const double tau = t - times_[k];
   const double v0 = std::sqrt(speed2_[k]);
   const double u = accel_[k];
-  const double s =
-      std::clamp(grid_[k] + v0 * tau + 0.5 * u * tau * tau, grid_[k],
-                 grid_[k + 1]);
+  const double s = std::clamp(grid_[k] + v0 * tau + 0.5 * u * tau * tau,
+                              grid_[k], grid_[k + 1]);
   const double sdot = std::max(0.0, v0 + u * tau);
   geometry(s, state.q, state.qd, state.qdd);
   // state.qd holds q'(s) and state.qdd q''(s) here.
@@ -307,7 +304,8 @@ void TimedPath::sample(double t, PathState& state) const {
   state.qd *= sdot;
 }
 
-double straight_line_time(const Eigen::VectorXd& from, const Eigen::VectorXd& to,
+double straight_line_time(const Eigen::VectorXd& from,
+                          const Eigen::VectorXd& to,
                           const Eigen::VectorXd& velocity_limits,
                           const Eigen::VectorXd& acceleration_limits) {
   if (from.size() != to.size() || velocity_limits.size() != from.size() ||
@@ -315,8 +313,7 @@ double straight_line_time(const Eigen::VectorXd& from, const Eigen::VectorXd& to
       !positive_finite(velocity_limits) ||
       !positive_finite(acceleration_limits)) {
     throw PathTimingError(
-        "straight_line_time: configurations and limits of one size, limits "
-        "positive and finite");
+        "straight_line_time: configurations and limits of one size, limits positive and finite");
   }
   double time = 0.0;
   for (Eigen::Index j = 0; j < from.size(); ++j) {

@@ -12,15 +12,15 @@
 
 namespace natmo {
 
-using ir::TaskMap;
-using ir::SceneObject;
-using ir::Term;
-using ir::Task;
-using ir::MapKind;
-using ir::PotentialKind;
 using ir::Expr;
 using ir::ExprVar;
+using ir::MapKind;
 using ir::Potential;
+using ir::PotentialKind;
+using ir::SceneObject;
+using ir::Task;
+using ir::TaskMap;
+using ir::Term;
 
 namespace {
 
@@ -54,13 +54,11 @@ Eigen::Vector3d world_point(const ArmData& data, int body,
 void check_object(const TaskMap& map, const std::vector<SceneObject>& objects) {
   if (map.is_selection()) {
     throw std::invalid_argument(
-        "natmo::ir: a distance selection has no single value (only a FIRAS "
-        "term on it is evaluated, pair by pair)");
+        "natmo::ir: a distance selection has no single value (only a FIRAS term on it is evaluated, pair by pair)");
   }
   if (map.object < 0 || map.object >= static_cast<int>(objects.size())) {
     throw std::invalid_argument(fmt::format(
-        "natmo::ir: distance map refers to object {} of a scene with {} "
-        "objects",
+        "natmo::ir: distance map refers to object {} of a scene with {} objects",
         map.object, objects.size()));
   }
 }
@@ -175,8 +173,7 @@ double quadratic_potential(const Eigen::Ref<const Eigen::VectorXd>& y,
   if (y.size() != target.size() || stiffness.rows() != y.size() ||
       stiffness.cols() != y.size() || grad.size() != y.size()) {
     throw std::invalid_argument(fmt::format(
-        "natmo::quadratic_potential: y has {} entries, target {}, "
-        "stiffness {}x{}, grad {}",
+        "natmo::quadratic_potential: y has {} entries, target {}, stiffness {}x{}, grad {}",
         y.size(), target.size(), stiffness.rows(), stiffness.cols(),
         grad.size()));
   }
@@ -243,8 +240,7 @@ double term_potential(const ArmModel& model, const ArmData& data,
   const Potential& pot = term.potential;
   const auto unsupported = [&]() {
     return std::invalid_argument(fmt::format(
-        "natmo::ir: term '{}' ({}): a {} potential on a {} map is not "
-        "supported",
+        "natmo::ir: term '{}' ({}): a {} potential on a {} map is not supported",
         term.name, term.loc.str(), to_string(pot.kind), to_string(map.kind)));
   };
   switch (pot.kind) {

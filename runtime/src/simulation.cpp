@@ -120,22 +120,16 @@ void check_options(const ArmModel& model, const ir::Task& task,
     const double ratio = o.control_period / o.dt;
     if (ratio < 1.0 - 1e-9 ||
         std::abs(ratio - std::round(ratio)) > 1e-6 * ratio) {
-      throw SimulationError(
-          fmt::format("simulation: the control period {} s must be a whole "
-                      "multiple of dt = {} s; "
-                      "choose dt = {} s or a period of {} s",
-                      o.control_period, o.dt,
-                      o.control_period / std::max(1.0, std::ceil(ratio)),
-                      o.dt * std::max(1.0, std::round(ratio))));
+      throw SimulationError(fmt::format(
+          "simulation: the control period {} s must be a whole multiple of dt = {} s; choose dt = {} s or a period of {} s",
+          o.control_period, o.dt,
+          o.control_period / std::max(1.0, std::ceil(ratio)),
+          o.dt * std::max(1.0, std::round(ratio))));
     }
   } else if (o.plant.encoder_resolution != 0.0 ||
              o.plant.velocity_noise != 0.0 || o.plant.delay) {
     throw SimulationError(
-        "simulation: continuous control evaluates the law at every integration "
-        "stage, "
-        "so it cannot model encoder quantisation, velocity noise or delay; "
-        "turn those "
-        "off or use sampled control");
+        "simulation: continuous control evaluates the law at every integration stage, so it cannot model encoder quantisation, velocity noise or delay; turn those off or use sampled control");
   }
   if (o.plant.encoder_resolution < 0.0 || o.plant.velocity_noise < 0.0 ||
       !std::isfinite(o.plant.encoder_resolution) ||
@@ -153,20 +147,16 @@ void check_options(const ArmModel& model, const ir::Task& task,
     if (!positive(r.funnel_distance) || !positive(r.funnel_speed) ||
         !positive(r.final_distance) || !positive(r.waypoint_timeout)) {
       throw SimulationError(
-          "replan options: funnel distance and speed, final distance and "
-          "waypoint timeout must be positive");
+          "replan options: funnel distance and speed, final distance and waypoint timeout must be positive");
     }
     if (!o.replanner) {
       throw SimulationError(fmt::format(
-          "task '{}' replans on stall (`on stall replan`) but the simulator "
-          "has no planner: set SimulationOptions::replanner "
-          "(natmo::make_replanner of natmo::planning)",
+          "task '{}' replans on stall (`on stall replan`) but the simulator has no planner: set SimulationOptions::replanner (natmo::make_replanner of natmo::planning)",
           task.name));
     }
     if (task.replan.attempts < 1 || !positive(task.replan.time)) {
       throw SimulationError(fmt::format(
-          "task '{}': `on stall replan` needs attempts >= 1 and a positive "
-          "planning time (got {} attempts, {} s)",
+          "task '{}': `on stall replan` needs attempts >= 1 and a positive planning time (got {} attempts, {} s)",
           task.name, task.replan.attempts, task.replan.time));
     }
   }
@@ -405,9 +395,7 @@ void finish_energy_watch(const SimulationOptions& o, bool sensing_exact,
     why.push_back("the controller senses a quantised, noisy or delayed state");
   if (!o.continuous_control) {
     why.push_back(
-        "the command is held between control samples (zero-order hold), so E "
-        "may rise by "
-        "O(dt) per sample");
+        "the command is held between control samples (zero-order hold), so E may rise by O(dt) per sample");
   }
   if (result.saturated_samples > 0)
     why.push_back("the command saturated at effort limits");
@@ -415,8 +403,7 @@ void finish_energy_watch(const SimulationOptions& o, bool sensing_exact,
     why.push_back("a joint was held at a hard stop (its limit)");
   if (!result.replans.empty())
     why.push_back(
-        "replanning switched the potential between waypoint laws (the jumps "
-        "are not counted)");
+        "replanning switched the potential between waypoint laws (the jumps are not counted)");
   e.exact = why.empty();
   for (size_t i = 0; i < why.size(); ++i) e.note += (i ? "; " : "") + why[i];
 }
@@ -578,8 +565,7 @@ std::optional<RunStatus> ReplanSupervisor::replan(double t,
     const int index = static_cast<int>(result.replans.size()) + 1;
     if (index > settings.attempts) {
       result.failure = fmt::format(
-          "{} after {} replan{} (the task allows {}); raise `attempts`, "
-          "move the start or the obstacles",
+          "{} after {} replan{} (the task allows {}); raise `attempts`, move the start or the obstacles",
           why, settings.attempts, settings.attempts == 1 ? "" : "s",
           settings.attempts);
       return RunStatus::kFailed;
@@ -625,15 +611,13 @@ void ReplanSupervisor::start_following(double t, const Eigen::VectorXd& q,
   event.path_length = plan.length;
   event.waypoints = static_cast<int>(waypoints.size());
   event.message = fmt::format(
-      "{}: planned {} waypoint{} ({:.3f} rad, clearance {:.1f} mm) in "
-      "{:.1f} ms",
+      "{}: planned {} waypoint{} ({:.3f} rad, clearance {:.1f} mm) in {:.1f} ms",
       why, waypoints.size(), waypoints.size() == 1 ? "" : "s", plan.length,
       1e3 * plan.margin, 1e3 * plan.planning_time);
   event.start_offset = plan.start_offset;
   if (plan.start_offset > 0.0) {
     event.message += fmt::format(
-        ", from a valid configuration {:.3f} rad away (the stalled one "
-        "is not valid: {})",
+        ", from a valid configuration {:.3f} rad away (the stalled one is not valid: {})",
         plan.start_offset, plan.start_contact);
   }
   drive_.plan = std::make_unique<WaypointFollower>(
@@ -699,8 +683,7 @@ std::optional<RunStatus> ReplanSupervisor::follow(double t,
       ReplanEvent& event = result.replans.back();
       const int k = plan.current();
       const std::string why = fmt::format(
-          "plan {} stalled: waypoint {} of {} not reached within {} s "
-          "(||q - q_{}|| = {:.3g} rad)",
+          "plan {} stalled: waypoint {} of {} not reached within {} s (||q - q_{}|| = {:.3g} rad)",
           event.index, k + 1, plan.size(), o_.follow.waypoint_timeout, k + 1,
           (q - plan.waypoint(k)).norm());
       event.outcome = ir::ReplanOutcome::kStalled;
@@ -1032,8 +1015,7 @@ bool RunLoop::state_trouble() {
     int j = 0;
     s_.qd.cwiseAbs().maxCoeff(&j);
     diverge(fmt::format(
-        "joint '{}' reached {:.3g} rad/s, beyond the blow-up bound {:.3g} "
-        "rad/s; reduce dt or the gains",
+        "joint '{}' reached {:.3g} rad/s, beyond the blow-up bound {:.3g} rad/s; reduce dt or the gains",
         model_.joints[j].name, top, o_.max_joint_speed));
     return true;
   }

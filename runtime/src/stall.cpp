@@ -293,9 +293,7 @@ void held_off_critical_point(const ArmModel& model, const Eigen::VectorXd& q,
   if (d.joint >= 0) {
     d.kind = StallClass::kJointLimit;
     d.reason = fmt::format(
-        "joint '{}' rests on its {} limit ({:.3g} from it): the potential "
-        "drives it further with {:.3g} ({:.0f}% of ||grad phi|| = {:.3g}) "
-        "and the stop holds it",
+        "joint '{}' rests on its {} limit ({:.3g} from it): the potential drives it further with {:.3g} ({:.0f}% of ||grad phi|| = {:.3g}) and the stop holds it",
         d.joint_name, total_gradient[d.joint] < 0.0 ? "upper" : "lower",
         d.limit_distance, best_force,
         100.0 * best_force / std::max(d.total_gradient_norm, 1e-300),
@@ -304,11 +302,7 @@ void held_off_critical_point(const ArmModel& model, const Eigen::VectorXd& q,
   }
   d.kind = StallClass::kPlantMismatch;
   d.reason = fmt::format(
-      "the arm is at rest but ||grad phi|| = {:.3g} is {:.3g} of the goals' "
-      "pull {:.3g}: "
-      "forces the law does not model (friction, an unknown payload, torque "
-      "saturation) "
-      "hold it",
+      "the arm is at rest but ||grad phi|| = {:.3g} is {:.3g} of the goals' pull {:.3g}: forces the law does not model (friction, an unknown payload, torque saturation) hold it",
       d.total_gradient_norm, d.total_gradient_norm / scale, d.pull_scale);
 }
 
@@ -365,9 +359,7 @@ bool held_at_limit(const ArmModel& model, const ir::Task& task,
   if (d.joint >= 0) {
     d.kind = StallClass::kJointLimit;
     d.reason = fmt::format(
-        "joint '{}' is {:.3g} from its {} limit (inside the limit zone) while "
-        "the goals push "
-        "it further with {:.3g} ({:.0f}% of their pull {:.3g})",
+        "joint '{}' is {:.3g} from its {} limit (inside the limit zone) while the goals push it further with {:.3g} ({:.0f}% of their pull {:.3g})",
         d.joint_name, d.limit_distance,
         goal_gradient[d.joint] < 0.0 ? "upper" : "lower", d.goal_push,
         100.0 * d.goal_push / std::max(d.goal_gradient_norm, 1e-300),
@@ -424,11 +416,7 @@ StallDiagnosis classify_stall(Law& law, const GoalMonitor& goals,
       -settings.negative_curvature * curvature_scale) {
     d.kind = StallClass::kSaddle;
     d.reason = fmt::format(
-        "grad phi ~ 0 ({:.3g}) and the Hessian of phi is not positive "
-        "semidefinite "
-        "(eigenvalues {:.3g} .. {:.3g}): an unstable critical point, a "
-        "perturbation "
-        "would leave it",
+        "grad phi ~ 0 ({:.3g}) and the Hessian of phi is not positive semidefinite (eigenvalues {:.3g} .. {:.3g}): an unstable critical point, a perturbation would leave it",
         d.total_gradient_norm, d.hessian_min_eigenvalue,
         d.hessian_max_eigenvalue);
     return d;
@@ -438,11 +426,7 @@ StallDiagnosis classify_stall(Law& law, const GoalMonitor& goals,
   if (!d.goal.empty() && d.pull_ratio <= settings.singular_ratio) {
     d.kind = StallClass::kSingularity;
     d.reason = fmt::format(
-        "goal '{}' pulls with ||f|| = {:.3g} in task space but ||J^T f|| is "
-        "only {:.3g} of "
-        "sigma_max ||f||: its Jacobian is singular along the pull (singular "
-        "values {:.3g} "
-        ".. {:.3g})",
+        "goal '{}' pulls with ||f|| = {:.3g} in task space but ||J^T f|| is only {:.3g} of sigma_max ||f||: its Jacobian is singular along the pull (singular values {:.3g} .. {:.3g})",
         d.goal, d.task_gradient_norm, d.pull_ratio,
         d.jacobian_min_singular_value, d.jacobian_max_singular_value);
     return d;
@@ -452,11 +436,7 @@ StallDiagnosis classify_stall(Law& law, const GoalMonitor& goals,
   if (d.goal_gradient_norm > settings.balance * scale) {
     d.kind = StallClass::kLocalMinimum;
     d.reason = fmt::format(
-        "the goals pull with {:.3g} but the other terms balance them (||grad "
-        "phi|| = "
-        "{:.3g}) and the Hessian of phi is positive semidefinite (eigenvalues "
-        "{:.3g} .. "
-        "{:.3g}): a spurious local minimum",
+        "the goals pull with {:.3g} but the other terms balance them (||grad phi|| = {:.3g}) and the Hessian of phi is positive semidefinite (eigenvalues {:.3g} .. {:.3g}): a spurious local minimum",
         d.goal_gradient_norm, d.total_gradient_norm, d.hessian_min_eigenvalue,
         d.hessian_max_eigenvalue);
     return d;
@@ -464,9 +444,7 @@ StallDiagnosis classify_stall(Law& law, const GoalMonitor& goals,
 
   d.kind = StallClass::kUnclassified;
   d.reason = fmt::format(
-      "no class fits: goal gradient {:.3g}, ||grad phi|| {:.3g}, Hessian "
-      "eigenvalues "
-      "{:.3g} .. {:.3g}",
+      "no class fits: goal gradient {:.3g}, ||grad phi|| {:.3g}, Hessian eigenvalues {:.3g} .. {:.3g}",
       d.goal_gradient_norm, d.total_gradient_norm, d.hessian_min_eigenvalue,
       d.hessian_max_eigenvalue);
   return d;

@@ -70,8 +70,7 @@ std::vector<MbmProblemFiles> problems_in(const fs::path& folder) {
         folder / ("scene" + name.substr(std::string("request").size()));
     if (!fs::is_regular_file(scene)) {
       throw MbmError(fmt::format(
-          "{}: no scene file '{}' next to it (each requestNNNN.yaml needs its "
-          "sceneNNNN.yaml)",
+          "{}: no scene file '{}' next to it (each requestNNNN.yaml needs its sceneNNNN.yaml)",
           files.request, scene.filename().string()));
     }
     files.scene = scene.string();
@@ -112,8 +111,7 @@ MbmRequest read_mbm_request(const std::string& path) {
   if (!names.IsSequence() || !positions.IsSequence() ||
       names.size() != positions.size()) {
     throw MbmError(fmt::format(
-        "{}: start_state.joint_state needs lists 'name' and 'position' of the "
-        "same length",
+        "{}: start_state.joint_state needs lists 'name' and 'position' of the same length",
         path));
   }
   for (std::size_t i = 0; i < names.size(); ++i) {
@@ -132,8 +130,7 @@ MbmRequest read_mbm_request(const std::string& path) {
       required(goals[0], "joint_constraints", "goal_constraints[0]", path);
   if (!joints.IsSequence() || joints.size() == 0) {
     throw MbmError(fmt::format(
-        "{}: goal_constraints[0].joint_constraints is empty (natmo's "
-        "benchmark needs a joint-space goal)",
+        "{}: goal_constraints[0].joint_constraints is empty (natmo's benchmark needs a joint-space goal)",
         path));
   }
   for (std::size_t i = 0; i < joints.size(); ++i) {
@@ -168,8 +165,7 @@ std::vector<MbmProblemFiles> find_mbm_problems(const std::string& dir,
   const fs::path root(dir);
   if (!fs::is_directory(root)) {
     throw MbmError(fmt::format(
-        "'{}' is not a folder (give the folder that holds the problem "
-        "families, e.g. the unpacked problems/)",
+        "'{}' is not a folder (give the folder that holds the problem families, e.g. the unpacked problems/)",
         dir));
   }
   // Families: the sub-folders that hold problems, or the folder itself.
@@ -191,8 +187,7 @@ std::vector<MbmProblemFiles> find_mbm_problems(const std::string& dir,
   }
   if (families.empty()) {
     throw MbmError(fmt::format(
-        "'{}' holds no MotionBenchMaker problem (requestNNNN.yaml with "
-        "sceneNNNN.yaml, in the folder or in one folder per family)",
+        "'{}' holds no MotionBenchMaker problem (requestNNNN.yaml with sceneNNNN.yaml, in the folder or in one folder per family)",
         dir));
   }
 
@@ -203,8 +198,7 @@ std::vector<MbmProblemFiles> find_mbm_problems(const std::string& dir,
   for (const std::string& name : wanted) {
     if (std::find(names.begin(), names.end(), name) == names.end()) {
       throw MbmError(
-          fmt::format("--family: '{}' has no family '{}'; its "
-                      "families: {}",
+          fmt::format("--family: '{}' has no family '{}'; its families: {}",
                       dir, name, fmt::join(names, ", ")));
     }
   }

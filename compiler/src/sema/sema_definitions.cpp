@@ -60,8 +60,7 @@ std::vector<std::string> Compilation::task_names() const {
 void check(Compilation& compilation) {
   if (!compilation.inputs_resolved) {
     throw std::logic_error(
-        "check() needs the robot and scene files loaded first "
-        "(resolve_inputs, or resolve_and_check of driver.hpp)");
+        "check() needs the robot and scene files loaded first (resolve_inputs, or resolve_and_check of driver.hpp)");
   }
   sema::Checker(compilation).run();
 }
