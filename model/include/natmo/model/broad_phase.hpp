@@ -129,13 +129,19 @@ void BroadPhase::for_each_candidate(
     const std::vector<Eigen::Isometry3d>& body_pose, Visit&& visit) const {
   static const Eigen::Isometry3d kBasePose = Eigen::Isometry3d::Identity();
   const int object_count = static_cast<int>(objects_.size());
+  const int cluster_count = static_cast<int>(clusters_.size());
+  // Raw pointers: the visitor may write anywhere, and through the vectors
+  // the compiler would reload their data after every call.
+  const Cluster* const clusters = clusters_.data();
+  const Element* const elements = elements_.data();
+  const PreparedSolid* const objects = objects_.data();
   // Clusters of one body about one centre (the law's, one per object) place
   // it once.
   int placed_body = -2;
   Eigen::Vector3d placed_local = Eigen::Vector3d::Zero();
   Eigen::Vector3d center = Eigen::Vector3d::Zero();
-  for (int c = 0; c < static_cast<int>(clusters_.size()); ++c) {
-    const Cluster& cluster = clusters_[c];
+  for (int c = 0; c < cluster_count; ++c) {
+    const Cluster& cluster = clusters[c];
     const Eigen::Isometry3d& pose =
         cluster.body < 0 ? kBasePose : body_pose[cluster.body];
     if (cluster.body != placed_body || cluster.center != placed_local) {
@@ -146,7 +152,7 @@ void BroadPhase::for_each_candidate(
     const int first = cluster.object < 0 ? 0 : cluster.object;
     const int last = cluster.object < 0 ? object_count : cluster.object + 1;
     for (int k = first; k < last; ++k) {
-      const PreparedSolid& object = objects_[k];
+      const PreparedSolid& object = objects[k];
       const double reach =
           cluster.radius + cluster.margin + object.bounding_radius();
       if ((center - object.center()).squaredNorm() >= reach * reach) continue;
@@ -159,7 +165,7 @@ void BroadPhase::for_each_candidate(
           object.rotation_to_local() * pose.linear();
       const Eigen::Vector3d offset = object.to_local(pose.translation());
       for (int e = cluster.begin; e < cluster.end; ++e) {
-        const Element& element = elements_[e];
+        const Element& element = elements[e];
         const Eigen::Vector3d local = rotation * element.center + offset;
         if (object.outside_distance(local) - element.radius >= element.margin)
           continue;
