@@ -47,6 +47,9 @@ int BroadPhase::add_cluster(int body, int object,
     elements_.push_back(e);
   }
   cluster.end = static_cast<int>(elements_.size());
+  cluster.same_center_as_previous = !clusters_.empty() &&
+                                    clusters_.back().body == body &&
+                                    clusters_.back().center == center;
   clusters_.push_back(cluster);
   return static_cast<int>(clusters_.size()) - 1;
 }

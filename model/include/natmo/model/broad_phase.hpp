@@ -59,6 +59,9 @@ class BroadPhase {
     double radius = 0.0;     // a ball about center holding every element
     double margin = 0.0;     // max(0, the elements' margins)
     int begin = 0, end = 0;  // range in elements()
+    // The previous cluster is on the same body about the same centre (the
+    // law's clusters of one body, one per object): its placement is reused.
+    bool same_center_as_previous = false;
   };
 
   explicit BroadPhase(const std::vector<Solid>& objects);
@@ -135,20 +138,12 @@ void BroadPhase::for_each_candidate(
   const Cluster* const clusters = clusters_.data();
   const Element* const elements = elements_.data();
   const PreparedSolid* const objects = objects_.data();
-  // Clusters of one body about one centre (the law's, one per object) place
-  // it once.
-  int placed_body = -2;
-  Eigen::Vector3d placed_local = Eigen::Vector3d::Zero();
   Eigen::Vector3d center = Eigen::Vector3d::Zero();
   for (int c = 0; c < cluster_count; ++c) {
     const Cluster& cluster = clusters[c];
     const Eigen::Isometry3d& pose =
         cluster.body < 0 ? kBasePose : body_pose[cluster.body];
-    if (cluster.body != placed_body || cluster.center != placed_local) {
-      placed_body = cluster.body;
-      placed_local = cluster.center;
-      center = pose * cluster.center;
-    }
+    if (!cluster.same_center_as_previous) center = pose * cluster.center;
     const int first = cluster.object < 0 ? 0 : cluster.object;
     const int last = cluster.object < 0 ? object_count : cluster.object + 1;
     for (int k = first; k < last; ++k) {
