@@ -524,10 +524,10 @@ void check_settings(const BenchOptions& o) {
   if (!(o.task.influence > 0)) throw UsageError("--influence must be positive");
   if (!(o.task.plan_time > 0)) throw UsageError("--plan-time must be positive");
   if (o.task.attempts < 1) throw UsageError("--attempts must be at least 1");
-  if (!is_planner_name(o.task.planner)) {
+  if (!parse_enum<ir::Planner>(o.task.planner)) {
     throw UsageError(fmt::format("--planner: '{}' is not one of {}",
                                  o.task.planner,
-                                 fmt::join(planner_names(), ", ")));
+                                 fmt::join(enum_names<ir::Planner>(), ", ")));
   }
 }
 

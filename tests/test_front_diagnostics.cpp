@@ -329,7 +329,7 @@ TEST_CASE("diagnostics: unknown names in expectations suggest the near one",
   CHECK(planner->diags.diagnostics()[1].message ==
         "did you mean `informedrrtstar`?");
   // Every planner the runtime knows is accepted, and the default needs none.
-  for (const std::string& name : known_planners()) {
+  for (const std::string& name : natmo::enum_names<natmo::ir::Planner>()) {
     INFO(name);
     CHECK(compile(task("  on stall replan with " + name + "\n"))
               ->diags.render() == "");

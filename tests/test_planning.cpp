@@ -494,7 +494,7 @@ TEST_CASE("Every planner name makes a planner", "[planning][ompl]") {
   // return one of the planning outcomes.
   const natmo::ArmModel arm = planar_arm_with_spheres();
   CollisionChecker checker(arm, std::vector<natmo::Solid>{});
-  for (const std::string& name : natmo::planner_names()) {
+  for (const std::string& name : natmo::enum_names<natmo::ir::Planner>()) {
     PlannerOptions options;
     options.planner = name;
     options.time = 0.2;

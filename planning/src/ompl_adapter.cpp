@@ -124,7 +124,7 @@ bool is_optimizing(const std::string& name) {
          name == "prmstar" || name == "lazyprmstar";
 }
 
-// Every name of planner_names(); nullptr for any other.
+// Every word of ir::Planner; nullptr for any other.
 ob::PlannerPtr make_planner(const std::string& name,
                             const ob::SpaceInformationPtr& si) {
   if (name == "rrtconnect") return std::make_shared<og::RRTConnect>(si);
@@ -214,14 +214,11 @@ PlanResult plan_joint_path(const ArmModel& model, CollisionChecker& checker,
                            const PlannerOptions& options) {
   const std::string& name = options.planner;
   const int n = model.dof();
-  if (!is_planner_name(name)) {
-    std::string names;
-    for (const std::string& known : planner_names()) {
-      names += names.empty() ? known : ", " + known;
-    }
+  if (!parse_enum<ir::Planner>(name)) {
     return failure(
         PlanStatus::kUnknownPlanner, name,
-        fmt::format("unknown planner '{}'; the planners are: {}", name, names));
+        fmt::format("unknown planner '{}'; the planners are: {}", name,
+                    fmt::join(enum_names<ir::Planner>(), ", ")));
   }
   if (checker.model().dof() != n) {
     return failure(

@@ -8,11 +8,6 @@
 namespace natmo::compiler {
 
 // The words of the IR's lists (natmo/ir/enums/*.def).
-const std::vector<std::string>& known_planners() {
-  static const std::vector<std::string> names = enum_names<ir::Planner>();
-  return names;
-}
-
 const std::vector<std::string>& known_stall_classes() {
   static const std::vector<std::string> classes = [] {
     std::vector<std::string> names;

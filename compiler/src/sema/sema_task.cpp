@@ -197,10 +197,9 @@ void Checker::check_plant_payload(const ast::PlantPayload& payload) {
 }
 
 void Checker::check_on_stall(const ast::OnStall& stall) {
-  const auto& planners = known_planners();
   if (!stall.planner.text.empty() &&
-      std::find(planners.begin(), planners.end(), stall.planner.text) ==
-          planners.end()) {
+      !parse_enum<ir::Planner>(stall.planner.text)) {
+    const std::vector<std::string> planners = enum_names<ir::Planner>();
     d_.report(DK::kUnknownPlanner, stall.planner.range, stall.planner.text,
               join(planners));
     did_you_mean(stall.planner, planners);

@@ -16,8 +16,8 @@ namespace natmo::compiler {
 // and scene files; check() throws std::logic_error otherwise.
 void check(Compilation& compilation);
 
-// The planners `on stall replan with NAME` accepts.
-const std::vector<std::string>& known_planners();
+// The planners `on stall replan with NAME` accepts are the words of
+// ir::Planner (enum_names<ir::Planner>()).
 // The classes `expect stalled as CLASS` accepts (StallClass names).
 const std::vector<std::string>& known_stall_classes();
 // The statuses `expect status S` accepts (RunStatus names).

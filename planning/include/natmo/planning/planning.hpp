@@ -123,13 +123,9 @@ class CollisionChecker {
 // natmo/ir/enums/plan_status.def).
 using ir::PlanStatus;
 
-// OMPL's geometric planners natmo offers, by the name the language uses:
-// rrtconnect (the default), rrt, rrtstar, informedrrtstar, bitstar, prm,
-// prmstar, lazyprm, lazyprmstar, kpiece, bkpiece, lbkpiece, est, sbl, stride,
-// fmt, trrt (natmo/ir/enums/planner.def, the language's ir::Planner).
-const std::vector<std::string>& planner_names();
-bool is_planner_name(std::string_view name);
-
+// PlannerOptions::planner names one of OMPL's geometric planners natmo
+// offers, by the word of the language's ir::Planner
+// (natmo/ir/enums/planner.def: parse_enum<ir::Planner>, enum_names<...>).
 struct PlannerOptions {
   std::string planner = "rrtconnect";
   double time = 1.0;                 // s, solve time limit
