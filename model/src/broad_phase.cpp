@@ -50,8 +50,31 @@ int BroadPhase::add_cluster(int body, int object,
   cluster.same_center_as_previous = !clusters_.empty() &&
                                     clusters_.back().body == body &&
                                     clusters_.back().center == center;
+  const int index = static_cast<int>(clusters_.size());
   clusters_.push_back(cluster);
-  return static_cast<int>(clusters_.size()) - 1;
+  // Its tests, one per object: the previous cluster's placement is reused
+  // only when that cluster was tested (it had a test just before these).
+  const bool placed = cluster.same_center_as_previous && !tests_.empty() &&
+                      tests_.back().cluster == index - 1;
+  const int first = object < 0 ? 0 : object;
+  const int last = object < 0 ? static_cast<int>(objects_.size()) : object + 1;
+  for (int k = first; k < last; ++k) {
+    BallTest test;
+    test.object_center = objects_[k].center();
+    test.cluster = index;
+    test.object = k;
+    test.place_center = k == first && !placed;
+    update_reach(test);
+    tests_.push_back(test);
+  }
+  return index;
+}
+
+void BroadPhase::update_reach(BallTest& test) const {
+  const Cluster& cluster = clusters_[test.cluster];
+  const double reach =
+      cluster.radius + cluster.margin + objects_[test.object].bounding_radius();
+  test.reach_squared = reach * reach;
 }
 
 void BroadPhase::set_margin(int element, double margin) {
@@ -67,6 +90,10 @@ void BroadPhase::set_margin(int element, double margin) {
     for (int e = cluster.begin; e < cluster.end; ++e) {
       cluster.margin = std::max(cluster.margin, elements_[e].margin);
     }
+  }
+  for (BallTest& test : tests_) {
+    const Cluster& cluster = clusters_[test.cluster];
+    if (element >= cluster.begin && element < cluster.end) update_reach(test);
   }
 }
 

@@ -90,9 +90,27 @@ class BroadPhase {
                           Visit&& visit) const;
 
  private:
+  // The walk's first test, one per (cluster, object) in walk order, kept
+  // apart from the clusters so that the common case (the cluster's ball
+  // far from the object's) reads one record and no object: the object's
+  // centre and the squared reach are copied here when the cluster is added.
+  struct BallTest {
+    Eigen::Vector3d object_center = Eigen::Vector3d::Zero();  // world
+    // (cluster radius + margin + object bounding radius)^2
+    double reach_squared = 0.0;
+    int cluster = 0, object = 0;
+    // The cluster's centre is placed anew here (the first test of a
+    // cluster unless it shares the previous one's body and centre); the
+    // tests after it on the same centre reuse the placement.
+    bool place_center = false;
+  };
+  void update_reach(BallTest& test) const;
+
   std::vector<PreparedSolid> objects_;
   std::vector<Cluster> clusters_;
   std::vector<Element> elements_;
+  std::vector<BallTest> tests_;
+  Eigen::Isometry3d base_pose_ = Eigen::Isometry3d::Identity();
 };
 
 // How the collision primitives of a model are clustered: per body, or per
@@ -130,46 +148,49 @@ Penetration deepest_penetration(const ArmModel& model,
 template <class Visit>
 void BroadPhase::for_each_candidate(
     const std::vector<Eigen::Isometry3d>& body_pose, Visit&& visit) const {
-  static const Eigen::Isometry3d kBasePose = Eigen::Isometry3d::Identity();
-  const int object_count = static_cast<int>(objects_.size());
-  const int cluster_count = static_cast<int>(clusters_.size());
   // Raw pointers: the visitor may write anywhere, and through the vectors
   // the compiler would reload their data after every call.
+  const BallTest* const tests = tests_.data();
+  const BallTest* const tests_end = tests + tests_.size();
   const Cluster* const clusters = clusters_.data();
   const Element* const elements = elements_.data();
   const PreparedSolid* const objects = objects_.data();
+  const Eigen::Isometry3d* const poses = body_pose.data();
+  const Eigen::Isometry3d* pose = &base_pose_;
   Eigen::Vector3d center = Eigen::Vector3d::Zero();
-  for (int c = 0; c < cluster_count; ++c) {
+  for (const BallTest* test = tests; test != tests_end; ++test) {
+    if (test->place_center) {
+      const Cluster& cluster = clusters[test->cluster];
+      pose = cluster.body < 0 ? &base_pose_ : poses + cluster.body;
+      center = *pose * cluster.center;
+    }
+    // The cluster's ball against the object's bounding ball: most pairs of
+    // a configuration stop here.
+    if ((center - test->object_center).squaredNorm() >= test->reach_squared)
+      continue;
+    const int c = test->cluster;
+    const int k = test->object;
     const Cluster& cluster = clusters[c];
-    const Eigen::Isometry3d& pose =
-        cluster.body < 0 ? kBasePose : body_pose[cluster.body];
-    if (!cluster.same_center_as_previous) center = pose * cluster.center;
-    const int first = cluster.object < 0 ? 0 : cluster.object;
-    const int last = cluster.object < 0 ? object_count : cluster.object + 1;
-    for (int k = first; k < last; ++k) {
-      const PreparedSolid& object = objects[k];
-      const double reach =
-          cluster.radius + cluster.margin + object.bounding_radius();
-      if ((center - object.center()).squaredNorm() >= reach * reach) continue;
-      if (object.outside_distance(object.to_local(center)) - cluster.radius >=
-          cluster.margin) {
+    const PreparedSolid& object = objects[k];
+    if (object.outside_distance(object.to_local(center)) - cluster.radius >=
+        cluster.margin) {
+      continue;
+    }
+    // The body frame in the object's frame: one affine map per element.
+    const Eigen::Matrix3d rotation =
+        object.rotation_to_local() * pose->linear();
+    const Eigen::Vector3d offset = object.to_local(pose->translation());
+    const Element* const last = elements + cluster.end;
+    for (const Element* element = elements + cluster.begin; element != last;
+         ++element) {
+      const Eigen::Vector3d local = rotation * element->center + offset;
+      if (object.outside_distance(local) - element->radius >= element->margin)
         continue;
-      }
-      // The body frame in the object's frame: one affine map per element.
-      const Eigen::Matrix3d rotation =
-          object.rotation_to_local() * pose.linear();
-      const Eigen::Vector3d offset = object.to_local(pose.translation());
-      for (int e = cluster.begin; e < cluster.end; ++e) {
-        const Element& element = elements[e];
-        const Eigen::Vector3d local = rotation * element.center + offset;
-        if (object.outside_distance(local) - element.radius >= element.margin)
-          continue;
-        if constexpr (std::is_same_v<decltype(visit(c, element, k, pose)),
-                                     bool>) {
-          if (!visit(c, element, k, pose)) return;
-        } else {
-          visit(c, element, k, pose);
-        }
+      if constexpr (std::is_same_v<decltype(visit(c, *element, k, *pose)),
+                                   bool>) {
+        if (!visit(c, *element, k, *pose)) return;
+      } else {
+        visit(c, *element, k, *pose);
       }
     }
   }
