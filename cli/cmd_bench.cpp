@@ -36,6 +36,8 @@
 #include "natmo/planning/planning.hpp"
 #include "natmo/planning/replan.hpp"
 #include "natmo/runtime/law.hpp"
+#include "natmo/runtime/path_following.hpp"
+#include "natmo/runtime/path_timing.hpp"
 #include "natmo/runtime/simulation.hpp"
 #include "text_table.hpp"
 
@@ -88,8 +90,8 @@ struct TaskSettings {
   double margin = ReplanOptions{}.margin;
   double spacing = ReplanOptions{}.waypoint_spacing;
   double resolution = ReplanOptions{}.resolution;
-  double funnel_distance = PathFollowOptions{}.funnel_distance;
-  double funnel_speed = PathFollowOptions{}.funnel_speed;
+  double limit_fraction = PathFollowOptions{}.limit_fraction;
+  double tracking_frequency = PathFollowOptions{}.tracking_frequency;
   bool scaled_saturation = false;  // SimulationOptions::scaled_saturation
 };
 
@@ -130,6 +132,10 @@ struct ProblemResult {
   std::string invalid;  // why start or goal is not valid (then not run)
   std::string error;    // the problem could not be read or compiled
   double start_clearance = 0, goal_clearance = 0;  // m, to the scene
+  // s: the straight-line move at the joints' velocity and acceleration
+  // limits, each joint trapezoidal, the slowest setting the time
+  // (straight_line_time): a lower bound that ignores the obstacles.
+  double limit_bound = 0;
   std::map<Mode, ModeRun> runs;
 };
 
@@ -278,8 +284,8 @@ ModeRun run_mode(const ArmModel& model, const ProblemResult& problem,
   replan.waypoint_spacing = options.task.spacing;
   replan.resolution = options.task.resolution;
   sim.scaled_saturation = options.task.scaled_saturation;
-  sim.follow.funnel_distance = options.task.funnel_distance;
-  sim.follow.funnel_speed = options.task.funnel_speed;
+  sim.follow.limit_fraction = options.task.limit_fraction;
+  sim.follow.tracking_frequency = options.task.tracking_frequency;
   PathObserver observer;
   RunResult r;
   try {
@@ -360,6 +366,12 @@ ProblemResult run_problem(const ArmModel& model, const MbmProblemFiles& files,
       return result;
     }
   }
+  {
+    Eigen::VectorXd velocity, acceleration;
+    path_timing_limits(model, start, 1.0, velocity, acceleration);
+    result.limit_bound =
+        straight_line_time(start, goal, velocity, acceleration);
+  }
   result.start_clearance = checker.min_object_clearance(start);
   result.goal_clearance = checker.min_object_clearance(goal);
   for (Mode mode : modes) {
@@ -395,6 +407,8 @@ struct ModeSummary {
   std::vector<double> planning_times;  // every replan
   std::vector<double> compute_times;
   std::vector<double> times_to_goal;  // successes
+  std::vector<double> bounds;         // every problem run: limit_bound
+  std::vector<double> bound_ratios;   // successes: time_to_goal / limit_bound
   std::vector<double> path_lengths;   // successes
   std::map<std::string, int> causes;  // failures by cause
 };
@@ -412,8 +426,13 @@ ModeSummary summarize(const std::vector<ProblemResult>& results, Mode mode) {
     s.planning_times.insert(s.planning_times.end(), run.planning_times.begin(),
                             run.planning_times.end());
     s.compute_times.push_back(run.compute_time);
+    s.bounds.push_back(p.limit_bound);
     if (run.success) {
-      if (run.time_to_goal) s.times_to_goal.push_back(*run.time_to_goal);
+      if (run.time_to_goal) {
+        s.times_to_goal.push_back(*run.time_to_goal);
+        if (p.limit_bound > 0)
+          s.bound_ratios.push_back(*run.time_to_goal / p.limit_bound);
+      }
       s.path_lengths.push_back(run.path_length);
     } else {
       ++s.causes[run.cause];
@@ -436,6 +455,9 @@ Json summary_json(const ModeSummary& s) {
   j["planning_time_p95"] = number_or_null(quantile(s.planning_times, 0.95));
   j["compute_time_median"] = number_or_null(quantile(s.compute_times, 0.5));
   j["time_to_goal_median"] = number_or_null(quantile(s.times_to_goal, 0.5));
+  j["time_to_goal_p95"] = number_or_null(quantile(s.times_to_goal, 0.95));
+  j["limit_bound_median"] = number_or_null(quantile(s.bounds, 0.5));
+  j["bound_ratio_median"] = number_or_null(quantile(s.bound_ratios, 0.5));
   j["path_length_median"] = number_or_null(quantile(s.path_lengths, 0.5));
   Json causes = Json::object();
   for (const auto& [cause, count] : s.causes) causes[cause] = count;
@@ -628,14 +650,15 @@ int run_bench(const BenchOptions& options) {
       {"plan_time", t.plan_time},       {"attempts", t.attempts},
       {"duration", t.duration},         {"seed", options.seed}};
   Json modes_json = Json::object();
-  TextTable table(
-      {"mode", "valid", "success", "replanned", "plan med ms", "plan p95 ms",
-       "compute med s", "t goal med s", "path med rad"},
-      {TextTable::Align::kLeft, TextTable::Align::kRight,
-       TextTable::Align::kRight, TextTable::Align::kRight,
-       TextTable::Align::kRight, TextTable::Align::kRight,
-       TextTable::Align::kRight, TextTable::Align::kRight,
-       TextTable::Align::kRight});
+  TextTable table({"mode", "valid", "success", "replanned", "plan med ms",
+                   "plan p95 ms", "compute med s", "t goal med s",
+                   "t goal p95 s", "bound med s", "ratio med", "path med rad"},
+                  {TextTable::Align::kLeft, TextTable::Align::kRight,
+                   TextTable::Align::kRight, TextTable::Align::kRight,
+                   TextTable::Align::kRight, TextTable::Align::kRight,
+                   TextTable::Align::kRight, TextTable::Align::kRight,
+                   TextTable::Align::kRight, TextTable::Align::kRight,
+                   TextTable::Align::kRight, TextTable::Align::kRight});
   std::map<Mode, ModeSummary> summaries;
   for (Mode mode : modes) {
     const ModeSummary s = summarize(results, mode);
@@ -647,7 +670,8 @@ int run_bench(const BenchOptions& options) {
       if (it == p.runs.end()) continue;
       Json r = {{"problem", p.files.id()},
                 {"start_clearance", p.start_clearance},
-                {"goal_clearance", p.goal_clearance}};
+                {"goal_clearance", p.goal_clearance},
+                {"limit_bound", p.limit_bound}};
       const Json fields = run_json(it->second);
       for (const auto& [key, value] : fields.items()) r[key] = value;
       runs.push_back(std::move(r));
@@ -662,6 +686,9 @@ int run_bench(const BenchOptions& options) {
                    milliseconds(quantile(s.planning_times, 0.95)),
                    fixed(quantile(s.compute_times, 0.5), 3),
                    fixed(quantile(s.times_to_goal, 0.5), 2),
+                   fixed(quantile(s.times_to_goal, 0.95), 2),
+                   fixed(quantile(s.bounds, 0.5), 2),
+                   fixed(quantile(s.bound_ratios, 0.5), 2),
                    fixed(quantile(s.path_lengths, 0.5), 2)});
   }
   report["modes"] = modes_json;
@@ -771,10 +798,12 @@ Command add_bench_command(CLI::App& natmo) {
   app->add_flag(
       "--scaled-saturation", t.scaled_saturation,
       "Meet the effort limits by scaling the whole feedback torque (keeps its direction) instead of clipping each joint");
-  app->add_option("--funnel-distance", t.funnel_distance,
-                  "Distance to a waypoint that switches to the next [rad]");
-  app->add_option("--funnel-speed", t.funnel_speed,
-                  "Joint speed below which a waypoint may switch [rad/s]");
+  app->add_option(
+      "--limit-fraction", t.limit_fraction,
+      "Fraction of the joints' velocity and acceleration limits a replanned path is timed at");
+  app->add_option(
+      "--tracking-frequency", t.tracking_frequency,
+      "Natural frequency of the moving attractor that tracks a replanned path [rad/s]");
   app->add_option(
       "--spacing", t.spacing,
       "Largest joint-space step between waypoints [rad] (0: as planned)");

@@ -1,4 +1,4 @@
-// Replanning on stall: the waypoint funnels on their own, and stall ->
+// Replanning on stall: the moving attractor on its own, and stall ->
 // replan -> converged runs and every failure status on the planar 2R arm.
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -78,123 +78,152 @@ natmo::SimulationOptions fast_options(double duration) {
 
 }  // namespace
 
-TEST_CASE("waypoint laws: the task's goals replaced by one joint attractor") {
+TEST_CASE("attractor laws: the task's goals replaced by one joint attractor") {
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
   natmo::ir::Task task = link2_trap(model);
   std::vector<int> term_of;
-  const Eigen::Vector2d waypoint(0.3, -0.2);
-  const Eigen::MatrixXd k =
-      natmo::waypoint_stiffness(model, task, Eigen::Vector2d(0.1, 0.2));
-  // The task's own goal stiffness does not enter: the same rule as without
-  // the goal (below).
-  {
-    natmo::ir::Task no_goal = task;
-    no_goal.terms.erase(no_goal.terms.begin());
-    CHECK((k -
-           natmo::waypoint_stiffness(model, no_goal, Eigen::Vector2d(0.1, 0.2)))
-              .norm() < 1e-12);
-    CHECK((k - 10.0 * Eigen::Matrix2d::Identity()).norm() > 1e-6);
-  }
+  const Eigen::Vector2d target(0.3, -0.2);
+  const Eigen::Matrix2d k = Eigen::Vector2d(40, 30).asDiagonal();
+  const Eigen::Matrix2d d = Eigen::Vector2d(4, 3).asDiagonal();
   const natmo::ir::Task copy =
-      natmo::waypoint_task(task, waypoint, k, &term_of);
-  REQUIRE(copy.terms.size() == task.terms.size());  // goal out, waypoint in
+      natmo::attractor_task(task, target, k, d, &term_of, 0.03);
+  REQUIRE(copy.terms.size() == task.terms.size());  // goal out, attractor in
   REQUIRE(term_of.size() == copy.terms.size());
   CHECK(term_of.back() == -1);
-  CHECK(copy.terms.back().potential.target == waypoint);
+  CHECK(copy.terms.back().potential.target == target);
+  CHECK(copy.terms.back().potential.stiffness == k);
+  CHECK(copy.damping == d);
   for (size_t i = 0; i + 1 < copy.terms.size(); ++i) {
     CHECK_FALSE(natmo::is_goal_term(copy.terms[i]));
     CHECK(copy.terms[i].name == task.terms[term_of[i]].name);
-  }
-  // Without a joint goal: critically damped per joint, frequency clamped.
-  task.terms.erase(task.terms.begin());
-  const Eigen::Vector2d q(0.4, 0.9);
-  const Eigen::MatrixXd d = natmo::waypoint_stiffness(model, task, q);
-  natmo::ArmData data(model);
-  const Eigen::MatrixXd mass = natmo::mass_matrix(model, data, q);
-  for (int j = 0; j < 2; ++j) {
-    const double w = std::sqrt(d(j, j) / mass(j, j));
-    CHECK(w >= natmo::kMinWaypointFrequency - 1e-9);
-    CHECK(w <= natmo::kMaxWaypointFrequency + 1e-9);
-    const double critical = 10.0 / (2.0 * mass(j, j));
-    if (critical > natmo::kMinWaypointFrequency &&
-        critical < natmo::kMaxWaypointFrequency) {
-      CHECK(w == Approx(critical).epsilon(1e-12));
+    if (copy.terms[i].potential.kind == natmo::ir::PotentialKind::kFiras) {
+      CHECK(copy.terms[i].potential.rho0 <= 0.03);  // guarded at the margin
     }
   }
-  CHECK(d(0, 1) == 0.0);
 }
 
-TEST_CASE("funnel sequencing reaches each waypoint of a hand-made path") {
-  const natmo::ArmModel model = natmo::builtin_robot("planar2r");
-  natmo::ir::Task task = sim_test::make_task(model, Eigen::Vector2d(0, 0), 8);
-  task.terms.push_back(sim_test::point_goal(model, {1.2, 1.2, 0}, 30));
-  task.terms.push_back(sim_test::barrier(model, 0.2, 0.5));
-  const std::vector<Eigen::VectorXd> waypoints = {
-      Eigen::Vector2d(0.6, 0.4), Eigen::Vector2d(1.0, -0.6),
-      Eigen::Vector2d(0.2, 0.8), Eigen::Vector2d(-0.4, 1.2)};
-  natmo::PathFollowOptions options;
-  const Eigen::MatrixXd k = natmo::waypoint_stiffness(model, task, task.start);
-  natmo::WaypointFollower follower(model, task, waypoints, k, 3, options, 0);
-  REQUIRE(follower.size() == 4);
-  CHECK(follower.mode() == "plan 3 waypoint 1");
-
-  // Semi-implicit Euler on the exact plant, control at every step.
+TEST_CASE("path timing limits: a fraction of the model's, defaults without") {
+  natmo::ArmModel model = natmo::builtin_robot("planar2r");
+  model.joints[0].acceleration_limit = 6.0;
+  model.joints[1].velocity_limit = 1e300;  // none published
+  const Eigen::Vector2d q(0.2, 0.4);
+  Eigen::VectorXd v, a;
+  natmo::path_timing_limits(model, q, 0.5, v, a);
+  REQUIRE(v.size() == 2);
+  CHECK(v[0] == Approx(0.5 * 2.0));  // the URDF's velocity limit
+  CHECK(v[1] == Approx(0.5 * natmo::kUnlimitedVelocity));
+  CHECK(a[0] == Approx(0.5 * 6.0));
+  // No acceleration limit: half the effort over the inertia, capped.
   natmo::ArmData data(model);
-  Eigen::VectorXd q = task.start, qd = Eigen::VectorXd::Zero(2);
-  const double dt = 1e-3;
-  std::vector<double> reached_at;
-  std::vector<double> distance_at_switch;
+  const double m = natmo::mass_matrix(model, data, q)(1, 1);
+  CHECK(a[1] ==
+        Approx(0.5 * std::min(natmo::kUnlimitedAcceleration, 0.5 * 100.0 / m)));
+}
+
+namespace {
+
+struct Tracked {
   bool arrived = false;
-  for (int step = 0; step < 20000 && !arrived; ++step) {
+  double arrival = 0.0;
+  double max_lag = 0.0;  // ||q - r|| while the path runs
+  Eigen::Vector2d peak_speed = Eigen::Vector2d::Zero();
+  Eigen::Vector2d peak_acceleration = Eigen::Vector2d::Zero();
+  Eigen::Vector2d final_q = Eigen::Vector2d::Zero();
+};
+
+// Semi-implicit Euler on the exact plant, control at every step, in the
+// simulator's order: the command from the reference set at the last
+// sample, then the follower's update for the next one.
+Tracked track(const natmo::ArmModel& model, natmo::PathFollower& follower,
+              Eigen::VectorXd q, double dt, int steps) {
+  Tracked out;
+  natmo::ArmData data(model);
+  Eigen::VectorXd qd = Eigen::VectorXd::Zero(2);
+  for (int step = 0; step <= steps; ++step) {
     const double t = step * dt;
-    const int before = follower.current();
-    const natmo::WaypointFollower::Step result = follower.update(t, q, qd);
-    REQUIRE(result != natmo::WaypointFollower::Step::kTimedOut);
-    if (result == natmo::WaypointFollower::Step::kSwitched ||
-        result == natmo::WaypointFollower::Step::kArrived) {
-      reached_at.push_back(t);
-      distance_at_switch.push_back((q - waypoints[before]).norm());
-      CHECK(qd.norm() < options.funnel_speed);
-      arrived = result == natmo::WaypointFollower::Step::kArrived;
-      if (!arrived) {
-        CHECK(follower.current() == before + 1);
-        CHECK(follower.mode() ==
-              "plan 3 waypoint " + std::to_string(before + 2));
-      }
-    }
     const Eigen::VectorXd tau = follower.law().torque(q, qd);
+    if (follower.clock() < follower.timing().duration()) {
+      out.max_lag = std::max(out.max_lag, (q - follower.reference()).norm());
+    }
+    const natmo::PathFollower::Step result = follower.update(t, q, qd);
+    REQUIRE(result != natmo::PathFollower::Step::kStalled);
+    if (result == natmo::PathFollower::Step::kArrived) {
+      out.arrived = true;
+      out.arrival = t;
+      break;
+    }
     const Eigen::VectorXd qdd =
         natmo::forward_dynamics(model, data, q, qd, tau);
+    out.peak_acceleration = out.peak_acceleration.cwiseMax(qdd.cwiseAbs());
     qd += dt * qdd;
     q += dt * qd;
+    out.peak_speed = out.peak_speed.cwiseMax(qd.cwiseAbs());
   }
-  REQUIRE(arrived);
-  REQUIRE(reached_at.size() == waypoints.size());
-  for (size_t k = 0; k + 1 < distance_at_switch.size(); ++k) {
-    CHECK(distance_at_switch[k] < options.funnel_distance);
-  }
-  CHECK(distance_at_switch.back() < options.final_distance);
-  // Each stretch takes a time of the order of the attractor's time
-  // constant, well inside the timeout.
-  for (size_t k = 1; k < reached_at.size(); ++k) {
-    CHECK(reached_at[k] - reached_at[k - 1] < options.waypoint_timeout);
+  out.final_q = q;
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("a moving attractor tracks a timed path within the limits") {
+  natmo::ArmModel model = natmo::builtin_robot("planar2r");
+  for (auto& joint : model.joints) joint.acceleration_limit = 8.0;
+  natmo::ir::Task task = sim_test::make_task(model, Eigen::Vector2d(0, 0), 8);
+  task.terms.push_back(sim_test::point_goal(model, {1.2, 1.2, 0}, 30));
+  const std::vector<Eigen::VectorXd> path = {
+      Eigen::Vector2d(0, 0), Eigen::Vector2d(0.6, 0.4),
+      Eigen::Vector2d(1.0, -0.6), Eigen::Vector2d(0.2, 0.8),
+      Eigen::Vector2d(-0.4, 1.2)};
+  natmo::PathFollowOptions options;
+  const double dt = 1e-3;
+  natmo::PathFollower follower(model, task, path, 3, options, 0.0, dt);
+  CHECK(follower.mode() == "plan 3");
+  const double duration = follower.timing().duration();
+  // The time-optimal time of the straight pieces alone bounds it below.
+  double straight = 0.0;
+  Eigen::VectorXd v, a;
+  natmo::path_timing_limits(model, path[0], options.limit_fraction, v, a);
+  for (size_t k = 1; k < path.size(); ++k)
+    straight += natmo::straight_line_time(path[k - 1], path[k], v, a);
+  CHECK(duration > 0.5 * straight);
+
+  const Tracked run = track(model, follower, path[0], dt, 20000);
+  REQUIRE(run.arrived);
+  CHECK((run.final_q - path.back()).norm() < options.final_distance);
+  // It arrives soon after the attractor does: the feedforward carries the
+  // inertia, the feedback only the remainder.
+  CHECK(run.arrival > duration);
+  CHECK(run.arrival < duration + 1.0);
+  CHECK(run.max_lag < options.lag_slow);
+  // The path is timed at 85 % of the limits; the tracking stays inside them.
+  for (int j = 0; j < 2; ++j) {
+    CHECK(run.peak_speed[j] <= model.joints[j].velocity_limit);
+    CHECK(run.peak_acceleration[j] <= model.joints[j].acceleration_limit);
+    CHECK(run.peak_speed[j] > 0.5 * v[j]);  // and uses them
   }
 }
 
-TEST_CASE("waypoint timeout: a waypoint the arm cannot reach stalls the plan") {
+TEST_CASE("a path the arm cannot follow stalls the plan") {
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
   natmo::ir::Task task = sim_test::make_task(model, Eigen::Vector2d(0, 0), 8);
-  const std::vector<Eigen::VectorXd> waypoints = {Eigen::Vector2d(1.0, 0.5)};
+  const std::vector<Eigen::VectorXd> path = {Eigen::Vector2d(0, 0),
+                                             Eigen::Vector2d(1.0, 0.5)};
   natmo::PathFollowOptions options;
-  options.waypoint_timeout = 0.5;
-  natmo::WaypointFollower follower(
-      model, task, waypoints, Eigen::Matrix2d::Identity() * 20, 1, options, 0);
-  // The arm held still at the start: never inside the funnel.
+  options.hold_timeout = 0.5;
+  natmo::PathFollower follower(model, task, path, 1, options, 0.0, 1e-3);
+  // The arm held still at the start: the clock runs until the attractor is
+  // lag_stop ahead, then waits; held that long, the plan has stalled.
   const Eigen::Vector2d q(0, 0), qd(0, 0);
-  CHECK(follower.update(0.25, q, qd) ==
-        natmo::WaypointFollower::Step::kFollowing);
-  CHECK(follower.update(0.6, q, qd) ==
-        natmo::WaypointFollower::Step::kTimedOut);
+  natmo::PathFollower::Step step = natmo::PathFollower::Step::kFollowing;
+  double t = 0.0;
+  for (; t < 5.0 && step == natmo::PathFollower::Step::kFollowing; t += 1e-3)
+    step = follower.update(t, q, qd);
+  REQUIRE(step == natmo::PathFollower::Step::kStalled);
+  CHECK(t > options.hold_timeout);
+  CHECK(t < options.hold_timeout + 1.0);
+  CHECK(follower.clock() < follower.timing().duration());
+  CHECK((follower.reference() - q).norm() <= options.lag_stop + 1e-3);
+  CHECK(follower.stall_reason().find("held") != std::string::npos);
 }
 
 TEST_CASE("stall, replan around the ball, converged") {
@@ -226,13 +255,14 @@ TEST_CASE("stall, replan around the ball, converged") {
   CHECK(replan.end_time > replan.t);
   CHECK(result.collisions.empty());
   CHECK(result.failure.empty());
-  // The modes: the task's law, each waypoint in turn, the task's law again.
-  REQUIRE(modes.size() == static_cast<size_t>(replan.waypoints) + 2);
-  CHECK(modes.front() == "law");
-  for (int j = 1; j <= replan.waypoints; ++j) {
-    CHECK(modes[j] == "plan 1 waypoint " + std::to_string(j));
-  }
-  CHECK(modes.back() == "law");
+  // The modes: the task's law, the plan, and the task's law again unless the
+  // run converged on the plan's last sample.
+  REQUIRE(modes.size() >= 2);
+  REQUIRE(modes.size() <= 3);
+  CHECK(modes[0] == "law");
+  CHECK(modes[1] == "plan 1");
+  if (modes.size() == 3) CHECK(modes[2] == "law");
+  CHECK(replan.path_duration > 0.0);
   CHECK((result.final_q - Eigen::Vector2d(0.0, 1.5)).norm() < 1e-2);
 }
 
@@ -262,15 +292,17 @@ TEST_CASE("failed: every plan stalls and the attempts run out") {
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
   const natmo::ir::Task task = link2_trap(model);  // 2 attempts
   natmo::SimulationOptions options = fast_options(40);
-  // No waypoint can be reached this fast: each plan stalls.
-  options.follow.waypoint_timeout = 0.02;
+  // No arm tracks this closely: each plan's clock is held, and it stalls.
+  options.follow.lag_slow = 1e-6;
+  options.follow.lag_stop = 2e-6;
+  options.follow.hold_timeout = 0.02;
   const natmo::RunResult result = run(model, task, options);
   INFO(describe(result));
   REQUIRE(result.status == RunStatus::kFailed);
   REQUIRE(result.replans.size() == 2);
   for (const natmo::ReplanEvent& p : result.replans) {
     CHECK(p.outcome == natmo::ir::ReplanOutcome::kStalled);
-    CHECK(p.message.find("not reached within") != std::string::npos);
+    CHECK(p.message.find("held") != std::string::npos);
   }
   CHECK(result.replans[1].cause == natmo::StallClass::kUnclassified);
   CHECK(result.failure.find("after 2 replans") != std::string::npos);

@@ -166,10 +166,14 @@ ReplanPlan plan_from_stall(const ArmModel& model, const ir::Task& task,
   planner.time = settings.time;
   planner.seed = planner_seed;
   planner.resolution = options.resolution;
+  const bool raised = check.margin > options.margin;
+  if (raised)
+    planner.time = std::min(settings.time, options.raised_margin_time);
   PlanResult result = plan_joint_path(model, *checker, from, goals, planner);
   // The raised margin can close a narrow passage: plan once more with the
-  // plain margin before reporting a time-out.
-  if (result.status == PlanStatus::kTimeout && check.margin > options.margin) {
+  // plain margin, for the rest of the time, before reporting a time-out.
+  if (result.status == PlanStatus::kTimeout && raised) {
+    planner.time = std::max(settings.time - planner.time, 1e-3);
     check.margin = options.margin;
     plan.margin = check.margin;
     plan.guard = std::max(check.margin, 1e-3);
@@ -216,9 +220,10 @@ class StallReplanner final : public Replanner {
 std::shared_ptr<const Replanner> make_replanner(ReplanOptions options) {
   if (!(options.resolution > 0.0) || !(options.margin >= 0.0) ||
       !(options.start_search_radius >= 0.0) ||
-      !(options.waypoint_spacing >= 0.0)) {
+      !(options.waypoint_spacing >= 0.0) ||
+      !(options.raised_margin_time > 0.0)) {
     throw SimulationError(
-        "replan options: the resolution must be positive, the margin, start search radius and waypoint spacing >= 0");
+        "replan options: the resolution and the raised margin's time must be positive, the margin, start search radius and waypoint spacing >= 0");
   }
   return std::make_shared<const StallReplanner>(options);
 }

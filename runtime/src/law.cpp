@@ -352,7 +352,13 @@ const Eigen::VectorXd& Law::torque(
         "Law::torque: qd has {} values, expected {}", qd.size(), dof_));
   }
   evaluate(q);
-  torque_.noalias() = -damping_ * qd;
+  if (tracking_) {
+    relative_velocity_ = qd - reference_velocity_;
+    torque_.noalias() = -damping_ * relative_velocity_;
+    torque_ += feedforward_;
+  } else {
+    torque_.noalias() = -damping_ * qd;
+  }
   torque_ -= gradient_;
   saturated_ = false;
   if (scaled_saturation_) {
@@ -387,6 +393,32 @@ const Eigen::VectorXd& Law::torque(
     }
   }
   return torque_;
+}
+
+void Law::set_reference(const Eigen::Ref<const Eigen::VectorXd>& position,
+                        const Eigen::Ref<const Eigen::VectorXd>& velocity,
+                        const Eigen::Ref<const Eigen::VectorXd>& feedforward) {
+  if (position.size() != dof_ || velocity.size() != dof_ ||
+      feedforward.size() != dof_) {
+    throw std::invalid_argument(fmt::format(
+        "Law::set_reference: {}, {} and {} values, expected {} each",
+        position.size(), velocity.size(), feedforward.size(), dof_));
+  }
+  if (joint_goals_.empty() ||
+      static_cast<int>(joint_goals_.back().joints.size()) != dof_) {
+    throw LawError(fmt::format(
+        "task '{}': a moving attractor needs a joint goal on every joint, last",
+        task_.name));
+  }
+  if (!tracking_) {
+    reference_velocity_.resize(dof_);
+    feedforward_.resize(dof_);
+    relative_velocity_.resize(dof_);
+    tracking_ = true;
+  }
+  joint_goals_.back().target = position;
+  reference_velocity_ = velocity;
+  feedforward_ = feedforward;
 }
 
 }  // namespace natmo

@@ -1,4 +1,4 @@
-// Following a replanned path with waypoint attractors (path_following.hpp).
+// Following a replanned path with a moving attractor (path_following.hpp).
 #include "natmo/runtime/path_following.hpp"
 
 #include <fmt/format.h>
@@ -7,35 +7,75 @@
 #include <cmath>
 #include <memory>
 
-#include "natmo/model/arm_data.hpp"
 #include "natmo/model/dynamics.hpp"
 #include "natmo/model/goals.hpp"
 #include "natmo/runtime/simulation.hpp"
 
 namespace natmo {
+namespace {
 
-Eigen::MatrixXd waypoint_stiffness(const ArmModel& model, const ir::Task& task,
-                                   const Eigen::VectorXd& q) {
-  const int n = model.dof();
-  ArmData data(model);
-  const Eigen::MatrixXd& mass = mass_matrix(model, data, q);
-  Eigen::MatrixXd k = Eigen::MatrixXd::Zero(n, n);
-  for (int j = 0; j < n; ++j) {
-    const double m = mass(j, j);
-    const double d = task.damping.size() == 0 ? 0.0 : task.damping(j, j);
-    const double critical = d > 0.0 ? d / (2.0 * m) : kMinWaypointFrequency;
-    const double w =
-        std::clamp(critical, kMinWaypointFrequency, kMaxWaypointFrequency);
-    k(j, j) = m * w * w;
+// Consecutive points closer than this are one point to the timing.
+constexpr double kSamePoint = 1e-9;  // rad
+
+std::vector<Eigen::VectorXd> distinct_points(
+    const std::vector<Eigen::VectorXd>& path) {
+  std::vector<Eigen::VectorXd> points;
+  for (const Eigen::VectorXd& p : path) {
+    if (points.empty() || (p - points.back()).norm() > kSamePoint)
+      points.push_back(p);
   }
-  return k;
+  // A path that goes nowhere: a zero-length segment is still two points.
+  if (points.size() == 1) points.push_back(points.front());
+  return points;
 }
 
-ir::Task waypoint_task(const ir::Task& task, const Eigen::VectorXd& waypoint,
-                       const Eigen::MatrixXd& stiffness,
-                       std::vector<int>* term_of, double guard) {
+TimedPath time_path(const ArmModel& model,
+                    const std::vector<Eigen::VectorXd>& path,
+                    const PathFollowOptions& options) {
+  if (path.empty()) {
+    throw SimulationError("replan: a plan needs at least one configuration");
+  }
+  Eigen::VectorXd velocity, acceleration;
+  path_timing_limits(model, path.front(), options.limit_fraction, velocity,
+                     acceleration);
+  PathTimingOptions timing;
+  timing.max_deviation = options.max_deviation;
+  return TimedPath(distinct_points(path), velocity, acceleration, timing);
+}
+
+}  // namespace
+
+void path_timing_limits(const ArmModel& model, const Eigen::VectorXd& q0,
+                        double fraction, Eigen::VectorXd& velocity,
+                        Eigen::VectorXd& acceleration) {
+  const int n = model.dof();
+  ArmData data(model);
+  const Eigen::MatrixXd& mass = mass_matrix(model, data, q0);
+  velocity.resize(n);
+  acceleration.resize(n);
+  for (int j = 0; j < n; ++j) {
+    const Joint& joint = model.joints[j];
+    const double v = joint.velocity_limit;
+    velocity[j] =
+        fraction * (std::isfinite(v) && v < 1e299 ? v : kUnlimitedVelocity);
+    const double a = joint.acceleration_limit;
+    double limit = kUnlimitedAcceleration;
+    if (std::isfinite(a) && a < 1e299) {
+      limit = a;
+    } else if (joint.effort_limit < 1e299 && mass(j, j) > 0.0) {
+      limit = std::min(limit, 0.5 * joint.effort_limit / mass(j, j));
+    }
+    acceleration[j] = fraction * limit;
+  }
+}
+
+ir::Task attractor_task(const ir::Task& task, const Eigen::VectorXd& target,
+                        const Eigen::MatrixXd& stiffness,
+                        const Eigen::MatrixXd& damping,
+                        std::vector<int>* term_of, double guard) {
   ir::Task copy = task;
   copy.terms.clear();
+  copy.damping = damping;
   if (term_of) term_of->clear();
   for (int t = 0; t < static_cast<int>(task.terms.size()); ++t) {
     if (is_goal_term(task.terms[t])) continue;
@@ -48,12 +88,12 @@ ir::Task waypoint_task(const ir::Task& task, const Eigen::VectorXd& waypoint,
     if (term_of) term_of->push_back(t);
   }
   ir::Term goal;
-  goal.name = "waypoint";
+  goal.name = "attractor";
   goal.statement = "replan";
   goal.map.kind = ir::MapKind::kJoints;
-  for (int j = 0; j < waypoint.size(); ++j) goal.map.joints.push_back(j);
+  for (int j = 0; j < target.size(); ++j) goal.map.joints.push_back(j);
   goal.potential.kind = ir::PotentialKind::kQuadratic;
-  goal.potential.target = waypoint;
+  goal.potential.target = target;
   goal.potential.stiffness = stiffness;
   goal.loc = task.replan.loc;
   copy.terms.push_back(std::move(goal));
@@ -61,48 +101,88 @@ ir::Task waypoint_task(const ir::Task& task, const Eigen::VectorXd& waypoint,
   return copy;
 }
 
-WaypointFollower::WaypointFollower(
-    const ArmModel& model, const ir::Task& task,
-    const std::vector<Eigen::VectorXd>& waypoints,
-    const Eigen::MatrixXd& stiffness, int plan, const PathFollowOptions& options,
-    double t_start, double guard)
-    : options_(options), waypoints_(waypoints), since_(t_start) {
-  if (waypoints_.empty()) {
-    throw SimulationError("replan: a plan needs at least one waypoint");
-  }
-  for (size_t k = 0; k < waypoints_.size(); ++k) {
-    tasks_.push_back(std::make_unique<ir::Task>(
-        waypoint_task(task, waypoints_[k], stiffness, &term_of_, guard)));
-    laws_.push_back(std::make_unique<Law>(model, *tasks_.back()));
-    modes_.push_back(fmt::format("plan {} waypoint {}", plan, k + 1));
-  }
+PathFollower::PathFollower(const ArmModel& model, const ir::Task& task,
+                           const std::vector<Eigen::VectorXd>& path, int plan,
+                           const PathFollowOptions& options, double t_start,
+                           double period, double guard)
+    : model_(model),
+      options_(options),
+      timing_(time_path(model, path, options)),
+      state_(timing_.make_state()),
+      data_(model),
+      start_(path.front()),
+      end_(path.back()),
+      mode_(fmt::format("plan {}", plan)),
+      period_(period),
+      last_t_(t_start) {
+  const int n = model.dof();
+  // The whole mass matrix, not its diagonal: M^-1 K = w^2 I and M^-1 D =
+  // 2 w I, so that a correction on one joint does not accelerate the others
+  // through the inertial coupling.
+  const Eigen::MatrixXd mass = mass_matrix(model, data_, start_);
+  const double w = options.tracking_frequency;
+  const Eigen::MatrixXd stiffness = (w * w) * mass;
+  const Eigen::MatrixXd damping = (2.0 * w) * mass;
+  task_ = std::make_unique<ir::Task>(
+      attractor_task(task, start_, stiffness, damping, &term_of_, guard));
+  law_ = std::make_unique<Law>(model, *task_);
+  feedforward_ = Eigen::VectorXd::Zero(n);
+  reference_velocity_ = Eigen::VectorXd::Zero(n);
+  reference_acceleration_ = Eigen::VectorXd::Zero(n);
+  stall_reason_.reserve(160);
+  timing_.sample(0.0, state_);
+  law_->set_reference(state_.q, reference_velocity_, feedforward_);
 }
 
-void WaypointFollower::cap_influence(const Eigen::VectorXd& start,
-                                     double fraction) {
-  for (size_t k = 0; k < laws_.size(); ++k) {
-    laws_[k]->cap_influence_at(waypoints_[k], fraction);
-    laws_[k]->cap_influence_at(k == 0 ? start : waypoints_[k - 1], fraction);
-  }
+void PathFollower::cap_influence(double fraction) {
+  law_->cap_influence_at(end_, fraction);
+  law_->cap_influence_at(start_, fraction);
 }
 
-WaypointFollower::Step WaypointFollower::update(
+PathFollower::Step PathFollower::update(
     double t, const Eigen::Ref<const Eigen::VectorXd>& q,
     const Eigen::Ref<const Eigen::VectorXd>& qd) {
-  const bool last = current_ + 1 == size();
-  const double distance = (q - waypoints_[current_]).norm();
-  const double reach =
-      last ? options_.final_distance : options_.funnel_distance;
-  const double speed = qd.norm();
-  if ((distance < reach && speed < options_.funnel_speed) ||
-      (distance < kRestDistance && speed < kRestSpeed &&
-       t - since_ > kRestTime)) {
-    if (last) return Step::kArrived;
-    ++current_;
-    since_ = t;
-    return Step::kSwitched;
+  const double dt = std::max(0.0, t - last_t_);
+  last_t_ = t;
+  const double duration = timing_.duration();
+  const double lag = (q - state_.q).norm();
+  const double span = std::max(1e-9, options_.lag_stop - options_.lag_slow);
+  const double rate = std::clamp((options_.lag_stop - lag) / span, 0.0, 1.0);
+  if (clock_ < duration) {
+    held_ = rate < 0.5 ? held_ + dt : 0.0;
+    if (held_ > options_.hold_timeout) {
+      stall_reason_ = fmt::format(
+          "held {:.3g} rad off its path at {:.2f} of {:.2f} s for {} s", lag,
+          clock_, duration, options_.hold_timeout);
+      return Step::kStalled;
+    }
+    clock_ = std::min(duration, clock_ + rate * dt);
+  } else {
+    if (ended_at_ < 0.0) ended_at_ = t;
+    if ((q - end_).norm() < options_.final_distance &&
+        qd.norm() < options_.final_speed) {
+      return Step::kArrived;
+    }
+    if (t - ended_at_ > options_.settle_timeout) {
+      stall_reason_ =
+          fmt::format("{:.3g} rad from its end {} s after the path ended",
+                      (q - end_).norm(), options_.settle_timeout);
+      return Step::kStalled;
+    }
   }
-  if (t - since_ > options_.waypoint_timeout) return Step::kTimedOut;
+  // The reference for the next control sample.
+  const double next = std::min(duration, clock_ + rate * period_);
+  timing_.sample(next, state_);
+  const double moving = next < duration ? rate : 0.0;
+  reference_velocity_ = moving * state_.qd;
+  reference_acceleration_ = (moving * moving) * state_.qdd;
+  // M(q) rdd + C(q, qd) qd + g(q), the inverse dynamics of the reference:
+  // without g when the law adds it itself (a task that compensates
+  // gravity). The tracking needs it either way.
+  feedforward_ = rnea(model_, data_, q, qd, reference_acceleration_);
+  if (task_->gravity == ir::GravityMode::kCompensate)
+    feedforward_ -= gravity(model_, data_, q);
+  law_->set_reference(state_.q, reference_velocity_, feedforward_);
   return Step::kFollowing;
 }
 

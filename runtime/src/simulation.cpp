@@ -144,10 +144,13 @@ void check_options(const ArmModel& model, const ir::Task& task,
   }
   if (task.replan.enabled) {
     const PathFollowOptions& r = o.follow;
-    if (!positive(r.funnel_distance) || !positive(r.funnel_speed) ||
-        !positive(r.final_distance) || !positive(r.waypoint_timeout)) {
+    if (!positive(r.limit_fraction) || r.limit_fraction > 1.0 ||
+        !positive(r.tracking_frequency) || !positive(r.lag_slow) ||
+        !(r.lag_stop > r.lag_slow) || !positive(r.hold_timeout) ||
+        !positive(r.final_distance) || !positive(r.final_speed) ||
+        !positive(r.settle_timeout) || !positive(r.max_deviation)) {
       throw SimulationError(
-          "replan options: funnel distance and speed, final distance and waypoint timeout must be positive");
+          "path following options: the limit fraction must be in (0, 1]; the tracking frequency, the lags (stop above slow), the hold and settle timeouts, the final distance and speed and the corner deviation must be positive");
     }
     if (!o.replanner) {
       throw SimulationError(fmt::format(
@@ -359,8 +362,8 @@ class EnergyTracker {
       e.max_increase = -std::numeric_limits<double>::infinity();
       first_ = false;
     } else if (law_switched) {
-      // A new waypoint law: its potential differs by a constant and more;
-      // that jump is not the dynamics adding energy.
+      // A new law or a moved attractor: its potential differs by a constant and
+      // more; that jump is not the dynamics adding energy.
       law_switched = false;
     } else {
       const double increase = energy - previous_;
@@ -403,7 +406,7 @@ void finish_energy_watch(const SimulationOptions& o, bool sensing_exact,
     why.push_back("a joint was held at a hard stop (its limit)");
   if (!result.replans.empty())
     why.push_back(
-        "replanning switched the potential between waypoint laws (the jumps are not counted)");
+        "replanning moved the attractor along its path (the jumps are not counted)");
   e.exact = why.empty();
   for (size_t i = 0; i < why.size(); ++i) e.note += (i ? "; " : "") + why[i];
 }
@@ -492,23 +495,23 @@ bool PenetrationWatch::check(double t,
 
 // ---- The replanning supervisor ----
 
-// What drives the arm: the task's law, or the current waypoint's while a
+// What drives the arm: the task's law, or the moving attractor's while a
 // replanned path is followed.
 struct Drive {
   Law* law = nullptr;
   bool law_switched = false;  // the potential jumped: skip one energy step
-  std::unique_ptr<WaypointFollower> plan;
+  std::unique_ptr<PathFollower> plan;
   void switch_to(Law& next) {
     law = &next;
     law_switched = true;
   }
 };
 
-// `on stall replan`: a stall of the task's law, or a plan whose waypoint was
-// not reached in time, plans again from the current q while replans remain
-// (SimulationOptions::replanner), and the arm follows the path waypoint by
-// waypoint (WaypointFollower) back to the task's law. Each replan is a
-// ReplanEvent. Allocates once per replan, never between replans.
+// `on stall replan`: a stall of the task's law, or of a plan being followed,
+// plans again from the current q while replans remain
+// (SimulationOptions::replanner), and the arm follows the path, timed at its
+// limits, behind a moving attractor (PathFollower) back to the task's law. Each
+// replan is a ReplanEvent. Allocates once per replan, never between replans.
 class ReplanSupervisor {
  public:
   ReplanSupervisor(const ArmModel& model, const ir::Task& task,
@@ -526,9 +529,8 @@ class ReplanSupervisor {
   std::optional<RunStatus> replan(double t, const Eigen::VectorXd& q,
                                   StallClass cause, const std::string& why,
                                   RunResult& result);
-  // One control sample on the plan: switches waypoints in their funnels,
-  // hands back to the task's law after the last, replans when one times
-  // out.
+  // One control sample on the plan: moves the attractor along the path,
+  // hands back to the task's law at its end, replans when it stalls.
   std::optional<RunStatus> follow(double t, const Eigen::VectorXd& q,
                                   const Eigen::VectorXd& qd, RunResult& result);
 
@@ -605,26 +607,34 @@ void ReplanSupervisor::start_following(double t, const Eigen::VectorXd& q,
                                        int index, const ReplanPlan& plan,
                                        const std::string& why,
                                        ReplanEvent& event) {
-  std::vector<Eigen::VectorXd> waypoints(plan.path.begin() + 1,
-                                         plan.path.end());
-  if (waypoints.empty()) waypoints.push_back(plan.path.back());
+  // The path from where the arm is: a plan from a valid configuration near
+  // an invalid stall starts there.
+  std::vector<Eigen::VectorXd> path;
+  path.reserve(plan.path.size() + 1);
+  path.push_back(q);
+  for (const Eigen::VectorXd& p : plan.path) path.push_back(p);
   event.path_length = plan.length;
-  event.waypoints = static_cast<int>(waypoints.size());
+  event.waypoints = static_cast<int>(plan.path.size()) - 1;
+  // The obstacle terms guard the corridor the planner checked (its margin,
+  // at least 1 mm): along the path they are zero, and they only push back an
+  // arm that leaves it, instead of holding it off a path that runs closer to
+  // an object than their influence.
+  const double guard = std::max({plan.guard, plan.margin, 1e-3});
+  drive_.plan = std::make_unique<PathFollower>(
+      model_, task_, path, index, o_.follow, t, o_.control_period, guard);
+  event.path_duration = drive_.plan->timing().duration();
   event.message = fmt::format(
-      "{}: planned {} waypoint{} ({:.3f} rad, clearance {:.1f} mm) in {:.1f} ms",
-      why, waypoints.size(), waypoints.size() == 1 ? "" : "s", plan.length,
-      1e3 * plan.margin, 1e3 * plan.planning_time);
+      "{}: planned {} waypoint{} ({:.3f} rad, clearance {:.1f} mm) in {:.1f} ms, timed at {:.2f} s",
+      why, event.waypoints, event.waypoints == 1 ? "" : "s", plan.length,
+      1e3 * plan.margin, 1e3 * plan.planning_time, event.path_duration);
   event.start_offset = plan.start_offset;
   if (plan.start_offset > 0.0) {
     event.message += fmt::format(
         ", from a valid configuration {:.3f} rad away (the stalled one is not valid: {})",
         plan.start_offset, plan.start_contact);
   }
-  drive_.plan = std::make_unique<WaypointFollower>(
-      model_, task_, waypoints, waypoint_stiffness(model_, task_, q), index,
-      o_.follow, t, plan.guard);
   if (o_.goal_influence_cap > 0.0)
-    drive_.plan->cap_influence(q, o_.goal_influence_cap);
+    drive_.plan->cap_influence(o_.goal_influence_cap);
   drive_.plan->set_scaled_saturation(o_.scaled_saturation);
   drive_.switch_to(drive_.plan->law());
 }
@@ -665,27 +675,24 @@ std::optional<RunStatus> ReplanSupervisor::follow(double t,
                                                   const Eigen::VectorXd& q,
                                                   const Eigen::VectorXd& qd,
                                                   RunResult& result) {
-  WaypointFollower& plan = *drive_.plan;
+  PathFollower& plan = *drive_.plan;
   switch (plan.update(t, q, qd)) {
-    case WaypointFollower::Step::kFollowing:
+    case PathFollower::Step::kFollowing:
+      // The attractor moved: its potential is not the one of the last
+      // sample.
+      drive_.law_switched = true;
       return std::nullopt;
-    case WaypointFollower::Step::kSwitched:
-      drive_.switch_to(plan.law());
-      return std::nullopt;
-    case WaypointFollower::Step::kArrived: {
+    case PathFollower::Step::kArrived: {
       ReplanEvent& event = result.replans.back();
       event.outcome = ir::ReplanOutcome::kReached;
       event.end_time = t;
       leave_plan();
       return std::nullopt;
     }
-    case WaypointFollower::Step::kTimedOut: {
+    case PathFollower::Step::kStalled: {
       ReplanEvent& event = result.replans.back();
-      const int k = plan.current();
-      const std::string why = fmt::format(
-          "plan {} stalled: waypoint {} of {} not reached within {} s (||q - q_{}|| = {:.3g} rad)",
-          event.index, k + 1, plan.size(), o_.follow.waypoint_timeout, k + 1,
-          (q - plan.waypoint(k)).norm());
+      const std::string why =
+          fmt::format("plan {} stalled: {}", event.index, plan.stall_reason());
       event.outcome = ir::ReplanOutcome::kStalled;
       event.end_time = t;
       event.message += "; " + why;
@@ -979,7 +986,7 @@ void RunLoop::log_sample() {
   const Eigen::VectorXd* term_values = &s_.law.term_values();
   std::string_view mode = "law";
   if (s_.drive.plan) {
-    // The waypoint law's terms, back in the task's order (its goals are
+    // The attractor law's terms, back in the task's order (its goals are
     // not active while the plan drives: 0).
     const std::vector<int>& term_of = s_.drive.plan->term_of();
     const Eigen::VectorXd& values = law().term_values();

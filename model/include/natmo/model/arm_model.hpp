@@ -38,6 +38,7 @@ struct Joint {
   Eigen::Isometry3d placement = Eigen::Isometry3d::Identity();
   double lower = -1e300, upper = 1e300;  // position limits [rad] or [m]
   double velocity_limit = 1e300;         // [rad/s] or [m/s]
+  double acceleration_limit = 1e300;     // [rad/s^2] or [m/s^2]
   double effort_limit = 1e300;           // [N m] or [N]
   double armature = 0.0;          // reflected rotor inertia G^2 Jm [kg m^2]
   double viscous_friction = 0.0;  // [N m s/rad]  (plant only)

@@ -25,12 +25,17 @@ struct ReplanOptions {
   double start_search_radius = 0.2;
   // The planner's clearance to scene objects; it is raised towards the
   // stall's clearance (see plan_from_stall). Touching is valid at 0.
-  double margin = 0.0;       // m
+  double margin = 0.0;  // m
+  // The planner's time with the raised margin [s] (at most the task's
+  // `within`): a raised margin that closes a narrow passage is given up
+  // after this, and the rest of the time goes to the plain margin.
+  double raised_margin_time = 0.05;
   double resolution = 0.03;  // rad: motion check step
   // > 0: waypoints are added on the planned segments so that consecutive
-  // waypoints are at most this far apart [rad]: the arm then stays closer to
-  // the straight segments the planner checked. 0: the simplified path as is.
-  double waypoint_spacing = 0.2;
+  // waypoints are at most this far apart [rad]. 0 (the default): the
+  // simplified path as is; the runtime times and tracks the path itself, so
+  // points on its straight segments change nothing.
+  double waypoint_spacing = 0.0;
   IkOptions ik;
 };
 

@@ -58,6 +58,17 @@ class Law {
                                 const Eigen::Ref<const Eigen::VectorXd>& qd);
   // Whether the last torque() hit an effort limit.
   bool saturated() const { return saturated_; }
+
+  // A moving attractor (a replanned path tracked in time, see
+  // path_following.hpp): the last joint goal of the task, which must span
+  // every joint, targets `position`; the damping acts on qd - `velocity`;
+  // and `feedforward` (the inertial torque M qdd_ref + C qd) joins the
+  // feedback before the effort limits. Throws LawError when the task has no
+  // such goal. Allocates nothing.
+  void set_reference(const Eigen::Ref<const Eigen::VectorXd>& position,
+                     const Eigen::Ref<const Eigen::VectorXd>& velocity,
+                     const Eigen::Ref<const Eigen::VectorXd>& feedforward);
+  bool tracking() const { return tracking_; }
   // How torque() meets the effort limits: false (default) clips each joint
   // on its own; true scales the whole feedback part -(grad phi + K2 qd) by
   // the largest factor in [0, 1] that keeps gravity plus it within every
@@ -160,6 +171,9 @@ class Law {
   bool saturated_ = false;
   bool scaled_saturation_ = false;
   int measured_pairs_ = 0;
+  // set_reference: the reference velocity, the feedforward and qd - it.
+  bool tracking_ = false;
+  Eigen::VectorXd reference_velocity_, feedforward_, relative_velocity_;
 };
 
 }  // namespace natmo

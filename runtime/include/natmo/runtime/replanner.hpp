@@ -28,9 +28,10 @@ struct ReplanPlan {
   double length = 0.0;  // rad, joint space
   double margin = 0.0;  // m, the clearance the planner kept
   // > 0 when the raised margin closed the way and the path was planned with
-  // the plain margin: the waypoint laws cap the obstacle terms' influence at
-  // this clearance (see waypoint_task), else they would push the arm out of
-  // the narrow corridor the path runs through.
+  // the plain margin (at least 1 mm). The attractor law that follows a path
+  // caps the obstacle terms' influence at the larger of this and `margin`
+  // (see attractor_task), else they would push the arm out of the corridor
+  // the path runs through.
   double guard = 0.0;
   // > 0 when the stalled configuration itself was not valid (an arm folded
   // onto itself, or inside the raised margin): the plan starts at a valid

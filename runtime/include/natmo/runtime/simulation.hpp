@@ -171,8 +171,8 @@ struct Sample {
   double potential;            // phi(q)
   double kinetic;              // 1/2 qd^T M qd
   double energy;               // potential + kinetic (+ gravity potential)
-  // What drives the arm: "law", or "plan k waypoint j" while following
-  // replan k (1-based) towards its waypoint j (1-based).
+  // What drives the arm: "law", or "plan k" while following replan k
+  // (1-based).
   std::string_view mode;
   const Eigen::VectorXd& term_values;  // w_i phi_i(q), in Task::terms order
   // The weighted obstacle potential on each scene object (all its pairs, of
@@ -238,6 +238,7 @@ struct ReplanEvent {
   int ik_solutions = 0;        // task-space goal: goal configurations found
   double path_length = 0.0;    // rad, joint space, simplified path
   int waypoints = 0;
+  double path_duration = 0.0;  // s, the path timed at the limits
   // > 0: the stalled configuration was not valid and the plan starts this
   // far from it [rad] (ReplanPlan::start_offset).
   double start_offset = 0.0;
