@@ -368,7 +368,7 @@ ProblemResult run_problem(const ArmModel& model, const MbmProblemFiles& files,
   }
   {
     Eigen::VectorXd velocity, acceleration;
-    path_timing_limits(model, start, 1.0, velocity, acceleration);
+    motion_limits(model, start, 1.0, velocity, acceleration);
     result.limit_bound =
         straight_line_time(start, goal, velocity, acceleration);
   }

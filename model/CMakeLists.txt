@@ -32,6 +32,7 @@ add_library(natmo_model
   src/geometry.cpp
   src/fcl_adapter.cpp
   src/joint_stops.cpp
+  src/motion_limits.cpp
   src/scene_geometry.cpp
   src/broad_phase.cpp
   ${NATMO_EMBEDDED_ROBOTS_CPP}

@@ -27,7 +27,7 @@ natmo_example(panda_payload_compensated panda_payload.natmo converged
 natmo_example(panda_shelf panda_shelf.natmo converged
               REPLANS 1 REPLAN_OUTCOME reached MAX_ERROR 0.01)
 natmo_example(planar_u_trap planar_u_trap.natmo converged
-              REPLANS 2 REPLAN_OUTCOME reached MAX_ERROR 0.001)
+              REPLANS 1 REPLAN_OUTCOME reached MAX_ERROR 0.001)
 natmo_example(planar2r_planner_timeout planar2r_planner_timeout.natmo
               planner_timeout REPLANS 3 REPLAN_OUTCOME planner_timeout)
 

@@ -134,6 +134,16 @@ std::map<DK, Maker> triggers() {
   t[DK::kStartInCollision] =
       text(scene_task("  sphere blob at [0, 0, 0.3] radius 0.2\n"));
   t[DK::kNotPositive] = text(task("  expect converged within 0 s\n"));
+  t[DK::kSpeedNeedsJointGoal] =
+      text("use robot panda\ntask t {\n" + kStart +
+           "  goal tip at [0.5, 0, 0.4] stiffness 100 speed limits\n" +
+           kDamping + "}\n");
+  t[DK::kSpeedNeedsDiagonalStiffness] = text(
+      "use robot planar2r\ntask t {\n  start q [0, 0]\n"
+      "  goal q [1, 1] stiffness [[10, 1], [1, 10]] speed limits\n  damping 5\n}\n");
+  t[DK::kSpeedUnit] = text(
+      "use robot planar2r\ntask t {\n  start q [0, 0]\n"
+      "  goal q [1, 1] stiffness 10 speed 90 deg\n  damping 5\n}\n");
   t[DK::kPayloadOnFixedBase] = text(
       "use robot panda_arm tip panda_link0\ntask t {\n  start q []\n"
       "  damping 1\n  plant payload 2 kg\n}\n");

@@ -186,7 +186,8 @@ task t {
 TEST_CASE("lowering runs named passes and can stop after each", "[ir][lower]") {
   auto c = checked(kReach);
   const std::vector<std::string> expected = {
-      "build", "terms", "resolve", "avoid_pairs", "differentiate", "validate"};
+      "build",       "terms",         "resolve", "speed",
+      "avoid_pairs", "differentiate", "validate"};
   CHECK(nc::lowering_passes() == expected);
   std::vector<std::string> seen;
   nc::LowerOptions options;

@@ -56,6 +56,19 @@ natmo::ir::Task every_kind_task(const natmo::ArmModel& model, double rho0) {
       A * A.transpose() + Eigen::MatrixXd::Identity(n, n);
   task.terms.push_back(joints);
 
+  // A pull-limited (`speed`) joint goal on two joints: quadratic near its
+  // target, linear beyond.
+  Term limited;
+  limited.name = "speed_goal";
+  limited.weight = 0.9;
+  limited.map.kind = MapKind::kJoints;
+  limited.map.joints = {0, n - 1};
+  limited.potential.kind = PotentialKind::kQuadratic;
+  limited.potential.target = Eigen::Vector2d(0.2, -0.4);
+  limited.potential.stiffness = Eigen::Vector2d(40, 15).asDiagonal();
+  limited.potential.pull_limit = Eigen::Vector2d(3.0, 0.5);
+  task.terms.push_back(limited);
+
   Term point;
   point.name = "tip_goal";
   point.map.kind = MapKind::kPoint;
@@ -258,6 +271,79 @@ natmo::ir::Task expanded_task(const natmo::ArmModel& model,
 }
 
 }  // namespace
+
+TEST_CASE("a pull-limited goal: quadratic near the target, bounded pull") {
+  double dphi = 0.0;
+  // Near: 1/2 k e^2 and k e.
+  CHECK(natmo::pull_limited_potential(1e-4, 40.0, 2.0, &dphi) ==
+        Approx(0.5 * 40.0 * 1e-8).epsilon(1e-6));
+  CHECK(dphi == Approx(40.0 * 1e-4).epsilon(1e-6));
+  // Far: the pull tends to its limit and never passes it; phi grows.
+  double last = 0.0;
+  for (double e = 0.01; e < 100.0; e *= 1.7) {
+    const double phi = natmo::pull_limited_potential(-e, 40.0, 2.0, &dphi);
+    CHECK(dphi < 0.0);
+    CHECK(std::abs(dphi) < 2.0);
+    CHECK(phi > last);
+    last = phi;
+  }
+  CHECK(std::abs(dphi) > 1.99);
+}
+
+TEST_CASE("the speed profile's brake only takes energy out") {
+  // Without effort limits, so that the torques compare exactly.
+  natmo::ArmModel model = natmo::builtin_robot("panda");
+  for (natmo::Joint& joint : model.joints) joint.effort_limit = 1e300;
+  const int n = model.dof();
+  natmo::ir::Task plain =
+      sim_test::make_task(model, Eigen::VectorXd::Zero(n), 4);
+  plain.terms.push_back(
+      sim_test::joint_goal(model, Eigen::VectorXd::Constant(n, 0.3), 20));
+  natmo::ir::Task braked = plain;
+  natmo::ir::SpeedProfile& p = braked.speed_profile;
+  p.term = 0;
+  p.speed = Eigen::VectorXd::LinSpaced(n, 0.5, 1.5);
+  p.deceleration = Eigen::VectorXd::LinSpaced(n, 2.0, 8.0);
+  p.approach = Eigen::VectorXd::LinSpaced(n, 20.0, 3.0);
+  p.rate = 40.0;
+  natmo::Law without(model, plain), with(model, braked);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> speed(-3.0, 3.0);
+  int braking = 0;
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::VectorXd q = random_q(model, rng);
+    Eigen::VectorXd qd(n);
+    for (int j = 0; j < n; ++j) qd[j] = speed(rng);
+    const Eigen::VectorXd brake = with.torque(q, qd) - without.torque(q, qd);
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
+    for (int j = 0; j < n; ++j) {
+      const double e = std::abs(q[j] - 0.3);
+      const double allowed =
+          std::min({p.speed[j], std::sqrt(2.0 * p.deceleration[j] * e),
+                    p.approach[j] * e});
+      const double excess = std::abs(qd[j]) - allowed;
+      if (excess > 0.0) x[j] = std::copysign(excess, qd[j]);
+    }
+    INFO("trial " << trial);
+    CHECK(brake.dot(qd) <= 1e-9);  // dissipative
+    if (x.isZero()) {
+      CHECK(brake.norm() <= 1e-9);
+      continue;
+    }
+    ++braking;
+    // -rate M x, or its diagonal where that would add energy.
+    natmo::ArmData data(model);
+    const Eigen::MatrixXd mass = natmo::mass_matrix(model, data, q);
+    Eigen::VectorXd expected = -p.rate * (mass * x);
+    if (expected.dot(qd) > 0.0)
+      expected = -p.rate * mass.diagonal().cwiseProduct(x);
+    CHECK((brake - expected).norm() <= 1e-9 * (1.0 + expected.norm()));
+  }
+  CHECK(braking > 0);
+  // A profile whose term is not a goal on every joint is refused.
+  braked.speed_profile.term = 5;
+  CHECK_THROWS_AS(natmo::Law(model, braked), natmo::LawError);
+}
 
 TEST_CASE("a selection term acts exactly as its pairs written one by one") {
   const std::string robot =

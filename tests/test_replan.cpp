@@ -102,13 +102,13 @@ TEST_CASE("attractor laws: the task's goals replaced by one joint attractor") {
   }
 }
 
-TEST_CASE("path timing limits: a fraction of the model's, defaults without") {
+TEST_CASE("motion limits: a fraction of the model's, defaults without") {
   natmo::ArmModel model = natmo::builtin_robot("planar2r");
   model.joints[0].acceleration_limit = 6.0;
   model.joints[1].velocity_limit = 1e300;  // none published
   const Eigen::Vector2d q(0.2, 0.4);
   Eigen::VectorXd v, a;
-  natmo::path_timing_limits(model, q, 0.5, v, a);
+  natmo::motion_limits(model, q, 0.5, v, a);
   REQUIRE(v.size() == 2);
   CHECK(v[0] == Approx(0.5 * 2.0));  // the URDF's velocity limit
   CHECK(v[1] == Approx(0.5 * natmo::kUnlimitedVelocity));
@@ -182,7 +182,7 @@ TEST_CASE("a moving attractor tracks a timed path within the limits") {
   // The time-optimal time of the straight pieces alone bounds it below.
   double straight = 0.0;
   Eigen::VectorXd v, a;
-  natmo::path_timing_limits(model, path[0], options.limit_fraction, v, a);
+  natmo::motion_limits(model, path[0], options.limit_fraction, v, a);
   for (size_t k = 1; k < path.size(); ++k)
     straight += natmo::straight_line_time(path[k - 1], path[k], v, a);
   CHECK(duration > 0.5 * straight);

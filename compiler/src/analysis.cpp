@@ -88,6 +88,7 @@ struct Analysis {
 
   // The analyses, in the order of kAnalyses.
   void result();
+  void speed_profile();
   void singularities();
   void orientations();
   void obstacles();
@@ -199,6 +200,32 @@ void Analysis::result() {
     report.summary =
         "Theorem 2 applies: the arm converges to a critical point of the total potential; the goal is a stable one, but not the only one";
   }
+}
+
+// A `speed` goal: what its shape keeps of the theorems, and the motion it
+// plans (the straight-line move at the profile's rates).
+void Analysis::speed_profile() {
+  const ir::SpeedProfile& p = task.speed_profile;
+  if (p.empty() || p.term >= static_cast<int>(task.terms.size())) return;
+  const ir::Term& goal = task.terms[p.term];
+  const Eigen::VectorXd& f = goal.potential.pull_limit;
+  double slowest = 0.0;  // the joints share one profile: the slowest's time
+  for (int j = 0; j < p.speed.size(); ++j) {
+    const double d = std::abs(goal.potential.target[j] - task.start[j]);
+    const double v = p.speed[j], a = p.deceleration[j];
+    const double t = d >= v * v / a ? d / v + v / a : 2.0 * std::sqrt(d / a);
+    slowest = std::max(slowest, t);
+  }
+  add(Level::kNote, Id::kSpeedProfile,
+      fmt::format(
+          "`speed`: the goal's pull is limited on each joint (pseudo-Huber, at most {:.3g} .. {:.3g} N m), so phi stays proper, positive definite and radially unbounded{}; each joint cruises at most at its speed ({:.3g} .. {:.3g} rad/s) and brakes into the goal at its deceleration ({:.3g} .. {:.3g} rad/s^2), a brake that only takes energy out (qd_j tau_j <= 0); a straight move from the start at these rates takes {:.3g} s",
+          f.minCoeff(), f.maxCoeff(),
+          report.result == StabilityResult::kTheorem1
+              ? ": Theorem 1 still holds"
+              : "",
+          p.speed.minCoeff(), p.speed.maxCoeff(), p.deceleration.minCoeff(),
+          p.deceleration.maxCoeff(), slowest),
+      goal.loc);
 }
 
 // Task-space goals: singularities.
@@ -611,6 +638,7 @@ struct NamedAnalysis {
 // The analyses, in the order their findings print.
 constexpr NamedAnalysis kAnalyses[] = {
     {"result", &Analysis::result},
+    {"speed_profile", &Analysis::speed_profile},
     {"singularities", &Analysis::singularities},
     {"orientations", &Analysis::orientations},
     {"obstacles", &Analysis::obstacles},

@@ -140,6 +140,13 @@ std::string format_name(const ast::Name& name) {
   return ident ? name.text : quote(name.text);
 }
 
+std::string format_speed(const std::optional<ast::SpeedClause>& speed) {
+  if (!speed) return "";
+  if (speed->limits) return " speed limits";
+  return " speed " + format_quantity(*speed->value) +
+         (speed->per_second ? "/s" : "");
+}
+
 std::string format_task_stmt(const ast::TaskStmt& stmt) {
   struct Visitor {
     std::string operator()(const ast::SceneRef& s) {
@@ -150,7 +157,7 @@ std::string format_task_stmt(const ast::TaskStmt& stmt) {
     }
     std::string operator()(const ast::JointGoal& g) {
       return "goal q " + format_vector(g.q) + " stiffness " +
-             format_statement_gain(g.stiffness);
+             format_statement_gain(g.stiffness) + format_speed(g.speed);
     }
     std::string operator()(const ast::PointGoal& g) {
       std::string point = g.point.frame.text;
@@ -160,7 +167,8 @@ std::string format_task_stmt(const ast::TaskStmt& stmt) {
           point += " offset " + format_vector(*g.point.offset);
       }
       return "goal " + point + " at " + format_vector(g.target) +
-             " stiffness " + format_statement_gain(g.stiffness);
+             " stiffness " + format_statement_gain(g.stiffness) +
+             format_speed(g.speed);
     }
     std::string operator()(const ast::Orient& o) {
       return "orient " + o.frame.text + " to rpy " + format_vector(o.rpy) +

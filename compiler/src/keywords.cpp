@@ -63,6 +63,7 @@ const std::vector<Keyword>& keywords() {
       {"offset", K::kClause},
       {"to", K::kClause},
       {"stiffness", K::kClause},
+      {"speed", K::kClause},
       {"influence", K::kClause},
       {"gain", K::kClause},
       {"margin", K::kClause},

@@ -12,6 +12,9 @@
 #include <string_view>
 
 #include "natmo/compiler/overloaded.hpp"
+#include "natmo/model/arm_data.hpp"
+#include "natmo/model/dynamics.hpp"
+#include "natmo/model/motion_limits.hpp"
 #include "natmo/model/scene_geometry.hpp"
 
 namespace natmo::compiler {
@@ -30,6 +33,14 @@ constexpr double kDefaultTolerance = 1e-3;  // m, or rad for joint goals
 constexpr double kDefaultReplanTime = 1.0;  // s per attempt
 constexpr int kDefaultReplanAttempts = 3;
 constexpr ir::Planner kDefaultPlanner = ir::Planner::kRrtConnect;
+
+// A `speed` goal (pass `speed`): the fraction of the joints' limits it plans
+// with (the rest is for the feedback); the least share of its own limits a
+// joint keeps when the synchronised profile gives it almost nothing to do;
+// the brake's rate [1/s] (rate T stays well below 1 for the sampled loop).
+constexpr double kSpeedLimitFraction = 0.85;
+constexpr double kSpeedFloorFraction = 0.05;
+constexpr double kBrakeRate = 100.0;
 
 struct LowerState {
   const Compilation& c;
@@ -661,6 +672,83 @@ void pass_avoid_pairs(LowerState& s) {
   }
 }
 
+// A joint goal with `speed` becomes a pull-limited quadratic and the task's
+// speed profile (ir::Potential::pull_limit, ir::SpeedProfile), at
+// kSpeedLimitFraction of the joints' limits (v_j, a_j; v_j at most the
+// written speed). The joints cruise as a straight-line move from the start
+// does: each joint's speed is its share d_j of the largest common rate that
+// keeps every joint within v_j, at least kSpeedFloorFraction of v_j. With
+// m_j = M_jj (the smaller of start and goal), the pull limit F_j = a_j m_j
+// starts each joint at about a_j from rest; each brakes at a_j and closes
+// the last stretch at its natural rate sqrt(K_jj / m_j); the brake takes
+// excess speed down at kBrakeRate through M(q) (see ir::SpeedProfile).
+// A task without `damping` gets D_jj = min(2 sqrt(K_jj m_j), F_j / (2 v_j)):
+// critical near the goal, and light enough that the pull can reach the
+// cruise speed v_j (the brake then holds it there).
+void lower_speed(const LowerState& s, const ast::JointGoal& goal, int term,
+                 ir::Task& t) {
+  const ArmModel& arm = s.arm;
+  const int n = arm.dof();
+  ir::Potential& potential = t.terms[term].potential;
+  const Eigen::VectorXd& target = potential.target;
+  Eigen::VectorXd v, a;
+  motion_limits(arm, t.start, kSpeedLimitFraction, v, a);
+  if (goal.speed->value) {
+    const double written = goal.speed->value->si();
+    for (int j = 0; j < n; ++j) v[j] = std::min(v[j], written);
+  }
+  const Eigen::VectorXd d = (target - t.start).cwiseAbs();
+  double rate = std::numeric_limits<double>::infinity();
+  for (int j = 0; j < n; ++j) {
+    if (d[j] >= 1e-9) rate = std::min(rate, v[j] / d[j]);
+  }
+  ArmData data(arm);
+  const Eigen::VectorXd inertia =
+      mass_matrix(arm, data, t.start)
+          .diagonal()
+          .cwiseMin(mass_matrix(arm, data, target).diagonal());
+  ir::SpeedProfile& profile = t.speed_profile;
+  profile.term = term;
+  profile.speed.resize(n);
+  profile.deceleration.resize(n);
+  profile.approach.resize(n);
+  profile.rate = kBrakeRate;
+  potential.pull_limit.resize(n);
+  const bool derive_damping = !t.damping_loc.valid();
+  for (int j = 0; j < n; ++j) {
+    const double share_v = std::isfinite(rate) ? d[j] * rate : v[j];
+    const double vj = std::max(share_v, kSpeedFloorFraction * v[j]);
+    const double m = inertia[j];
+    const double k = potential.stiffness(j, j);
+    profile.speed[j] = vj;
+    profile.deceleration[j] = a[j];
+    profile.approach[j] = std::sqrt(k / m);
+    potential.pull_limit[j] = a[j] * m;
+    if (derive_damping) {
+      t.damping(j, j) = std::min(2.0 * std::sqrt(k * m),
+                                 potential.pull_limit[j] / (2.0 * vj));
+    }
+  }
+}
+
+void pass_speed(LowerState& s) {
+  for (std::size_t ti = 0; ti < s.tasks.size(); ++ti) {
+    ir::Task& t = s.program.tasks[ti];
+    int term = 0;
+    for (const ast::TaskStmt& stmt : s.tasks[ti]->body) {
+      std::visit(overloaded{
+                     [&](const ast::JointGoal& goal) {
+                       if (goal.speed) lower_speed(s, goal, term, t);
+                       ++term;
+                     },
+                     [&](const TermStmt auto&) { ++term; },
+                     [](const SettingStmt auto&) {},
+                 },
+                 stmt);
+    }
+  }
+}
+
 void pass_differentiate(LowerState& s) {
   for (ir::Task& t : s.program.tasks) {
     for (ir::Term& term : t.terms) {
@@ -689,6 +777,7 @@ constexpr NamedPass kPasses[] = {
     {"build", pass_build},
     {"terms", pass_terms},
     {"resolve", pass_resolve},
+    {"speed", pass_speed},
     {"avoid_pairs", pass_avoid_pairs},
     {"differentiate", pass_differentiate},
     {"validate", pass_validate},

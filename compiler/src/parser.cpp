@@ -543,7 +543,8 @@ class Parser {
     return start;
   }
 
-  // goal  = "goal" ( "q" vector | point "at" vector ) "stiffness" gain ;
+  // goal  = "goal" ( "q" vector | point "at" vector ) "stiffness" gain
+  //         [ speed ] ;
   // point = "point" "on" IDENT [ "offset" vector ] | IDENT ;
   ast::TaskStmt parse_goal() {
     const ast::SourceLoc begin = advance().range.begin;
@@ -553,6 +554,7 @@ class Parser {
       goal.q = parse_vector();
       expect_word("stiffness");
       goal.stiffness = parse_gain();
+      if (at_word("speed")) goal.speed = parse_speed();
       goal.range = from(begin);
       return goal;
     }
@@ -576,8 +578,28 @@ class Parser {
     goal.target = parse_vector();
     expect_word("stiffness");
     goal.stiffness = parse_gain();
+    if (at_word("speed")) goal.speed = parse_speed();
     goal.range = from(begin);
     return goal;
+  }
+
+  // speed = "speed" ( "limits" | quantity [ "/" "s" ] ) ;
+  ast::SpeedClause parse_speed() {
+    const ast::SourceLoc begin = advance().range.begin;
+    ast::SpeedClause speed;
+    if (at_word("limits")) {
+      advance();
+      speed.limits = true;
+    } else {
+      speed.value = parse_quantity();
+      if (at(TokenKind::kSlash)) {
+        advance();
+        expect_word("s");
+        speed.per_second = true;
+      }
+    }
+    speed.range = from(begin);
+    return speed;
   }
 
   // orient = "orient" IDENT "to" "rpy" vector "stiffness" gain ;

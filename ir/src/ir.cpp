@@ -236,6 +236,31 @@ std::vector<std::string> validate(const Program& program) {
                                 task.damping.rows(), task.damping.cols(), dof,
                                 dof));
     }
+    if (!task.speed_profile.empty()) {
+      const SpeedProfile& sp = task.speed_profile;
+      const int terms = static_cast<int>(task.terms.size());
+      const bool on_joint_goal =
+          sp.term < terms &&
+          task.terms[sp.term].potential.kind == PotentialKind::kQuadratic &&
+          task.terms[sp.term].map.kind == MapKind::kJoints &&
+          task.terms[sp.term].map.dim() == dof;
+      if (!on_joint_goal) {
+        out.push_back(fmt::format(
+            "{}: the speed profile's term {} is not a goal on every joint", t,
+            sp.term));
+      }
+      auto positive = [](const Eigen::VectorXd& v) {
+        return v.allFinite() && (v.array() > 0.0).all();
+      };
+      if (sp.speed.size() != dof || sp.deceleration.size() != dof ||
+          sp.approach.size() != dof || !positive(sp.speed) ||
+          !positive(sp.deceleration) || !positive(sp.approach) ||
+          !(sp.rate > 0.0) || !std::isfinite(sp.rate)) {
+        out.push_back(fmt::format(
+            "{}: the speed profile needs {} positive speeds, decelerations and approach rates, and a positive rate",
+            t, dof));
+      }
+    }
     if (task.plant_payload) {
       const PlantPayload& payload = *task.plant_payload;
       if (!(payload.mass > 0.0) || !std::isfinite(payload.mass) ||
@@ -262,6 +287,21 @@ std::vector<std::string> validate(const Program& program) {
           }
           if (p.stiffness.rows() != dim || !is_spd(p.stiffness)) {
             out.push_back(where + ": stiffness is not SPD of the map's size");
+          }
+          if (p.pull_limit.size() > 0) {
+            const bool diagonal =
+                p.stiffness.rows() == dim &&
+                (p.stiffness -
+                 Eigen::MatrixXd(p.stiffness.diagonal().asDiagonal()))
+                        .cwiseAbs()
+                        .maxCoeff() == 0.0;
+            if (term.map.kind != MapKind::kJoints ||
+                p.pull_limit.size() != dim || !p.pull_limit.allFinite() ||
+                !(p.pull_limit.array() > 0.0).all() || !diagonal) {
+              out.push_back(where +
+                            ": a pull limit needs a joint map, a diagonal "
+                            "stiffness and a positive limit per coordinate");
+            }
           }
           break;
         case PotentialKind::kFiras:

@@ -120,6 +120,7 @@ json potential_json(const Potential& p) {
     case PotentialKind::kQuadratic:
       out["target"] = vec_json(p.target);
       out["stiffness"] = mat_json(p.stiffness);
+      if (p.pull_limit.size() > 0) out["pull_limit"] = vec_json(p.pull_limit);
       break;
     case PotentialKind::kFiras:
       out["eta"] = p.eta;
@@ -247,6 +248,14 @@ json task_json(const Task& t) {
                              {"loc", loc_json(payload.loc)}};
   }
   if (t.plant_stops) task["plant_stops"] = {{"loc", loc_json(*t.plant_stops)}};
+  if (!t.speed_profile.empty()) {
+    task["speed_profile"] = {
+        {"term", t.speed_profile.term},
+        {"speed", vec_json(t.speed_profile.speed)},
+        {"deceleration", vec_json(t.speed_profile.deceleration)},
+        {"approach", vec_json(t.speed_profile.approach)},
+        {"rate", t.speed_profile.rate}};
+  }
   if (t.plant_friction) {
     task["plant_friction"] = {{"loc", loc_json(*t.plant_friction)}};
   }
@@ -454,6 +463,8 @@ Potential read_potential(const json& j, const std::string& path) {
     case PotentialKind::kQuadratic:
       p.target = read_vec(j, "target", path);
       p.stiffness = read_mat(j, "stiffness", path);
+      if (j.contains("pull_limit"))
+        p.pull_limit = read_vec(j, "pull_limit", path);
       break;
     case PotentialKind::kFiras:
       p.eta = get<double>(j, "eta", path);
@@ -562,6 +573,15 @@ Task read_task(const json& j, const std::string& path) {
   }
   t.damping = read_mat(j, "damping", path);
   t.damping_loc = read_loc(j, "damping_loc", path);
+  if (j.contains("speed_profile")) {
+    const json& sp = field(j, "speed_profile", path);
+    const std::string sub = path + ".speed_profile";
+    t.speed_profile.term = get<int>(sp, "term", sub);
+    t.speed_profile.speed = read_vec(sp, "speed", sub);
+    t.speed_profile.deceleration = read_vec(sp, "deceleration", sub);
+    t.speed_profile.approach = read_vec(sp, "approach", sub);
+    t.speed_profile.rate = get<double>(sp, "rate", sub);
+  }
   t.gravity = read_listed_enum<GravityMode>(j, "gravity", path);
   if (j.contains("plant_payload")) {
     const json& payload = field(j, "plant_payload", path);

@@ -185,6 +185,10 @@ std::string map_text(const TaskMap& m, int dof) {
 std::string potential_text(const Potential& p) {
   switch (p.kind) {
     case PotentialKind::kQuadratic:
+      if (p.pull_limit.size() > 0) {
+        return fmt::format("quadratic target {} stiffness {} pull_limit {}",
+                           vec(p.target), mat(p.stiffness), vec(p.pull_limit));
+      }
       return fmt::format("quadratic target {} stiffness {}", vec(p.target),
                          mat(p.stiffness));
     case PotentialKind::kFiras:
@@ -238,6 +242,13 @@ void task_text(const Task& task, int dof, bool with_objects, std::string& out) {
     out += "    potential " + potential_text(term.potential) + "\n";
   }
   out += "  damping " + mat(task.damping) + at(task.damping_loc) + "\n";
+  if (!task.speed_profile.empty()) {
+    const SpeedProfile& sp = task.speed_profile;
+    out += fmt::format(
+        "  speed_profile term {} speed {} deceleration {} approach {} rate {}\n",
+        sp.term, vec(sp.speed), vec(sp.deceleration), vec(sp.approach),
+        num(sp.rate));
+  }
   out += fmt::format("  gravity {}\n", to_string(task.gravity));
   if (task.plant_payload) {
     const PlantPayload& payload = *task.plant_payload;

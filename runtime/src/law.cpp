@@ -39,6 +39,9 @@ Law::Law(const ArmModel& model, const ir::Task& task)
                     task.name, damping_.rows(), damping_.cols(), n));
   }
   compensate_gravity_ = task.gravity == ir::GravityMode::kCompensate;
+  speed_profile_ = task.speed_profile;
+  excess_speed_ = Eigen::VectorXd::Zero(n);
+  brake_ = Eigen::VectorXd::Zero(n);
   effort_limit_.resize(n);
   for (int i = 0; i < n; ++i) effort_limit_[i] = model.joints[i].effort_limit;
 
@@ -72,7 +75,10 @@ Law::Law(const ArmModel& model, const ir::Task& task)
     }
     if (map.kind == ir::MapKind::kJoints &&
         pot.kind == ir::PotentialKind::kQuadratic) {
-      joint_goals_.push_back({t, map.joints, pot.target, pot.stiffness});
+      if (t == task.speed_profile.term)
+        speed_goal_ = static_cast<int>(joint_goals_.size());
+      joint_goals_.push_back(
+          {t, map.joints, pot.target, pot.stiffness, pot.pull_limit});
     } else if (map.kind == ir::MapKind::kJoints &&
                pot.kind == ir::PotentialKind::kBarrier) {
       barriers_.push_back(
@@ -130,6 +136,17 @@ Law::Law(const ArmModel& model, const ir::Task& task)
     }
   }
 
+  if (!task.speed_profile.empty()) {
+    const ir::SpeedProfile& p = task.speed_profile;
+    if (speed_goal_ < 0 ||
+        static_cast<int>(joint_goals_[speed_goal_].joints.size()) != n ||
+        p.speed.size() != n || p.deceleration.size() != n ||
+        p.approach.size() != n) {
+      throw LawError(fmt::format(
+          "task '{}': the speed profile needs a goal on every joint (term {}) and {} speeds, decelerations and approach rates",
+          task.name, p.term, n));
+    }
+  }
   add_obstacle_clusters(groups);
   measured_terms_.reserve(pairs_.size());  // evaluate() never allocates
 
@@ -246,6 +263,18 @@ double Law::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
     const double w = terms[goal.term].weight;
     double value = 0.0;
     const int m = static_cast<int>(goal.joints.size());
+    if (goal.pull_limit.size() == m) {  // diagonal stiffness (validated)
+      for (int a = 0; a < m; ++a) {
+        const int j = goal.joints[a];
+        double dphi = 0.0;
+        value +=
+            pull_limited_potential(q[j] - goal.target[a], goal.stiffness(a, a),
+                                   goal.pull_limit[a], &dphi);
+        gradient_[j] += w * dphi;
+      }
+      term_values_[goal.term] = w * value;
+      continue;
+    }
     for (int a = 0; a < m; ++a) {
       double row = 0.0;
       for (int b = 0; b < m; ++b) {
@@ -358,6 +387,7 @@ const Eigen::VectorXd& Law::torque(
     torque_ += feedforward_;
   } else {
     torque_.noalias() = -damping_ * qd;
+    if (speed_goal_ >= 0) add_speed_brake(q, qd);
   }
   torque_ -= gradient_;
   saturated_ = false;
@@ -393,6 +423,33 @@ const Eigen::VectorXd& Law::torque(
     }
   }
   return torque_;
+}
+
+void Law::add_speed_brake(const Eigen::Ref<const Eigen::VectorXd>& q,
+                          const Eigen::Ref<const Eigen::VectorXd>& qd) {
+  const JointGoal& goal = joint_goals_[speed_goal_];
+  const ir::SpeedProfile& p = speed_profile_;
+  bool braking = false;
+  for (int a = 0; a < static_cast<int>(goal.joints.size()); ++a) {
+    const int j = goal.joints[a];
+    const double error = std::abs(q[j] - goal.target[a]);
+    const double allowed =
+        std::min({p.speed[j], std::sqrt(2.0 * p.deceleration[j] * error),
+                  p.approach[j] * error});
+    const double excess = std::abs(qd[j]) - allowed;
+    excess_speed_[j] = excess > 0.0 ? std::copysign(excess, qd[j]) : 0.0;
+    braking = braking || excess > 0.0;
+  }
+  if (!braking) return;
+  // Through the whole mass matrix, so that a joint's brake does not throw its
+  // coupled neighbours; its diagonal where that would add energy.
+  const Eigen::MatrixXd& mass = mass_matrix(model_, data_, q);
+  brake_.noalias() = mass * excess_speed_;
+  brake_ *= -p.rate;
+  if (qd.dot(brake_) > 0.0) {
+    brake_ = -p.rate * mass.diagonal().cwiseProduct(excess_speed_);
+  }
+  torque_ += brake_;
 }
 
 void Law::set_reference(const Eigen::Ref<const Eigen::VectorXd>& position,

@@ -36,38 +36,14 @@ TimedPath time_path(const ArmModel& model,
     throw SimulationError("replan: a plan needs at least one configuration");
   }
   Eigen::VectorXd velocity, acceleration;
-  path_timing_limits(model, path.front(), options.limit_fraction, velocity,
-                     acceleration);
+  motion_limits(model, path.front(), options.limit_fraction, velocity,
+                acceleration);
   PathTimingOptions timing;
   timing.max_deviation = options.max_deviation;
   return TimedPath(distinct_points(path), velocity, acceleration, timing);
 }
 
 }  // namespace
-
-void path_timing_limits(const ArmModel& model, const Eigen::VectorXd& q0,
-                        double fraction, Eigen::VectorXd& velocity,
-                        Eigen::VectorXd& acceleration) {
-  const int n = model.dof();
-  ArmData data(model);
-  const Eigen::MatrixXd& mass = mass_matrix(model, data, q0);
-  velocity.resize(n);
-  acceleration.resize(n);
-  for (int j = 0; j < n; ++j) {
-    const Joint& joint = model.joints[j];
-    const double v = joint.velocity_limit;
-    velocity[j] =
-        fraction * (std::isfinite(v) && v < 1e299 ? v : kUnlimitedVelocity);
-    const double a = joint.acceleration_limit;
-    double limit = kUnlimitedAcceleration;
-    if (std::isfinite(a) && a < 1e299) {
-      limit = a;
-    } else if (joint.effort_limit < 1e299 && mass(j, j) > 0.0) {
-      limit = std::min(limit, 0.5 * joint.effort_limit / mass(j, j));
-    }
-    acceleration[j] = fraction * limit;
-  }
-}
 
 ir::Task attractor_task(const ir::Task& task, const Eigen::VectorXd& target,
                         const Eigen::MatrixXd& stiffness,
@@ -76,6 +52,7 @@ ir::Task attractor_task(const ir::Task& task, const Eigen::VectorXd& target,
   ir::Task copy = task;
   copy.terms.clear();
   copy.damping = damping;
+  copy.speed_profile = {};  // its goal is replaced
   if (term_of) term_of->clear();
   for (int t = 0; t < static_cast<int>(task.terms.size()); ++t) {
     if (is_goal_term(task.terms[t])) continue;

@@ -181,6 +181,15 @@ double quadratic_potential(const Eigen::Ref<const Eigen::VectorXd>& y,
   return 0.5 * (y - target).dot(grad);
 }
 
+double pull_limited_potential(double e, double k, double f, double* dphi) {
+  const double u = k * e / f;
+  const double root = std::sqrt(1.0 + u * u);
+  *dphi = k * e / root;
+  // f^2 / k (root - 1), written as f^2 / k u^2 / (root + 1) so that it keeps
+  // its digits near the target.
+  return (f * f / k) * (u * u) / (root + 1.0);
+}
+
 double firas_potential(double rho, double eta, double rho0, double* dphi) {
   return reciprocal_barrier(rho, eta, rho0, dphi);
 }
@@ -246,6 +255,18 @@ double term_potential(const ArmModel& model, const ArmData& data,
   switch (pot.kind) {
     case PotentialKind::kQuadratic: {
       const int dim = map.dim();
+      if (map.kind == MapKind::kJoints && pot.pull_limit.size() == dim) {
+        double value = 0.0;
+        for (int i = 0; i < dim; ++i) {
+          const int j = map.joints[i];
+          double dphi = 0.0;
+          value +=
+              pull_limited_potential(q[j] - pot.target[i], pot.stiffness(i, i),
+                                     pot.pull_limit[i], &dphi);
+          grad[j] += scale * dphi;
+        }
+        return value;
+      }
       if (map.kind == MapKind::kJoints) {
         for (int i = 0; i < dim; ++i) work.y[i] = q[map.joints[i]];
         const double value =

@@ -131,6 +131,9 @@ class Checker {
   void check_stmt(TaskContext& t, const ast::SceneRef& ref);
   void check_stmt(TaskContext& t, const ast::Start& start);
   void check_stmt(TaskContext& t, const ast::JointGoal& goal);
+  void check_speed(const ast::SpeedClause& speed,
+                   const std::optional<Eigen::MatrixXd>& stiffness,
+                   const ast::SourceRange& stiffness_range);
   void check_stmt(TaskContext& t, ast::PointGoal& goal);
   void check_stmt(TaskContext& t, ast::Orient& orient);
   void check_stmt(TaskContext& t, const ast::Avoid& avoid);

@@ -70,8 +70,32 @@ void Checker::check_stmt(TaskContext& t, const ast::Start& start) {
 void Checker::check_stmt(TaskContext& t, const ast::JointGoal& goal) {
   t.has_terms = true;
   joint_vector(goal.q, "goal q");
-  spd_gain(goal.stiffness, c_.arm->dof(), "the stiffness of `goal q`",
-           joints_reason());
+  const auto k = spd_gain(goal.stiffness, c_.arm->dof(),
+                          "the stiffness of `goal q`", joints_reason());
+  if (goal.speed) {
+    check_speed(*goal.speed, k, goal.stiffness.range);
+    t.has_damping = true;  // derived from the speed (pass `speed`)
+  }
+}
+
+// speed = "speed" ( "limits" | quantity [ "/" "s" ] ) ;
+void Checker::check_speed(const ast::SpeedClause& speed,
+                          const std::optional<Eigen::MatrixXd>& stiffness,
+                          const ast::SourceRange& stiffness_range) {
+  if (stiffness) {
+    const Eigen::MatrixXd off =
+        *stiffness - Eigen::MatrixXd(stiffness->diagonal().asDiagonal());
+    if (off.cwiseAbs().maxCoeff() > 0.0)
+      d_.report(DK::kSpeedNeedsDiagonalStiffness, stiffness_range);
+  }
+  if (!speed.value) return;
+  const ast::Quantity& v = *speed.value;
+  if (!quantity_ok(v, Dimension::kAngle, "the speed of `goal q`")) return;
+  if (v.unit != ast::Unit::kNone && !speed.per_second) {
+    d_.report(DK::kSpeedUnit, v.range, show(v));
+    return;
+  }
+  positive(v, "the speed of `goal q`");
 }
 
 void Checker::check_stmt(TaskContext& t, ast::PointGoal& goal) {
@@ -86,6 +110,10 @@ void Checker::check_stmt(TaskContext& t, ast::PointGoal& goal) {
           "a position has 3");
   spd_gain(goal.stiffness, 3, "the stiffness of " + label,
            "a position goal has 3 coordinates (3x3)");
+  if (goal.speed) {
+    d_.report(DK::kSpeedNeedsJointGoal, goal.speed->range,
+              fmt::format("a goal of {}", goal.point.frame.text));
+  }
 }
 
 void Checker::check_stmt(TaskContext& t, ast::Orient& orient) {

@@ -224,9 +224,18 @@ struct PointRef {
 };
 
 // `goal q [...] stiffness K` (Theorem 1).
+// `speed limits` | `speed V [rad/s | deg/s]` after a goal's stiffness.
+struct SpeedClause {
+  bool limits = false;            // each joint at its own limits
+  std::optional<Quantity> value;  // one speed for every joint
+  bool per_second = false;        // written with `/s`
+  SourceRange range;
+};
+
 struct JointGoal {
   Vector q;
   Gain stiffness;
+  std::optional<SpeedClause> speed;
   SourceRange range;
 };
 
@@ -235,6 +244,7 @@ struct PointGoal {
   PointRef point;
   Vector target;
   Gain stiffness;
+  std::optional<SpeedClause> speed;  // rejected by the checks (joint goals)
   SourceRange range;
 };
 

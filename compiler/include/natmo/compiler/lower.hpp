@@ -10,6 +10,8 @@
 //                  without gradients
 //   resolve        frames -> body + point in body, joint limits of barriers,
 //                  effort limits
+//   speed          a joint goal's `speed`: its pull limits, the task's speed
+//                  profile (and damping, when the task gives none)
 //   avoid_pairs    each avoid term stays one distance term, a selection of
 //                  (collision sphere of a moving body, scene object) pairs
 //                  that the runtime expands; this counts its pairs on the

@@ -150,6 +150,13 @@ struct Potential {
   // kQuadratic
   Eigen::VectorXd target;
   Eigen::MatrixXd stiffness;
+  // kQuadratic with a diagonal stiffness, from a goal's `speed`: the pull on
+  // coordinate i is bounded by pull_limit_i (F_i), a pseudo-Huber potential
+  //   phi_i = F_i^2 / K_ii (sqrt(1 + (K_ii e_i / F_i)^2) - 1),
+  // quadratic near the target (1/2 K_ii e_i^2), linear far from it (slope
+  // F_i): still proper, positive definite and radially unbounded. Empty:
+  // the plain quadratic.
+  Eigen::VectorXd pull_limit;
   // kFiras
   double eta = 0.0;
   double rho0 = 0.0;
@@ -241,6 +248,24 @@ struct PlantPayload {
   SourceLoc loc;
 };
 
+// The speed profile of a `speed` goal (a full joint goal): besides the
+// damping, the joints are braked by
+//   tau_b = -rate M(q) x,  x_j = (|qd_j| - v_j) sign(qd_j) while |qd_j| > v_j
+//   (else 0),  v_j = min(speed_j, sqrt(2 deceleration_j e_j), approach_j e_j),
+// which takes each joint's excess speed down at `rate` whatever the
+// coupling (M^-1 tau_b = -rate x); where that would add energy
+// (qd . tau_b > 0) the diagonal -rate M_jj x_j is used instead.
+// e_j = |q_j - q*_j|, so that it cruises at most at speed_j, brakes into its
+// goal at deceleration_j and closes the last stretch no faster than
+// exponentially at rate approach_j (no ringing about the goal). The brake
+// only takes energy out (qd_j tau_j <= 0).
+struct SpeedProfile {
+  int term = -1;  // the goal term whose target q* it brakes into; -1: none
+  Eigen::VectorXd speed, deceleration, approach;
+  double rate = 0.0;  // 1/s
+  bool empty() const { return term < 0; }
+};
+
 struct Task {
   std::string name;
   SourceLoc loc;
@@ -250,6 +275,7 @@ struct Task {
   std::vector<Term> terms;
   Eigen::MatrixXd damping;  // K2, dof x dof (zero when not given)
   SourceLoc damping_loc;
+  SpeedProfile speed_profile;
   GravityMode gravity = GravityMode::kCompensate;
   // The simulated plant's payload (none: the plant is the law's model).
   std::optional<PlantPayload> plant_payload;

@@ -52,8 +52,9 @@ class Law {
   // order.
   const Eigen::VectorXd& object_values() const { return object_values_; }
 
-  // The command: gravity (when compensated) minus damping minus the
-  // potential's gradient, clamped at the joints' effort limits.
+  // The command: gravity (when compensated) minus damping (and the speed
+  // profile's brake, ir::SpeedProfile) minus the potential's gradient,
+  // clamped at the joints' effort limits.
   const Eigen::VectorXd& torque(const Eigen::Ref<const Eigen::VectorXd>& q,
                                 const Eigen::Ref<const Eigen::VectorXd>& qd);
   // Whether the last torque() hit an effort limit.
@@ -106,6 +107,7 @@ class Law {
     std::vector<int> joints;
     Eigen::VectorXd target;
     Eigen::MatrixXd stiffness;
+    Eigen::VectorXd pull_limit;  // empty: plain quadratic (see ir::Potential)
   };
   struct PointGoal {  // quadratic on a point position
     int term, body;
@@ -141,6 +143,9 @@ class Law {
   void add_point_force(int body, const Eigen::Vector3d& point,
                        const Eigen::Vector3d& force);
   void evaluate_obstacles();
+  // The speed profile's brake into torque_ (see ir::SpeedProfile).
+  void add_speed_brake(const Eigen::Ref<const Eigen::VectorXd>& q,
+                       const Eigen::Ref<const Eigen::VectorXd>& qd);
   void pull_back_wrenches();
 
   const ArmModel& model_;
@@ -161,6 +166,11 @@ class Law {
                                      // once per measured pair
 
   Eigen::MatrixXd damping_;
+  // The task's speed profile (ir::SpeedProfile): its goal's index in
+  // joint_goals_ (-1: none) and the profile.
+  int speed_goal_ = -1;
+  ir::SpeedProfile speed_profile_;
+  Eigen::VectorXd excess_speed_, brake_;
   bool compensate_gravity_ = true;
   Eigen::VectorXd effort_limit_;
 

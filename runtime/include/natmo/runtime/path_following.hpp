@@ -5,7 +5,8 @@
 //
 // The path is timed under the joints' velocity and acceleration limits
 // (TimedPath, path_timing.hpp: rounded corners, the phase-plane bang-bang
-// profile) at `limit_fraction` of them, and tracked by a moving attractor:
+// profile) at `limit_fraction` of them (motion_limits, which also says what
+// a joint without published limits gets), and tracked by a moving attractor:
 // the task's terms with its goals replaced by
 //   1/2 (q - r(t))^T K (q - r(t)),
 // the damping acting on qd - rd(t), and the inertial feedforward
@@ -39,16 +40,11 @@
 #include "natmo/ir/ir.hpp"
 #include "natmo/model/arm_data.hpp"
 #include "natmo/model/arm_model.hpp"
+#include "natmo/model/motion_limits.hpp"
 #include "natmo/runtime/law.hpp"
 #include "natmo/runtime/path_timing.hpp"
 
 namespace natmo {
-
-// Limits used for timing a joint that publishes none: a velocity limit of
-// kUnlimitedVelocity; an acceleration limit of half its effort limit over its
-// inertia M_jj(q0), at most kUnlimitedAcceleration.
-inline constexpr double kUnlimitedVelocity = 3.0;       // rad/s
-inline constexpr double kUnlimitedAcceleration = 10.0;  // rad/s^2
 
 struct PathFollowOptions {
   // The path is timed at this fraction of each joint's velocity and
@@ -67,12 +63,6 @@ struct PathFollowOptions {
   // execute). Needs the task's `on stall replan`; counts as replan 1.
   bool plan_at_start = false;
 };
-
-// The velocity and acceleration limits a path is timed under at q0:
-// `fraction` of the model's, with the defaults above for joints without.
-void path_timing_limits(const ArmModel& model, const Eigen::VectorXd& q0,
-                        double fraction, Eigen::VectorXd& velocity,
-                        Eigen::VectorXd& acceleration);
 
 // A copy of `task` whose goal terms (is_goal_term) are replaced by one
 // quadratic joint goal at `target` with `stiffness`, appended last, and

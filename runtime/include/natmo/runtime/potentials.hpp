@@ -43,6 +43,12 @@ double quadratic_potential(const Eigen::Ref<const Eigen::VectorXd>& y,
                            const Eigen::Ref<const Eigen::MatrixXd>& stiffness,
                            Eigen::Ref<Eigen::VectorXd> grad);
 
+// The pull-limited (pseudo-Huber) quadratic of one coordinate, error e,
+// stiffness k, pull limit f (ir::Potential::pull_limit):
+//   phi = f^2 / k (sqrt(1 + (k e / f)^2) - 1),  dphi/de = k e / sqrt(...),
+// 1/2 k e^2 near 0 and |dphi/de| < f everywhere; writes dphi/de.
+double pull_limited_potential(double e, double k, double f, double* dphi);
+
 // FIRAS at distance rho; writes d phi / d rho.
 double firas_potential(double rho, double eta, double rho0, double* dphi);
 
@@ -74,7 +80,8 @@ struct TermWorkspace {
 // distance map: one pair), after forward_kinematics at q. Used for
 // expression inputs and by the runtime's monitors.
 void evaluate_map(const ArmModel& model, const ArmData& data,
-                  const ir::TaskMap& map, const std::vector<ir::SceneObject>& objects,
+                  const ir::TaskMap& map,
+                  const std::vector<ir::SceneObject>& objects,
                   const Eigen::Ref<const Eigen::VectorXd>& q,
                   Eigen::Ref<Eigen::VectorXd> y,
                   Eigen::Ref<Eigen::MatrixXd> jacobian, TermWorkspace& work);
@@ -83,19 +90,20 @@ void evaluate_map(const ArmModel& model, const ArmData& data,
 // at q; adds scale * d phi_i / dq into grad. A distance selection is
 // expanded here, pair by pair (the reference for the runtime's law).
 double term_potential(const ArmModel& model, const ArmData& data,
-                      const ir::Term& term, const std::vector<ir::SceneObject>& objects,
+                      const ir::Term& term,
+                      const std::vector<ir::SceneObject>& objects,
                       const Eigen::Ref<const Eigen::VectorXd>& q, double scale,
                       Eigen::Ref<Eigen::VectorXd> grad, TermWorkspace& work);
 
 // sum_i w_i phi_i(q); runs forward_kinematics; writes the gradient.
-double task_potential(const ArmModel& model, ArmData& data, const ir::Task& task,
+double task_potential(const ArmModel& model, ArmData& data,
+                      const ir::Task& task,
                       const Eigen::Ref<const Eigen::VectorXd>& q,
                       Eigen::Ref<Eigen::VectorXd> grad, TermWorkspace& work);
 
 // task_potential with its own data and workspace (allocates): the
 // evaluator the compiler's analysis is given (compiler::AnalysisOptions).
 double evaluate_task_potential(const ArmModel& model, const ir::Task& task,
-                               const Eigen::VectorXd& q,
-                               Eigen::VectorXd& grad);
+                               const Eigen::VectorXd& q, Eigen::VectorXd& grad);
 
 }  // namespace natmo
