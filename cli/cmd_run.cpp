@@ -53,6 +53,7 @@ struct RunOptions {
   double velocity_noise = 0.0;
   bool delay = false;
   bool joint_stops = false;
+  std::string limits;  // --limits stop|report; empty: the task's `on limit`
   // Replanning (`on stall replan`) and the obstacle terms near the goal.
   bool plan_first = false;
   double planner_margin = -1;    // m; < 0: ReplanOptions' default
@@ -195,6 +196,64 @@ nlohmann::ordered_json vector_json(const Eigen::VectorXd& v) {
   return out;
 }
 
+// summary.json's "limits": per kind the per-joint peaks, limits (null:
+// none) and ratios, the largest ratio and its joint, the control samples
+// beyond; and the first violation.
+nlohmann::ordered_json limits_json(const ArmModel& model,
+                                   const LimitReport& limits) {
+  auto limit_value = [](double v) {
+    return v < 1e299 ? nlohmann::ordered_json(v) : nlohmann::ordered_json();
+  };
+  nlohmann::ordered_json j;
+  for (const LimitKind kind : enum_values<LimitKind>()) {
+    const LimitPeaks& p = limits.of(kind);
+    nlohmann::ordered_json joints = nlohmann::ordered_json::array();
+    for (Eigen::Index i = 0; i < p.peak.size(); ++i) {
+      joints.push_back({{"joint", model.joints[i].name},
+                        {"peak", p.peak[i]},
+                        {"limit", limit_value(p.limit[i])},
+                        {"ratio", p.ratio[i]}});
+    }
+    j[std::string(to_string(kind))] = {
+        {"joints", joints},
+        {"max_ratio", p.max_ratio},
+        {"max_joint", p.max_joint >= 0 ? nlohmann::ordered_json(
+                                             model.joints[p.max_joint].name)
+                                       : nlohmann::ordered_json()},
+        {"violation_samples", p.violation_samples}};
+  }
+  j["within"] = limits.within();
+  if (limits.first_violation) {
+    const LimitViolation& v = *limits.first_violation;
+    j["first_violation"] = {{"t", v.t},
+                            {"joint", v.joint_name},
+                            {"kind", std::string(to_string(v.kind))},
+                            {"value", v.value},
+                            {"limit", v.limit}};
+  } else {
+    j["first_violation"] = nullptr;
+  }
+  return j;
+}
+
+// One line: the peak ratio of each kind that has limits.
+std::string limits_text(const ArmModel& model, const LimitReport& limits) {
+  std::string s;
+  for (const LimitKind kind : enum_values<LimitKind>()) {
+    const LimitPeaks& p = limits.of(kind);
+    s += s.empty() ? "  peak " : ", ";
+    if (p.max_joint < 0) {
+      s += fmt::format("{}: no limits", to_string(kind));
+      continue;
+    }
+    s += fmt::format("{} {:.2f} of limit ({})", to_string(kind), p.max_ratio,
+                     model.joints[p.max_joint].name);
+    if (p.violation_samples > 0)
+      s += fmt::format(" EXCEEDED at {} samples", p.violation_samples);
+  }
+  return s + "\n";
+}
+
 nlohmann::ordered_json summary_json(const std::string& file,
                                     const ir::Task& task, const ArmModel& model,
                                     const RunResult& r,
@@ -220,6 +279,7 @@ nlohmann::ordered_json summary_json(const std::string& file,
                       {"met", e.met()}});
   }
   j["final_errors"] = errors;
+  j["limits"] = limits_json(model, r.limits);
   j["final_speed"] = r.final_speed;
   j["final_q"] = vector_json(r.final_q);
   j["final_qd"] = vector_json(r.final_qd);
@@ -350,10 +410,15 @@ void write_file_atomically(const std::filesystem::path& path,
   std::filesystem::rename(tmp, path);
 }
 
-std::string human_summary(const ir::Task& task, const RunResult& r) {
+std::string human_summary(const ir::Task& task, const ArmModel& model,
+                          const RunResult& r) {
   std::string s = fmt::format("task {}: {}", task.name, to_string(r.status));
   if (r.time_to_converge) s += fmt::format(" in {:.3f} s", *r.time_to_converge);
   s += fmt::format(" (simulated {:.3f} s)\n", r.end_time);
+  s += r.time_to_converge
+           ? fmt::format("  time to goal {:.3f} s\n", *r.time_to_converge)
+           : std::string("  time to goal: not reached\n");
+  s += limits_text(model, r.limits);
   for (const GoalError& e : r.final_errors) {
     s += fmt::format("  goal {:<20} error {:.3e} {} (tolerance {:.3e}) {}\n",
                      e.name, e.error, e.unit(), e.tolerance,
@@ -453,6 +518,13 @@ int run_task(const RunOptions& options) {
   sim.plant.delay = options.delay;
   sim.plant.joint_stops = options.joint_stops;
   add_task_plant_features(task, sim.plant);  // `plant stops`, `plant friction`
+  if (!options.limits.empty()) {
+    sim.on_limit = parse_enum<ir::LimitAction>(options.limits);
+    if (!sim.on_limit) {
+      throw UsageError(fmt::format("--limits: '{}' is not one of stop, report",
+                                   options.limits));
+    }
+  }
   sim.follow.plan_at_start = options.plan_first;
   ReplanOptions replan;
   if (options.planner_margin >= 0) replan.margin = options.planner_margin;
@@ -495,7 +567,7 @@ int run_task(const RunOptions& options) {
   if (options.json) {
     std::cout << format_json(summary) << "\n";
   } else if (!options.quiet) {
-    std::cout << human_summary(task, result);
+    std::cout << human_summary(task, controller_model, result);
   }
   return result.status == RunStatus::kConverged ? kExitOk : kExitFailure;
 }
@@ -547,6 +619,9 @@ Command add_run_command(CLI::App& natmo) {
                 "One control sample of sensing delay");
   app->add_flag("--joint-stops", options->joint_stops,
                 "Plant with hard stops at the joint limits");
+  app->add_option(
+      "--limits", options->limits,
+      "stop: a joint faster than its velocity limit ends the run (limit_exceeded); report: only count it (default: the task's `on limit`, else stop)");
   app->add_flag("--plan-first", options->plan_first,
                 "With `on stall replan`: plan from the start before moving");
   app->add_option("--planner-margin", options->planner_margin,

@@ -52,6 +52,7 @@ struct TestOptions {
   std::string junit;
   std::string filter;
   double duration = -1.0;  // s; <= 0: from each task's expectations
+  std::string limits;      // --limits stop|report; empty: each task's own
 };
 
 // One printed line: an expectation of a task, or of a fail_ file.
@@ -474,6 +475,14 @@ int run_tests(const TestOptions& options) {
   ExpectationOptions evaluation;
   evaluation.duration = options.duration;
   evaluation.simulation.replanner = make_replanner();
+  if (!options.limits.empty()) {
+    evaluation.simulation.on_limit =
+        parse_enum<ir::LimitAction>(options.limits);
+    if (!evaluation.simulation.on_limit) {
+      throw UsageError(fmt::format("--limits: '{}' is not one of stop, report",
+                                   options.limits));
+    }
+  }
   evaluation.interrupt = &g_test_interrupted;
   g_test_interrupted.store(false);
   auto previous = std::signal(SIGINT, on_test_sigint);
@@ -632,6 +641,9 @@ Command add_test_command(CLI::App& natmo) {
          "--duration", options->duration,
          "Simulated time of every run [s] (default: 1.5x the task's largest `within`, else 10 s)")
       ->check(CLI::PositiveNumber);
+  app->add_option(
+      "--limits", options->limits,
+      "stop or report: what every run does when a joint exceeds its velocity limit (default: each task's `on limit`, else stop)");
   return {app, [options] { return run_tests(*options); }};
 }
 

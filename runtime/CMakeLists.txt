@@ -9,6 +9,7 @@ add_library(natmo_runtime
   src/potentials.cpp
   src/path_following.cpp
   src/path_timing.cpp
+  src/limit_watch.cpp
   src/simulation.cpp
   src/stall.cpp
   src/expectations.cpp

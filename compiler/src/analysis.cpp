@@ -97,6 +97,7 @@ struct Analysis {
   void friction();
   void damping();
   void torque_limits();
+  void speed_limits();
   void barriers();
   void expressions();
   void expectations();
@@ -494,6 +495,50 @@ void Analysis::torque_limits() {
   }
 }
 
+// The peak joint speed against the velocity limits (estimate_joint_speeds):
+// a warning when the damped estimate exceeds a limit, a note otherwise.
+void Analysis::speed_limits() {
+  if (!model || !options.task_potential || model->dof() != dof) return;
+  bool limited = false;
+  for (const Joint& j : model->joints) limited |= j.velocity_limit < 1e299;
+  if (!limited) return;
+  const JointSpeedEstimate e =
+      estimate_joint_speeds(task, *model, options.task_potential);
+  if (e.damped.size() != dof) return;
+  const bool energy = e.energy.size() == dof;
+  std::string rows;
+  int over = -1, may = -1;
+  for (int j = 0; j < dof; ++j) {
+    const double limit = model->joints[j].velocity_limit;
+    if (!(limit < 1e299)) continue;
+    rows += fmt::format("{}{} {}{:.3g} of {:.4g}", rows.empty() ? "" : ", ",
+                        model->joints[j].name,
+                        energy ? fmt::format("{:.3g} / ", e.energy[j]) : "",
+                        e.damped[j], limit);
+    if (e.damped[j] > limit && over < 0) over = j;
+    if (energy && e.energy[j] > limit && may < 0) may = j;
+  }
+  const std::string what =
+      energy
+          ? "peak joint speed from the start, energy bound / damped estimate, against the velocity limit"
+          : "peak joint speed from the start, damped estimate (no energy bound: gravity is not compensated or the plant carries a payload), against the velocity limit";
+  std::string message = fmt::format("{} (rad/s or m/s): {}", what, rows);
+  if (over >= 0) {
+    message += fmt::format(
+        "; {} would exceed its limit, and a run ends limit_exceeded (`on limit stop`): raise its damping or lower the stiffness",
+        joint(over));
+    add(Level::kWarning, Id::kSpeedLimit, message, task.damping_loc);
+  } else if (may >= 0) {
+    message += fmt::format(
+        "; the energy bound allows {} past its limit, the damping should keep it below (`expect within limits` checks a run)",
+        joint(may));
+    add(Level::kNote, Id::kSpeedLimit, message);
+  } else {
+    message += "; within every limit";
+    add(Level::kNote, Id::kSpeedLimit, message);
+  }
+}
+
 // Joint-limit barriers, and a goal inside their margin.
 void Analysis::barriers() {
   for (const ir::Term* t : roles.barriers) {
@@ -620,6 +665,7 @@ constexpr NamedAnalysis kAnalyses[] = {
     {"friction", &Analysis::friction},
     {"damping", &Analysis::damping},
     {"torque_limits", &Analysis::torque_limits},
+    {"speed_limits", &Analysis::speed_limits},
     {"barriers", &Analysis::barriers},
     {"expressions", &Analysis::expressions},
     {"expectations", &Analysis::expectations},
@@ -627,6 +673,35 @@ constexpr NamedAnalysis kAnalyses[] = {
 };
 
 }  // namespace
+
+JointSpeedEstimate estimate_joint_speeds(const ir::Task& task,
+                                         const ArmModel& model,
+                                         const TaskPotential& task_potential) {
+  JointSpeedEstimate e;
+  const int n = model.dof();
+  if (!task_potential || task.start.size() != n || task.damping.rows() != n ||
+      task.damping.cols() != n)
+    return e;
+  Eigen::VectorXd grad(n);
+  e.potential = task_potential(model, task, task.start, grad);
+  const Eigen::LDLT<Eigen::MatrixXd> damping(task.damping);
+  if (damping.info() != Eigen::Success ||
+      !(damping.vectorD().array() > 0).all())
+    return e;
+  e.damped = damping.solve(grad).cwiseAbs();
+  // Round-off of a zero gradient entry reads as 0.
+  const double floor = 1e-12 * std::max(1.0, e.damped.maxCoeff());
+  for (Eigen::Index j = 0; j < n; ++j)
+    if (e.damped[j] < floor) e.damped[j] = 0.0;
+  if (task.gravity != ir::GravityMode::kCompensate || task.plant_payload)
+    return e;
+  ArmData data(model);
+  const Eigen::MatrixXd inverse =
+      natmo::mass_matrix(model, data, task.start).inverse();
+  const double phi = std::max(e.potential, 0.0);
+  e.energy = (2.0 * phi * inverse.diagonal().array()).sqrt().matrix();
+  return e;
+}
 
 std::string_view to_string(StabilityResult result) {
   switch (result) {

@@ -200,6 +200,9 @@ std::string format_task_stmt(const ast::TaskStmt& stmt) {
       if (s.attempts) out += " attempts " + format_quantity(*s.attempts);
       return out;
     }
+    std::string operator()(const ast::OnLimit& o) {
+      return o.report ? "on limit report" : "on limit stop";
+    }
     std::string operator()(const ast::Expect& e) {
       using Kind = ast::Expect::Kind;
       std::string out = "expect ";
@@ -232,6 +235,9 @@ std::string format_task_stmt(const ast::TaskStmt& stmt) {
           break;
         case Kind::kMaxTorque:
           out += "max torque <= " + format_quantity(*e.bound);
+          break;
+        case Kind::kWithinLimits:
+          out += "within limits";
           break;
       }
       if (e.sampling) {
@@ -448,6 +454,8 @@ std::string format(const ast::File& file, const SourceManager& /*sources*/) {
                   "use robot " + (use.robot_is_string ? quote(use.robot.text)
                                                       : use.robot.text);
               if (use.tip) text += " tip " + format_name(*use.tip);
+              if (use.acceleration)
+                text += " acceleration " + format_vector(*use.acceleration);
               emit.entry(0, use.range.begin, text, use.range.end,
                          previous_was_block);
               previous_was_block = false;
@@ -601,7 +609,10 @@ std::string dump_ast(const ast::File& file, const SourceManager& sources) {
                    "UseRobot " +
                        (use.robot_is_string ? quote(use.robot.text)
                                             : use.robot.text) +
-                       (use.tip ? " tip=" + use.tip->text : ""),
+                       (use.tip ? " tip=" + use.tip->text : "") +
+                       (use.acceleration ? " acceleration=" +
+                                               format_vector(*use.acceleration)
+                                         : ""),
                    use.range);
             },
             [&](const ast::RobotDecl& robot) {
@@ -649,10 +660,10 @@ std::string dump_ast(const ast::File& file, const SourceManager& sources) {
               line(1, "TaskDecl " + task.name.text, task.range);
               for (const ast::TaskStmt& stmt : task.body) {
                 static const char* kNames[] = {
-                    "SceneRef",     "Start",       "JointGoal",     "PointGoal",
-                    "Orient",       "Avoid",       "LimitsBarrier", "Potential",
-                    "Damping",      "GravityMode", "OnStall",       "Expect",
-                    "PlantPayload", "PlantFeature"};
+                    "SceneRef", "Start",        "JointGoal",     "PointGoal",
+                    "Orient",   "Avoid",        "LimitsBarrier", "Potential",
+                    "Damping",  "GravityMode",  "OnStall",       "OnLimit",
+                    "Expect",   "PlantPayload", "PlantFeature"};
                 static_assert(std::size(kNames) ==
                               std::variant_size_v<ast::TaskStmt>);
                 std::string text = std::string(kNames[stmt.index()]) + " ";

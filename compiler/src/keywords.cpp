@@ -36,6 +36,7 @@ const std::vector<Keyword>& keywords() {
       {"inertia", K::kStatement},
       {"velocity", K::kStatement},
       {"effort", K::kStatement},
+      {"acceleration", K::kStatement},
       {"armature", K::kStatement},
       {"standard", K::kClause},
       {"modified", K::kClause},
@@ -77,6 +78,9 @@ const std::vector<Keyword>& keywords() {
       {"payload", K::kClause},
       {"stops", K::kClause},
       {"friction", K::kClause},
+      {"limit", K::kClause},
+      {"stop", K::kClause},
+      {"report", K::kClause},
       // Expectations.
       {"converged", K::kClause},
       {"tolerance", K::kClause},

@@ -331,6 +331,9 @@ ir::Expectation lower_expectation(const LowerState& s, const ast::Expect& x) {
       e.kind = ir::ExpectKind::kMaxTorque;
       e.max_torque = x.bound->si();
       break;
+    case Kind::kWithinLimits:
+      e.kind = ir::ExpectKind::kWithinLimits;
+      break;
   }
   if (x.sampling) {
     e.random_starts = count(x.sampling->count);
@@ -361,6 +364,10 @@ void pass_build(LowerState& s) {
   if (c.use_robot) {
     r.loc = loc(s, c.use_robot->range);
     if (c.use_robot->tip) r.tip = c.use_robot->tip->text;
+    if (c.use_robot->acceleration) {
+      for (const ast::Quantity& a : c.use_robot->acceleration->elements)
+        r.acceleration_limits.push_back(a.si());
+    }
   }
   r.dof = s.arm.dof();
   for (const Joint& j : s.arm.joints) r.joint_names.push_back(j.name);
@@ -391,7 +398,8 @@ concept TermStmt = OneOf<T, ast::JointGoal, ast::PointGoal, ast::Orient,
 template <class T>
 concept SettingStmt =
     OneOf<T, ast::SceneRef, ast::Start, ast::Damping, ast::GravityMode,
-          ast::PlantPayload, ast::PlantFeature, ast::OnStall, ast::Expect>;
+          ast::PlantPayload, ast::PlantFeature, ast::OnStall, ast::OnLimit,
+          ast::Expect>;
 
 ir::PlantPayload lower_payload(const LowerState& s,
                                const ast::PlantPayload& payload) {
@@ -462,6 +470,11 @@ ir::Task build_task(const LowerState& s, const ast::TaskDecl& decl) {
                    },
                    [&](const ast::OnStall& stall) {
                      t.replan = lower_on_stall(s, stall);
+                   },
+                   [&](const ast::OnLimit& on_limit) {
+                     t.on_limit = on_limit.report ? ir::LimitAction::kReport
+                                                  : ir::LimitAction::kStop;
+                     t.on_limit_loc = loc(s, on_limit.range);
                    },
                    [&](const ast::Expect& expect) {
                      t.expectations.push_back(lower_expectation(s, expect));

@@ -24,8 +24,8 @@ const std::vector<std::string> kTaskWords = {
     "potential", "damping", "gravity", "plant",  "on",    "expect"};
 const std::vector<std::string> kRobotWords = {"dh", "gravity", "tool", "joint"};
 const std::vector<std::string> kLinkWords = {
-    "mass",   "com",      "inertia", "limits", "velocity",
-    "effort", "armature", "box",     "sphere", "cylinder"};
+    "mass",         "com",      "inertia", "limits", "velocity", "effort",
+    "acceleration", "armature", "box",     "sphere", "cylinder"};
 const std::vector<std::string> kShapeWords = {"box", "sphere", "cylinder"};
 const std::vector<std::string> kShapePropertyWords = {
     "at", "size", "axis", "rpy", "radius", "length"};
@@ -314,7 +314,8 @@ class Parser {
     return import;
   }
 
-  // use_robot = "use" "robot" ( IDENT | STRING ) [ "tip" ( IDENT | STRING ) ] ;
+  // use_robot = "use" "robot" ( IDENT | STRING ) [ "tip" ( IDENT | STRING ) ]
+  //             [ "acceleration" vector ] ;
   ast::UseRobot parse_use_robot() {
     const ast::SourceLoc begin = advance().range.begin;
     expect_word("robot");
@@ -334,6 +335,10 @@ class Parser {
       } else {
         use.tip = expect_name("a link name");
       }
+    }
+    if (at_word("acceleration")) {
+      advance();
+      use.acceleration = parse_vector();
     }
     use.range = from(begin);
     return use;
@@ -399,7 +404,8 @@ class Parser {
   // link_body = "{" { link_stmt } "}" ;
   // link_stmt = "mass" quantity | "com" vector | "inertia" ( vector | matrix )
   //           | "limits" quantity "to" quantity | "velocity" quantity
-  //           | "effort" quantity | "armature" quantity | shape ;
+  //           | "effort" quantity | "acceleration" quantity
+  //           | "armature" quantity | shape ;
   void parse_link_body(ast::DhJoint& joint) {
     const ast::Name name{"joint", peek().range};
     parse_block("joint", name, kLinkWords, [&] {
@@ -507,7 +513,8 @@ class Parser {
   }
 
   // task_stmt = scene_ref | start | goal | orient | avoid | limits
-  //           | potential | damping | gravity | plant | on_stall | expect ;
+  //           | potential | damping | gravity | plant | on_stall | on_limit
+  //           | expect ;
   ast::TaskStmt parse_task_stmt() {
     const Token& key = peek();
     if (key.is_word("scene")) return parse_scene_ref();
@@ -520,6 +527,7 @@ class Parser {
     if (key.is_word("damping")) return parse_damping();
     if (key.is_word("gravity")) return parse_gravity();
     if (key.is_word("plant")) return parse_plant();
+    if (key.is_word("on") && peek(1).is_word("limit")) return parse_on_limit();
     if (key.is_word("on")) return parse_on_stall();
     return parse_expect();
   }
@@ -714,6 +722,16 @@ class Parser {
     return stall;
   }
 
+  // on_limit = "on" "limit" ( "stop" | "report" ) ;
+  ast::OnLimit parse_on_limit() {
+    const ast::SourceLoc begin = advance().range.begin;
+    expect_word("limit");
+    ast::OnLimit on_limit;
+    on_limit.report = expect_one_of({"stop", "report"}).text == "report";
+    on_limit.range = from(begin);
+    return on_limit;
+  }
+
   // expect = "expect" ( "converged" [ "within" quantity ]
   //                     [ "tolerance" quantity ] [ sampling ]
   //                   | "no" "collision" [ sampling ]
@@ -722,14 +740,15 @@ class Parser {
   //                   | "replans" LE quantity
   //                   | "status" IDENT
   //                   | "final" "q" "near" vector "tolerance" quantity
-  //                   | "max" "torque" LE quantity ) ;
+  //                   | "max" "torque" LE quantity
+  //                   | "within" "limits" ) ;
   ast::Expect parse_expect() {
     using Kind = ast::Expect::Kind;
     const ast::SourceLoc begin = advance().range.begin;
     ast::Expect result;
     const std::string word(
         expect_one_of({"converged", "no", "stalled", "energy", "replans",
-                       "status", "final", "max"})
+                       "status", "final", "max", "within"})
             .text);
     if (word == "converged") {
       result.kind = Kind::kConverged;
@@ -785,6 +804,9 @@ class Parser {
       result.q = parse_vector();
       expect_word("tolerance");
       result.tolerance = parse_quantity();
+    } else if (word == "within") {
+      result.kind = Kind::kWithinLimits;
+      expect_word("limits");
     } else {  // max
       result.kind = Kind::kMaxTorque;
       expect_word("torque");

@@ -62,6 +62,7 @@ bool is_replanning_outcome(RunStatus status) {
     case RunStatus::kTimeout:
     case RunStatus::kDiverged:
     case RunStatus::kInterrupted:
+    case RunStatus::kLimitExceeded:
       return false;
   }
   return false;

@@ -47,6 +47,12 @@ constexpr detail::EnumEntry<GravityMode> kGravityModeEntries[] = {
 #undef NATMO_ENUM_ENTRY
 };
 
+constexpr detail::EnumEntry<LimitAction> kLimitActionEntries[] = {
+#define NATMO_ENUM_ENTRY(name, text) {LimitAction::name, text},
+#include "natmo/ir/enums/limit_action.def"
+#undef NATMO_ENUM_ENTRY
+};
+
 constexpr detail::EnumEntry<ExpectKind> kExpectKindEntries[] = {
 #define NATMO_ENUM_ENTRY(name, text) {ExpectKind::name, text},
 #include "natmo/ir/enums/expect_kind.def"
@@ -60,6 +66,7 @@ NATMO_DEFINE_ENUM_FUNCTIONS(ObjectShape, kObjectShapeEntries)
 NATMO_DEFINE_ENUM_FUNCTIONS(MapKind, kMapKindEntries)
 NATMO_DEFINE_ENUM_FUNCTIONS(PotentialKind, kPotentialKindEntries)
 NATMO_DEFINE_ENUM_FUNCTIONS(GravityMode, kGravityModeEntries)
+NATMO_DEFINE_ENUM_FUNCTIONS(LimitAction, kLimitActionEntries)
 NATMO_DEFINE_ENUM_FUNCTIONS(ExpectKind, kExpectKindEntries)
 
 int TaskMap::dim() const {

@@ -173,6 +173,7 @@ json dh_json(const DhTable& t) {
                     {"upper", r.upper},
                     {"velocity_limit", r.velocity_limit},
                     {"effort_limit", r.effort_limit},
+                    {"acceleration_limit", r.acceleration_limit},
                     {"armature", r.armature},
                     {"viscous_friction", r.viscous_friction},
                     {"coulomb_friction", r.coulomb_friction},
@@ -216,28 +217,31 @@ json task_json(const Task& t) {
          {"seed", e.seed},
          {"text", e.text}});
   }
-  json task = {{"name", t.name},
-               {"loc", loc_json(t.loc)},
-               {"scene", t.scene},
-               {"objects", objects},
-               {"start", vec_json(t.start)},
-               {"terms", terms},
-               {"damping", mat_json(t.damping)},
-               {"damping_loc", loc_json(t.damping_loc)},
-               {"gravity", to_string(t.gravity)},
-               {"effort_limits", vec_json(t.effort_limits)},
-               {"stall",
-                {{"velocity", t.stall.velocity},
-                 {"window", t.stall.window},
-                 {"progress", t.stall.progress}}},
-               {"replan",
-                {{"enabled", t.replan.enabled},
-                 {"planner", to_string(t.replan.planner)},
-                 {"time", t.replan.time},
-                 {"attempts", t.replan.attempts},
-                 {"loc", loc_json(t.replan.loc)}}},
-               {"expectations", expectations},
-               {"notes", t.notes}};
+  json task = {
+      {"name", t.name},
+      {"loc", loc_json(t.loc)},
+      {"scene", t.scene},
+      {"objects", objects},
+      {"start", vec_json(t.start)},
+      {"terms", terms},
+      {"damping", mat_json(t.damping)},
+      {"damping_loc", loc_json(t.damping_loc)},
+      {"gravity", to_string(t.gravity)},
+      {"effort_limits", vec_json(t.effort_limits)},
+      {"stall",
+       {{"velocity", t.stall.velocity},
+        {"window", t.stall.window},
+        {"progress", t.stall.progress}}},
+      {"replan",
+       {{"enabled", t.replan.enabled},
+        {"planner", to_string(t.replan.planner)},
+        {"time", t.replan.time},
+        {"attempts", t.replan.attempts},
+        {"loc", loc_json(t.replan.loc)}}},
+      {"on_limit",
+       {{"action", to_string(t.on_limit)}, {"loc", loc_json(t.on_limit_loc)}}},
+      {"expectations", expectations},
+      {"notes", t.notes}};
   // Only when stated, so that the IR of every other task reads as before.
   if (t.plant_payload) {
     const PlantPayload& payload = *t.plant_payload;
@@ -513,6 +517,8 @@ DhTable read_dh(const json& j, const std::string& path) {
     row.upper = get<double>(r, "upper", sub);
     row.velocity_limit = get<double>(r, "velocity_limit", sub);
     row.effort_limit = get<double>(r, "effort_limit", sub);
+    row.acceleration_limit =
+        get_or<double>(r, "acceleration_limit", sub, 1e300);
     row.armature = get<double>(r, "armature", sub);
     row.viscous_friction = get<double>(r, "viscous_friction", sub);
     row.coulomb_friction = get<double>(r, "coulomb_friction", sub);
@@ -603,6 +609,12 @@ Task read_task(const json& j, const std::string& path) {
   t.replan.time = get<double>(replan, "time", rp);
   t.replan.attempts = get<int>(replan, "attempts", rp);
   t.replan.loc = read_loc(replan, "loc", rp);
+  if (j.contains("on_limit")) {  // absent in older IR files: stop
+    const json& on_limit = field(j, "on_limit", path);
+    t.on_limit =
+        read_listed_enum<LimitAction>(on_limit, "action", path + ".on_limit");
+    t.on_limit_loc = read_loc(on_limit, "loc", path + ".on_limit");
+  }
   const json& expectations = field(j, "expectations", path);
   for (std::size_t i = 0; i < expectations.size(); ++i) {
     const std::string sub = fmt::format("{}.expectations[{}]", path, i);
@@ -646,6 +658,8 @@ std::string to_json(const Program& program) {
                 {"joint_names", r.joint_names},
                 {"loc", loc_json(r.loc)}};
   if (r.dh) robot["dh"] = dh_json(*r.dh);
+  if (!r.acceleration_limits.empty())
+    robot["acceleration_limits"] = r.acceleration_limits;
   json scenes = json::array();
   for (const Scene& s : program.scenes) {
     json objects = json::array();
@@ -684,6 +698,8 @@ Program from_json(const std::string& json_text) {
       get<std::vector<std::string>>(r, "joint_names", "robot");
   p.robot.loc = read_loc(r, "loc", "robot");
   if (r.contains("dh")) p.robot.dh = read_dh(r.at("dh"), "robot.dh");
+  p.robot.acceleration_limits =
+      get_or<std::vector<double>>(r, "acceleration_limits", "robot", {});
   const json& scenes = field(j, "scenes", "the document");
   for (std::size_t i = 0; i < scenes.size(); ++i) {
     const std::string sub = fmt::format("scenes[{}]", i);

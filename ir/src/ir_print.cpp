@@ -87,6 +87,9 @@ std::string expectation_text(const Expectation& e) {
     case ExpectKind::kMaxTorque:
       out += "max_torque <= " + num(e.max_torque);
       break;
+    case ExpectKind::kWithinLimits:
+      out += "within_limits";
+      break;
   }
   if (e.random_starts > 0) {
     out += fmt::format(" from {} random starts{} seed {}", e.random_starts,
@@ -261,6 +264,10 @@ void task_text(const Task& task, int dof, bool with_objects, std::string& out) {
                        to_string(task.replan.planner), num(task.replan.time),
                        task.replan.attempts, at(task.replan.loc));
   }
+  if (task.on_limit != LimitAction::kStop) {
+    out += fmt::format("  on limit {}{}\n", to_string(task.on_limit),
+                       at(task.on_limit_loc));
+  }
   for (const Expectation& e : task.expectations) {
     out += "  " + expectation_text(e) + at(e.loc) + "\n";
   }
@@ -285,6 +292,11 @@ std::string to_text(const Program& program) {
   if (!r.joint_names.empty()) {
     out += "  joints";
     for (const std::string& j : r.joint_names) out += " " + j;
+    out += "\n";
+  }
+  if (!r.acceleration_limits.empty()) {
+    out += "  acceleration";
+    for (double a : r.acceleration_limits) out += " " + num(a);
     out += "\n";
   }
   if (r.dh) {

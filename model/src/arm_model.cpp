@@ -282,6 +282,7 @@ ArmModel ArmModelBuilder::build(const std::string& base_in,
     }
     joint.velocity_limit = spec.velocity_limit;
     joint.effort_limit = spec.effort_limit;
+    joint.acceleration_limit = spec.acceleration_limit;
     joint.armature = spec.armature;
     joint.viscous_friction = spec.viscous_friction;
     joint.coulomb_friction = spec.coulomb_friction;

@@ -60,9 +60,45 @@ const std::string& builtin_robot_urdf(const std::string& name) {
   return it->second;
 }
 
+std::vector<double> builtin_acceleration_limits(const std::string& name) {
+  // Franka's published joint acceleration limits (FCI documentation, "Robot
+  // and interface specifications") [rad/s^2]. Universal Robots (UR5e), KUKA
+  // (iiwa14) and the Puma 560's sources publish no per-joint figure.
+  if (name == "panda" || name == "panda_arm")
+    return {15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0};
+  return {};
+}
+
+void set_acceleration_limits(ArmModel& model,
+                             const std::vector<double>& limits) {
+  if (limits.empty() || (model.dof() == 0 && limits.size() == 0)) return;
+  if (static_cast<int>(limits.size()) != model.dof()) {
+    throw ModelError(fmt::format(
+        "robot '{}' has {} moving joints, but {} acceleration limits were given",
+        model.name, model.dof(), limits.size()));
+  }
+  for (int j = 0; j < model.dof(); ++j) {
+    if (!(limits[j] > 0.0)) {
+      throw ModelError(fmt::format(
+          "the acceleration limit of joint '{}' must be positive, but is {}",
+          model.joints[j].name, limits[j]));
+    }
+    model.joints[j].acceleration_limit = limits[j];
+  }
+}
+
 ArmModel builtin_robot(const std::string& name, const std::string& tip) {
-  return load_urdf_string(builtin_robot_urdf(name),
-                          fmt::format("built-in robot '{}'", name), "", tip);
+  ArmModel model =
+      load_urdf_string(builtin_robot_urdf(name),
+                       fmt::format("built-in robot '{}'", name), "", tip);
+  // The table is for the default chain; a tip nearer the base keeps the
+  // first joints of it.
+  std::vector<double> limits = builtin_acceleration_limits(name);
+  if (static_cast<int>(limits.size()) >= model.dof()) {
+    limits.resize(static_cast<std::size_t>(model.dof()));
+    set_acceleration_limits(model, limits);
+  }
+  return model;
 }
 
 ArmModel load_robot(const std::string& name_or_path, const std::string& tip) {

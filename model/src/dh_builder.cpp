@@ -46,6 +46,7 @@ ArmModelBuilder::JointSpec moving_joint(const DhRow& row, int index,
   joint.upper = row.upper;
   joint.velocity_limit = row.velocity_limit;
   joint.effort_limit = row.effort_limit;
+  joint.acceleration_limit = row.acceleration_limit;
   joint.armature = row.armature;
   joint.viscous_friction = row.viscous_friction;
   joint.coulomb_friction = row.coulomb_friction;

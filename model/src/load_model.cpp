@@ -65,6 +65,7 @@ ArmModel load_model(const ir::RobotRef& robot) {
         "robot '{}' has {} moving joints, the IR was written for {}",
         robot.name, model.dof(), robot.dof));
   }
+  set_acceleration_limits(model, robot.acceleration_limits);
   return model;
 }
 

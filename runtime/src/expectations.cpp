@@ -86,6 +86,9 @@ std::string describe_end(const RunRecord& record) {
                          r.divergence ? r.divergence->reason : "?");
     case RunStatus::kInterrupted:
       return fmt::format("interrupted at {} s", number(r.end_time));
+    case RunStatus::kLimitExceeded:
+      return fmt::format("limit_exceeded at {} s ({})", number(r.end_time),
+                         r.failure);
     default:
       return fmt::format("{} at {} s{}", to_string(r.status),
                          number(r.end_time),
@@ -340,6 +343,47 @@ void check_max_torque(const ir::Expectation& e, const ArmModel& model,
                   unit, where, number(out.bound), unit));
 }
 
+// `expect within limits`: the peaks of velocity, acceleration and effort
+// (RunResult::limits) at or below their limits. Measured: the largest
+// ratio peak / limit of the three kinds; bound 1.
+void check_within_limits(const ArmModel& model, const RunRecord& record,
+                         ExpectationOutcome& out) {
+  if (!record.error.empty()) {
+    set_verdict(out, false, describe_end(record));
+    return;
+  }
+  const LimitReport& limits = record.result.limits;
+  std::string message;
+  double worst = 0.0;
+  for (const LimitKind kind : enum_values<LimitKind>()) {
+    const LimitPeaks& p = limits.of(kind);
+    if (p.max_joint < 0) {
+      message += fmt::format("{}{}: no limits", message.empty() ? "" : "; ",
+                             to_string(kind));
+      continue;
+    }
+    worst = std::max(worst, p.max_ratio);
+    message += fmt::format(
+        "{}{} peak {} of its limit at joint {}", message.empty() ? "" : "; ",
+        to_string(kind), number(p.max_ratio),
+        model.joints[static_cast<std::size_t>(p.max_joint)].name);
+    if (p.violation_samples > 0)
+      message += fmt::format(" ({} samples beyond)", p.violation_samples);
+  }
+  if (limits.first_violation) {
+    const LimitViolation& v = *limits.first_violation;
+    message +=
+        fmt::format("; first beyond: {} of joint {} at t = {} s ({} > {})",
+                    to_string(v.kind), v.joint_name, number(v.t),
+                    number(v.value), number(v.limit));
+  }
+  out.measured = worst;
+  out.bound = 1.0;
+  set_verdict(
+      out, limits.within() && record.result.status != RunStatus::kLimitExceeded,
+      message);
+}
+
 // The checks of a sampled form, over its set's runs.
 void check_sampled(const ir::Expectation& e, const ExpectationPlan& plan,
                    const StartSet& set, const std::vector<RunRecord>& records,
@@ -443,6 +487,9 @@ std::string describe(const ir::Expectation& e) {
     }
     case ir::ExpectKind::kMaxTorque:
       text += fmt::format("max torque <= {}", number(e.max_torque));
+      break;
+    case ir::ExpectKind::kWithinLimits:
+      text += "within limits";
       break;
   }
   if (e.random_starts > 0) {
@@ -661,6 +708,9 @@ std::vector<ExpectationOutcome> judge_expectations(
         break;
       case ir::ExpectKind::kMaxTorque:
         check_max_torque(e, model, record, out);
+        break;
+      case ir::ExpectKind::kWithinLimits:
+        check_within_limits(model, record, out);
         break;
     }
     out.held = out.verdict == Verdict::kPass ? 1 : 0;

@@ -38,6 +38,8 @@ ir::ReplanOutcome path_outcome(RunStatus status) {
       return ir::ReplanOutcome::kDiverged;
     case RunStatus::kInterrupted:
       return ir::ReplanOutcome::kInterrupted;
+    case RunStatus::kLimitExceeded:
+      return ir::ReplanOutcome::kLimitExceeded;
     case RunStatus::kFailed:
       return ir::ReplanOutcome::kFailed;
     case RunStatus::kPlannerTimeout:
@@ -278,6 +280,11 @@ class Stepper {
     q += (h / 6.0) * (dq_[0] + 2.0 * dq_[1] + 2.0 * dq_[2] + dq_[3]);
     qd += (h / 6.0) * (qdd_[0] + 2.0 * qdd_[1] + 2.0 * qdd_[2] + qdd_[3]);
   }
+
+  // The plant's acceleration at the start of the last step, under the
+  // applied torque (RK4's first stage, or the Euler step's): what the limit
+  // watch reads.
+  const Eigen::VectorXd& start_acceleration() const { return qdd_[0]; }
 
   // Semi-implicit (symplectic) Euler: velocity first, then position.
   void semi_implicit_euler(Plant& plant, double h, const Eigen::VectorXd& tau,
@@ -711,6 +718,7 @@ struct SimState {
         sensors(options.plant, model.dof()),
         stepper(model.dof()),
         penetration(model, task),
+        limits(plant),
         replanning(model, task, options, law, stall, drive),
         q(Eigen::VectorXd::Zero(model.dof())),
         qd(Eigen::VectorXd::Zero(model.dof())),
@@ -725,6 +733,7 @@ struct SimState {
   SensorModel sensors;
   Stepper stepper;
   PenetrationWatch penetration;
+  LimitWatch limits;
   EnergyTracker energy;
   Drive drive;
   ReplanSupervisor replanning;
@@ -759,6 +768,7 @@ class RunLoop {
   void control_sample();
   void after_sample();
   void watch_stall(double speed, bool goals_met);
+  void watch_limits();
   void log_sample();
   bool state_trouble();
   void finish();
@@ -831,6 +841,7 @@ void RunLoop::start() {
   s_.sensors.reset(o_.seed);
   s_.stall.reset();
   s_.penetration.reset();
+  s_.limits.reset();
   s_.energy.reset();
   s_.drive.plan.reset();
   s_.drive.law = &s_.law;
@@ -855,6 +866,7 @@ void RunLoop::integrate(long step) {
   } else {
     s_.stepper.semi_implicit_euler(s_.plant, h, s_.tau_hold, s_.q, s_.qd);
   }
+  s_.limits.step(t_, s_.stepper.start_acceleration());
   t_ = static_cast<double>(step + 1) * o_.dt;
   ++result_.steps;
   if (state_trouble()) {
@@ -917,6 +929,7 @@ void RunLoop::after_sample() {
       o_.stop_on_collision) {
     end_run(RunStatus::kCollided);
   }
+  watch_limits();
   const double speed = s_.qd.norm();
   const bool goals_met = s_.goals.all_met();
   if (!stop_ && goals_met && speed < o_.convergence_speed) {
@@ -972,6 +985,20 @@ void RunLoop::watch_stall(double speed, bool goals_met) {
   } else if (o_.stop_on_stall) {
     end_run(RunStatus::kStalled);
   }
+}
+
+// The limit watch at a control sample; under `on limit stop` a joint faster
+// than its velocity limit ends the run here.
+void RunLoop::watch_limits() {
+  if (!s_.limits.sample(t_, s_.qd, s_.tau_hold) || stop_) return;
+  if (o_.on_limit.value_or(task_.on_limit) != ir::LimitAction::kStop) return;
+  const LimitViolation& v = s_.limits.last_velocity_violation();
+  const Joint& joint = model_.joints[v.joint];
+  const char* unit = joint.type == JointType::kPrismatic ? "m/s" : "rad/s";
+  result_.failure = fmt::format(
+      "joint '{}' reached {:.4g} {} at t = {:.3f} s, beyond its velocity limit {:.4g} {}; slow the task (more damping, less stiffness) or write `on limit report`",
+      joint.name, v.value, unit, v.t, v.limit, unit);
+  end_run(RunStatus::kLimitExceeded);
 }
 
 void RunLoop::log_sample() {
@@ -1048,6 +1075,7 @@ void RunLoop::finish() {
   result_.final_qd = s_.qd;
   result_.final_speed = s_.qd.norm();
   result_.final_errors = s_.goals.errors();
+  result_.limits = s_.limits.report();
   finish_energy_watch(o_, s_.sensors.exact(), result_, result_.energy);
 }
 

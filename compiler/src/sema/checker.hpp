@@ -90,6 +90,7 @@ class Checker {
   // ---- The robot (sema_robot.cpp) ----
   void resolve_robot();
   void use_loaded_robot(const ast::UseRobot& use);
+  void set_acceleration_limits(const ast::UseRobot& use);
   void set_tip(const ast::Name& tip);
   void build_dh_robot(const ast::RobotDecl& decl);
   bool robot_setting(const ast::RobotSetting& setting, DhTable& table);
@@ -141,6 +142,7 @@ class Checker {
   void check_stmt(TaskContext& t, const ast::PlantPayload& payload);
   void check_stmt(TaskContext& t, const ast::PlantFeature& feature);
   void check_stmt(TaskContext& t, const ast::OnStall& stall);
+  void check_stmt(TaskContext& t, const ast::OnLimit& on_limit);
   void check_stmt(TaskContext& t, const ast::Expect& expect);
   void check_plant_payload(const ast::PlantPayload& payload);
   void check_on_stall(const ast::OnStall& stall);

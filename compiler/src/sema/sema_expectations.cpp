@@ -89,6 +89,8 @@ void Checker::check_expect(const ast::Expect& e, const std::string& task,
       }
       break;
     }
+    case Kind::kWithinLimits:
+      break;
     case Kind::kMaxTorque: {
       const ast::Quantity& bound = *e.bound;
       const std::string what = "the bound of " + label;

@@ -17,11 +17,13 @@ void Checker::resolve_robot() {
       c_.robot_source = decl->name.text;
       build_dh_robot(*decl);
       if (c_.arm && use->tip) set_tip(*use->tip);
+      set_acceleration_limits(*use);
       return;
     }
   }
   if (c_.loaded_robot) {
     use_loaded_robot(*use);
+    set_acceleration_limits(*use);
     return;
   }
   std::vector<std::string> names = builtin_robot_names();
@@ -54,6 +56,39 @@ void Checker::use_loaded_robot(const ast::UseRobot& use) {
     return;
   }
   c_.arm = loaded.arm_at_tip;
+}
+
+// `use robot NAME ... acceleration [...]`: one positive limit per joint
+// (plain numbers, rad/s^2 or m/s^2), set on the model the checks and the
+// lowering read.
+void Checker::set_acceleration_limits(const ast::UseRobot& use) {
+  if (!use.acceleration || !c_.arm) return;
+  const ast::Vector& v = *use.acceleration;
+  const int n = c_.arm->dof();
+  if (static_cast<int>(v.elements.size()) != n) {
+    d_.report(DK::kAccelerationLimitsSize, v.range, c_.robot_name,
+              v.elements.size(), n);
+    return;
+  }
+  std::vector<double> limits;
+  bool ok = true;
+  for (int j = 0; j < n; ++j) {
+    const ast::Quantity& a = v.elements[j];
+    if (!quantity_ok(a, Dimension::kNone, "an acceleration limit")) {
+      ok = false;
+      continue;
+    }
+    if (!(a.si() > 0.0)) {
+      d_.report(DK::kAccelerationLimitNotPositive, a.range, j + 1,
+                c_.arm->joints[j].name, show(a));
+      ok = false;
+    }
+    limits.push_back(a.si());
+  }
+  if (!ok) return;
+  auto arm = std::make_shared<ArmModel>(*c_.arm);
+  natmo::set_acceleration_limits(*arm, limits);
+  c_.arm = arm;
 }
 
 // Checks that the tip names a frame of the model loaded without it.
@@ -209,7 +244,9 @@ bool Checker::dh_row(const ast::DhJoint& joint, DhRow& row) {
         row.armature = v;
       } else {
         ok = positive(*p.quantity, what) && ok;
-        (p.key == "velocity" ? row.velocity_limit : row.effort_limit) = v;
+        (p.key == "velocity"       ? row.velocity_limit
+         : p.key == "acceleration" ? row.acceleration_limit
+                                   : row.effort_limit) = v;
       }
     }
   }

@@ -159,6 +159,10 @@ void Checker::check_stmt(TaskContext& t, const ast::OnStall& stall) {
   check_on_stall(stall);
 }
 
+void Checker::check_stmt(TaskContext& t, const ast::OnLimit& on_limit) {
+  single(t, "on limit", on_limit.range);
+}
+
 void Checker::check_stmt(TaskContext& t, const ast::Expect& expect) {
   check_expect(expect, t.name, t.task.find<ast::OnStall>() != nullptr);
 }

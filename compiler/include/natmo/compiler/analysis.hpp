@@ -37,8 +37,8 @@ struct Finding {
   enum class Severity { kNote, kAdvice, kWarning };
   Severity severity = Severity::kNote;
   ir::FindingId id = ir::FindingId::kTheorem1;  // the stable key
-  std::string message;  // what holds and what to do
-  ir::SourceLoc loc;    // the statement it is about (may be empty)
+  std::string message;                          // what holds and what to do
+  ir::SourceLoc loc;  // the statement it is about (may be empty)
 };
 
 struct StabilityReport {
@@ -53,9 +53,9 @@ struct StabilityReport {
 // evaluates the task with it to make its torque findings quantitative. The
 // runtime's reference evaluator is one (natmo::evaluate_task_potential of
 // runtime/potentials.hpp); the compiler itself stays on the IR and the model.
-using TaskPotential = std::function<double(
-    const ArmModel& model, const ir::Task& task, const Eigen::VectorXd& q,
-    Eigen::VectorXd& grad)>;
+using TaskPotential =
+    std::function<double(const ArmModel& model, const ir::Task& task,
+                         const Eigen::VectorXd& q, Eigen::VectorXd& grad)>;
 
 // What the analysis assumes of the run.
 struct AnalysisOptions {
@@ -63,6 +63,30 @@ struct AnalysisOptions {
   // Empty: the torque at the start is not estimated (the findings say less).
   TaskPotential task_potential;
 };
+
+// The peak joint speed of a task started at rest, estimated at its start
+// q0 (the analysis `speed_limits`, finding speed_limit):
+//  - energy: with gravity compensated the closed loop's energy
+//    1/2 qd^T M qd + phi(q) does not rise (Theorem 1's Lyapunov function),
+//    so with phi >= 0 (every built-in term is) 1/2 qd^T M qd <= phi(q0)
+//    and |qd_j| <= sqrt(2 phi(q0) (M^-1)_jj): the largest qd_j on that
+//    ellipsoid. Evaluated at M(q0), so an estimate where M varies along the
+//    motion; sampled control, saturation and a negative user potential
+//    void it;
+//  - damped: |(K2^-1 grad phi(q0))_j|, the terminal speed under the
+//    damping when the start's pull held (an overdamped arm moves about so
+//    fast; an underdamped one faster).
+// Empty vectors when the task cannot be evaluated (no potential hook, a
+// size mismatch) and `energy` empty when gravity is not compensated or the
+// plant carries a payload (the energy is then not the closed loop's).
+struct JointSpeedEstimate {
+  double potential = 0.0;  // phi(q0)
+  Eigen::VectorXd energy;  // per joint [rad/s | m/s]
+  Eigen::VectorXd damped;  // per joint
+};
+JointSpeedEstimate estimate_joint_speeds(const ir::Task& task,
+                                         const ArmModel& model,
+                                         const TaskPotential& task_potential);
 
 // `model` (optional) makes the findings quantitative: gravity sag at the
 // goal, torque at the start against the effort limits, the damping against

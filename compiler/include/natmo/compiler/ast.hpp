@@ -122,6 +122,8 @@ struct UseRobot {
   Name robot;
   bool robot_is_string = false;  // written "..." (a path)
   std::optional<Name> tip;
+  // `acceleration [...]`: one acceleration limit per joint.
+  std::optional<Vector> acceleration;
   SourceRange range;
 };
 
@@ -149,11 +151,13 @@ struct Shape {
 
 // A statement of a DH joint's `{ ... }` body.
 struct LinkProperty {
-  std::string key;  // mass com inertia limits velocity effort armature
+  // mass com inertia limits velocity effort acceleration armature
+  std::string key;
   SourceRange key_range;
-  std::optional<Quantity> quantity;      // mass velocity effort armature
-  std::optional<Vector> vector;          // com; inertia as 6 numbers
-  std::optional<Matrix> matrix;          // inertia as 3x3
+  std::optional<Quantity>
+      quantity;                  // mass velocity effort acceleration armature
+  std::optional<Vector> vector;  // com; inertia as 6 numbers
+  std::optional<Matrix> matrix;  // inertia as 3x3
   std::optional<Quantity> lower, upper;  // limits
   SourceRange range;
 };
@@ -290,6 +294,13 @@ struct OnStall {
   SourceRange range;
 };
 
+// `on limit stop` / `on limit report`: whether a joint faster than its
+// velocity limit ends the run.
+struct OnLimit {
+  bool report = false;  // `report`; else `stop`
+  SourceRange range;
+};
+
 // `from 100 random starts within limits seed 7` after an expectation.
 struct Sampling {
   Quantity count;
@@ -309,6 +320,7 @@ struct Expect {
     kStatus,               // status S
     kFinalQNear,           // final q near [...] tolerance E
     kMaxTorque,            // max torque <= X
+    kWithinLimits,         // within limits
   };
   Kind kind = Kind::kConverged;
   std::optional<Quantity> within;     // kConverged
@@ -342,7 +354,7 @@ struct PlantFeature {
 using TaskStmt =
     std::variant<SceneRef, Start, JointGoal, PointGoal, Orient, Avoid,
                  LimitsBarrier, Potential, Damping, GravityMode, OnStall,
-                 Expect, PlantPayload, PlantFeature>;
+                 OnLimit, Expect, PlantPayload, PlantFeature>;
 
 struct TaskDecl {
   Name name;

@@ -71,6 +71,8 @@ struct DhRow {
   Inertial inertial;                                  // in the DH link frame i
   double lower = -1e300, upper = 1e300, velocity_limit = 1e300,
          effort_limit = 1e300;
+  // [rad/s^2] or [m/s^2]; 1e300: none (no URDF attribute holds it)
+  double acceleration_limit = 1e300;
   double armature = 0.0, viscous_friction = 0.0, coulomb_friction = 0.0;
   std::vector<CollisionShape> collisions;  // origin in DH frame i
 };

@@ -47,6 +47,9 @@ struct RobotRef {
   int dof = 0;
   std::vector<std::string> joint_names;  // for messages and printing
   std::optional<DhTable> dh;             // kDh: the table, SI
+  // `use robot NAME ... acceleration [...]`: one acceleration limit per
+  // joint [rad/s^2 | m/s^2] in place of the model's own; empty: the model's.
+  std::vector<double> acceleration_limits;
   SourceLoc loc;
 };
 
@@ -181,6 +184,14 @@ enum class GravityMode {
 };
 NATMO_DECLARE_ENUM_FUNCTIONS(GravityMode)
 
+// What a run does when a joint exceeds its velocity limit (`on limit ...`).
+enum class LimitAction {
+#define NATMO_ENUM_ENTRY(name, text) name,
+#include "natmo/ir/enums/limit_action.def"
+#undef NATMO_ENUM_ENTRY
+};
+NATMO_DECLARE_ENUM_FUNCTIONS(LimitAction)
+
 // The arm has stalled when, over `window` seconds, the joint speed stayed
 // below `velocity` and the total potential fell by less than `progress`
 // (a fraction of its value at the window's start) while no expectation of
@@ -262,6 +273,11 @@ struct Task {
   Eigen::VectorXd effort_limits;
   StallSettings stall;
   ReplanSettings replan;
+  // `on limit stop` (default) / `on limit report`: whether a joint speed
+  // beyond its velocity limit ends the run (as limit_exceeded); and where
+  // the statement is (empty file: not written).
+  LimitAction on_limit = LimitAction::kStop;
+  SourceLoc on_limit_loc;
   std::vector<Expectation> expectations;
   // Remarks of the lowering for the user (e.g. an avoid statement that
   // found no collision geometry), shown by the analysis.

@@ -39,6 +39,10 @@ struct Joint {
   double lower = -1e300, upper = 1e300;  // position limits [rad] or [m]
   double velocity_limit = 1e300;         // [rad/s] or [m/s]
   double effort_limit = 1e300;           // [N m] or [N]
+  // [rad/s^2] or [m/s^2]: from a DH table's `acceleration`, the built-in
+  // robot table (builtin_robots.cpp) or `use robot ... acceleration [...]`;
+  // URDF has no such attribute. 1e300: none.
+  double acceleration_limit = 1e300;
   double armature = 0.0;          // reflected rotor inertia G^2 Jm [kg m^2]
   double viscous_friction = 0.0;  // [N m s/rad]  (plant only)
   double coulomb_friction = 0.0;  // [N m]        (plant only)
@@ -102,7 +106,7 @@ class ArmModelBuilder {
     Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();  // parent->joint
     Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();           // joint frame
     double lower = -1e300, upper = 1e300, velocity_limit = 1e300,
-           effort_limit = 1e300;
+           effort_limit = 1e300, acceleration_limit = 1e300;
     double armature = 0.0, viscous_friction = 0.0, coulomb_friction = 0.0;
   };
 

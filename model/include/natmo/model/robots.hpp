@@ -21,11 +21,25 @@ ArmModel load_urdf_string(const std::string& urdf_xml,
 ArmModel load_urdf_file(const std::string& path, const std::string& base = "",
                         const std::string& tip = "");
 
-// Built-in models (robots/*.urdf, embedded at build time).
+// Built-in models (robots/*.urdf, embedded at build time). A URDF has no
+// acceleration limits: builtin_robot sets the maker's published figures from
+// builtin_acceleration_limits (Panda and panda_arm: 15, 7.5, 10, 12.5, 15,
+// 20, 20 rad/s^2); UR5e, iiwa14 and Puma560 publish none, so their joints
+// have none (1e300), nor have the planar arms.
 std::vector<std::string> builtin_robot_names();
 bool is_builtin_robot(const std::string& name);
 const std::string& builtin_robot_urdf(const std::string& name);  // the text
 ArmModel builtin_robot(const std::string& name, const std::string& tip = "");
+// The published acceleration limits of a built-in robot, one per joint in
+// chain order; empty when its maker publishes none.
+std::vector<double> builtin_acceleration_limits(const std::string& name);
+
+// Sets each joint's acceleration_limit from `limits` (`use robot ...
+// acceleration [...]`, ir::RobotRef::acceleration_limits); empty: leaves
+// the model's. Throws ModelError when the sizes differ or a limit is not
+// positive.
+void set_acceleration_limits(ArmModel& model,
+                             const std::vector<double>& limits);
 
 // A built-in name or a path to a URDF file.
 ArmModel load_robot(const std::string& name_or_path,

@@ -51,6 +51,11 @@
 //   final q near v tol E     ||final_q - v||_2 <= E.
 //   max torque <= X          max over control samples and joints of the
 //                            applied |tau_j| (Sample::tau) <= X.
+//   within limits            RunResult::limits: no control sample with a
+//                            joint beyond its velocity, acceleration or
+//                            effort limit, and the run not ended
+//                            limit_exceeded; measured: the largest
+//                            peak / limit, bound 1.
 // Verdict kSkip: not evaluated because its run was interrupted (or never
 // executed).
 #pragma once

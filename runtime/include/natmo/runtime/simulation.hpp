@@ -23,6 +23,8 @@
 //
 // Ending a run: converged (stop_at_convergence), stalled (stop_on_stall; the
 // stall is classified, see stall.hpp), collided (stop_on_collision),
+// limit_exceeded (a joint faster than its velocity limit at a control
+// sample, SimulationOptions::on_limit; see the limit watch below),
 // diverged (NaN/inf state or torque, |qd_j| > max_joint_speed, a singular
 // mass matrix: with the time, state and reason; no sample past it is
 // logged), interrupted (observer), else timeout. An exception thrown by the
@@ -61,6 +63,11 @@
 // whether the run is one where it must). With an exact plant, continuous
 // control and no saturation, dE/dt = -qd^T K2 qd <= 0.
 //
+// The limit watch (limit_watch.hpp): at every step the plant's acceleration
+// (the stepper's first stage: forward dynamics under the applied torque),
+// at every control sample qd and the command, against the model's velocity,
+// acceleration and effort limits, into RunResult::limits.
+//
 // Allocation: everything is sized in the constructor and run()'s setup; the
 // step loop does not allocate, except FCL for non-sphere collision pairs
 // that are close enough to be measured, and when events are recorded.
@@ -80,6 +87,7 @@
 #include "natmo/ir/ir.hpp"
 #include "natmo/model/arm_model.hpp"
 #include "natmo/model/payload.hpp"
+#include "natmo/runtime/limit_watch.hpp"
 #include "natmo/runtime/path_following.hpp"
 #include "natmo/runtime/replanner.hpp"
 #include "natmo/runtime/stall.hpp"
@@ -134,6 +142,12 @@ struct SimulationOptions {
   double convergence_speed = 1e-2;
   // |qd_j| beyond this [rad/s] counts as a blow-up.
   double max_joint_speed = 1e3;
+  // A joint faster than its velocity limit at a control sample: kStop ends
+  // the run there as limit_exceeded (RunResult::limits.first_violation
+  // says when, which joint, how fast), kReport only counts it. Unset: the
+  // task's own (`on limit stop | report`, ir::Task::on_limit; default
+  // stop). Acceleration and effort violations are counted, never stop.
+  std::optional<ir::LimitAction> on_limit;
   StallClassifierSettings classifier;
   // Replanning, for a task with `on stall replan`: the planner (required by
   // such a task; natmo::make_replanner of natmo::planning gives OMPL's) and
@@ -268,6 +282,9 @@ struct RunResult {
   std::string failure;  // kFailed and the planner statuses: why, one sentence
   EnergyWatch energy;
   std::optional<Divergence> divergence;
+  // Peak joint speed, acceleration and command against the arm's limits
+  // (limit_watch.hpp).
+  LimitReport limits;
   long steps = 0;              // integration steps
   long control_samples = 0;    // law samples (not counting RK4 stages)
   long logged_samples = 0;     // samples handed to the observer
