@@ -14,7 +14,7 @@ endfunction()
 natmo_example(puma560_joint_goal puma560_joint_goal.natmo converged)
 natmo_example(panda_reach panda_reach.natmo converged MAX_ERROR 0.001)
 natmo_example(planar2r_out_of_reach planar2r_out_of_reach.natmo stalled
-              STALL_CLASS singularity)
+              STALL_CLASS singularity ARGS "--duration|30")
 natmo_example(planar2r_local_minimum planar2r_local_minimum.natmo stalled
               STALL_CLASS local_minimum)
 # An unknown 2 kg payload: the stiffness holds its weight, m g / k = 4.9 cm.
@@ -27,7 +27,7 @@ natmo_example(panda_payload_compensated panda_payload.natmo converged
 natmo_example(panda_shelf panda_shelf.natmo converged
               REPLANS 1 REPLAN_OUTCOME reached MAX_ERROR 0.01)
 natmo_example(planar_u_trap planar_u_trap.natmo converged
-              REPLANS 2 REPLAN_OUTCOME reached MAX_ERROR 0.001)
+              REPLANS 1 REPLAN_OUTCOME reached MAX_ERROR 0.001)
 natmo_example(planar2r_planner_timeout planar2r_planner_timeout.natmo
               planner_timeout REPLANS 3 REPLAN_OUTCOME planner_timeout)
 

@@ -20,6 +20,11 @@ inline natmo::ir::Task make_task(const natmo::ArmModel& model,
   task.name = "test";
   task.start = start;
   task.damping = Eigen::MatrixXd::Identity(model.dof(), model.dof()) * damping;
+  // These tasks test other properties (convergence, stalls, energy, ...) on
+  // arms whose velocity limits they were not written for: a speed beyond a
+  // limit is reported (RunResult::limits), not a reason to end the run.
+  // The limit tests (test_limit_watch.cpp) set kStop themselves.
+  task.on_limit = natmo::ir::LimitAction::kReport;
   return task;
 }
 

@@ -522,7 +522,8 @@ TEST_CASE("natmo test leaves out files without a task of their own") {
       "fail_cycle.natmo",
       "# expect-error: import cycle: '../fail_cycle.natmo' is already being imported (it imports this file, directly or through its imports); remove one of the imports\n"
       "import \"parts/partner.natmo\"\n");
-  const Exec r = run_natmo({"test", dir.path.string(), "--jobs", "1"});
+  const Exec r = run_natmo(
+      {"test", dir.path.string(), "--limits", "report", "--jobs", "1"});
   INFO(r.out << r.err);
   const std::vector<std::string> lines = lines_of(r.out);
   CHECK(r.out.find("parts/") == std::string::npos);
@@ -534,7 +535,8 @@ TEST_CASE("natmo test leaves out files without a task of their own") {
 TEST_CASE("natmo test: one line per expectation, in order, and the total") {
   TempDir dir;
   dir.write("b/reach.natmo", kReachTasks);
-  const Exec r = run_natmo({"test", dir.path.string(), "--jobs", "2"});
+  const Exec r = run_natmo(
+      {"test", dir.path.string(), "--limits", "report", "--jobs", "2"});
   INFO(r.out << r.err);
   CHECK(r.status == 1);
   const std::vector<std::string> lines = lines_of(r.out);
@@ -551,11 +553,12 @@ TEST_CASE("natmo test: one line per expectation, in order, and the total") {
   CHECK(lines[3] == "2 passed, 1 failed");
 
   // The same with one job, and with a task filter.
-  const Exec one = run_natmo({"test", dir.path.string(), "--jobs", "1"});
+  const Exec one = run_natmo(
+      {"test", dir.path.string(), "--limits", "report", "--jobs", "1"});
   CHECK(one.out == r.out);
   CHECK(one.status == 1);
-  const Exec quick =
-      run_natmo({"test", dir.path.string(), "--filter", "quick"});
+  const Exec quick = run_natmo(
+      {"test", dir.path.string(), "--filter", "quick", "--limits", "report"});
   CHECK(quick.status == 0);
   CHECK(lines_of(quick.out).back() == "2 passed, 0 failed");
 }
@@ -575,9 +578,12 @@ task t{0} {{
 )",
                           i, 0.2 * i, i % 2 ? 0.05 : 5.0));
   }
-  const Exec a = run_natmo({"test", dir.path.string(), "--jobs", "1"});
-  const Exec b = run_natmo({"test", dir.path.string(), "--jobs", "2"});
-  const Exec c = run_natmo({"test", dir.path.string(), "--jobs", "3"});
+  const Exec a = run_natmo(
+      {"test", dir.path.string(), "--limits", "report", "--jobs", "1"});
+  const Exec b = run_natmo(
+      {"test", dir.path.string(), "--limits", "report", "--jobs", "2"});
+  const Exec c = run_natmo(
+      {"test", dir.path.string(), "--limits", "report", "--jobs", "3"});
   INFO(a.out << a.err);
   CHECK(a.out == b.out);
   CHECK(a.out == c.out);
@@ -713,6 +719,7 @@ TEST_CASE("natmo test: usage errors exit 2") {
   CHECK(run_natmo({"test"}).status == 2);
   CHECK(run_natmo({"test", dir.path.string(), "--jobs", "-1"}).status == 2);
   CHECK(run_natmo({"test", dir.path.string(), "--bogus"}).status == 2);
+  CHECK(run_natmo({"test", dir.path.string(), "--limits", "warn"}).status == 2);
   const Exec unmatched =
       run_natmo({"test", dir.path.string(), "--filter", "zzz"});
   CHECK(unmatched.status == 2);

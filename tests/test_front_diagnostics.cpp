@@ -146,6 +146,12 @@ std::map<DK, Maker> triggers() {
       scene_task("  sphere ball at [1, 1, 1] radius 0.1 size [1, 1, 1]\n"));
   t[DK::kDuplicateProperty] =
       text(scene_task("  sphere ball at [1, 1, 1] at [1, 1, 2] radius 0.1\n"));
+  t[DK::kAccelerationLimitsSize] = text(
+      "use robot planar2r acceleration [1, 2, 3]\ntask t {\n"
+      "  start q [0, 0]\n  damping 1\n}\n");
+  t[DK::kAccelerationLimitNotPositive] = text(
+      "use robot planar2r acceleration [1, -2]\ntask t {\n"
+      "  start q [0, 0]\n  damping 1\n}\n");
   t[DK::kUnitMismatch] = text(task("  limits margin 3 cm gain 1\n"));
   t[DK::kUnitNotAllowed] = text(task(
       "  expect converged tolerance 1 mm\n  on stall replan with rrt attempts 2 s\n"));
