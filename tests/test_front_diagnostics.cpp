@@ -165,6 +165,8 @@ std::map<DK, Maker> triggers() {
   t[DK::kInvalidSeed] =
       text(task("  expect no collision from 3 random starts seed -4\n"));
   t[DK::kExpectWithoutReplan] = text(task("  expect replans <= 1\n"));
+  // task() has a point goal: no straight joint-space segment to check.
+  t[DK::kAheadWithoutJointGoal] = text(task("  on stall replan ahead\n"));
   return t;
 }
 
@@ -345,6 +347,35 @@ TEST_CASE("diagnostics: unknown names in expectations suggest the near one",
     CHECK(compile(task("  expect stalled as " + name + "\n"))->diags.render() ==
           "");
   }
+}
+
+TEST_CASE("diagnostics: `on stall replan ahead` needs a full joint goal",
+          "[front][diagnostics][ahead]") {
+  const std::string joint_task =
+      "use robot panda\ntask t {\n" + kStart +
+      "  goal q [0.1, 0, 0, -1.5, 0, 1.5, 0.7] stiffness 10\n" + kDamping;
+  // A joint goal for every joint, the only goal: clean.
+  CHECK(compile(joint_task + "  on stall replan ahead within 2 s\n}\n")
+            ->diags.render() == "");
+  // A point goal (task()): warned, with the fix.
+  const auto point = compile(task("  on stall replan ahead\n"));
+  CHECK_FALSE(point->diags.has_errors());
+  REQUIRE(kinds(*point) == std::vector<DK>{DK::kAheadWithoutJointGoal});
+  CHECK(
+      point->diags.diagnostics()[0].message ==
+      "`ahead` does nothing in task 't': its goal is in task space, so there is no straight joint-space segment to check at the start; give the task one `goal q [...]` for every joint as its only goal, or drop `ahead`");
+  // A joint goal with an orientation goal besides it: warned too.
+  const auto both = compile(joint_task +
+                            "  orient tip to rpy [180 deg, 0, 0] stiffness 1\n"
+                            "  on stall replan ahead\n}\n");
+  REQUIRE(kinds(*both) == std::vector<DK>{DK::kAheadWithoutJointGoal});
+  CHECK(both->diags.diagnostics()[0].message.find(
+            "task-space goals besides its joint goal") != std::string::npos);
+  // Without `ahead`: nothing to warn about.
+  CHECK(compile(task("  on stall replan\n"))->diags.render() == "");
+  // `blocked` is a replan's cause, never a stall's.
+  CHECK(compile(task("  expect stalled as blocked\n"))
+            ->diags.has(DK::kUnknownStallClass));
 }
 
 TEST_CASE("diagnostics: replanning outcomes without `on stall replan` warn",

@@ -160,6 +160,53 @@ task t {
   CHECK(task.find<ast::OnStall>()->attempts->value == 4);
 }
 
+TEST_CASE("parser: `on stall replan ahead` with and without its clauses",
+          "[front][parser]") {
+  auto p = run(R"(task t {
+  on stall replan ahead
+}
+task u {
+  on stall replan ahead with lazyprm within 500 ms attempts 2
+}
+task v {
+  on stall replan with lazyprm
+}
+)");
+  INFO(p->diags.render());
+  REQUIRE(p->diags.diagnostics().empty());
+  REQUIRE(p->file.items.size() == 3);
+  const auto* t =
+      std::get<ast::TaskDecl>(p->file.items[0]).find<ast::OnStall>();
+  REQUIRE(t);
+  CHECK(t->ahead);
+  CHECK(t->planner.text.empty());
+  CHECK_FALSE(t->within);
+  const auto* u =
+      std::get<ast::TaskDecl>(p->file.items[1]).find<ast::OnStall>();
+  REQUIRE(u);
+  CHECK(u->ahead);
+  CHECK(u->planner.text == "lazyprm");
+  CHECK(u->within->si() == Approx(0.5));
+  CHECK(u->attempts->value == 2);
+  const auto* v =
+      std::get<ast::TaskDecl>(p->file.items[2]).find<ast::OnStall>();
+  REQUIRE(v);
+  CHECK_FALSE(v->ahead);
+  // The formatter prints `ahead` back where the grammar has it, and its
+  // output parses to the same settings.
+  const std::string text = format(p->file, p->sources);
+  CHECK(text.find("  on stall replan ahead\n") != std::string::npos);
+  CHECK(text.find("  on stall replan ahead with lazyprm within 500 ms "
+                  "attempts 2\n") != std::string::npos);
+  CHECK(text.find("  on stall replan with lazyprm\n") != std::string::npos);
+  auto again = run(text);
+  REQUIRE(again->diags.diagnostics().empty());
+  CHECK(format(again->file, again->sources) == text);
+  CHECK(std::get<ast::TaskDecl>(again->file.items[1])
+            .find<ast::OnStall>()
+            ->ahead);
+}
+
 TEST_CASE("parser: every expectation form", "[front][parser][expect]") {
   auto p = run(R"(task t {
   on stall replan
@@ -179,6 +226,7 @@ TEST_CASE("parser: every expectation form", "[front][parser][expect]") {
   const auto& task = std::get<ast::TaskDecl>(p->file.items[0]);
   const auto* stall = task.find<ast::OnStall>();
   REQUIRE(stall);
+  CHECK_FALSE(stall->ahead);
   CHECK(stall->planner.text.empty());
   CHECK_FALSE(stall->within);
   CHECK_FALSE(stall->attempts);
@@ -244,8 +292,17 @@ TEST_CASE("parser: broken expectations report once, with a near word",
       {"expect final q near [0, 0]",
        "expected `tolerance` but found a new line", ""},
       {"on stall replan wth rrt",
+       "expected `ahead`, `with`, `within`, `attempts` or a new line but found `wth`",
+       "did you mean `with`?"},
+      {"on stall replan ahaed",
+       "expected `ahead`, `with`, `within`, `attempts` or a new line but found `ahaed`",
+       "did you mean `ahead`?"},
+      {"on stall replan ahead wth rrt",
        "expected `with`, `within`, `attempts` or a new line but found `wth`",
        "did you mean `with`?"},
+      {"on stall replan with rrt ahead",
+       "expected `with`, `within`, `attempts` or a new line but found `ahead`",
+       ""},
   };
   for (const Case& c : cases) {
     INFO(c.statement);

@@ -568,6 +568,28 @@ task u {
   CHECK(p.tasks[1].replan.planner == natmo::ir::Planner::kKpiece);
   CHECK(p.tasks[1].replan.time == 1.0);
   CHECK(p.tasks[1].replan.attempts == 5);
+  CHECK_FALSE(p.tasks[0].replan.ahead);
+  CHECK_FALSE(p.tasks[1].replan.ahead);
+}
+
+TEST_CASE("`on stall replan ahead` lowers to ReplanSettings::ahead",
+          "[ir][lower]") {
+  auto c = checked(R"(use robot planar2r
+task t {
+  start q [0, 0]
+  goal q [30 deg, 20 deg] stiffness 10
+  damping 2
+  on stall replan ahead with kpiece within 2 s
+}
+)");
+  const ir::Program p = nc::lower(*c);
+  REQUIRE(p.tasks.size() == 1);
+  CHECK(p.tasks[0].replan.enabled);
+  CHECK(p.tasks[0].replan.ahead);
+  CHECK(p.tasks[0].replan.planner == natmo::ir::Planner::kKpiece);
+  CHECK(p.tasks[0].replan.time == 2.0);
+  CHECK(p.tasks[0].replan.attempts == 3);
+  CHECK(ir::validate(p).empty());
 }
 
 TEST_CASE("explain comments on expectations with the theorem that applies",

@@ -1,5 +1,6 @@
 // IR printers: the text form is stable, the JSON form round-trips, and the
 // validator catches broken IR.
+#include <algorithm>
 #include <catch2/catch.hpp>
 
 #include <nlohmann/json.hpp>
@@ -251,6 +252,36 @@ TEST_CASE("IR JSON round-trips exactly", "[ir][print]") {
       back.tasks[0].objects[1].pose.isApprox(p.tasks[0].objects[1].pose, 0.0));
   REQUIRE(back.robot.dh.has_value());
   CHECK(back.robot.dh->rows[0].alpha == p.robot.dh->rows[0].alpha);
+}
+
+TEST_CASE("replan ahead prints, round-trips and is validated", "[ir][print]") {
+  ir::Program p = sample_program();
+  const std::string plain = ir::to_text(p);
+  CHECK(plain.find("  on stall replan planner rrtconnect time 2 attempts 3") !=
+        std::string::npos);
+  CHECK_FALSE(ir::from_json(ir::to_json(p)).tasks[0].replan.ahead);
+  p.tasks[0].replan.ahead = true;
+  const std::string text = ir::to_text(p);
+  CHECK(text.find(
+            "  on stall replan ahead planner rrtconnect time 2 attempts 3") !=
+        std::string::npos);
+  const std::string json = ir::to_json(p);
+  const ir::Program back = ir::from_json(json);
+  CHECK(back.tasks[0].replan.ahead);
+  CHECK(ir::to_json(back) == json);
+  CHECK(ir::to_text(back) == text);
+  // IR files from before `ahead`: absent means false.
+  nlohmann::json j = nlohmann::json::parse(json);
+  j["tasks"][0]["replan"].erase("ahead");
+  CHECK_FALSE(ir::from_json(j.dump()).tasks[0].replan.ahead);
+  // Validation: `ahead` belongs to an enabled replan.
+  const size_t before = ir::validate(p).size();
+  p.tasks[0].replan.enabled = false;
+  const std::vector<std::string> problems = ir::validate(p);
+  REQUIRE(problems.size() == before + 1);
+  CHECK(std::count_if(problems.begin(), problems.end(), [](const auto& m) {
+          return m.find("replan ahead") != std::string::npos;
+        }) == 1);
 }
 
 TEST_CASE("IR JSON reader names what is wrong", "[ir][print]") {

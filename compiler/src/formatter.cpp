@@ -195,6 +195,7 @@ std::string format_task_stmt(const ast::TaskStmt& stmt) {
     }
     std::string operator()(const ast::OnStall& s) {
       std::string out = "on stall replan";
+      if (s.ahead) out += " ahead";
       if (!s.planner.text.empty()) out += " with " + s.planner.text;
       if (s.within) out += " within " + format_quantity(*s.within);
       if (s.attempts) out += " attempts " + format_quantity(*s.attempts);

@@ -71,6 +71,7 @@ const std::vector<Keyword>& keywords() {
       {"diag", K::kClause},
       {"stall", K::kClause},
       {"replan", K::kClause},
+      {"ahead", K::kClause},
       {"with", K::kClause},
       {"within", K::kClause},
       {"attempts", K::kClause},

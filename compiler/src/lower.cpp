@@ -416,6 +416,7 @@ ir::ReplanSettings lower_on_stall(const LowerState& s,
   replan.attempts = stall.attempts
                         ? static_cast<int>(std::lround(stall.attempts->si()))
                         : kDefaultReplanAttempts;
+  replan.ahead = stall.ahead;
   replan.loc = loc(s, stall.range);
   return replan;
 }

@@ -685,13 +685,17 @@ class Parser {
     return payload;
   }
 
-  // on_stall = "on" "stall" "replan" [ "with" IDENT ] [ "within" quantity ]
-  //            [ "attempts" quantity ] ;
+  // on_stall = "on" "stall" "replan" [ "ahead" ] [ "with" IDENT ]
+  //            [ "within" quantity ] [ "attempts" quantity ] ;
   ast::OnStall parse_on_stall() {
     const ast::SourceLoc begin = advance().range.begin;
     expect_word("stall");
     expect_word("replan");
     ast::OnStall stall;
+    if (at_word("ahead")) {
+      advance();
+      stall.ahead = true;
+    }
     if (at_word("with")) {
       advance();
       stall.planner = expect_name("a planner name (e.g. rrtconnect)");
@@ -707,8 +711,13 @@ class Parser {
     if (at(TokenKind::kIdentifier)) {
       std::vector<std::string> words = {"within", "attempts"};
       if (stall.planner.text.empty()) words.insert(words.begin(), "with");
+      const bool bare = !stall.ahead && stall.planner.text.empty() &&
+                        !stall.within && !stall.attempts;
+      if (bare) words.insert(words.begin(), "ahead");
       const std::string near = closest_match(std::string(peek().text), words);
-      expected("`with`, `within`, `attempts` or a new line", near);
+      expected(bare ? "`ahead`, `with`, `within`, `attempts` or a new line"
+                    : "`with`, `within`, `attempts` or a new line",
+               near);
     }
     stall.range = from(begin);
     return stall;

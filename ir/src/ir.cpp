@@ -245,6 +245,9 @@ std::vector<std::string> validate(const Program& program) {
             t, payload.mass));
       }
     }
+    if (task.replan.ahead && !task.replan.enabled) {
+      out.push_back(t + ": replan ahead without `on stall replan` enabled");
+    }
     const int objects = static_cast<int>(task.objects.size());
     for (const Term& term : task.terms) {
       // Obstacle pairs written one by one can be most terms of a task:

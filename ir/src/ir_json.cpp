@@ -235,6 +235,7 @@ json task_json(const Task& t) {
                  {"planner", to_string(t.replan.planner)},
                  {"time", t.replan.time},
                  {"attempts", t.replan.attempts},
+                 {"ahead", t.replan.ahead},
                  {"loc", loc_json(t.replan.loc)}}},
                {"expectations", expectations},
                {"notes", t.notes}};
@@ -602,6 +603,8 @@ Task read_task(const json& j, const std::string& path) {
   t.replan.planner = read_listed_enum<Planner>(replan, "planner", rp);
   t.replan.time = get<double>(replan, "time", rp);
   t.replan.attempts = get<int>(replan, "attempts", rp);
+  // Added with `on stall replan ahead`: absent in older IR files.
+  t.replan.ahead = get_or<bool>(replan, "ahead", rp, false);
   t.replan.loc = read_loc(replan, "loc", rp);
   const json& expectations = field(j, "expectations", path);
   for (std::size_t i = 0; i < expectations.size(); ++i) {

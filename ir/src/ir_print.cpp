@@ -257,7 +257,8 @@ void task_text(const Task& task, int dof, bool with_objects, std::string& out) {
                      num(task.stall.velocity), num(task.stall.window),
                      num(task.stall.progress));
   if (task.replan.enabled) {
-    out += fmt::format("  on stall replan planner {} time {} attempts {}{}\n",
+    out += fmt::format("  on stall replan{} planner {} time {} attempts {}{}\n",
+                       task.replan.ahead ? " ahead" : "",
                        to_string(task.replan.planner), num(task.replan.time),
                        task.replan.attempts, at(task.replan.loc));
   }

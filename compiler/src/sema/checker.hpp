@@ -144,6 +144,7 @@ class Checker {
   void check_stmt(TaskContext& t, const ast::Expect& expect);
   void check_plant_payload(const ast::PlantPayload& payload);
   void check_on_stall(const ast::OnStall& stall);
+  void check_ahead(const TaskContext& t, const ast::OnStall& stall);
   int resolve_frame(const ast::Name& frame);
   void check_avoid(const ast::Avoid& avoid, const ast::SceneDecl* scene,
                    const std::string& task);

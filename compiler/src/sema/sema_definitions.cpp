@@ -11,9 +11,11 @@ namespace natmo::compiler {
 const std::vector<std::string>& known_stall_classes() {
   static const std::vector<std::string> classes = [] {
     std::vector<std::string> names;
-    // goal_reached is the classifier's "no stall" answer, not a stall.
+    // goal_reached is the classifier's "no stall" answer, not a stall;
+    // blocked is the cause of a replan ahead of any stall.
     for (ir::StallClass k : enum_values<ir::StallClass>()) {
-      if (k != ir::StallClass::kGoalReached) names.emplace_back(to_string(k));
+      if (k != ir::StallClass::kGoalReached && k != ir::StallClass::kBlocked)
+        names.emplace_back(to_string(k));
     }
     return names;
   }();

@@ -157,6 +157,29 @@ void Checker::check_stmt(TaskContext& t, const ast::PlantFeature& feature) {
 void Checker::check_stmt(TaskContext& t, const ast::OnStall& stall) {
   if (!single(t, "on stall", stall.range)) return;
   check_on_stall(stall);
+  if (stall.ahead) check_ahead(t, stall);
+}
+
+// `on stall replan ahead` checks the straight joint-space segment from the
+// start to a full joint goal (natmo::full_joint_goal_term: one `goal q`, the
+// task's only goal); any other goal has no such segment, and the runtime
+// skips the check.
+void Checker::check_ahead(const TaskContext& t, const ast::OnStall& stall) {
+  const size_t joint_goals = t.task.find_all<ast::JointGoal>().size();
+  const size_t other_goals = t.task.find_all<ast::PointGoal>().size() +
+                             t.task.find_all<ast::Orient>().size();
+  std::string why;
+  if (joint_goals == 0 && other_goals == 0) {
+    why = "it has no goal";
+  } else if (other_goals > 0) {
+    why = joint_goals == 0 ? "its goal is in task space"
+                           : "it has task-space goals besides its joint goal";
+  } else if (joint_goals > 1) {
+    why = "it has more than one joint goal";
+  }
+  if (!why.empty()) {
+    d_.report(DK::kAheadWithoutJointGoal, stall.range, t.name, why);
+  }
 }
 
 void Checker::check_stmt(TaskContext& t, const ast::Expect& expect) {

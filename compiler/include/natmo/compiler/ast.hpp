@@ -282,9 +282,10 @@ struct GravityMode {
   SourceRange range;
 };
 
-// `on stall replan [with rrtconnect] [within 2 s] [attempts 3]`
+// `on stall replan [ahead] [with rrtconnect] [within 2 s] [attempts 3]`
 struct OnStall {
-  Name planner;  // empty text: not written (the default planner)
+  bool ahead = false;  // `ahead`: plan at the start when the way is blocked
+  Name planner;        // empty text: not written (the default planner)
   std::optional<Quantity> within;
   std::optional<Quantity> attempts;
   SourceRange range;

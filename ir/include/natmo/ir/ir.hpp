@@ -196,6 +196,11 @@ struct ReplanSettings {
   Planner planner = Planner::kRrtConnect;
   double time = 1.0;  // s, planning time per attempt
   int attempts = 3;
+  // `on stall replan ahead`: at t = 0, a task whose goal is a full joint
+  // goal plans at once (replan 1, cause blocked) when the straight
+  // joint-space segment from the start to the goal is not valid for the
+  // planner (Replanner::check_segment); a clear segment runs as without.
+  bool ahead = false;
   SourceLoc loc;
 };
 
