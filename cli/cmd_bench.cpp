@@ -83,6 +83,7 @@ struct TaskSettings {
   std::string planner = "rrtconnect";
   double plan_time = 1.0;  // s per attempt
   int attempts = 3;
+  bool no_ahead = false;    // --no-ahead: `on stall replan` without `ahead`
   double duration = 120.0;  // s simulated (stops at convergence)
   // The runtime's and the planner's defaults (SimulationOptions,
   // PathFollowOptions, ReplanOptions), as options.
@@ -168,8 +169,9 @@ std::string task_source(const std::string& scene_path,
   // A real arm's hard stops: about a third of the goals lie on a limit.
   text += "  plant stops\n";
   if (replan) {
-    text += fmt::format("  on stall replan with {} within {} s attempts {}\n",
-                        s.planner, number_text(s.plan_time), s.attempts);
+    text += fmt::format("  on stall replan{} with {} within {} s attempts {}\n",
+                        s.no_ahead ? "" : " ahead", s.planner,
+                        number_text(s.plan_time), s.attempts);
   }
   text += fmt::format("  expect converged tolerance {}\n}}\n",
                       number_text(s.tolerance));
@@ -809,6 +811,9 @@ Command add_bench_command(CLI::App& natmo) {
       "Largest joint-space step between waypoints [rad] (0: as planned)");
   app->add_option("--attempts", t.attempts, "Replans allowed per run")
       ->capture_default_str();
+  app->add_flag(
+      "--no-ahead", t.no_ahead,
+      "Hybrid: `on stall replan` without `ahead` (no plan at the start when the straight path to the goal is blocked)");
   return {bench, [options, app] {
             if (!app->parsed())
               throw UsageError("natmo bench: name a benchmark (mbm)");

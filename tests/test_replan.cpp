@@ -1,5 +1,6 @@
 // Replanning on stall: the moving attractor on its own, and stall ->
 // replan -> converged runs and every failure status on the planar 2R arm.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <string>
@@ -456,4 +457,131 @@ TEST_CASE("an invalid stalled state: the plan starts a short step away") {
   const natmo::RunResult again = run(model, task, options);
   REQUIRE_FALSE(again.replans.empty());
   CHECK(again.replans[0].start_offset == event.start_offset);
+}
+
+// ---- `on stall replan ahead` ----
+
+TEST_CASE("check_segment: a blocked and a clear straight segment") {
+  const natmo::ArmModel model = natmo::builtin_robot("planar2r");
+  const natmo::ir::Task task = link2_trap(model);
+  natmo::ReplanOptions options;
+  const auto replanner = natmo::make_replanner(options);
+  const Eigen::VectorXd start = Eigen::Vector2d(0.0, 0.0);
+  // Link 2 swings through the ball on the way to q2 = 1.5 rad.
+  const natmo::SegmentCheck blocked =
+      replanner->check_segment(model, task, start, Eigen::Vector2d(0.0, 1.5));
+  CHECK_FALSE(blocked.valid);
+  CHECK(blocked.fraction > 0.0);
+  CHECK(blocked.fraction < 0.75 / 1.5);  // before the ball's centre
+  REQUIRE(blocked.q_blocked.size() == 2);
+  CHECK(blocked.q_blocked[0] == Approx(0.0));
+  CHECK(blocked.q_blocked[1] == Approx(1.5 * blocked.fraction));
+  CHECK(blocked.contact.find("ball") != std::string::npos);
+  CHECK(blocked.margin > 0.0);  // raised towards the start's clearance
+  CHECK(blocked.margin <= 0.5 * 0.15 + 1e-12);
+  // The checked configurations stop at the first invalid one.
+  CHECK(blocked.checked ==
+        1 + static_cast<int>(std::lround(blocked.fraction * 50)));
+  // Swinging the other way: clear, every configuration checked (1.5 rad at
+  // 0.03 rad steps, both ends).
+  const natmo::SegmentCheck clear =
+      replanner->check_segment(model, task, start, Eigen::Vector2d(0.0, -1.5));
+  CHECK(clear.valid);
+  CHECK(clear.checked == 51);
+  CHECK(clear.contact.empty());
+  // The same validity as the planner's: a margin wider than the ball's
+  // distance from the clear segment blocks it too.
+  natmo::ReplanOptions wide = options;
+  wide.margin = 2.0;
+  const natmo::SegmentCheck inside = natmo::check_straight_segment(
+      model, task, start, Eigen::Vector2d(0.0, -1.5), wide);
+  CHECK_FALSE(inside.valid);
+  CHECK(inside.contact.find("ball") != std::string::npos);
+  CHECK(natmo::check_straight_segment(model, task, start,
+                                      Eigen::Vector2d(0.0, -1.5), options)
+            .valid);
+  // Outside the joint limits (+-pi): not valid for the planner either.
+  natmo::ir::Task free = sim_test::make_task(model, Eigen::Vector2d(0, 0), 10);
+  free.terms.push_back(
+      sim_test::joint_goal(model, Eigen::Vector2d(0.0, 1.5), 10));
+  const natmo::SegmentCheck beyond = replanner->check_segment(
+      model, free, Eigen::Vector2d(3.0, 0.0), Eigen::Vector2d(3.5, 0.0));
+  CHECK_FALSE(beyond.valid);
+  CHECK(beyond.fraction > 0.0);
+  CHECK(beyond.q_blocked[0] > M_PI);
+}
+
+TEST_CASE("replan ahead: a blocked straight path plans at t = 0") {
+  const natmo::ArmModel model = natmo::builtin_robot("planar2r");
+  natmo::ir::Task task = link2_trap(model);
+  task.replan.ahead = true;
+  std::vector<std::string> modes;
+  const natmo::RunResult result = run(model, task, fast_options(40), &modes);
+  INFO(describe(result));
+  REQUIRE(result.status == RunStatus::kConverged);
+  CHECK(result.stalls.empty());  // no stall: planned before any
+  REQUIRE(result.replans.size() == 1);
+  const natmo::ReplanEvent& replan = result.replans[0];
+  CHECK(replan.index == 1);
+  CHECK(replan.t == 0.0);
+  CHECK(replan.cause == natmo::StallClass::kBlocked);
+  CHECK(replan.status == natmo::PlanStatus::kSolved);
+  CHECK(replan.outcome == natmo::ir::ReplanOutcome::kReached);
+  CHECK(replan.message.find("the straight path to the goal is blocked") !=
+        std::string::npos);
+  CHECK(replan.message.find("ball") != std::string::npos);
+  REQUIRE_FALSE(modes.empty());
+  CHECK(modes[0] == "plan 1");
+  CHECK(result.collisions.empty());
+  CHECK((result.final_q - Eigen::Vector2d(0.0, 1.5)).norm() < 1e-2);
+  // Sooner than stalling first and then replanning.
+  const natmo::RunResult late = run(model, link2_trap(model), fast_options(40));
+  INFO(describe(late));
+  REQUIRE(late.status == RunStatus::kConverged);
+  REQUIRE(result.time_to_converge);
+  REQUIRE(late.time_to_converge);
+  CHECK(*result.time_to_converge < *late.time_to_converge);
+}
+
+TEST_CASE("replan ahead: a clear straight path runs as without") {
+  const natmo::ArmModel model = natmo::builtin_robot("planar2r");
+  SECTION("no ball") {
+    natmo::ir::Task task =
+        sim_test::make_task(model, Eigen::Vector2d(0, 0), 10);
+    task.terms.push_back(
+        sim_test::joint_goal(model, Eigen::Vector2d(0.0, 1.5), 10));
+    task.replan.enabled = true;
+    task.replan.ahead = true;
+    const natmo::RunResult result = run(model, task, fast_options(20));
+    INFO(describe(result));
+    CHECK(result.status == RunStatus::kConverged);
+    CHECK(result.replans.empty());
+    CHECK(result.stalls.empty());
+  }
+  SECTION("the ball out of the way") {
+    natmo::ir::Task task = link2_trap(model);
+    task.replan.ahead = true;
+    task.objects[0] = sim_test::sphere(
+        "ball", {1.0 + 0.6 * std::cos(-0.75), 0.6 * std::sin(-0.75), 0}, 0.1);
+    const natmo::RunResult result = run(model, task, fast_options(20));
+    INFO(describe(result));
+    CHECK(result.status == RunStatus::kConverged);
+    CHECK(result.replans.empty());
+    CHECK(result.collisions.empty());
+  }
+  SECTION("a task-space goal: nothing to check, natural motion first") {
+    natmo::ir::Task task = link2_trap(model);
+    task.replan.ahead = true;
+    const Eigen::Vector3d tip(1.0 + std::cos(1.5), std::sin(1.5), 0.0);
+    task.terms.erase(std::remove_if(task.terms.begin(), task.terms.end(),
+                                    natmo::is_goal_term),
+                     task.terms.end());
+    task.terms.push_back(sim_test::point_goal(model, tip, 10));
+    const natmo::RunResult result = run(model, task, fast_options(40));
+    INFO(describe(result));
+    for (const natmo::ReplanEvent& p : result.replans) {
+      CHECK(p.t > 0.0);
+      CHECK(p.cause != natmo::StallClass::kBlocked);
+    }
+  }
 }

@@ -45,13 +45,11 @@ std::vector<Eigen::VectorXd> densify_path(
   return out;
 }
 
-ReplanPlan plan_from_stall(const ArmModel& model, const ir::Task& task,
-                           const Eigen::VectorXd& q,
-                           const ir::ReplanSettings& settings,
-                           const ReplanOptions& options, std::uint64_t ik_seed,
-                           std::uint64_t planner_seed) {
-  const auto start = std::chrono::steady_clock::now();
-  ReplanPlan plan;
+CollisionCheckOptions planner_validity(const ArmModel& model,
+                                       const ir::Task& task,
+                                       const Eigen::VectorXd& q,
+                                       const Eigen::VectorXd* joint_goal,
+                                       const ReplanOptions& options) {
   CollisionCheckOptions check;
   check.margin = options.margin;
   double influence = 0.0;
@@ -69,6 +67,53 @@ ReplanPlan plan_from_stall(const ArmModel& model, const ir::Task& task,
   }
   // A joint goal closer to the objects than the raised margin must still be
   // a valid goal: the margin is capped at 80% of the goal's own clearance.
+  if (joint_goal && check.margin > 0.0 && !task.objects.empty()) {
+    CollisionCheckOptions bare = check;
+    bare.margin = 0.0;
+    CollisionChecker probe(model, task.objects, bare);
+    const double clearance = probe.min_object_clearance(*joint_goal);
+    if (std::isfinite(clearance) && clearance > 0.0) {
+      check.margin = std::min(check.margin, 0.8 * clearance);
+    }
+  }
+  return check;
+}
+
+SegmentCheck check_straight_segment(const ArmModel& model, const ir::Task& task,
+                                    const Eigen::VectorXd& q,
+                                    const Eigen::VectorXd& q_goal,
+                                    const ReplanOptions& options) {
+  SegmentCheck out;
+  const CollisionCheckOptions check =
+      planner_validity(model, task, q, &q_goal, options);
+  out.margin = check.margin;
+  CollisionChecker checker(model, task.objects, check);
+  const double length = (q_goal - q).norm();
+  const int pieces = std::max(
+      1,
+      static_cast<int>(std::ceil(length / std::max(options.resolution, 1e-9))));
+  Eigen::VectorXd point = q;
+  for (int k = 0; k <= pieces; ++k) {
+    const double s = static_cast<double>(k) / pieces;
+    point = q + s * (q_goal - q);
+    ++out.checked;
+    if (checker.valid(point)) continue;
+    out.valid = false;
+    out.fraction = s;
+    out.q_blocked = point;
+    out.contact = checker.describe(checker.first_contact(point));
+    break;
+  }
+  return out;
+}
+
+ReplanPlan plan_from_stall(const ArmModel& model, const ir::Task& task,
+                           const Eigen::VectorXd& q,
+                           const ir::ReplanSettings& settings,
+                           const ReplanOptions& options, std::uint64_t ik_seed,
+                           std::uint64_t planner_seed) {
+  const auto start = std::chrono::steady_clock::now();
+  ReplanPlan plan;
   std::vector<Eigen::VectorXd> goals;
   const int joint_goal = full_joint_goal_term(model, task);
   if (joint_goal >= 0) {
@@ -78,16 +123,9 @@ ReplanPlan plan_from_stall(const ArmModel& model, const ir::Task& task,
       goal[term.map.joints[a]] = term.potential.target[a];
     }
     goals.push_back(goal);
-    if (check.margin > 0.0 && !task.objects.empty()) {
-      CollisionCheckOptions bare = check;
-      bare.margin = 0.0;
-      CollisionChecker probe(model, task.objects, bare);
-      const double clearance = probe.min_object_clearance(goal);
-      if (std::isfinite(clearance) && clearance > 0.0) {
-        check.margin = std::min(check.margin, 0.8 * clearance);
-      }
-    }
   }
+  CollisionCheckOptions check = planner_validity(
+      model, task, q, goals.empty() ? nullptr : &goals.front(), options);
   plan.margin = check.margin;
   auto checker = std::make_unique<CollisionChecker>(model, task.objects, check);
 
@@ -209,6 +247,11 @@ class StallReplanner final : public Replanner {
     if (plan.status == PlanStatus::kSolved)
       plan.path = densify_path(plan.path, options_.waypoint_spacing);
     return plan;
+  }
+  SegmentCheck check_segment(const ArmModel& model, const ir::Task& task,
+                             const Eigen::VectorXd& q,
+                             const Eigen::VectorXd& q_goal) const override {
+    return check_straight_segment(model, task, q, q_goal, options_);
   }
 
  private:

@@ -15,6 +15,7 @@
 #include "natmo/model/broad_phase.hpp"
 #include "natmo/model/dynamics.hpp"
 #include "natmo/model/geometry.hpp"
+#include "natmo/model/goals.hpp"
 #include "natmo/model/joint_stops.hpp"
 #include "natmo/model/kinematics.hpp"
 #include "natmo/model/scene_geometry.hpp"
@@ -766,6 +767,7 @@ class RunLoop {
   void control_sample();
   void after_sample();
   void watch_stall(double speed, bool goals_met);
+  void plan_ahead();
   void log_sample();
   bool state_trouble();
   void finish();
@@ -936,6 +938,9 @@ void RunLoop::after_sample() {
       result_.replans.empty() && !s_.drive.plan) {
     end_if(s_.replanning.replan(t_, s_.q, StallClass::kUnclassified,
                                 "planned from the start", result_));
+  } else if (!stop_ && t_ == 0.0 && task_.replan.enabled &&
+             task_.replan.ahead && result_.replans.empty() && !s_.drive.plan) {
+    plan_ahead();
   }
   if (!stop_ && s_.drive.plan) {
     end_if(s_.replanning.follow(t_, s_.q, s_.qd, result_));
@@ -950,6 +955,26 @@ void RunLoop::after_sample() {
   if (!stop_ && observer_ && observer_->interrupt_requested()) {
     end_run(RunStatus::kInterrupted);
   }
+}
+
+// `on stall replan ahead`, at t = 0: when the straight joint-space segment to
+// a full joint goal is not valid for the planner, natural motion along it
+// would stall, so the arm plans at once (replan 1, cause blocked) instead of
+// waiting seconds for the stall detector. A clear segment, or a goal
+// without one (not a full joint goal), leaves the run as it is.
+void RunLoop::plan_ahead() {
+  const Eigen::VectorXd goal = full_joint_goal(model_, task_);
+  if (goal.size() != s_.q.size()) return;
+  const SegmentCheck segment =
+      o_.replanner->check_segment(model_, task_, s_.q, goal);
+  if (segment.valid) return;
+  end_if(s_.replanning.replan(
+      t_, s_.q, StallClass::kBlocked,
+      fmt::format(
+          "the straight path to the goal is blocked {:.0f}% of the way, at q = {}: {} (planner margin {:.1f} mm)",
+          100.0 * segment.fraction, vector_text(segment.q_blocked),
+          segment.contact, 1e3 * segment.margin),
+      result_));
 }
 
 // The stall detector on the task's law: a stall is classified and replanned

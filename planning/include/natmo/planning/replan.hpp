@@ -62,6 +62,25 @@ ReplanPlan plan_from_stall(const ArmModel& model, const ir::Task& task,
                            const ReplanOptions& options, std::uint64_t ik_seed,
                            std::uint64_t planner_seed);
 
+// The validity plan_from_stall plans with from q (see there): options.margin
+// raised towards q's clearance, capped at 80% of `joint_goal`'s clearance
+// when there is one (nullptr: a task-space goal); limits and self-collision
+// checked.
+CollisionCheckOptions planner_validity(const ArmModel& model,
+                                       const ir::Task& task,
+                                       const Eigen::VectorXd& q,
+                                       const Eigen::VectorXd* joint_goal,
+                                       const ReplanOptions& options);
+
+// Replanner::check_segment of natmo::planning: the straight segment q ->
+// q_goal at ceil(|q_goal - q| / options.resolution) + 1 evenly spaced
+// configurations (both ends included), each checked by one CollisionChecker
+// with planner_validity(model, task, q, &q_goal, options).
+SegmentCheck check_straight_segment(const ArmModel& model, const ir::Task& task,
+                                    const Eigen::VectorXd& q,
+                                    const Eigen::VectorXd& q_goal,
+                                    const ReplanOptions& options);
+
 // The Replanner of natmo::planning: plan_from_stall with `options`, its
 // path densified to options.waypoint_spacing.
 std::shared_ptr<const Replanner> make_replanner(ReplanOptions options = {});

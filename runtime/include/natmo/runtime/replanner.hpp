@@ -43,6 +43,20 @@ struct ReplanPlan {
   std::string message;  // one sentence when not solved
 };
 
+// Whether the straight joint-space segment q -> q_goal is valid for the
+// planner (`on stall replan ahead` asks it at t = 0).
+struct SegmentCheck {
+  bool valid = true;
+  int checked = 0;  // configurations checked (both ends included)
+  // Not valid: the first invalid configuration along the segment, at
+  // `fraction` of the way (0: q itself, 1: q_goal), and what makes it
+  // invalid ("link link2 touches object ball (-3.1 mm)").
+  double fraction = 0.0;
+  Eigen::VectorXd q_blocked;
+  std::string contact;
+  double margin = 0.0;  // m, the clearance to the objects required
+};
+
 class Replanner {
  public:
   virtual ~Replanner() = default;
@@ -54,6 +68,15 @@ class Replanner {
   virtual ReplanPlan plan(const ArmModel& model, const ir::Task& task,
                           const Eigen::VectorXd& q, std::uint64_t ik_seed,
                           std::uint64_t planner_seed) const = 0;
+  // The straight joint-space segment from q to q_goal under the validity
+  // plan() would use from q (limits, self-collision, the scene objects at
+  // the planner's margin), checked at configurations at most the planner's
+  // motion resolution apart; the first invalid one when it is not valid.
+  // No planning: one collision checker. Same thread rules as plan().
+  virtual SegmentCheck check_segment(const ArmModel& model,
+                                     const ir::Task& task,
+                                     const Eigen::VectorXd& q,
+                                     const Eigen::VectorXd& q_goal) const = 0;
 };
 
 }  // namespace natmo
