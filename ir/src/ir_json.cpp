@@ -238,6 +238,7 @@ json task_json(const Task& t) {
         {"planner", to_string(t.replan.planner)},
         {"time", t.replan.time},
         {"attempts", t.replan.attempts},
+        {"ahead", t.replan.ahead},
         {"loc", loc_json(t.replan.loc)}}},
       {"on_limit",
        {{"action", to_string(t.on_limit)}, {"loc", loc_json(t.on_limit_loc)}}},
@@ -628,6 +629,8 @@ Task read_task(const json& j, const std::string& path) {
   t.replan.planner = read_listed_enum<Planner>(replan, "planner", rp);
   t.replan.time = get<double>(replan, "time", rp);
   t.replan.attempts = get<int>(replan, "attempts", rp);
+  // Added with `on stall replan ahead`: absent in older IR files.
+  t.replan.ahead = get_or<bool>(replan, "ahead", rp, false);
   t.replan.loc = read_loc(replan, "loc", rp);
   if (j.contains("on_limit")) {  // absent in older IR files: stop
     const json& on_limit = field(j, "on_limit", path);
