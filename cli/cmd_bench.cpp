@@ -64,17 +64,18 @@ std::string_view mode_name(Mode mode) {
 }
 
 // The task every problem is run as. The defaults are chosen for the Panda
-// (docs/benchmarks.md explains them): a soft joint stiffness, overdamped
-// with the damping below, so that the arm starts slowly (speed about K e / D)
-// and an obstacle barrier can still stop it within the effort limits; a
-// strong barrier (10 cm, 2e-2), which the runtime narrows near the goal so
+// (docs/benchmarks.md explains them): a joint goal with `speed limits`, so
+// that the arm moves at its joints' limits, and the damping that `speed`
+// derives (--speed none writes the soft, overdamped goal of earlier rounds
+// with --damping instead); a strong barrier (10 cm, 2e-2), which the runtime narrows near the goal so
 // that grasp poses 1-3 cm from a shelf stay the minimum; and no joint-limit
 // barrier: a third of MotionBenchMaker's goals lie exactly on a joint limit,
 // where a barrier is infinite (--limit-margin adds one; the plant's hard
 // stops hold the arm inside its limits).
 struct TaskSettings {
-  std::string stiffness = "diag(8, 8, 8, 8, 0.75, 0.75, 0.75)";
-  std::string damping = "diag(12, 12, 10, 8, 4, 4, 3)";
+  std::string stiffness;          // empty: the default for `speed` (below)
+  std::string speed = "limits";  // the goal's `speed`; "none": without
+  std::string damping = "diag(12, 12, 10, 8, 4, 4, 3)";  // without speed
   double influence = 0.1;    // m
   double avoid_gain = 2e-2;  // FIRAS eta
   double limit_margin = 0;   // rad; 0: no `limits` statement
@@ -95,6 +96,15 @@ struct TaskSettings {
   double tracking_frequency = PathFollowOptions{}.tracking_frequency;
   bool scaled_saturation = false;  // SimulationOptions::scaled_saturation
 };
+
+// The goal stiffness without --stiffness: near the goal with `speed` (its
+// pull is limited far from it), or the soft goal without.
+constexpr const char* kSpeedStiffness = "diag(100, 100, 60, 60, 10, 10, 4)";
+constexpr const char* kSoftStiffness = "diag(8, 8, 8, 8, 0.75, 0.75, 0.75)";
+std::string goal_stiffness(const TaskSettings& s) {
+  if (!s.stiffness.empty()) return s.stiffness;
+  return s.speed != "none" ? kSpeedStiffness : kSoftStiffness;
+}
 
 struct BenchOptions {
   std::string suite;  // "mbm"
@@ -126,6 +136,11 @@ struct ModeRun {
   int collisions = 0;
   double final_error = 0.0;  // rad, ||q - q*|| at the end
   std::string cause;         // why not a success (empty on success)
+  // The run's peaks against the joints' limits (RunResult::limits): the
+  // largest peak / limit over the joints, and whether any sample broke one.
+  double velocity_ratio = 0.0, acceleration_ratio = 0.0, effort_ratio = 0.0;
+  bool velocity_violated = false, acceleration_violated = false,
+       effort_violated = false;
 };
 
 struct ProblemResult {
@@ -157,15 +172,17 @@ std::string task_source(const std::string& scene_path,
   text += fmt::format("scene clutter from \"{}\"\n", scene_path);
   text += "task problem {\n  scene clutter\n";
   text += fmt::format("  start q {}\n", vector_text(start));
-  text +=
-      fmt::format("  goal q {} stiffness {}\n", vector_text(goal), s.stiffness);
+  const bool speed = s.speed != "none";
+  text += fmt::format("  goal q {} stiffness {}{}\n", vector_text(goal),
+                      goal_stiffness(s), speed ? " speed " + s.speed : "");
   text += fmt::format("  avoid scene influence {} gain {}\n",
                       number_text(s.influence), number_text(s.avoid_gain));
   if (s.limit_margin > 0) {
     text += fmt::format("  limits margin {} gain {}\n",
                         number_text(s.limit_margin), number_text(s.limit_gain));
   }
-  text += fmt::format("  damping {}\n  gravity compensate\n", s.damping);
+  if (!speed) text += fmt::format("  damping {}\n", s.damping);
+  text += "  gravity compensate\n";
   // A real arm's hard stops: about a third of the goals lie on a limit.
   text += "  plant stops\n";
   if (replan) {
@@ -311,6 +328,12 @@ ModeRun run_mode(const ArmModel& model, const ProblemResult& problem,
   run.time_to_goal = r.time_to_converge;
   run.path_length = observer.length();
   run.final_error = (r.final_q - goal).norm();
+  run.velocity_ratio = r.limits.velocity.max_ratio;
+  run.acceleration_ratio = r.limits.acceleration.max_ratio;
+  run.effort_ratio = r.limits.effort.max_ratio;
+  run.velocity_violated = r.limits.velocity.violation_samples > 0;
+  run.acceleration_violated = r.limits.acceleration.violation_samples > 0;
+  run.effort_violated = r.limits.effort.violation_samples > 0;
   if (!run.success) run.cause = failure_cause(r);
   return run;
 }
@@ -412,6 +435,9 @@ struct ModeSummary {
   std::vector<double> bounds;         // every problem run: limit_bound
   std::vector<double> bound_ratios;   // successes: time_to_goal / limit_bound
   std::vector<double> path_lengths;   // successes
+  std::vector<double> velocity_ratios, acceleration_ratios;  // every run
+  int velocity_violations = 0, acceleration_violations = 0,
+      effort_violations = 0;  // runs with a sample beyond a limit
   std::map<std::string, int> causes;  // failures by cause
 };
 
@@ -429,6 +455,11 @@ ModeSummary summarize(const std::vector<ProblemResult>& results, Mode mode) {
                             run.planning_times.end());
     s.compute_times.push_back(run.compute_time);
     s.bounds.push_back(p.limit_bound);
+    s.velocity_ratios.push_back(run.velocity_ratio);
+    s.acceleration_ratios.push_back(run.acceleration_ratio);
+    s.velocity_violations += run.velocity_violated;
+    s.acceleration_violations += run.acceleration_violated;
+    s.effort_violations += run.effort_violated;
     if (run.success) {
       if (run.time_to_goal) {
         s.times_to_goal.push_back(*run.time_to_goal);
@@ -461,6 +492,15 @@ Json summary_json(const ModeSummary& s) {
   j["limit_bound_median"] = number_or_null(quantile(s.bounds, 0.5));
   j["bound_ratio_median"] = number_or_null(quantile(s.bound_ratios, 0.5));
   j["path_length_median"] = number_or_null(quantile(s.path_lengths, 0.5));
+  j["velocity_ratio_median"] = number_or_null(quantile(s.velocity_ratios, 0.5));
+  j["velocity_ratio_max"] = number_or_null(quantile(s.velocity_ratios, 1.0));
+  j["acceleration_ratio_median"] =
+      number_or_null(quantile(s.acceleration_ratios, 0.5));
+  j["acceleration_ratio_max"] =
+      number_or_null(quantile(s.acceleration_ratios, 1.0));
+  j["limit_violations"] = {{"velocity", s.velocity_violations},
+                           {"acceleration", s.acceleration_violations},
+                           {"effort", s.effort_violations}};
   Json causes = Json::object();
   for (const auto& [cause, count] : s.causes) causes[cause] = count;
   j["failure_causes"] = causes;
@@ -479,6 +519,9 @@ Json run_json(const ModeRun& run) {
   j["path_length"] = run.path_length;
   j["collisions"] = run.collisions;
   j["final_error"] = run.final_error;
+  j["velocity_ratio"] = run.velocity_ratio;
+  j["acceleration_ratio"] = run.acceleration_ratio;
+  j["effort_ratio"] = run.effort_ratio;
   if (!run.cause.empty()) j["cause"] = run.cause;
   return j;
 }
@@ -645,7 +688,8 @@ int run_bench(const BenchOptions& options) {
   report["wall_seconds"] = wall;
   const TaskSettings& t = options.task;
   report["settings"] = {
-      {"stiffness", t.stiffness},       {"damping", t.damping},
+      {"stiffness", goal_stiffness(t)}, {"speed", t.speed},
+      {"damping", t.damping},
       {"influence", t.influence},       {"avoid_gain", t.avoid_gain},
       {"limit_margin", t.limit_margin}, {"limit_gain", t.limit_gain},
       {"tolerance", t.tolerance},       {"planner", t.planner},
@@ -654,13 +698,16 @@ int run_bench(const BenchOptions& options) {
   Json modes_json = Json::object();
   TextTable table({"mode", "valid", "success", "replanned", "plan med ms",
                    "plan p95 ms", "compute med s", "t goal med s",
-                   "t goal p95 s", "bound med s", "ratio med", "path med rad"},
+                   "t goal p95 s", "bound med s", "ratio med", "path med rad",
+                   "peak v", "peak a", "limit viol v/a/e"},
                   {TextTable::Align::kLeft, TextTable::Align::kRight,
                    TextTable::Align::kRight, TextTable::Align::kRight,
                    TextTable::Align::kRight, TextTable::Align::kRight,
                    TextTable::Align::kRight, TextTable::Align::kRight,
                    TextTable::Align::kRight, TextTable::Align::kRight,
-                   TextTable::Align::kRight, TextTable::Align::kRight});
+                   TextTable::Align::kRight, TextTable::Align::kRight,
+                   TextTable::Align::kRight, TextTable::Align::kRight,
+                   TextTable::Align::kRight});
   std::map<Mode, ModeSummary> summaries;
   for (Mode mode : modes) {
     const ModeSummary s = summarize(results, mode);
@@ -691,7 +738,12 @@ int run_bench(const BenchOptions& options) {
                    fixed(quantile(s.times_to_goal, 0.95), 2),
                    fixed(quantile(s.bounds, 0.5), 2),
                    fixed(quantile(s.bound_ratios, 0.5), 2),
-                   fixed(quantile(s.path_lengths, 0.5), 2)});
+                   fixed(quantile(s.path_lengths, 0.5), 2),
+                   fixed(quantile(s.velocity_ratios, 1.0), 2),
+                   fixed(quantile(s.acceleration_ratios, 1.0), 2),
+                   fmt::format("{}/{}/{}", s.velocity_violations,
+                               s.acceleration_violations,
+                               s.effort_violations)});
   }
   report["modes"] = modes_json;
   report["invalid_problems"] = invalid_list;
@@ -773,10 +825,15 @@ Command add_bench_command(CLI::App& natmo) {
   app->add_option("--tolerance", t.tolerance,
                   "Goal reached: ||q - q*|| below this [rad]")
       ->capture_default_str();
-  app->add_option("--stiffness", t.stiffness,
-                  "Joint goal stiffness, natmo syntax")
+  app->add_option(
+      "--stiffness", t.stiffness,
+      "Joint goal stiffness, natmo syntax (default diag(100, 100, 60, 60, 10, 10, 4) with --speed, diag(8, 8, 8, 8, 0.75, 0.75, 0.75) with --speed none)");
+  app->add_option(
+         "--speed", t.speed,
+         "The joint goal's `speed`: limits, a speed in rad/s, or none (then --damping)")
       ->capture_default_str();
-  app->add_option("--damping", t.damping, "Damping, natmo syntax")
+  app->add_option("--damping", t.damping,
+                  "Damping, natmo syntax, with --speed none")
       ->capture_default_str();
   app->add_option("--influence", t.influence, "Obstacle influence distance [m]")
       ->capture_default_str();

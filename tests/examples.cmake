@@ -12,6 +12,7 @@ function(natmo_example name task status)
 endfunction()
 
 natmo_example(puma560_joint_goal puma560_joint_goal.natmo converged)
+natmo_example(panda_speed panda_speed.natmo converged)
 natmo_example(panda_reach panda_reach.natmo converged MAX_ERROR 0.001)
 natmo_example(planar2r_out_of_reach planar2r_out_of_reach.natmo stalled
               STALL_CLASS singularity ARGS "--duration|30")

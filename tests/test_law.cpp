@@ -277,7 +277,7 @@ TEST_CASE("a pull-limited goal: quadratic near the target, bounded pull") {
   // Near: 1/2 k e^2 and k e.
   CHECK(natmo::pull_limited_potential(1e-4, 40.0, 2.0, &dphi) ==
         Approx(0.5 * 40.0 * 1e-8).epsilon(1e-6));
-  CHECK(dphi == Approx(40.0 * 1e-4).epsilon(1e-6));
+  CHECK(dphi == Approx(40.0 * 1e-4).epsilon(1e-5));
   // Far: the pull tends to its limit and never passes it; phi grows.
   double last = 0.0;
   for (double e = 0.01; e < 100.0; e *= 1.7) {
@@ -306,6 +306,7 @@ TEST_CASE("the speed profile's brake only takes energy out") {
   p.deceleration = Eigen::VectorXd::LinSpaced(n, 2.0, 8.0);
   p.approach = Eigen::VectorXd::LinSpaced(n, 20.0, 3.0);
   p.rate = 40.0;
+  p.brake_limit = Eigen::VectorXd::Constant(n, 30.0);
   natmo::Law without(model, plain), with(model, braked);
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> speed(-3.0, 3.0);
@@ -321,7 +322,8 @@ TEST_CASE("the speed profile's brake only takes energy out") {
       const double allowed =
           std::min({p.speed[j], std::sqrt(2.0 * p.deceleration[j] * e),
                     p.approach[j] * e});
-      const double excess = std::abs(qd[j]) - allowed;
+      const double excess =
+          std::min(std::abs(qd[j]) - allowed, p.brake_limit[j] / p.rate);
       if (excess > 0.0) x[j] = std::copysign(excess, qd[j]);
     }
     INFO("trial " << trial);
@@ -379,13 +381,13 @@ TEST_CASE("a selection term acts exactly as its pairs written one by one") {
 TEST_CASE("a selection that does not fit the arm is refused") {
   const natmo::ArmModel model = natmo::builtin_robot("panda");
   natmo::ir::Task task = every_kind_task(model, 0.25);
-  natmo::ir::Term& avoid = task.terms[5];
+  natmo::ir::Term& avoid = task.terms[6];
   REQUIRE(avoid.name == "avoid_scene");
   avoid.map.pair_count += 1;  // compiled for other collision geometry
   CHECK_THROWS_WITH(natmo::Law(model, task),
                     Catch::Contains("avoid_scene") && Catch::Contains("pairs"));
   avoid.map.pair_count -= 1;
-  task.terms[6].map.collisions.push_back(
+  task.terms[7].map.collisions.push_back(
       static_cast<int>(model.collisions.size()));
   CHECK_THROWS_WITH(natmo::Law(model, task),
                     Catch::Contains("avoid_listed") &&

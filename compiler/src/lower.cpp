@@ -1,6 +1,7 @@
 // AST -> IR, one named pass at a time (see lower.hpp for the passes).
 #include "natmo/compiler/lower.hpp"
 
+#include <Eigen/Cholesky>
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -41,6 +42,10 @@ constexpr ir::Planner kDefaultPlanner = ir::Planner::kRrtConnect;
 constexpr double kSpeedLimitFraction = 0.85;
 constexpr double kSpeedFloorFraction = 0.05;
 constexpr double kBrakeRate = 100.0;
+// The acceleration budget a_j of a joint: the pull starts it at
+// kPullFraction a_j, and the brake, at most a_j, brakes it on a profile of
+// kPullFraction a_j against that pull.
+constexpr double kPullFraction = 0.5;
 
 struct LowerState {
   const Compilation& c;
@@ -692,10 +697,12 @@ void pass_avoid_pairs(LowerState& s) {
 // written speed). The joints cruise as a straight-line move from the start
 // does: each joint's speed is its share d_j of the largest common rate that
 // keeps every joint within v_j, at least kSpeedFloorFraction of v_j. With
-// m_j = M_jj (the smaller of start and goal), the pull limit F_j = a_j m_j
-// starts each joint at about a_j from rest; each brakes at a_j and closes
-// the last stretch at its natural rate sqrt(K_jj / m_j); the brake takes
-// excess speed down at kBrakeRate through M(q) (see ir::SpeedProfile).
+// m_j = M_jj (the smaller of start and goal), the pull limit
+// F_j = kPullFraction a_j m_j starts each joint at about kPullFraction a_j
+// from rest; each brakes at kPullFraction a_j and closes the last stretch at
+// its natural rate sqrt(K_jj / m_j); the brake takes excess speed down at
+// kBrakeRate through M(q) (see ir::SpeedProfile), decelerating at most at
+// a_j.
 // A task without `damping` gets D_jj = min(2 sqrt(K_jj m_j), F_j / (2 v_j)):
 // critical near the goal, and light enough that the pull can reach the
 // cruise speed v_j (the brake then holds it there).
@@ -717,15 +724,16 @@ void lower_speed(const LowerState& s, const ast::JointGoal& goal, int term,
     if (d[j] >= 1e-9) rate = std::min(rate, v[j] / d[j]);
   }
   ArmData data(arm);
+  const Eigen::MatrixXd mass_start = mass_matrix(arm, data, t.start);
+  const Eigen::MatrixXd mass_goal = mass_matrix(arm, data, target);
   const Eigen::VectorXd inertia =
-      mass_matrix(arm, data, t.start)
-          .diagonal()
-          .cwiseMin(mass_matrix(arm, data, target).diagonal());
+      mass_start.diagonal().cwiseMin(mass_goal.diagonal());
   ir::SpeedProfile& profile = t.speed_profile;
   profile.term = term;
   profile.speed.resize(n);
   profile.deceleration.resize(n);
   profile.approach.resize(n);
+  profile.brake_limit.resize(n);
   profile.rate = kBrakeRate;
   potential.pull_limit.resize(n);
   const bool derive_damping = !t.damping_loc.valid();
@@ -735,14 +743,33 @@ void lower_speed(const LowerState& s, const ast::JointGoal& goal, int term,
     const double m = inertia[j];
     const double k = potential.stiffness(j, j);
     profile.speed[j] = vj;
-    profile.deceleration[j] = a[j];
+    profile.deceleration[j] = kPullFraction * a[j];
     profile.approach[j] = std::sqrt(k / m);
-    potential.pull_limit[j] = a[j] * m;
+    profile.brake_limit[j] = a[j];
+    potential.pull_limit[j] = kPullFraction * a[j] * m;
     if (derive_damping) {
       t.damping(j, j) = std::min(2.0 * std::sqrt(k * m),
                                  potential.pull_limit[j] / (2.0 * vj));
     }
   }
+  // The joints pull at once, and through the inertial coupling the pulls of
+  // the others add to a joint's acceleration: scale them together so that
+  // M^-1 F, all of them pulling towards the goal at the start and at the
+  // goal, stays within kPullFraction a_j on every joint.
+  Eigen::VectorXd pull(n);
+  for (int j = 0; j < n; ++j)
+    pull[j] = target[j] >= t.start[j] ? potential.pull_limit[j]
+                                      : -potential.pull_limit[j];
+  double scale = 1.0;
+  for (const Eigen::MatrixXd* mass : {&mass_start, &mass_goal}) {
+    const Eigen::VectorXd qdd = mass->ldlt().solve(pull);
+    for (int j = 0; j < n; ++j) {
+      const double budget = kPullFraction * a[j];
+      if (std::abs(qdd[j]) > budget)
+        scale = std::min(scale, budget / std::abs(qdd[j]));
+    }
+  }
+  potential.pull_limit *= scale;
 }
 
 void pass_speed(LowerState& s) {

@@ -591,7 +591,7 @@ class Parser {
     return goal;
   }
 
-  // speed = "speed" ( "limits" | quantity [ "/" "s" ] ) ;
+  // speed = "speed" ( "limits" | quantity [ "/" UNIT ] ) ;  (UNIT: s)
   ast::SpeedClause parse_speed() {
     const ast::SourceLoc begin = advance().range.begin;
     ast::SpeedClause speed;

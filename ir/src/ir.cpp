@@ -260,11 +260,12 @@ std::vector<std::string> validate(const Program& program) {
         return v.allFinite() && (v.array() > 0.0).all();
       };
       if (sp.speed.size() != dof || sp.deceleration.size() != dof ||
-          sp.approach.size() != dof || !positive(sp.speed) ||
-          !positive(sp.deceleration) || !positive(sp.approach) ||
+          sp.approach.size() != dof || sp.brake_limit.size() != dof ||
+          !positive(sp.speed) || !positive(sp.deceleration) ||
+          !positive(sp.approach) || !positive(sp.brake_limit) ||
           !(sp.rate > 0.0) || !std::isfinite(sp.rate)) {
         out.push_back(fmt::format(
-            "{}: the speed profile needs {} positive speeds, decelerations and approach rates, and a positive rate",
+            "{}: the speed profile needs {} positive speeds, decelerations, approach rates and brake limits, and a positive rate",
             t, dof));
       }
     }

@@ -259,6 +259,7 @@ json task_json(const Task& t) {
         {"speed", vec_json(t.speed_profile.speed)},
         {"deceleration", vec_json(t.speed_profile.deceleration)},
         {"approach", vec_json(t.speed_profile.approach)},
+        {"brake_limit", vec_json(t.speed_profile.brake_limit)},
         {"rate", t.speed_profile.rate}};
   }
   if (t.plant_friction) {
@@ -587,6 +588,7 @@ Task read_task(const json& j, const std::string& path) {
     t.speed_profile.speed = read_vec(sp, "speed", sub);
     t.speed_profile.deceleration = read_vec(sp, "deceleration", sub);
     t.speed_profile.approach = read_vec(sp, "approach", sub);
+    t.speed_profile.brake_limit = read_vec(sp, "brake_limit", sub);
     t.speed_profile.rate = get<double>(sp, "rate", sub);
   }
   t.gravity = read_listed_enum<GravityMode>(j, "gravity", path);

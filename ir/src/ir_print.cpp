@@ -248,9 +248,9 @@ void task_text(const Task& task, int dof, bool with_objects, std::string& out) {
   if (!task.speed_profile.empty()) {
     const SpeedProfile& sp = task.speed_profile;
     out += fmt::format(
-        "  speed_profile term {} speed {} deceleration {} approach {} rate {}\n",
+        "  speed_profile term {} speed {} deceleration {} approach {} brake_limit {} rate {}\n",
         sp.term, vec(sp.speed), vec(sp.deceleration), vec(sp.approach),
-        num(sp.rate));
+        vec(sp.brake_limit), num(sp.rate));
   }
   out += fmt::format("  gravity {}\n", to_string(task.gravity));
   if (task.plant_payload) {
@@ -308,7 +308,10 @@ std::string to_text(const Program& program) {
   }
   if (!r.acceleration_limits.empty()) {
     out += "  acceleration";
-    for (double a : r.acceleration_limits) out += " " + num(a);
+    for (double a : r.acceleration_limits) {
+      out += ' ';
+      out += num(a);
+    }
     out += "\n";
   }
   if (r.dh) {

@@ -141,7 +141,7 @@ Law::Law(const ArmModel& model, const ir::Task& task)
     if (speed_goal_ < 0 ||
         static_cast<int>(joint_goals_[speed_goal_].joints.size()) != n ||
         p.speed.size() != n || p.deceleration.size() != n ||
-        p.approach.size() != n) {
+        p.approach.size() != n || p.brake_limit.size() != n) {
       throw LawError(fmt::format(
           "task '{}': the speed profile needs a goal on every joint (term {}) and {} speeds, decelerations and approach rates",
           task.name, p.term, n));
@@ -436,7 +436,8 @@ void Law::add_speed_brake(const Eigen::Ref<const Eigen::VectorXd>& q,
     const double allowed =
         std::min({p.speed[j], std::sqrt(2.0 * p.deceleration[j] * error),
                   p.approach[j] * error});
-    const double excess = std::abs(qd[j]) - allowed;
+    const double excess =
+        std::min(std::abs(qd[j]) - allowed, p.brake_limit[j] / p.rate);
     excess_speed_[j] = excess > 0.0 ? std::copysign(excess, qd[j]) : 0.0;
     braking = braking || excess > 0.0;
   }

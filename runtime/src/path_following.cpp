@@ -60,6 +60,12 @@ ir::Task attractor_task(const ir::Task& task, const Eigen::VectorXd& target,
     ir::Potential& potential = copy.terms.back().potential;
     if (guard > 0.0 && potential.kind == ir::PotentialKind::kFiras &&
         potential.rho0 > guard) {
+      // The barrier keeps its shape, scaled to the narrower range (as
+      // Law::cap_influence_at does): a narrow barrier with the full eta
+      // would be far stiffer and kick an arm that grazes the margin at
+      // speed.
+      const double scale = guard / potential.rho0;
+      potential.eta *= scale * scale;
       potential.rho0 = guard;
     }
     if (term_of) term_of->push_back(t);

@@ -78,7 +78,7 @@ void Checker::check_stmt(TaskContext& t, const ast::JointGoal& goal) {
   }
 }
 
-// speed = "speed" ( "limits" | quantity [ "/" "s" ] ) ;
+// speed = "speed" ( "limits" | quantity [ "/" UNIT ] ) ;
 void Checker::check_speed(const ast::SpeedClause& speed,
                           const std::optional<Eigen::MatrixXd>& stiffness,
                           const ast::SourceRange& stiffness_range) {

@@ -278,6 +278,10 @@ struct PlantPayload {
 struct SpeedProfile {
   int term = -1;  // the goal term whose target q* it brakes into; -1: none
   Eigen::VectorXd speed, deceleration, approach;
+  // The brake decelerates each joint at most at brake_limit_j (x_j is
+  // clipped at brake_limit_j / rate), so that it keeps the joint within its
+  // acceleration limit.
+  Eigen::VectorXd brake_limit;
   double rate = 0.0;  // 1/s
   bool empty() const { return term < 0; }
 };

@@ -38,7 +38,6 @@ struct Joint {
   Eigen::Isometry3d placement = Eigen::Isometry3d::Identity();
   double lower = -1e300, upper = 1e300;  // position limits [rad] or [m]
   double velocity_limit = 1e300;         // [rad/s] or [m/s]
-  double acceleration_limit = 1e300;     // [rad/s^2] or [m/s^2]
   double effort_limit = 1e300;           // [N m] or [N]
   // [rad/s^2] or [m/s^2]: from a DH table's `acceleration`, the built-in
   // robot table (builtin_robots.cpp) or `use robot ... acceleration [...]`;

@@ -69,7 +69,8 @@ struct PathFollowOptions {
 // whose damping is `damping`; the other terms keep their order. `term_of`
 // (if given) receives, for each term of the copy, its index in task.terms
 // (-1 for the attractor). `guard` > 0 caps the obstacle terms' influence
-// distance at that clearance (the planner's margin).
+// distance at that clearance (the planner's margin), and scales their eta by
+// the square of the ratio, which keeps the barrier's shape.
 ir::Task attractor_task(const ir::Task& task, const Eigen::VectorXd& target,
                         const Eigen::MatrixXd& stiffness,
                         const Eigen::MatrixXd& damping,
