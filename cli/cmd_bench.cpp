@@ -67,18 +67,18 @@ std::string_view mode_name(Mode mode) {
 // (docs/benchmarks.md explains them): a joint goal with `speed limits`, so
 // that the arm moves at its joints' limits, and the damping that `speed`
 // derives (--speed none writes the soft, overdamped goal of earlier rounds
-// with --damping instead); a strong barrier (10 cm, 2e-2), which the runtime narrows near the goal so
-// that grasp poses 1-3 cm from a shelf stay the minimum; and no joint-limit
-// barrier: a third of MotionBenchMaker's goals lie exactly on a joint limit,
-// where a barrier is infinite (--limit-margin adds one; the plant's hard
-// stops hold the arm inside its limits).
+// with --damping instead); a strong barrier (10 cm, 2e-2), which the runtime
+// narrows near the goal so that grasp poses 1-3 cm from a shelf stay the
+// minimum; and no joint-limit barrier: a third of MotionBenchMaker's goals lie
+// exactly on a joint limit, where a barrier is infinite (--limit-margin adds
+// one; the plant's hard stops hold the arm inside its limits).
 struct TaskSettings {
-  std::string stiffness;          // empty: the default for `speed` (below)
+  std::string stiffness;         // empty: the default for `speed` (below)
   std::string speed = "limits";  // the goal's `speed`; "none": without
   std::string damping = "diag(12, 12, 10, 8, 4, 4, 3)";  // without speed
-  double influence = 0.1;    // m
-  double avoid_gain = 2e-2;  // FIRAS eta
-  double limit_margin = 0;   // rad; 0: no `limits` statement
+  double influence = 0.1;                                // m
+  double avoid_gain = 2e-2;                              // FIRAS eta
+  double limit_margin = 0;  // rad; 0: no `limits` statement
   double limit_gain = 1e-3;
   double tolerance = 0.01;  // rad, ||q - q*||
   std::string planner = "rrtconnect";
@@ -437,7 +437,7 @@ struct ModeSummary {
   std::vector<double> path_lengths;   // successes
   std::vector<double> velocity_ratios, acceleration_ratios;  // every run
   int velocity_violations = 0, acceleration_violations = 0,
-      effort_violations = 0;  // runs with a sample beyond a limit
+      effort_violations = 0;          // runs with a sample beyond a limit
   std::map<std::string, int> causes;  // failures by cause
 };
 
@@ -687,27 +687,32 @@ int run_bench(const BenchOptions& options) {
   report["jobs"] = jobs;
   report["wall_seconds"] = wall;
   const TaskSettings& t = options.task;
-  report["settings"] = {
-      {"stiffness", goal_stiffness(t)}, {"speed", t.speed},
-      {"damping", t.damping},
-      {"influence", t.influence},       {"avoid_gain", t.avoid_gain},
-      {"limit_margin", t.limit_margin}, {"limit_gain", t.limit_gain},
-      {"tolerance", t.tolerance},       {"planner", t.planner},
-      {"plan_time", t.plan_time},       {"attempts", t.attempts},
-      {"duration", t.duration},         {"seed", options.seed}};
+  report["settings"] = {{"stiffness", goal_stiffness(t)},
+                        {"speed", t.speed},
+                        {"damping", t.damping},
+                        {"influence", t.influence},
+                        {"avoid_gain", t.avoid_gain},
+                        {"limit_margin", t.limit_margin},
+                        {"limit_gain", t.limit_gain},
+                        {"tolerance", t.tolerance},
+                        {"planner", t.planner},
+                        {"plan_time", t.plan_time},
+                        {"attempts", t.attempts},
+                        {"duration", t.duration},
+                        {"seed", options.seed}};
   Json modes_json = Json::object();
-  TextTable table({"mode", "valid", "success", "replanned", "plan med ms",
-                   "plan p95 ms", "compute med s", "t goal med s",
-                   "t goal p95 s", "bound med s", "ratio med", "path med rad",
-                   "peak v", "peak a", "limit viol v/a/e"},
-                  {TextTable::Align::kLeft, TextTable::Align::kRight,
-                   TextTable::Align::kRight, TextTable::Align::kRight,
-                   TextTable::Align::kRight, TextTable::Align::kRight,
-                   TextTable::Align::kRight, TextTable::Align::kRight,
-                   TextTable::Align::kRight, TextTable::Align::kRight,
-                   TextTable::Align::kRight, TextTable::Align::kRight,
-                   TextTable::Align::kRight, TextTable::Align::kRight,
-                   TextTable::Align::kRight});
+  TextTable table(
+      {"mode", "valid", "success", "replanned", "plan med ms", "plan p95 ms",
+       "compute med s", "t goal med s", "t goal p95 s", "bound med s",
+       "ratio med", "path med rad", "peak v", "peak a", "limit viol v/a/e"},
+      {TextTable::Align::kLeft, TextTable::Align::kRight,
+       TextTable::Align::kRight, TextTable::Align::kRight,
+       TextTable::Align::kRight, TextTable::Align::kRight,
+       TextTable::Align::kRight, TextTable::Align::kRight,
+       TextTable::Align::kRight, TextTable::Align::kRight,
+       TextTable::Align::kRight, TextTable::Align::kRight,
+       TextTable::Align::kRight, TextTable::Align::kRight,
+       TextTable::Align::kRight});
   std::map<Mode, ModeSummary> summaries;
   for (Mode mode : modes) {
     const ModeSummary s = summarize(results, mode);
@@ -728,22 +733,22 @@ int run_bench(const BenchOptions& options) {
     m["runs"] = runs;
     modes_json[std::string(mode_name(mode))] = m;
     const double n = std::max(1, s.problems);
-    table.add_row({std::string(mode_name(mode)), std::to_string(s.problems),
-                   fmt::format("{:.1f}%", 100.0 * s.successes / n),
-                   fmt::format("{:.1f}%", 100.0 * s.replanned / n),
-                   milliseconds(quantile(s.planning_times, 0.5)),
-                   milliseconds(quantile(s.planning_times, 0.95)),
-                   fixed(quantile(s.compute_times, 0.5), 3),
-                   fixed(quantile(s.times_to_goal, 0.5), 2),
-                   fixed(quantile(s.times_to_goal, 0.95), 2),
-                   fixed(quantile(s.bounds, 0.5), 2),
-                   fixed(quantile(s.bound_ratios, 0.5), 2),
-                   fixed(quantile(s.path_lengths, 0.5), 2),
-                   fixed(quantile(s.velocity_ratios, 1.0), 2),
-                   fixed(quantile(s.acceleration_ratios, 1.0), 2),
-                   fmt::format("{}/{}/{}", s.velocity_violations,
-                               s.acceleration_violations,
-                               s.effort_violations)});
+    table.add_row(
+        {std::string(mode_name(mode)), std::to_string(s.problems),
+         fmt::format("{:.1f}%", 100.0 * s.successes / n),
+         fmt::format("{:.1f}%", 100.0 * s.replanned / n),
+         milliseconds(quantile(s.planning_times, 0.5)),
+         milliseconds(quantile(s.planning_times, 0.95)),
+         fixed(quantile(s.compute_times, 0.5), 3),
+         fixed(quantile(s.times_to_goal, 0.5), 2),
+         fixed(quantile(s.times_to_goal, 0.95), 2),
+         fixed(quantile(s.bounds, 0.5), 2),
+         fixed(quantile(s.bound_ratios, 0.5), 2),
+         fixed(quantile(s.path_lengths, 0.5), 2),
+         fixed(quantile(s.velocity_ratios, 1.0), 2),
+         fixed(quantile(s.acceleration_ratios, 1.0), 2),
+         fmt::format("{}/{}/{}", s.velocity_violations,
+                     s.acceleration_violations, s.effort_violations)});
   }
   report["modes"] = modes_json;
   report["invalid_problems"] = invalid_list;

@@ -1,8 +1,8 @@
 // AST -> IR, one named pass at a time (see lower.hpp for the passes).
 #include "natmo/compiler/lower.hpp"
 
-#include <Eigen/Cholesky>
 #include <fmt/format.h>
+#include <Eigen/Cholesky>
 
 #include <algorithm>
 #include <charconv>
