@@ -32,6 +32,7 @@
 #include "natmo/compiler/lower.hpp"
 #include "natmo/compiler/sema.hpp"
 #include "natmo/mbm/mbm_problem.hpp"
+#include "natmo/model/motion_limits.hpp"
 #include "natmo/model/robots.hpp"
 #include "natmo/planning/planning.hpp"
 #include "natmo/planning/replan.hpp"

@@ -9,6 +9,7 @@
 #include "natmo/compiler/lower.hpp"
 #include "natmo/model/arm_data.hpp"
 #include "natmo/model/dynamics.hpp"
+#include "natmo/model/motion_limits.hpp"
 #include "natmo/model/payload.hpp"
 
 namespace natmo::compiler {
@@ -212,10 +213,10 @@ void Analysis::speed_profile() {
   const Eigen::VectorXd& f = goal.potential.pull_limit;
   double slowest = 0.0;  // the joints share one profile: the slowest's time
   for (int j = 0; j < p.speed.size(); ++j) {
-    const double d = std::abs(goal.potential.target[j] - task.start[j]);
-    const double v = p.speed[j], a = p.deceleration[j];
-    const double t = d >= v * v / a ? d / v + v / a : 2.0 * std::sqrt(d / a);
-    slowest = std::max(slowest, t);
+    slowest = std::max(
+        slowest,
+        trapezoid_time(std::abs(goal.potential.target[j] - task.start[j]),
+                       p.speed[j], p.deceleration[j]));
   }
   add(Level::kNote, Id::kSpeedProfile,
       fmt::format(

@@ -359,12 +359,10 @@ int Law::cap_influence_at(const Eigen::Ref<const Eigen::VectorXd>& q_ref,
           object.sphere_distance(pose * element.center, element.radius);
       const double cap = fraction * std::max(0.0, r.distance);
       if (cap < element.margin) {
-        // The barrier keeps its shape, scaled to the narrower range:
-        // phi = eta / (2 rho0^2) (rho0 / rho - 1)^2 keeps eta / rho0^2, so a
-        // narrow barrier is not also a far stiffer one (which the sampled
-        // controller would chatter against).
-        const double scale = cap / element.margin;
-        pairs_[element.id].eta *= scale * scale;
+        // The barrier keeps its shape (a far stiffer narrow one would make
+        // the sampled controller chatter against it).
+        pairs_[element.id].eta =
+            narrowed_firas_eta(pairs_[element.id].eta, element.margin, cap);
         broad_phase_.set_margin(e, cap);
         ++narrowed;
       }

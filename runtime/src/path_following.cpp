@@ -9,25 +9,11 @@
 
 #include "natmo/model/dynamics.hpp"
 #include "natmo/model/goals.hpp"
+#include "natmo/runtime/potentials.hpp"
 #include "natmo/runtime/simulation.hpp"
 
 namespace natmo {
 namespace {
-
-// Consecutive points closer than this are one point to the timing.
-constexpr double kSamePoint = 1e-9;  // rad
-
-std::vector<Eigen::VectorXd> distinct_points(
-    const std::vector<Eigen::VectorXd>& path) {
-  std::vector<Eigen::VectorXd> points;
-  for (const Eigen::VectorXd& p : path) {
-    if (points.empty() || (p - points.back()).norm() > kSamePoint)
-      points.push_back(p);
-  }
-  // A path that goes nowhere: a zero-length segment is still two points.
-  if (points.size() == 1) points.push_back(points.front());
-  return points;
-}
 
 TimedPath time_path(const ArmModel& model,
                     const std::vector<Eigen::VectorXd>& path,
@@ -40,7 +26,7 @@ TimedPath time_path(const ArmModel& model,
                 acceleration);
   PathTimingOptions timing;
   timing.max_deviation = options.max_deviation;
-  return TimedPath(distinct_points(path), velocity, acceleration, timing);
+  return TimedPath(path, velocity, acceleration, timing);
 }
 
 }  // namespace
@@ -60,12 +46,9 @@ ir::Task attractor_task(const ir::Task& task, const Eigen::VectorXd& target,
     ir::Potential& potential = copy.terms.back().potential;
     if (guard > 0.0 && potential.kind == ir::PotentialKind::kFiras &&
         potential.rho0 > guard) {
-      // The barrier keeps its shape, scaled to the narrower range (as
-      // Law::cap_influence_at does): a narrow barrier with the full eta
-      // would be far stiffer and kick an arm that grazes the margin at
-      // speed.
-      const double scale = guard / potential.rho0;
-      potential.eta *= scale * scale;
+      // The barrier keeps its shape: with the full eta a narrow one would
+      // be far stiffer and kick an arm that grazes the margin at speed.
+      potential.eta = narrowed_firas_eta(potential.eta, potential.rho0, guard);
       potential.rho0 = guard;
     }
     if (term_of) term_of->push_back(t);

@@ -3,6 +3,8 @@
 // grid of arc length, and sampling.
 #include "natmo/runtime/path_timing.hpp"
 
+#include "natmo/model/motion_limits.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -317,11 +319,9 @@ double straight_line_time(const Eigen::VectorXd& from,
   }
   double time = 0.0;
   for (Eigen::Index j = 0; j < from.size(); ++j) {
-    const double d = std::abs(to[j] - from[j]);
-    const double v = velocity_limits[j], a = acceleration_limits[j];
-    // Trapezoid when the joint reaches its top speed, else a triangle.
-    const double t = d >= v * v / a ? d / v + v / a : 2.0 * std::sqrt(d / a);
-    time = std::max(time, t);
+    time = std::max(
+        time, trapezoid_time(std::abs(to[j] - from[j]), velocity_limits[j],
+                             acceleration_limits[j]));
   }
   return time;
 }

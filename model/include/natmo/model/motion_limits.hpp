@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 
 #include "natmo/model/arm_model.hpp"
 
@@ -15,6 +16,13 @@ namespace natmo {
 // most kUnlimitedAcceleration.
 inline constexpr double kUnlimitedVelocity = 3.0;       // rad/s
 inline constexpr double kUnlimitedAcceleration = 10.0;  // rad/s^2
+
+// The time of a rest-to-rest move over distance d at speed limit v and
+// acceleration limit a (both positive): a trapezoid when the joint reaches
+// v, else a triangle.
+inline double trapezoid_time(double d, double v, double a) {
+  return d >= v * v / a ? d / v + v / a : 2.0 * std::sqrt(d / a);
+}
 
 // `fraction` of each joint's velocity and acceleration limits at q.
 void motion_limits(const ArmModel& model, const Eigen::VectorXd& q,

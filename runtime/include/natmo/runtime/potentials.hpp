@@ -49,6 +49,14 @@ double quadratic_potential(const Eigen::Ref<const Eigen::VectorXd>& y,
 // 1/2 k e^2 near 0 and |dphi/de| < f everywhere; writes dphi/de.
 double pull_limited_potential(double e, double k, double f, double* dphi);
 
+// The gain of a FIRAS barrier whose influence distance is narrowed from rho0
+// to `narrowed`: eta (narrowed / rho0)^2 keeps eta / rho0^2, the barrier's
+// shape, so that a narrow barrier is not also a far stiffer one.
+inline double narrowed_firas_eta(double eta, double rho0, double narrowed) {
+  const double scale = narrowed / rho0;
+  return eta * scale * scale;
+}
+
 // FIRAS at distance rho; writes d phi / d rho.
 double firas_potential(double rho, double eta, double rho0, double* dphi);
 
