@@ -77,6 +77,7 @@ struct TaskSettings {
   std::string stiffness;         // empty: the default for `speed` (below)
   std::string speed = "limits";  // the goal's `speed`; "none": without
   std::string damping = "diag(12, 12, 10, 8, 4, 4, 3)";  // without speed
+  std::string on_limit = "govern";  // the task's `on limit`
   double influence = 0.1;                                // m
   double avoid_gain = 2e-2;                              // FIRAS eta
   double limit_margin = 0;  // rad; 0: no `limits` statement
@@ -186,6 +187,7 @@ std::string task_source(const std::string& scene_path,
   text += "  gravity compensate\n";
   // A real arm's hard stops: about a third of the goals lie on a limit.
   text += "  plant stops\n";
+  text += fmt::format("  on limit {}\n", s.on_limit);
   if (replan) {
     text += fmt::format("  on stall replan{} with {} within {} s attempts {}\n",
                         s.no_ahead ? "" : " ahead", s.planner,
@@ -690,6 +692,7 @@ int run_bench(const BenchOptions& options) {
   const TaskSettings& t = options.task;
   report["settings"] = {{"stiffness", goal_stiffness(t)},
                         {"speed", t.speed},
+                        {"on_limit", t.on_limit},
                         {"damping", t.damping},
                         {"influence", t.influence},
                         {"avoid_gain", t.avoid_gain},
@@ -837,6 +840,10 @@ Command add_bench_command(CLI::App& natmo) {
   app->add_option(
          "--speed", t.speed,
          "The joint goal's `speed`: limits, a speed in rad/s, or none (then --damping)")
+      ->capture_default_str();
+  app->add_option("--on-limit", t.on_limit,
+                  "The tasks' `on limit`: stop, report or govern")
+      ->check(CLI::IsMember(enum_names<ir::LimitAction>()))
       ->capture_default_str();
   app->add_option("--damping", t.damping,
                   "Damping, natmo syntax, with --speed none")

@@ -364,6 +364,7 @@ nlohmann::ordered_json summary_json(const std::string& file,
   j["steps"] = r.steps;
   j["control_samples"] = r.control_samples;
   j["saturated_samples"] = r.saturated_samples;
+  j["governed_samples"] = r.governed_samples;
   j["stop_hits"] = r.stop_hits;
   j["wall_seconds"] = r.wall_seconds;
   j["real_time_factor"] = r.real_time_factor();
@@ -421,6 +422,11 @@ std::string human_summary(const ir::Task& task, const ArmModel& model,
            ? fmt::format("  time to goal {:.3f} s\n", *r.time_to_converge)
            : std::string("  time to goal: not reached\n");
   s += limits_text(model, r.limits);
+  if (r.governed_samples > 0) {
+    s += fmt::format(
+        "  limit governor: bent the command at {} of {} control samples\n",
+        r.governed_samples, r.control_samples);
+  }
   for (const GoalError& e : r.final_errors) {
     s += fmt::format("  goal {:<20} error {:.3e} {} (tolerance {:.3e}) {}\n",
                      e.name, e.error, e.unit(), e.tolerance,
@@ -523,7 +529,7 @@ int run_task(const RunOptions& options) {
   if (!options.limits.empty()) {
     sim.on_limit = parse_enum<ir::LimitAction>(options.limits);
     if (!sim.on_limit) {
-      throw UsageError(fmt::format("--limits: '{}' is not one of stop, report",
+      throw UsageError(fmt::format("--limits: '{}' is not one of stop, report, govern",
                                    options.limits));
     }
   }
@@ -623,7 +629,7 @@ Command add_run_command(CLI::App& natmo) {
                 "Plant with hard stops at the joint limits");
   app->add_option(
       "--limits", options->limits,
-      "stop: a joint faster than its velocity limit ends the run (limit_exceeded); report: only count it (default: the task's `on limit`, else stop)");
+      "stop: a joint faster than its velocity limit ends the run (limit_exceeded); report: only count it; govern: keep the law's command within the limits, and stop as stop does (default: the task's `on limit`, else stop)");
   app->add_flag("--plan-first", options->plan_first,
                 "With `on stall replan`: plan from the start before moving");
   app->add_option("--planner-margin", options->planner_margin,

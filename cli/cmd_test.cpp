@@ -479,7 +479,7 @@ int run_tests(const TestOptions& options) {
     evaluation.simulation.on_limit =
         parse_enum<ir::LimitAction>(options.limits);
     if (!evaluation.simulation.on_limit) {
-      throw UsageError(fmt::format("--limits: '{}' is not one of stop, report",
+      throw UsageError(fmt::format("--limits: '{}' is not one of stop, report, govern",
                                    options.limits));
     }
   }
@@ -643,7 +643,7 @@ Command add_test_command(CLI::App& natmo) {
       ->check(CLI::PositiveNumber);
   app->add_option(
       "--limits", options->limits,
-      "stop or report: what every run does when a joint exceeds its velocity limit (default: each task's `on limit`, else stop)");
+      "stop, report or govern: what every run does at the joints' limits (default: each task's `on limit`, else stop)");
   return {app, [options] { return run_tests(*options); }};
 }
 

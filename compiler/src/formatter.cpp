@@ -210,7 +210,7 @@ std::string format_task_stmt(const ast::TaskStmt& stmt) {
       return out;
     }
     std::string operator()(const ast::OnLimit& o) {
-      return o.report ? "on limit report" : "on limit stop";
+      return "on limit " + o.action.text;
     }
     std::string operator()(const ast::Expect& e) {
       using Kind = ast::Expect::Kind;

@@ -83,6 +83,7 @@ const std::vector<Keyword>& keywords() {
       {"limit", K::kClause},
       {"stop", K::kClause},
       {"report", K::kClause},
+      {"govern", K::kClause},
       // Expectations.
       {"converged", K::kClause},
       {"tolerance", K::kClause},

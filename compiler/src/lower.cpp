@@ -489,8 +489,8 @@ ir::Task build_task(const LowerState& s, const ast::TaskDecl& decl) {
                      t.replan = lower_on_stall(s, stall);
                    },
                    [&](const ast::OnLimit& on_limit) {
-                     t.on_limit = on_limit.report ? ir::LimitAction::kReport
-                                                  : ir::LimitAction::kStop;
+                     t.on_limit =
+                         checked_word<ir::LimitAction>(s, on_limit.action);
                      t.on_limit_loc = loc(s, on_limit.range);
                    },
                    [&](const ast::Expect& expect) {

@@ -753,12 +753,13 @@ class Parser {
     return stall;
   }
 
-  // on_limit = "on" "limit" ( "stop" | "report" ) ;
+  // on_limit = "on" "limit" ( "stop" | "report" | "govern" ) ;
   ast::OnLimit parse_on_limit() {
     const ast::SourceLoc begin = advance().range.begin;
     expect_word("limit");
     ast::OnLimit on_limit;
-    on_limit.report = expect_one_of({"stop", "report"}).text == "report";
+    const Token& action = expect_one_of({"stop", "report", "govern"});
+    on_limit.action = {std::string(action.text), action.range};
     on_limit.range = from(begin);
     return on_limit;
   }

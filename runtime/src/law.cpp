@@ -12,6 +12,8 @@
 namespace natmo {
 namespace {
 
+constexpr double kNoLimit = 1e299;  // a limit at or above this is none
+
 std::string where(const ir::Term& term) {
   return term.loc.valid() ? term.loc.str() + ": " : std::string();
 }
@@ -410,6 +412,8 @@ const Eigen::VectorXd& Law::torque(
   } else if (compensate_gravity_) {
     torque_ += gravity(model_, data_, q);
   }
+  governed_ = false;
+  if (governor_.on) govern(q, qd);
   for (int j = 0; j < dof_; ++j) {
     const double limit = effort_limit_[j];
     if (torque_[j] > limit) {
@@ -421,6 +425,76 @@ const Eigen::VectorXd& Law::torque(
     }
   }
   return torque_;
+}
+
+void Law::govern_limits(double control_period, double fraction) {
+  if (!(control_period > 0.0) || !std::isfinite(control_period) ||
+      !(fraction > 0.0 && fraction <= 1.0)) {
+    throw std::invalid_argument(fmt::format(
+        "Law::govern_limits: the control period {} must be positive and the fraction {} in (0, 1]",
+        control_period, fraction));
+  }
+  Governor& g = governor_;
+  const int n = dof_;
+  g.on = true;
+  g.period = control_period;
+  g.velocity.resize(n);
+  g.acceleration.resize(n);
+  g.lower.resize(n);
+  g.upper.resize(n);
+  for (int j = 0; j < n; ++j) {
+    const Joint& joint = model_.joints[j];
+    auto scaled = [&](double limit) {
+      return limit < kNoLimit ? fraction * limit : 1e300;
+    };
+    g.velocity[j] = scaled(joint.velocity_limit);
+    g.acceleration[j] = scaled(joint.acceleration_limit);
+    g.lower[j] = joint.lower;
+    g.upper[j] = joint.upper;
+  }
+  g.predicted.setZero(n);
+  g.allowed.setZero(n);
+}
+
+void Law::govern(const Eigen::Ref<const Eigen::VectorXd>& q,
+                 const Eigen::Ref<const Eigen::VectorXd>& qd) {
+  Governor& g = governor_;
+  g.predicted = forward_dynamics(model_, data_, q, qd, torque_);
+  // The whole acceleration scaled into the acceleration limits.
+  double scale = 1.0;
+  for (int j = 0; j < dof_; ++j) {
+    const double a = std::abs(g.predicted[j]);
+    if (a > g.acceleration[j]) scale = std::min(scale, g.acceleration[j] / a);
+  }
+  g.allowed = scale * g.predicted;
+  // Each joint's speed kept below its velocity limit and below the speed
+  // from which its acceleration limit stops it at its position limit.
+  bool bent = scale < 1.0;
+  for (int j = 0; j < dof_; ++j) {
+    const double a = g.acceleration[j];
+    double up = g.velocity[j], down = g.velocity[j];
+    if (a < kNoLimit) {
+      up = std::min(up,
+                    std::sqrt(2.0 * a * std::max(0.0, g.upper[j] - q[j])));
+      down = std::min(down,
+                      std::sqrt(2.0 * a * std::max(0.0, q[j] - g.lower[j])));
+    }
+    if (up >= kNoLimit && down >= kNoLimit) continue;
+    // Within one period; never past the acceleration limit, even to brake.
+    const double high = std::max(-a, (up - qd[j]) / g.period);
+    const double low = std::min(a, (-down - qd[j]) / g.period);
+    if (g.allowed[j] > high) {
+      g.allowed[j] = high;
+      bent = true;
+    } else if (g.allowed[j] < low) {
+      g.allowed[j] = low;
+      bent = true;
+    }
+  }
+  if (!bent) return;
+  governed_ = true;
+  g.allowed -= g.predicted;
+  torque_.noalias() += mass_matrix(model_, data_, q) * g.allowed;
 }
 
 void Law::add_speed_brake(const Eigen::Ref<const Eigen::VectorXd>& q,

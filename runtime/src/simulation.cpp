@@ -24,6 +24,11 @@
 namespace natmo {
 namespace {
 
+// The run's `on limit`: the options' when set, else the task's.
+ir::LimitAction limit_action(const SimulationOptions& o, const ir::Task& task) {
+  return o.on_limit.value_or(task.on_limit);
+}
+
 // How the arm left a path when the run ended on it.
 ir::ReplanOutcome path_outcome(RunStatus status) {
   switch (status) {
@@ -644,6 +649,8 @@ void ReplanSupervisor::start_following(double t, const Eigen::VectorXd& q,
   if (o_.goal_influence_cap > 0.0)
     drive_.plan->cap_influence(o_.goal_influence_cap);
   drive_.plan->set_scaled_saturation(o_.scaled_saturation);
+  if (limit_action(o_, task_) == ir::LimitAction::kGovern)
+    drive_.plan->law().govern_limits(o_.control_period, o_.governor_fraction);
   drive_.switch_to(drive_.plan->law());
 }
 
@@ -869,6 +876,7 @@ void RunLoop::integrate(long step) {
       if (!o_.continuous_control) return s_.tau_hold;
       s_.tau_hold = law().torque(q, qd);
       if (law().saturated()) ++result_.saturated_samples;
+      if (law().governed()) ++result_.governed_samples;
       return s_.tau_hold;
     };
     s_.stepper.rk4(s_.plant, h, s_.tau_hold, stage_torque, s_.q, s_.qd);
@@ -919,6 +927,7 @@ void RunLoop::control_sample() {
   }
   ++result_.control_samples;
   if (law().saturated()) ++result_.saturated_samples;
+  if (law().governed()) ++result_.governed_samples;
   potential_ = sensing_exact ? law().potential() : law().evaluate(s_.q);
   const ArmModel& plant = s_.plant.model();
   ArmData& data = s_.plant.data();
@@ -1019,17 +1028,22 @@ void RunLoop::watch_stall(double speed, bool goals_met) {
   }
 }
 
-// The limit watch at a control sample; under `on limit stop` a joint faster
-// than its velocity limit ends the run here.
+// The limit watch at a control sample; under `on limit stop` (or `govern`,
+// should the governed arm still pass a limit) a joint faster than its
+// velocity limit ends the run here.
 void RunLoop::watch_limits() {
   if (!s_.limits.sample(t_, s_.qd, s_.tau_hold) || stop_) return;
-  if (o_.on_limit.value_or(task_.on_limit) != ir::LimitAction::kStop) return;
+  if (limit_action(o_, task_) == ir::LimitAction::kReport) return;
   const LimitViolation& v = s_.limits.last_velocity_violation();
   const Joint& joint = model_.joints[v.joint];
   const char* unit = joint.type == JointType::kPrismatic ? "m/s" : "rad/s";
+  const char* fix =
+      limit_action(o_, task_) == ir::LimitAction::kGovern
+          ? "the governor's model of the arm is not the plant's (a payload, friction, sensing): lower the governor's fraction or write `on limit report`"
+          : "slow the task (more damping, less stiffness), write `on limit govern` to keep the command within the limits, or `on limit report`";
   result_.failure = fmt::format(
-      "joint '{}' reached {:.4g} {} at t = {:.3f} s, beyond its velocity limit {:.4g} {}; slow the task (more damping, less stiffness) or write `on limit report`",
-      joint.name, v.value, unit, v.t, v.limit, unit);
+      "joint '{}' reached {:.4g} {} at t = {:.3f} s, beyond its velocity limit {:.4g} {}; {}",
+      joint.name, v.value, unit, v.t, v.limit, unit, fix);
   end_run(RunStatus::kLimitExceeded);
 }
 
@@ -1136,6 +1150,8 @@ Simulator::Simulator(const ArmModel& model, const ir::Task& task,
                                    replan ? o.slow_progress_window : 0.0);
   Law& law = state_->law;
   law.set_scaled_saturation(o.scaled_saturation);
+  if (limit_action(o, task) == ir::LimitAction::kGovern)
+    law.govern_limits(o.control_period, o.governor_fraction);
   if (o.goal_influence_cap > 0.0) {
     const int n = model.dof();
     const Eigen::VectorXd goal = full_joint_goal(model, task);

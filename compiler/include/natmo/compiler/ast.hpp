@@ -305,10 +305,10 @@ struct OnStall {
   SourceRange range;
 };
 
-// `on limit stop` / `on limit report`: whether a joint faster than its
-// velocity limit ends the run.
+// `on limit stop | report | govern`: what the run does at the joints'
+// limits (ir::LimitAction).
 struct OnLimit {
-  bool report = false;  // `report`; else `stop`
+  Name action;  // stop, report or govern
   SourceRange range;
 };
 

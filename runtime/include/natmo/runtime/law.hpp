@@ -78,6 +78,20 @@ class Law {
   // leave of it). Where gravity alone exceeds a limit it is clipped.
   void set_scaled_saturation(bool scaled) { scaled_saturation_ = scaled; }
 
+  // The limit governor (`on limit govern`): torque() predicts the arm's
+  // acceleration under its command, a = M^-1 (tau - C qd - g), and bends it
+  // into what `fraction` of the joints' limits allow over one control
+  // period: first scaled as a whole into the acceleration limits (so that
+  // it keeps its direction: a barrier's push stays a push away), then each
+  // joint clipped so that its speed stays below both its velocity limit and
+  // the speed from which its acceleration limit can still stop it at its
+  // position limit. A joint without a published limit is not
+  // bent for it. Throws std::invalid_argument unless the period is positive
+  // and the fraction in (0, 1]. Allocates only here.
+  void govern_limits(double control_period, double fraction);
+  // Whether the last torque() was bent by the governor.
+  bool governed() const { return governed_; }
+
   // The workspace after the last evaluate() (body poses at that q).
   const ArmData& data() const { return data_; }
   const ArmModel& model() const { return model_; }
@@ -147,6 +161,9 @@ class Law {
   void add_speed_brake(const Eigen::Ref<const Eigen::VectorXd>& q,
                        const Eigen::Ref<const Eigen::VectorXd>& qd);
   void pull_back_wrenches();
+  // The governor's bend of torque_ (govern_limits).
+  void govern(const Eigen::Ref<const Eigen::VectorXd>& q,
+              const Eigen::Ref<const Eigen::VectorXd>& qd);
 
   const ArmModel& model_;
   const ir::Task& task_;
@@ -181,6 +198,15 @@ class Law {
   bool saturated_ = false;
   bool scaled_saturation_ = false;
   int measured_pairs_ = 0;
+  // govern_limits: the period, the limits it keeps (kNoLimit: none), the
+  // predicted acceleration and the governed one.
+  struct Governor {
+    bool on = false;
+    double period = 0.0;
+    Eigen::VectorXd velocity, acceleration, lower, upper;
+    Eigen::VectorXd predicted, allowed;
+  } governor_;
+  bool governed_ = false;
   // set_reference: the reference velocity, the feedforward and qd - it.
   bool tracking_ = false;
   Eigen::VectorXd reference_velocity_, feedforward_, relative_velocity_;

@@ -145,9 +145,12 @@ struct SimulationOptions {
   // A joint faster than its velocity limit at a control sample: kStop ends
   // the run there as limit_exceeded (RunResult::limits.first_violation
   // says when, which joint, how fast), kReport only counts it. Unset: the
-  // task's own (`on limit stop | report`, ir::Task::on_limit; default
-  // stop). Acceleration and effort violations are counted, never stop.
+  // task's own (`on limit stop | report | govern`, ir::Task::on_limit;
+  // default stop). Acceleration and effort violations are counted, never
+  // stop. kGovern also keeps every law's command within governor_fraction of
+  // the limits (Law::govern_limits) and stops as kStop does.
   std::optional<ir::LimitAction> on_limit;
+  double governor_fraction = 0.95;
   StallClassifierSettings classifier;
   // Replanning, for a task with `on stall replan`: the planner (required by
   // such a task; natmo::make_replanner of natmo::planning gives OMPL's) and
@@ -290,6 +293,7 @@ struct RunResult {
   long control_samples = 0;    // law samples (not counting RK4 stages)
   long logged_samples = 0;     // samples handed to the observer
   long saturated_samples = 0;  // samples where the command hit a limit
+  long governed_samples = 0;   // samples the limit governor bent
   long stop_hits = 0;          // steps where a joint was held at a hard stop
   Eigen::VectorXd friction_smoothing;  // v_s per joint (empty: no friction)
   double wall_seconds = 0.0;
