@@ -282,7 +282,7 @@ double Law::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
       for (int b = 0; b < m; ++b) {
         row += goal.stiffness(a, b) * (q[goal.joints[b]] - goal.target[b]);
       }
-      gradient_[goal.joints[a]] += w * row;
+      if (!goal.logged_only) gradient_[goal.joints[a]] += w * row;
       value += 0.5 * (q[goal.joints[a]] - goal.target[a]) * row;
     }
     term_values_[goal.term] = w * value;
@@ -383,7 +383,18 @@ const Eigen::VectorXd& Law::torque(
   evaluate(q);
   if (tracking_) {
     relative_velocity_ = qd - reference_velocity_;
-    torque_.noalias() = -damping_ * relative_velocity_;
+    if (tracking_frequency_ > 0.0) {
+      const double w = tracking_frequency_;
+      const JointGoal& goal = joint_goals_.back();
+      for (int a = 0; a < dof_; ++a) {
+        const int j = goal.joints[a];
+        tracking_acceleration_[j] =
+            w * w * (q[j] - goal.target[a]) + 2.0 * w * relative_velocity_[j];
+      }
+      torque_.noalias() = -mass_matrix(model_, data_, q) * tracking_acceleration_;
+    } else {
+      torque_.noalias() = -damping_ * relative_velocity_;
+    }
     torque_ += feedforward_;
   } else {
     torque_.noalias() = -damping_ * qd;
@@ -454,22 +465,17 @@ void Law::govern_limits(double control_period, double fraction) {
   }
   g.predicted.setZero(n);
   g.allowed.setZero(n);
+  g.low.setZero(n);
+  g.high.setZero(n);
 }
 
 void Law::govern(const Eigen::Ref<const Eigen::VectorXd>& q,
                  const Eigen::Ref<const Eigen::VectorXd>& qd) {
   Governor& g = governor_;
   g.predicted = forward_dynamics(model_, data_, q, qd, torque_);
-  // The whole acceleration scaled into the acceleration limits.
-  double scale = 1.0;
-  for (int j = 0; j < dof_; ++j) {
-    const double a = std::abs(g.predicted[j]);
-    if (a > g.acceleration[j]) scale = std::min(scale, g.acceleration[j] / a);
-  }
-  g.allowed = scale * g.predicted;
-  // Each joint's speed kept below its velocity limit and below the speed
-  // from which its acceleration limit stops it at its position limit.
-  bool bent = scale < 1.0;
+  // Each joint's range of acceleration over one period: its speed kept
+  // below its velocity limit and below the speed from which its
+  // acceleration limit stops it at its position limit.
   for (int j = 0; j < dof_; ++j) {
     const double a = g.acceleration[j];
     double up = g.velocity[j], down = g.velocity[j];
@@ -479,17 +485,30 @@ void Law::govern(const Eigen::Ref<const Eigen::VectorXd>& q,
       down = std::min(down,
                       std::sqrt(2.0 * a * std::max(0.0, q[j] - g.lower[j])));
     }
-    if (up >= kNoLimit && down >= kNoLimit) continue;
-    // Within one period; never past the acceleration limit, even to brake.
-    const double high = std::max(-a, (up - qd[j]) / g.period);
-    const double low = std::min(a, (-down - qd[j]) / g.period);
-    if (g.allowed[j] > high) {
-      g.allowed[j] = high;
-      bent = true;
-    } else if (g.allowed[j] < low) {
-      g.allowed[j] = low;
-      bent = true;
-    }
+    g.high[j] = up < kNoLimit ? (up - qd[j]) / g.period : kNoLimit;
+    g.low[j] = down < kNoLimit ? (-down - qd[j]) / g.period : -kNoLimit;
+  }
+  // A joint that asks to pass its speed range gets the edge of it, on its
+  // own: a joint held at a stop would otherwise scale every other joint's
+  // acceleration to nothing. The others' acceleration is scaled as a whole
+  // into their acceleration limits, so that it keeps its direction (a
+  // barrier's push stays a push away).
+  double scale = 1.0;
+  for (int j = 0; j < dof_; ++j) {
+    const double a = g.predicted[j];
+    if (a > g.high[j] || a < g.low[j]) continue;
+    if (std::abs(a) > g.acceleration[j])
+      scale = std::min(scale, g.acceleration[j] / std::abs(a));
+  }
+  bool bent = scale < 1.0;
+  for (int j = 0; j < dof_; ++j) {
+    const double a = g.predicted[j];
+    const double limit = g.acceleration[j];
+    const double high = std::clamp(g.high[j], -limit, limit);
+    const double low = std::clamp(g.low[j], -limit, limit);
+    const double wanted = a > g.high[j] || a < g.low[j] ? a : scale * a;
+    g.allowed[j] = std::clamp(wanted, std::min(low, high), high);
+    bent = bent || g.allowed[j] != a;
   }
   if (!bent) return;
   governed_ = true;
@@ -523,6 +542,23 @@ void Law::add_speed_brake(const Eigen::Ref<const Eigen::VectorXd>& q,
     brake_ = -p.rate * mass.diagonal().cwiseProduct(excess_speed_);
   }
   torque_ += brake_;
+}
+
+void Law::set_tracking_frequency(double w) {
+  if (!(w > 0.0) || !std::isfinite(w)) {
+    throw std::invalid_argument(fmt::format(
+        "Law::set_tracking_frequency: {} must be positive and finite", w));
+  }
+  if (joint_goals_.empty() ||
+      static_cast<int>(joint_goals_.back().joints.size()) != dof_ ||
+      joint_goals_.back().pull_limit.size() != 0) {
+    throw LawError(fmt::format(
+        "task '{}': a moving attractor needs a quadratic joint goal on every joint, last",
+        task_.name));
+  }
+  tracking_frequency_ = w;
+  tracking_acceleration_.setZero(dof_);
+  joint_goals_.back().logged_only = true;
 }
 
 void Law::set_reference(const Eigen::Ref<const Eigen::VectorXd>& position,

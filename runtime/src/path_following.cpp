@@ -92,6 +92,7 @@ PathFollower::PathFollower(const ArmModel& model, const ir::Task& task,
   task_ = std::make_unique<ir::Task>(
       attractor_task(task, start_, stiffness, damping, &term_of_, guard));
   law_ = std::make_unique<Law>(model, *task_);
+  law_->set_tracking_frequency(w);
   feedforward_ = Eigen::VectorXd::Zero(n);
   reference_velocity_ = Eigen::VectorXd::Zero(n);
   reference_acceleration_ = Eigen::VectorXd::Zero(n);

@@ -70,6 +70,13 @@ class Law {
                      const Eigen::Ref<const Eigen::VectorXd>& velocity,
                      const Eigen::Ref<const Eigen::VectorXd>& feedforward);
   bool tracking() const { return tracking_; }
+  // With w > 0 the tracking's feedback is M(q) (w^2 (target - q) + 2 w
+  // (velocity - qd)) at the current q, instead of the last joint goal's
+  // stiffness and the task's damping (the goal's stiffness then sets only
+  // its logged value): every joint tracks at w in any pose, where constant
+  // gains shaped by the inertia of one pose couple the joints once the arm
+  // has moved away from it. Before set_reference.
+  void set_tracking_frequency(double w);
   // How torque() meets the effort limits: false (default) clips each joint
   // on its own; true scales the whole feedback part -(grad phi + K2 qd) by
   // the largest factor in [0, 1] that keeps gravity plus it within every
@@ -81,11 +88,11 @@ class Law {
   // The limit governor (`on limit govern`): torque() predicts the arm's
   // acceleration under its command, a = M^-1 (tau - C qd - g), and bends it
   // into what `fraction` of the joints' limits allow over one control
-  // period: first scaled as a whole into the acceleration limits (so that
-  // it keeps its direction: a barrier's push stays a push away), then each
-  // joint clipped so that its speed stays below both its velocity limit and
+  // period. A joint asking for more speed than its velocity limit, or than
   // the speed from which its acceleration limit can still stop it at its
-  // position limit. A joint without a published limit is not
+  // position limit, gets the edge of that range; the other joints'
+  // acceleration is scaled as a whole into their acceleration limits (so
+  // that it keeps its direction: a barrier's push stays a push away). A joint without a published limit is not
   // bent for it. Throws std::invalid_argument unless the period is positive
   // and the fraction in (0, 1]. Allocates only here.
   void govern_limits(double control_period, double fraction);
@@ -122,6 +129,7 @@ class Law {
     Eigen::VectorXd target;
     Eigen::MatrixXd stiffness;
     Eigen::VectorXd pull_limit;  // empty: plain quadratic (see ir::Potential)
+    bool logged_only = false;    // set_tracking_frequency: no gradient
   };
   struct PointGoal {  // quadratic on a point position
     int term, body;
@@ -204,12 +212,14 @@ class Law {
     bool on = false;
     double period = 0.0;
     Eigen::VectorXd velocity, acceleration, lower, upper;
-    Eigen::VectorXd predicted, allowed;
+    Eigen::VectorXd predicted, allowed, low, high;
   } governor_;
   bool governed_ = false;
   // set_reference: the reference velocity, the feedforward and qd - it.
   bool tracking_ = false;
+  double tracking_frequency_ = 0.0;
   Eigen::VectorXd reference_velocity_, feedforward_, relative_velocity_;
+  Eigen::VectorXd tracking_acceleration_;
 };
 
 }  // namespace natmo
