@@ -96,6 +96,7 @@ struct TaskSettings {
   double resolution = ReplanOptions{}.resolution;
   double limit_fraction = PathFollowOptions{}.limit_fraction;
   double tracking_frequency = PathFollowOptions{}.tracking_frequency;
+  double corner_deviation = PathFollowOptions{}.max_deviation;
   bool scaled_saturation = false;  // SimulationOptions::scaled_saturation
 };
 
@@ -308,6 +309,7 @@ ModeRun run_mode(const ArmModel& model, const ProblemResult& problem,
   sim.scaled_saturation = options.task.scaled_saturation;
   sim.follow.limit_fraction = options.task.limit_fraction;
   sim.follow.tracking_frequency = options.task.tracking_frequency;
+  sim.follow.max_deviation = options.task.corner_deviation;
   PathObserver observer;
   RunResult r;
   try {
@@ -873,6 +875,10 @@ Command add_bench_command(CLI::App& natmo) {
   app->add_option(
       "--limit-fraction", t.limit_fraction,
       "Fraction of the joints' velocity and acceleration limits a replanned path is timed at");
+  app->add_option("--corner-deviation", t.corner_deviation,
+                  "How far a replanned path's rounded corners may cut them [rad]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app->add_option(
       "--tracking-frequency", t.tracking_frequency,
       "Natural frequency of the moving attractor that tracks a replanned path [rad/s]");

@@ -79,32 +79,63 @@ CollisionCheckOptions planner_validity(const ArmModel& model,
   return check;
 }
 
+namespace {
+
+// The first of `points` that `checker` finds invalid; fraction: its index
+// over the last index (0 for a single point).
+SegmentCheck first_invalid(CollisionChecker& checker,
+                           const std::vector<Eigen::VectorXd>& points) {
+  SegmentCheck out;
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    ++out.checked;
+    if (checker.valid(points[k])) continue;
+    out.valid = false;
+    out.fraction = points.size() > 1 ? static_cast<double>(k) /
+                                           static_cast<double>(points.size() - 1)
+                                     : 0.0;
+    out.q_blocked = points[k];
+    out.contact = checker.describe(checker.first_contact(points[k]));
+    break;
+  }
+  return out;
+}
+
+}  // namespace
+
 SegmentCheck check_straight_segment(const ArmModel& model, const ir::Task& task,
                                     const Eigen::VectorXd& q,
                                     const Eigen::VectorXd& q_goal,
                                     const ReplanOptions& options) {
-  SegmentCheck out;
   const CollisionCheckOptions check =
       planner_validity(model, task, q, &q_goal, options);
-  out.margin = check.margin;
   CollisionChecker checker(model, task.objects, check);
   const double length = (q_goal - q).norm();
   const int pieces = std::max(
       1,
       static_cast<int>(std::ceil(length / std::max(options.resolution, 1e-9))));
-  Eigen::VectorXd point = q;
+  std::vector<Eigen::VectorXd> points;
+  points.reserve(pieces + 1);
   for (int k = 0; k <= pieces; ++k) {
-    const double s = static_cast<double>(k) / pieces;
-    point = q + s * (q_goal - q);
-    ++out.checked;
-    if (checker.valid(point)) continue;
-    out.valid = false;
-    out.fraction = s;
-    out.q_blocked = point;
-    out.contact = checker.describe(checker.first_contact(point));
-    break;
+    points.push_back(q + (static_cast<double>(k) / pieces) * (q_goal - q));
   }
+  SegmentCheck out = first_invalid(checker, points);
+  out.margin = check.margin;
   return out;
+}
+
+int first_valid_set(const ArmModel& model, const ir::Task& task,
+                    const std::vector<std::vector<Eigen::VectorXd>>& candidates,
+                    double margin) {
+  CollisionCheckOptions check;
+  check.margin = margin;
+  CollisionChecker checker(model, task.objects, check);
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    const std::vector<Eigen::VectorXd>& points = candidates[c];
+    if (std::all_of(points.begin(), points.end(),
+                    [&](const Eigen::VectorXd& q) { return checker.valid(q); }))
+      return static_cast<int>(c);
+  }
+  return -1;
 }
 
 ReplanPlan plan_from_stall(const ArmModel& model, const ir::Task& task,
@@ -252,6 +283,11 @@ class StallReplanner final : public Replanner {
                              const Eigen::VectorXd& q,
                              const Eigen::VectorXd& q_goal) const override {
     return check_straight_segment(model, task, q, q_goal, options_);
+  }
+  int first_valid(const ArmModel& model, const ir::Task& task,
+                  const std::vector<std::vector<Eigen::VectorXd>>& candidates,
+                  double margin) const override {
+    return first_valid_set(model, task, candidates, margin);
   }
 
  private:

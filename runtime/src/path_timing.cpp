@@ -151,6 +151,29 @@ void TimedPath::build_geometry(const std::vector<Eigen::VectorXd>& waypoints,
   add_segment(from, points.back());
 }
 
+std::vector<Eigen::VectorXd> TimedPath::corner_points(
+    const std::vector<Eigen::VectorXd>& waypoints,
+    const PathTimingOptions& options, double step) {
+  if (!(step > 0.0) || !(options.max_deviation > 0.0))
+    throw PathTimingError("corner_points: step and max_deviation must be > 0");
+  std::vector<Eigen::VectorXd> points;
+  if (waypoints.size() < 3) return points;
+  TimedPath path;
+  path.dof_ = static_cast<int>(waypoints.front().size());
+  path.build_geometry(waypoints, options);
+  Eigen::VectorXd q(path.dof_), dq(path.dof_), ddq(path.dof_);
+  for (const Piece& piece : path.pieces_) {
+    if (!piece.arc) continue;
+    const int count =
+        std::max(1, static_cast<int>(std::ceil(piece.length / step)));
+    for (int k = 0; k <= count; ++k) {
+      path.geometry(piece.s0 + piece.length * k / count, q, dq, ddq);
+      points.push_back(q);
+    }
+  }
+  return points;
+}
+
 int TimedPath::piece_at(double s) const {
   auto it = std::upper_bound(
       pieces_.begin(), pieces_.end(), s,

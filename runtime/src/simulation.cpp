@@ -633,13 +633,41 @@ void ReplanSupervisor::start_following(double t, const Eigen::VectorXd& q,
   // arm that leaves it, instead of holding it off a path that runs closer to
   // an object than their influence.
   const double guard = std::max({plan.guard, plan.margin, 1e-3});
+  // The planner checked the path's segments; the rounded corners cut inside
+  // them and are checked here at the planner's margin: the deepest rounding
+  // that is valid, each a quarter as deep as the one before, else the
+  // shallowest.
+  constexpr int kCornerRounds = 4;
+  constexpr double kCornerStep = 0.01;  // rad of arc between checks
+  const auto check_start = std::chrono::steady_clock::now();
+  PathFollowOptions follow = o_.follow;
+  std::vector<double> depths{follow.max_deviation};
+  while (static_cast<int>(depths.size()) < kCornerRounds)
+    depths.push_back(0.25 * depths.back());
+  follow.max_deviation = depths.back();
+  if (o_.replanner) {
+    std::vector<std::vector<Eigen::VectorXd>> corners;
+    for (std::size_t k = 0; k + 1 < depths.size(); ++k) {
+      PathTimingOptions rounding;
+      rounding.max_deviation = depths[k];
+      corners.push_back(TimedPath::corner_points(path, rounding, kCornerStep));
+    }
+    const int valid =
+        o_.replanner->first_valid(model_, task_, corners, plan.margin);
+    if (valid >= 0) follow.max_deviation = depths[valid];
+  }
+  event.planning_time += std::chrono::duration<double>(
+                             std::chrono::steady_clock::now() - check_start)
+                             .count();
+  event.corner_deviation = follow.max_deviation;
   drive_.plan = std::make_unique<PathFollower>(
-      model_, task_, path, index, o_.follow, t, o_.control_period, guard);
+      model_, task_, path, index, follow, t, o_.control_period, guard);
   event.path_duration = drive_.plan->timing().duration();
   event.message = fmt::format(
-      "{}: planned {} waypoint{} ({:.3f} rad, clearance {:.1f} mm) in {:.1f} ms, timed at {:.2f} s",
+      "{}: planned {} waypoint{} ({:.3f} rad, clearance {:.1f} mm) in {:.1f} ms, corners within {:.3g} rad, timed at {:.2f} s",
       why, event.waypoints, event.waypoints == 1 ? "" : "s", plan.length,
-      1e3 * plan.margin, 1e3 * plan.planning_time, event.path_duration);
+      1e3 * plan.margin, 1e3 * event.planning_time, event.corner_deviation,
+      event.path_duration);
   event.start_offset = plan.start_offset;
   if (plan.start_offset > 0.0) {
     event.message += fmt::format(

@@ -25,7 +25,7 @@ struct ReplanOptions {
   double start_search_radius = 0.2;
   // The planner's clearance to scene objects; it is raised towards the
   // stall's clearance (see plan_from_stall). Touching is valid at 0.
-  double margin = 0.0;  // m
+  double margin = 0.003;  // m
   // The planner's time with the raised margin [s] (at most the task's
   // `within`): a raised margin that closes a narrow passage is given up
   // after this, and the rest of the time goes to the plain margin.
@@ -80,6 +80,12 @@ SegmentCheck check_straight_segment(const ArmModel& model, const ir::Task& task,
                                     const Eigen::VectorXd& q,
                                     const Eigen::VectorXd& q_goal,
                                     const ReplanOptions& options);
+
+// Replanner::first_valid of natmo::planning: one CollisionChecker with the
+// default validity and `margin` for every candidate.
+int first_valid_set(const ArmModel& model, const ir::Task& task,
+                    const std::vector<std::vector<Eigen::VectorXd>>& candidates,
+                    double margin);
 
 // The Replanner of natmo::planning: plan_from_stall with `options`, its
 // path densified to options.waypoint_spacing.

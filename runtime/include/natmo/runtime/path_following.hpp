@@ -49,7 +49,7 @@ namespace natmo {
 struct PathFollowOptions {
   // The path is timed at this fraction of each joint's velocity and
   // acceleration limits, leaving the rest for the tracking feedback.
-  double limit_fraction = 0.85;
+  double limit_fraction = 0.95;
   double tracking_frequency = 20.0;  // rad/s, w above
   double lag_slow = 0.05;            // rad: the clock slows beyond this error
   double lag_stop = 0.2;             // rad: and stops at this one
@@ -57,7 +57,9 @@ struct PathFollowOptions {
   double final_distance = 0.005;     // rad: ||q - q_end|| to hand back
   double final_speed = 0.05;         // rad/s: ||qd|| to hand back
   double settle_timeout = 2.0;       // s after the end: a stall
-  double max_deviation = 0.02;       // rad: corner rounding (TimedPath)
+  // rad: how far the rounded corners may cut (TimedPath); the replanning
+  // supervisor narrows it until the corners are valid for the planner.
+  double max_deviation = 0.1;
   // Plan from task.start at t = 0, as if the arm had stalled there, and
   // follow that path (the `plan` mode of `natmo bench mbm`: plan first, then
   // execute). Needs the task's `on stall replan`; counts as replan 1.
@@ -90,7 +92,7 @@ class PathFollower {
   // `path` starts at the arm's configuration q0 (the first point); `plan`
   // is the 1-based replan index used in mode(); `period` the control period
   // (the reference is set for the next sample). Throws PathTimingError for a
-  // path it cannot time. Keeps a reference to model and options.
+  // path it cannot time. Keeps a reference to model.
   PathFollower(const ArmModel& model, const ir::Task& task,
                const std::vector<Eigen::VectorXd>& path, int plan,
                const PathFollowOptions& options, double t_start, double period,
@@ -123,7 +125,7 @@ class PathFollower {
 
  private:
   const ArmModel& model_;
-  const PathFollowOptions& options_;
+  PathFollowOptions options_;
   TimedPath timing_;
   PathState state_;
   ArmData data_;

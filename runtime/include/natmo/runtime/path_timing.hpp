@@ -62,9 +62,18 @@ class TimedPath {
   // The time stretch applied so that the grid's samples meet the limits
   // (1: none).
   double limit_scale() const { return scale_; }
+  // Configurations on the rounded corners of the path through `waypoints`
+  // with options.max_deviation, the only places where it leaves the
+  // waypoints' segments, at most `step` [rad] of arc apart (each arc's ends
+  // included): what a planner that checked the segments has still to check.
+  // Empty for a path without corners. Geometry only: no timing.
+  static std::vector<Eigen::VectorXd> corner_points(
+      const std::vector<Eigen::VectorXd>& waypoints,
+      const PathTimingOptions& options, double step);
   int dof() const { return dof_; }
 
  private:
+  TimedPath() = default;
   // One piece of the geometry: a segment from `start` along `direction`, or
   // an arc of `radius` about `center` from `start` (angle 0) in the plane
   // spanned by the unit vectors `x` (towards the start) and `y`.

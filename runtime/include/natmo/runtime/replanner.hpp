@@ -77,6 +77,14 @@ class Replanner {
                                      const ir::Task& task,
                                      const Eigen::VectorXd& q,
                                      const Eigen::VectorXd& q_goal) const = 0;
+  // The index of the first of `candidates` whose configurations (no
+  // interpolation between them) are all valid for the planner with
+  // clearance `margin` to the objects; -1 when none is. For the rounded
+  // corners of a timed path (TimedPath::corner_points), deepest first.
+  virtual int first_valid(
+      const ArmModel& model, const ir::Task& task,
+      const std::vector<std::vector<Eigen::VectorXd>>& candidates,
+      double margin) const = 0;
 };
 
 }  // namespace natmo

@@ -150,7 +150,7 @@ struct SimulationOptions {
   // stop. kGovern also keeps every law's command within governor_fraction of
   // the limits (Law::govern_limits) and stops as kStop does.
   std::optional<ir::LimitAction> on_limit;
-  double governor_fraction = 0.95;
+  double governor_fraction = 0.99;
   StallClassifierSettings classifier;
   // Replanning, for a task with `on stall replan`: the planner (required by
   // such a task; natmo::make_replanner of natmo::planning gives OMPL's) and
@@ -256,6 +256,9 @@ struct ReplanEvent {
   double path_length = 0.0;    // rad, joint space, simplified path
   int waypoints = 0;
   double path_duration = 0.0;  // s, the path timed at the limits
+  // rad: how far its rounded corners cut (PathFollowOptions::max_deviation,
+  // narrowed until they are valid for the planner)
+  double corner_deviation = 0.0;
   // > 0: the stalled configuration was not valid and the plan starts this
   // far from it [rad] (ReplanPlan::start_offset).
   double start_offset = 0.0;
