@@ -171,6 +171,76 @@ TEST_CASE(
         RunStatus::kLimitExceeded);
 }
 
+TEST_CASE(
+    "on limit govern: a task too fast for the limits stays within them and converges") {
+  const natmo::ArmModel model = planar_with_accelerations();
+  natmo::ir::Task task = fast_task(model);
+  SimulationOptions o;
+  o.duration = 15.0;
+  task.on_limit = natmo::ir::LimitAction::kReport;
+  const natmo::RunResult reported = Simulator(model, task, o).run();
+  INFO("reported: velocity " << reported.limits.velocity.max_ratio
+                             << ", acceleration "
+                             << reported.limits.acceleration.max_ratio);
+  REQUIRE_FALSE(reported.limits.within());  // the task is too fast
+  CHECK(reported.governed_samples == 0);
+
+  task.on_limit = natmo::ir::LimitAction::kGovern;
+  const natmo::RunResult governed = Simulator(model, task, o).run();
+  INFO("governed: velocity " << governed.limits.velocity.max_ratio
+                             << ", acceleration "
+                             << governed.limits.acceleration.max_ratio);
+  CHECK(governed.status == RunStatus::kConverged);
+  CHECK(governed.limits.within());
+  CHECK(governed.governed_samples > 0);
+  // At the governor's fraction of each limit, and the limits are used.
+  const double fraction = o.governor_fraction;
+  // (up to the change of the dynamics within one step)
+  CHECK(governed.limits.velocity.max_ratio <= fraction + 1e-4);
+  CHECK(governed.limits.acceleration.max_ratio <= fraction + 1e-4);
+  CHECK(governed.limits.velocity.max_ratio > 0.9 * fraction);
+}
+
+TEST_CASE(
+    "on limit govern: a joint driven at its position limit brakes within the limits") {
+  // The goal lies 0.5 rad beyond the shoulder's upper limit: ungoverned the
+  // joint hits its hard stop at speed (the impact throws the elbow past its
+  // velocity limit); governed it brakes within its limits and comes to rest
+  // on the stop.
+  natmo::ArmModel model = planar_with_accelerations();
+  model.joints[0].upper = 0.6;
+  natmo::ir::Task task =
+      sim_test::make_task(model, Eigen::Vector2d(0.0, 0.0), 8.0);
+  task.terms.push_back(
+      sim_test::joint_goal(model, Eigen::Vector2d(1.1, 0.3), 40.0));
+  SimulationOptions o;
+  o.duration = 4.0;
+  o.stop_at_convergence = false;
+  o.stop_on_stall = false;
+  o.plant.joint_stops = true;
+  task.on_limit = natmo::ir::LimitAction::kReport;
+  const natmo::RunResult hit = Simulator(model, task, o).run();
+  INFO("ungoverned: stop hits " << hit.stop_hits << ", peak speed ratio "
+                                << hit.limits.velocity.max_ratio);
+  REQUIRE(hit.stop_hits > 0);
+  task.on_limit = natmo::ir::LimitAction::kGovern;
+  const natmo::RunResult braked = Simulator(model, task, o).run();
+  INFO("governed: stop hits " << braked.stop_hits
+                              << ", peak acceleration ratio "
+                              << braked.limits.acceleration.max_ratio
+                              << ", peak speed ratio "
+                              << braked.limits.velocity.max_ratio << ", status "
+                              << natmo::to_string(braked.status) << ", failure "
+                              << braked.failure << ", final q "
+                              << braked.final_q.transpose());
+  CHECK(braked.limits.within());
+  CHECK(braked.final_q[0] <= 0.6 + 1e-9);
+  CHECK(braked.final_q[0] > 0.6 - 1e-3);
+  // The elbow settles near its goal (a 0.03 rad offset remains while the
+  // shoulder is pressed on its stop).
+  CHECK(std::abs(braked.final_q[1] - 0.3) < 0.05);
+}
+
 TEST_CASE("expect within limits passes and fails") {
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
   natmo::ir::Expectation e;

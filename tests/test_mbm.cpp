@@ -275,6 +275,13 @@ TEST_CASE("mbm: natmo bench mbm runs the mini problems, hybrid reaches all",
     CHECK(r["collisions"] == 0);
     CHECK(r["final_error"].get<double>() < 0.01);
     CHECK(r["time_to_goal"].get<double>() > 0.0);
+    // Within every limit (`on limit govern`, the bench's default).
+    for (const char* ratio :
+         {"velocity_ratio", "acceleration_ratio", "effort_ratio"}) {
+      INFO(ratio);
+      CHECK(r[ratio].get<double>() > 0.0);
+      CHECK(r[ratio].get<double>() <= 1.0);
+    }
     const auto files = natmo::find_mbm_problems(kMini.string(), {});
     const auto it =
         std::find_if(files.begin(), files.end(),

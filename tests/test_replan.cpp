@@ -196,7 +196,7 @@ TEST_CASE("a moving attractor tracks a timed path within the limits") {
   CHECK(run.arrival > duration);
   CHECK(run.arrival < duration + 1.0);
   CHECK(run.max_lag < options.lag_slow);
-  // The path is timed at 85 % of the limits; the tracking stays inside them.
+  // The path is timed at 95 % of the limits; the tracking stays inside them.
   for (int j = 0; j < 2; ++j) {
     CHECK(run.peak_speed[j] <= model.joints[j].velocity_limit);
     CHECK(run.peak_acceleration[j] <= model.joints[j].acceleration_limit);

@@ -55,6 +55,9 @@ TEST_CASE("the step loop does not allocate") {
     options.plant.encoder_resolution = 1e-4;
     options.plant.delay = true;
   }
+  SECTION("the limit governor") {
+    task.on_limit = natmo::ir::LimitAction::kGovern;
+  }
   SECTION("continuous control, semi-implicit Euler") {
     options.continuous_control = true;
     options.integrator = natmo::Integrator::kSemiImplicitEuler;

@@ -467,53 +467,110 @@ void Law::govern_limits(double control_period, double fraction) {
   g.allowed.setZero(n);
   g.low.setZero(n);
   g.high.setZero(n);
+  g.bias.setZero(n);
+  g.command.setZero(n);
+  g.rhs.setZero(n);
+  g.system.setZero(n, n);
+  g.cholesky = Eigen::LLT<Eigen::MatrixXd>(n);
+  g.held.assign(n, false);
 }
 
+// The governor's steps (govern_limits): the ranges, the joints held at
+// their edges with the others' acceleration under that constraint, the scale
+// into the acceleration limits, and the fit into the effort limits.
 void Law::govern(const Eigen::Ref<const Eigen::VectorXd>& q,
                  const Eigen::Ref<const Eigen::VectorXd>& qd) {
   Governor& g = governor_;
   g.predicted = forward_dynamics(model_, data_, q, qd, torque_);
-  // Each joint's range of acceleration over one period: its speed kept
-  // below its velocity limit and below the speed from which its
-  // acceleration limit stops it at its position limit.
+  const Eigen::MatrixXd& mass = mass_matrix(model_, data_, q);
+  // The command is b + M a (b: C qd + g).
+  g.bias = torque_;
+  g.bias.noalias() -= mass * g.predicted;
+
+  // 1. Each joint's range of acceleration over one period: its speed kept
+  // below its velocity limit and below the speed from which it can still
+  // stop at its position limit, braking at its acceleration limit or at
+  // half what its effort limit gives its own inertia, whichever is less.
+  bool any_held = false;
   for (int j = 0; j < dof_; ++j) {
     const double a = g.acceleration[j];
+    const double brake = std::min(a, 0.5 * effort_limit_[j] / mass(j, j));
     double up = g.velocity[j], down = g.velocity[j];
-    if (a < kNoLimit) {
-      up = std::min(up,
-                    std::sqrt(2.0 * a * std::max(0.0, g.upper[j] - q[j])));
-      down = std::min(down,
-                      std::sqrt(2.0 * a * std::max(0.0, q[j] - g.lower[j])));
+    if (brake < kNoLimit) {
+      up = std::min(
+          up, std::sqrt(2.0 * brake * std::max(0.0, g.upper[j] - q[j])));
+      down = std::min(
+          down, std::sqrt(2.0 * brake * std::max(0.0, q[j] - g.lower[j])));
     }
-    g.high[j] = up < kNoLimit ? (up - qd[j]) / g.period : kNoLimit;
-    g.low[j] = down < kNoLimit ? (-down - qd[j]) / g.period : -kNoLimit;
+    const double high = up < kNoLimit ? (up - qd[j]) / g.period : kNoLimit;
+    const double low = down < kNoLimit ? (-down - qd[j]) / g.period : -kNoLimit;
+    // Never past the acceleration limit, even to brake.
+    g.high[j] = std::clamp(high, -a, a);
+    g.low[j] = std::min(std::clamp(low, -a, a), g.high[j]);
+    g.held[j] = g.predicted[j] > g.high[j] || g.predicted[j] < g.low[j];
+    any_held = any_held || g.held[j];
   }
-  // A joint that asks to pass its speed range gets the edge of it, on its
-  // own: a joint held at a stop would otherwise scale every other joint's
-  // acceleration to nothing. The others' acceleration is scaled as a whole
-  // into their acceleration limits, so that it keeps its direction (a
+
+  // 2. A joint that asks to pass its range is held at its edge; the others
+  // keep their torques and accelerate as the arm with those joints held
+  // does: M_ff a_f = tau_f - b_f - M_fh a_h (through the whole mass
+  // matrix, with the held rows and columns made the identity).
+  g.allowed = g.predicted;
+  if (any_held) {
+    g.system = mass;
+    g.rhs.noalias() = mass * g.predicted;  // tau - b
+    for (int h = 0; h < dof_; ++h) {
+      if (!g.held[h]) continue;
+      const double edge = std::clamp(g.predicted[h], g.low[h], g.high[h]);
+      g.rhs -= mass.col(h) * (edge - g.predicted[h]);
+      g.system.row(h).setZero();
+      g.system.col(h).setZero();
+      g.system(h, h) = 1.0;
+    }
+    for (int h = 0; h < dof_; ++h) {
+      if (g.held[h])
+        g.rhs[h] = std::clamp(g.predicted[h], g.low[h], g.high[h]);
+    }
+    g.cholesky.compute(g.system);
+    g.allowed = g.rhs;
+    g.cholesky.solveInPlace(g.allowed);
+  }
+
+  // 3. The free joints' acceleration scaled as a whole into their
+  // acceleration limits and ranges, so that it keeps its direction (a
   // barrier's push stays a push away).
   double scale = 1.0;
   for (int j = 0; j < dof_; ++j) {
-    const double a = g.predicted[j];
-    if (a > g.high[j] || a < g.low[j]) continue;
-    if (std::abs(a) > g.acceleration[j])
-      scale = std::min(scale, g.acceleration[j] / std::abs(a));
+    if (g.held[j]) continue;
+    const double a = g.allowed[j];
+    if (a > g.high[j]) scale = std::min(scale, std::max(0.0, g.high[j] / a));
+    if (a < g.low[j]) scale = std::min(scale, std::max(0.0, g.low[j] / a));
   }
-  bool bent = scale < 1.0;
+  bool bent = any_held || scale < 1.0;
   for (int j = 0; j < dof_; ++j) {
-    const double a = g.predicted[j];
-    const double limit = g.acceleration[j];
-    const double high = std::clamp(g.high[j], -limit, limit);
-    const double low = std::clamp(g.low[j], -limit, limit);
-    const double wanted = a > g.high[j] || a < g.low[j] ? a : scale * a;
-    g.allowed[j] = std::clamp(wanted, std::min(low, high), high);
-    bent = bent || g.allowed[j] != a;
+    if (g.held[j]) continue;
+    // A range that excludes zero (a joint braking from beyond its cap)
+    // still clips it on its own.
+    g.allowed[j] = std::clamp(scale * g.allowed[j], g.low[j], g.high[j]);
   }
-  if (!bent) return;
+  bool over_effort = false;
+  for (int j = 0; j < dof_; ++j)
+    over_effort = over_effort || std::abs(torque_[j]) > effort_limit_[j];
+  if (!bent && !over_effort) return;
+
+  // 4. Clipped at the effort limits one joint at a time, the command would
+  // accelerate the others through M past their limits: the acceleration is
+  // scaled as a whole until b + s M a fits.
+  g.command.noalias() = mass * g.allowed;
+  double fit = 1.0;
+  for (int j = 0; j < dof_; ++j) {
+    const double b = g.bias[j], u = g.command[j], limit = effort_limit_[j];
+    if (std::abs(b + u) <= limit) continue;
+    const double bound = (u > 0.0 ? limit : -limit) - b;
+    fit = std::min(fit, std::max(0.0, bound / u));
+  }
+  torque_ = g.bias + fit * g.command;
   governed_ = true;
-  g.allowed -= g.predicted;
-  torque_.noalias() += mass_matrix(model_, data_, q) * g.allowed;
 }
 
 void Law::add_speed_brake(const Eigen::Ref<const Eigen::VectorXd>& q,

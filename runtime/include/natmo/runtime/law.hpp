@@ -14,6 +14,7 @@
 // through the IR's generic evaluation.
 #pragma once
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <stdexcept>
 #include <string>
@@ -89,12 +90,16 @@ class Law {
   // acceleration under its command, a = M^-1 (tau - C qd - g), and bends it
   // into what `fraction` of the joints' limits allow over one control
   // period. A joint asking for more speed than its velocity limit, or than
-  // the speed from which its acceleration limit can still stop it at its
-  // position limit, gets the edge of that range; the other joints'
-  // acceleration is scaled as a whole into their acceleration limits (so
-  // that it keeps its direction: a barrier's push stays a push away). A joint without a published limit is not
-  // bent for it. Throws std::invalid_argument unless the period is positive
-  // and the fraction in (0, 1]. Allocates only here.
+  // the speed from which it can still stop at its position limit (braking
+  // at its acceleration limit, or at half of what its effort limit gives
+  // its own inertia M_jj(q) if that is less), is held at the edge of that
+  // range; the other joints keep their torques and accelerate as the arm
+  // with those joints held does, scaled as a whole into their limits (so
+  // that it keeps its direction: a barrier's push stays a push away), and
+  // further where the command would pass an effort limit. A joint without
+  // a published limit is not bent for it. Throws std::invalid_argument
+  // unless the period is positive and the fraction in (0, 1]. Allocates
+  // only here.
   void govern_limits(double control_period, double fraction);
   // Whether the last torque() was bent by the governor.
   bool governed() const { return governed_; }
@@ -212,7 +217,10 @@ class Law {
     bool on = false;
     double period = 0.0;
     Eigen::VectorXd velocity, acceleration, lower, upper;
-    Eigen::VectorXd predicted, allowed, low, high;
+    Eigen::VectorXd predicted, allowed, low, high, bias, command, rhs;
+    Eigen::MatrixXd system;  // M with the held joints' rows made identity
+    Eigen::LLT<Eigen::MatrixXd> cholesky;
+    std::vector<bool> held;
   } governor_;
   bool governed_ = false;
   // set_reference: the reference velocity, the feedforward and qd - it.
