@@ -35,6 +35,7 @@
 #include "natmo/compiler/lower.hpp"
 #include "natmo/compiler/parser.hpp"
 #include "natmo/compiler/sema.hpp"
+#include "natmo/ir/read_file.hpp"
 #include "natmo/planning/replan.hpp"
 #include "natmo/runtime/expectations.hpp"
 
@@ -200,7 +201,7 @@ std::vector<ExpectedError> read_expected_errors(const std::string& path) {
       R"(^\s*#\s*expect-error:\s*(?:(\d+):(\d+):\s+)?(.*?)\s*$)");
   std::vector<ExpectedError> expected;
   std::string text, error;
-  if (!compiler::read_text_file(path, &text, &error)) return expected;
+  if (!read_regular_file(path, &text, &error)) return expected;
   std::istringstream in(text);
   std::string line;
   for (int number = 1; std::getline(in, line); ++number) {
@@ -277,7 +278,7 @@ void check_fail_file(FileJob& job) {
 // task file, so that its errors are reported.
 bool declares_task(const std::string& path) {
   std::string text, error;
-  if (!compiler::read_text_file(path, &text, &error)) return true;
+  if (!read_regular_file(path, &text, &error)) return true;
   compiler::SourceManager sources;
   compiler::DiagnosticEngine diags(sources);
   const int id = sources.add(path, std::move(text));

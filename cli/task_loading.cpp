@@ -3,14 +3,13 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <fstream>
 #include <ostream>
-#include <sstream>
 
 #include "command.hpp"
 #include "natmo/compiler/driver.hpp"
 #include "natmo/compiler/lower.hpp"
 #include "natmo/compiler/sema.hpp"
+#include "natmo/ir/read_file.hpp"
 #include "natmo/model/robots.hpp"
 
 namespace natmo::cli {
@@ -44,13 +43,12 @@ std::string choose_task(const std::string& path,
 // The IR as `natmo compile --emit json` writes it: read, checked by
 // ir::validate, and its robot built from the IR's reference.
 LoadedTask load_ir_json(const std::string& path, const std::string& task_name) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw UsageError(fmt::format("cannot read '{}'", path));
-  std::ostringstream text;
-  text << in.rdbuf();
+  std::string text, why;
+  if (!read_regular_file(path, &text, &why))
+    throw UsageError(fmt::format("cannot read '{}': {}", path, why));
   LoadedTask loaded;
   try {
-    loaded.program = ir::from_json(text.str());
+    loaded.program = ir::from_json(text);
   } catch (const std::exception& e) {
     throw UsageError(fmt::format("'{}': {}", path, e.what()));
   }

@@ -10,6 +10,7 @@ add_library(natmo_ir
   src/ir.cpp
   src/ir_print.cpp
   src/ir_json.cpp
+  src/read_file.cpp
 )
 add_library(natmo::ir ALIAS natmo_ir)
 target_include_directories(natmo_ir PUBLIC

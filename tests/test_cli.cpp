@@ -539,6 +539,8 @@ TEST_CASE("run reports an IR file it cannot use with status 2", "[cli]") {
   SECTION("no such file") {
     const RunResult run = run_natmo({"run", "no_such_task.ir.json"});
     CHECK(run.status == 2);
-    CHECK(run.err == "natmo: error: cannot read 'no_such_task.ir.json'\n");
+    CHECK(
+        run.err ==
+        "natmo: error: cannot read 'no_such_task.ir.json': No such file or directory\n");
   }
 }

@@ -1,5 +1,7 @@
 #include "natmo/compiler/driver.hpp"
 
+#include <fmt/format.h>
+
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -15,6 +17,7 @@
 #include "natmo/compiler/parser.hpp"
 #include "natmo/compiler/scene_yaml.hpp"
 #include "natmo/compiler/sema.hpp"
+#include "natmo/ir/read_file.hpp"
 #include "natmo/model/robots.hpp"
 
 namespace natmo::compiler {
@@ -68,7 +71,7 @@ void parse_with_imports(Compilation& c, int id,
                      written);
       continue;
     }
-    if (!read_text_file(name, &text, &why)) {
+    if (!read_regular_file(name, &text, &why)) {
       c.diags.report(DiagnosticKind::kCannotOpenFile, import.path.range,
                      written, why);
       continue;
@@ -168,11 +171,14 @@ std::optional<Compilation::LoadedRobot> resolve_robot(
     // Read here, so that messages name the file as written: the resolved
     // path depends on the folder natmo runs in.
     std::string urdf, why;
-    if (!read_text_file(source, &urdf, &why)) {
+    if (!read_regular_file(source, &urdf, &why)) {
       Compilation::LoadedRobot loaded;
       loaded.source = source;
+      std::error_code missing;
       loaded.error =
-          "there is no such file or it cannot be read (a relative path starts from the task file's folder)";
+          std::filesystem::exists(source, missing)
+              ? fmt::format("cannot read the file: {}", why)
+              : "there is no such file or it cannot be read (a relative path starts from the task file's folder)";
       return loaded;
     }
     Compilation::LoadedRobot loaded =
@@ -222,27 +228,9 @@ void check_if_parsed(Compilation& c) {
   if (!c.files.empty() && !c.diags.has_errors()) resolve_and_check(c);
 }
 
-bool read_text_file(const std::string& path, std::string* text,
-                    std::string* error) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    *error = "it is a directory";
-    return false;
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    *error = "no such file or not readable";
-    return false;
-  }
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  *text = buffer.str();
-  return true;
-}
-
 std::unique_ptr<Compilation> load_file(const std::string& path) {
   std::string text, error;
-  if (!read_text_file(path, &text, &error)) {
+  if (!read_regular_file(path, &text, &error)) {
     auto c = std::make_unique<Compilation>();
     c->diags.report(DiagnosticKind::kCannotOpenFile, ast::SourceRange{}, path,
                     error);
@@ -347,7 +335,7 @@ int run_fmt(const std::string& path, bool check_only, bool in_place,
             std::ostream& out, std::ostream& err) {
   std::string text, error;
   Compilation c;
-  if (!read_text_file(path, &text, &error)) {
+  if (!read_regular_file(path, &text, &error)) {
     c.diags.report(DiagnosticKind::kCannotOpenFile, ast::SourceRange{}, path,
                    error);
     err << c.diags.render();

@@ -4,6 +4,11 @@
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Geometry>
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+
+#include "natmo/ir/read_file.hpp"
 
 namespace natmo::compiler {
 
@@ -44,14 +49,30 @@ ast::ShapeProperty scalar_property(const std::string& key, double value,
   return property;
 }
 
+// A scene number: finite, or the file is refused at the number's line.
+struct NotFinite : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+double number(const YAML::Node& node) {
+  const double value = node.as<double>();
+  if (!std::isfinite(value)) {
+    throw NotFinite(fmt::format("line {}: the number '{}' is not finite",
+                                node.Mark().line + 1, node.Scalar()));
+  }
+  return value;
+}
+double number(const YAML::Node& node, double fallback) {
+  return node ? number(node) : fallback;
+}
+
 // A position as [x, y, z] or {x:, y:, z:}.
 Eigen::Vector3d read_position(const YAML::Node& node) {
   if (!node) return Eigen::Vector3d::Zero();
   if (node.IsSequence()) {
-    return {node[0].as<double>(), node[1].as<double>(), node[2].as<double>()};
+    return {number(node[0]), number(node[1]), number(node[2])};
   }
-  return {node["x"].as<double>(0.0), node["y"].as<double>(0.0),
-          node["z"].as<double>(0.0)};
+  return {number(node["x"], 0.0), number(node["y"], 0.0),
+          number(node["z"], 0.0)};
 }
 
 // An orientation quaternion as [x, y, z, w] or {x:, y:, z:, w:}.
@@ -59,12 +80,11 @@ Eigen::Quaterniond read_orientation(const YAML::Node& node) {
   if (!node) return Eigen::Quaterniond::Identity();
   Eigen::Quaterniond q;
   if (node.IsSequence()) {
-    q = Eigen::Quaterniond(node[3].as<double>(), node[0].as<double>(),
-                           node[1].as<double>(), node[2].as<double>());
+    q = Eigen::Quaterniond(number(node[3]), number(node[0]), number(node[1]),
+                           number(node[2]));
   } else {
-    q = Eigen::Quaterniond(node["w"].as<double>(1.0), node["x"].as<double>(0.0),
-                           node["y"].as<double>(0.0),
-                           node["z"].as<double>(0.0));
+    q = Eigen::Quaterniond(number(node["w"], 1.0), number(node["x"], 0.0),
+                           number(node["y"], 0.0), number(node["z"], 0.0));
   }
   if (q.norm() < 1e-12) return Eigen::Quaterniond::Identity();
   return q.normalized();
@@ -83,11 +103,20 @@ Eigen::Vector3d rpy_of(const Eigen::Matrix3d& r) {
 SceneYamlResult read_scene_yaml(const std::string& path,
                                 const ast::SourceRange& range) {
   SceneYamlResult result;
+  std::string text, why;
+  if (!read_regular_file(path, &text, &why)) {
+    std::error_code missing;
+    result.error =
+        std::filesystem::exists(path, missing)
+            ? why
+            : "there is no such file or it cannot be read (a relative path starts from the folder of the file that names it)";
+    return result;
+  }
   try {
-    const YAML::Node root = YAML::LoadFile(path);
+    const YAML::Node root = YAML::Load(text);
     YAML::Node objects = root["world"] ? root["world"]["collision_objects"]
                                        : root["collision_objects"];
-    if (!objects) {
+    if (!objects || !objects.IsSequence()) {
       result.error = "no world.collision_objects list";
       return result;
     }
@@ -122,22 +151,20 @@ SceneYamlResult read_scene_yaml(const std::string& path,
             vector_property("at", pose.translation(), ast::Unit::kM, range));
         if (type == "box") {
           shape.kind = ast::ShapeKind::kBox;
-          shape.properties.push_back(
-              vector_property("size",
-                              {dims[0].as<double>(), dims[1].as<double>(),
-                               dims[2].as<double>()},
-                              ast::Unit::kM, range));
+          shape.properties.push_back(vector_property(
+              "size", {number(dims[0]), number(dims[1]), number(dims[2])},
+              ast::Unit::kM, range));
         } else if (type == "sphere") {
           shape.kind = ast::ShapeKind::kSphere;
           shape.properties.push_back(
-              scalar_property("radius", dims[0].as<double>(), range));
+              scalar_property("radius", number(dims[0]), range));
         } else if (type == "cylinder") {
           // MoveIt: dimensions = [height, radius], along the local z axis.
           shape.kind = ast::ShapeKind::kCylinder;
           shape.properties.push_back(
-              scalar_property("radius", dims[1].as<double>(), range));
+              scalar_property("radius", number(dims[1]), range));
           shape.properties.push_back(
-              scalar_property("length", dims[0].as<double>(), range));
+              scalar_property("length", number(dims[0]), range));
         } else {
           result.skipped.emplace_back(shape.name.text,
                                       type.empty() ? "unnamed" : type);
@@ -151,9 +178,8 @@ SceneYamlResult read_scene_yaml(const std::string& path,
         result.objects.push_back(std::move(shape));
       }
     }
-  } catch (const YAML::BadFile&) {
-    result.error =
-        "there is no such file or it cannot be read (a relative path starts from the folder of the file that names it)";
+  } catch (const NotFinite& e) {
+    result.error = e.what();
   } catch (const YAML::Exception& e) {
     result.error = e.what();
   }

@@ -19,14 +19,16 @@
 
 #include <urdf_parser/urdf_parser.h>
 #include <algorithm>
-#include <cerrno>
+#include <cctype>
 #include <cmath>
-#include <cstring>
-#include <fstream>
+#include <cstdlib>
 #include <map>
 #include <mutex>
 #include <sstream>
 
+#include "natmo/ir/read_file.hpp"
+#include "natmo/model/arm_data.hpp"
+#include "natmo/model/dynamics.hpp"
 #include "natmo/model/robots.hpp"
 
 namespace natmo {
@@ -443,16 +445,12 @@ ArmModel load_urdf_string(const std::string& urdf_xml,
 
 ArmModel load_urdf_file(const std::string& path, const std::string& base,
                         const std::string& tip) {
-  std::ifstream file(path, std::ios::binary);
-  if (!file) {
-    const int error = errno;
-    throw ModelError(
-        fmt::format("cannot open URDF file '{}': {}; check the path", path,
-                    error != 0 ? std::strerror(error) : "unreadable"));
+  std::string text, why;
+  if (!read_regular_file(path, &text, &why)) {
+    throw ModelError(fmt::format(
+        "cannot open URDF file '{}': {}; check the path", path, why));
   }
-  std::ostringstream text;
-  text << file.rdbuf();
-  return load_urdf_string(text.str(), path, base, tip);
+  return load_urdf_string(text, path, base, tip);
 }
 
 }  // namespace natmo

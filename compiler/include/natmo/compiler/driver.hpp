@@ -34,10 +34,6 @@ void resolve_and_check(Compilation& c);
 // so checking it would report consequences of the same mistake.
 void check_if_parsed(Compilation& c);
 
-// Reads a whole file; false when it cannot be opened.
-bool read_text_file(const std::string& path, std::string* text,
-                    std::string* error);
-
 struct CheckOptions {
   bool explain = false;  // print the stability analysis of each task
 };
