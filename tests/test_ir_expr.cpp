@@ -1,5 +1,7 @@
 // The expression DAG: every form's symbolic gradient against central finite
 // differences, simplification, sharing, compaction and printing.
+#include <fmt/format.h>
+
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <functional>
@@ -11,6 +13,7 @@
 
 using natmo::ir::Expr;
 using natmo::ir::ExprBuilder;
+using natmo::ir::ExprNode;
 using natmo::ir::NodeId;
 using natmo::ir::Op;
 
@@ -258,4 +261,29 @@ TEST_CASE("function names map to operations", "[ir][expr]") {
   CHECK_FALSE(natmo::ir::function_op("sinh", &op));
   CHECK_FALSE(natmo::ir::is_smooth(Op::kAbs));
   CHECK(natmo::ir::is_smooth(Op::kAtan2));
+}
+
+TEST_CASE("validation bounds an expression's depth", "[ir][expr]") {
+  // A chain x, sin(x), sin(sin(x)), ...: depth = nodes. Built by hand, as an
+  // IR file could hold it (the builder would share nothing here either).
+  auto chain = [](int depth) {
+    Expr e;
+    e.vars.push_back({"q[0]", 0, 0});
+    ExprNode var;
+    var.op = Op::kVar;
+    var.var = 0;
+    e.nodes.push_back(var);
+    for (int i = 1; i < depth; ++i) {
+      ExprNode node;
+      node.op = Op::kSin;
+      node.a = i - 1;
+      e.nodes.push_back(node);
+    }
+    e.root = depth - 1;
+    return e;
+  };
+  CHECK(natmo::ir::validate(chain(natmo::ir::kMaxExprDepth)).empty());
+  CHECK(natmo::ir::validate(chain(natmo::ir::kMaxExprDepth + 1)) ==
+        fmt::format("node {} is nested more than {} levels deep",
+                    natmo::ir::kMaxExprDepth, natmo::ir::kMaxExprDepth));
 }

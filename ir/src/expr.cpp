@@ -532,6 +532,8 @@ std::string to_infix(const Expr& expr, NodeId node, int precision) {
 std::string validate(const Expr& expr) {
   const auto count = static_cast<NodeId>(expr.nodes.size());
   auto bad = [&](NodeId id) { return id < 0 || id >= count; };
+  // Depth by node, in one pass: children precede their parents.
+  std::vector<int> depth(expr.nodes.size(), 1);
   for (NodeId i = 0; i < count; ++i) {
     const ExprNode& n = expr.nodes[i];
     if (static_cast<int>(n.op) > static_cast<int>(Op::kStep)) {
@@ -549,6 +551,12 @@ std::string validate(const Expr& expr) {
     if (n.op == Op::kVar &&
         (n.var < 0 || n.var >= static_cast<int>(expr.vars.size()))) {
       return fmt::format("node {} uses undeclared variable {}", i, n.var);
+    }
+    if (k >= 1) depth[i] = 1 + depth[n.a];
+    if (k == 2) depth[i] = std::max(depth[i], 1 + depth[n.b]);
+    if (depth[i] > kMaxExprDepth) {
+      return fmt::format("node {} is nested more than {} levels deep", i,
+                         kMaxExprDepth);
     }
   }
   if (expr.root != kNoNode && bad(expr.root)) return "root out of range";

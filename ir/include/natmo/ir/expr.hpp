@@ -124,8 +124,13 @@ double evaluate_with_gradient(const Expr& expr,
 // significant digits when it is positive.
 std::string to_infix(const Expr& expr, NodeId node, int precision = 0);
 
-// Checks that nodes are topologically ordered and ids in range; empty string
-// when valid, else what is wrong.
+// The deepest expression accepted: differentiation and printing recurse
+// over the DAG, so an IR from a file must not nest deeper. The compiler's
+// own expressions stay far below it (the parser bounds a potential).
+inline constexpr int kMaxExprDepth = 10000;
+
+// Checks that nodes are topologically ordered, ids in range and the depth at
+// most kMaxExprDepth; empty string when valid, else what is wrong.
 std::string validate(const Expr& expr);
 
 }  // namespace natmo::ir
