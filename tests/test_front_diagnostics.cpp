@@ -67,6 +67,15 @@ std::map<DK, Maker> triggers() {
   t[DK::kUnexpectedCharacter] = text("use robot panda @\n");
   t[DK::kUnterminatedString] = text("import \"abc\n");
   t[DK::kInvalidNumber] = text(task("  limits margin 1.2.3 gain 1\n"));
+  t[DK::kNumberOutOfRange] = text(task("  potential p = 1e400 * q[0]\n"));
+  t[DK::kExpressionTooDeep] =
+      text(task("  potential p = " + std::string(101, '(') + "q[0]" +
+                std::string(101, ')') + "\n"));
+  t[DK::kExpressionTooLong] = [] {
+    std::string sum = "q[0]";
+    for (int i = 0; i < 1001; ++i) sum += " + 1";
+    return compile(task("  potential p = " + sum + "\n"));
+  };
   t[DK::kExpectedToken] = text(task("  goal tip [0, 0, 0] stiffness 1\n"));
   t[DK::kUnknownItem] = text("tsk t {\n}\n");
   t[DK::kUnknownStatement] = text(task("  gaol q [0]\n"));
@@ -85,6 +94,15 @@ std::map<DK, Maker> triggers() {
     auto c = load_file((temp_dir() / "cycle_a.natmo").string());
     resolve_and_check(*c);
     return c;
+  };
+  t[DK::kImportTooDeep] = [] {
+    // chain_0 imports chain_1 ... imports chain_70: deeper than 64.
+    for (int i = 0; i < 70; ++i) {
+      write("chain_" + std::to_string(i) + ".natmo",
+            "import \"chain_" + std::to_string(i + 1) + ".natmo\"\n");
+    }
+    write("chain_70.natmo", "\n");
+    return load_file((temp_dir() / "chain_0.natmo").string());
   };
   t[DK::kSceneFileError] = text("scene s from \"no_such_scene.yaml\"\n");
   t[DK::kSceneFileSkipped] = [] {
@@ -410,4 +428,40 @@ TEST_CASE("diagnostics: replanning outcomes without `on stall replan` warn",
   // `on stall replan` after the expectation counts too.
   CHECK(compile(task("  expect replans <= 2\n  on stall replan\n"))
             ->diags.render() == "");
+}
+
+TEST_CASE("diagnostics: the bounds on one expression are exact",
+          "[front][diagnostics][limits]") {
+  // q[0] is two levels: the expression and its index.
+  auto nested = [](int levels) {
+    return std::string(static_cast<std::size_t>(levels - 2), '(') + "q[0]" +
+           std::string(static_cast<std::size_t>(levels - 2), ')');
+  };
+  auto sum = [](int operations) {
+    std::string text = "q[0]";
+    for (int i = 0; i < operations; ++i) text += " + 1";
+    return text;
+  };
+  // 100 levels and 1,000 operations are accepted; one more of either is
+  // refused.
+  CHECK(
+      compile(task("  potential p = " + nested(100) + "\n"))->diags.render() ==
+      "");
+  CHECK(compile(task("  potential p = " + nested(101) + "\n"))
+            ->diags.has(DK::kExpressionTooDeep));
+  CHECK(compile(task("  potential p = " + sum(1000) + "\n"))->diags.render() ==
+        "");
+  const auto too_long = compile(task("  potential p = " + sum(1001) + "\n"));
+  REQUIRE(too_long->diags.error_count() == 1);
+  CHECK(too_long->diags.has(DK::kExpressionTooLong));
+  // The count starts again for each potential.
+  CHECK(compile(task("  potential a = " + sum(1000) +
+                     "\n  potential b = " + sum(1000) + "\n"))
+            ->diags.render() == "");
+  // A deep expression reports once, at the token past the bound, and the
+  // rest of the file is still checked.
+  const auto deep =
+      compile(task("  potential p = " + nested(5000) + "\n  gaol q [0]\n"));
+  CHECK(deep->diags.error_count() == 2);
+  CHECK(deep->diags.has(DK::kUnknownStatement));
 }

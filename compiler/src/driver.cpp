@@ -24,6 +24,9 @@ namespace natmo::compiler {
 
 namespace {
 
+// The longest chain of imports (a file importing one that imports ...).
+constexpr std::size_t kMaxImportDepth = 64;
+
 // Parses file `id` and the files it imports, depth first. `active` holds the
 // files on the current import path (a cycle) and `loaded` every file seen.
 void parse_with_imports(Compilation& c, int id,
@@ -65,6 +68,13 @@ void parse_with_imports(Compilation& c, int id,
       continue;
     }
     if (loaded.count(key)) continue;  // imported twice: once is enough
+    // Each level is a recursion of this function: bounded, like the
+    // parser's nesting.
+    if (active.size() >= kMaxImportDepth) {
+      c.diags.report(DiagnosticKind::kImportTooDeep, import.path.range, written,
+                     kMaxImportDepth);
+      continue;
+    }
     std::string text, why;
     if (!std::filesystem::exists(path, error)) {
       c.diags.report(DiagnosticKind::kImportNotFound, import.path.range,

@@ -4,6 +4,8 @@
 
 #include <cctype>
 #include <charconv>
+#include <cmath>
+#include <system_error>
 
 namespace natmo::compiler {
 
@@ -208,14 +210,23 @@ class Lexer {
     }
     const char* first = text_.data() + start;
     const char* last = text_.data() + pos_;
+    std::from_chars_result parsed{};
     if (*first == '.') {
       // from_chars wants a leading digit.
       std::string padded(1, '0');
       padded.append(first, last);
-      std::from_chars(padded.data(), padded.data() + padded.size(),
-                      token.number);
+      parsed = std::from_chars(padded.data(), padded.data() + padded.size(),
+                               token.number);
     } else {
-      std::from_chars(first, last, token.number);
+      parsed = std::from_chars(first, last, token.number);
+    }
+    // 1e400 would be inf and 1e-400 a silent zero: every number of a task
+    // file is a finite double as written.
+    if (parsed.ec == std::errc::result_out_of_range ||
+        !std::isfinite(token.number)) {
+      token.number = 0.0;
+      diags_.report(DiagnosticKind::kNumberOutOfRange, token.range,
+                    std::string(token.text));
     }
   }
 

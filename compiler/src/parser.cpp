@@ -17,6 +17,13 @@ using ast::SourceRange;
 
 struct SyntaxError {};
 
+// Bounds on one expression. Every pass over its tree (the checks, lowering,
+// differentiation, printing, even its destructor) recurses, so the tree's
+// depth must stay far inside the stack: nesting is bounded here, and so is
+// the length of a chain like a + b + c + ..., which is as deep as it is long.
+constexpr int kMaxExpressionDepth = 100;
+constexpr int kMaxExpressionOperations = 1000;
+
 const std::vector<std::string> kTopLevelWords = {"use", "robot", "scene",
                                                  "task", "import"};
 const std::vector<std::string> kTaskWords = {
@@ -78,6 +85,7 @@ class Parser {
 
   ast::Expr parse_standalone_expression() {
     try {
+      expression_operations_ = 0;
       ast::Expr expr = parse_expr();
       if (!at(TokenKind::kEnd) && !at(TokenKind::kNewline)) {
         error(DiagnosticKind::kExtraTokens, peek().range, describe(peek()));
@@ -656,6 +664,7 @@ class Parser {
     ast::Potential potential;
     potential.name = expect_name("the potential's name");
     expect(TokenKind::kEquals, "`=`");
+    expression_operations_ = 0;
     potential.body = parse_expr();
     potential.range = from(begin);
     return potential;
@@ -979,10 +988,38 @@ class Parser {
     return expr;
   }
 
+  // One more operator (a sign, a binary operator or a call) at the next
+  // token. q[i] and tip.x are variables to the user and are not counted.
+  void count_operation() {
+    if (++expression_operations_ > kMaxExpressionOperations) {
+      error(DiagnosticKind::kExpressionTooLong, peek().range,
+            kMaxExpressionOperations);
+    }
+  }
+
+  // Counts one level of nesting for its lifetime.
+  class NestingLevel {
+   public:
+    explicit NestingLevel(Parser& parser) : parser_(parser) {
+      if (++parser_.expression_depth_ > kMaxExpressionDepth) {
+        --parser_.expression_depth_;  // no destructor after a throw here
+        parser_.error(DiagnosticKind::kExpressionTooDeep, parser_.peek().range,
+                      kMaxExpressionDepth);
+      }
+    }
+    ~NestingLevel() { --parser_.expression_depth_; }
+    NestingLevel(const NestingLevel&) = delete;
+    NestingLevel& operator=(const NestingLevel&) = delete;
+
+   private:
+    Parser& parser_;
+  };
+
   // expr = term { ( "+" | "-" ) term } ;
   ast::Expr parse_expr() {
     ast::Expr lhs = parse_term();
     while (at(TokenKind::kPlus) || at(TokenKind::kMinus)) {
+      count_operation();
       const char op = advance().text[0];
       lhs = binary(op, std::move(lhs), parse_term());
     }
@@ -993,6 +1030,7 @@ class Parser {
   ast::Expr parse_term() {
     ast::Expr lhs = parse_unary();
     while (at(TokenKind::kStar) || at(TokenKind::kSlash)) {
+      count_operation();
       const char op = advance().text[0];
       lhs = binary(op, std::move(lhs), parse_unary());
     }
@@ -1000,8 +1038,12 @@ class Parser {
   }
 
   // unary = ( "-" | "+" ) unary | power ;
+  // Every recursion of the expression rules passes through here, so the
+  // nesting is counted here only.
   ast::Expr parse_unary() {
+    const NestingLevel level(*this);
     if (at(TokenKind::kMinus) || at(TokenKind::kPlus)) {
+      count_operation();
       const Token& op = advance();
       ast::Expr operand = parse_unary();
       ast::Expr expr;
@@ -1018,6 +1060,7 @@ class Parser {
   ast::Expr parse_power() {
     ast::Expr base = parse_postfix();
     if (at(TokenKind::kCaret)) {
+      count_operation();
       advance();
       return binary('^', std::move(base), parse_unary());
     }
@@ -1080,6 +1123,7 @@ class Parser {
       expr.text = std::string(name.text);
       expr.name_range = name.range;
       if (at(TokenKind::kLeftParen)) {
+        count_operation();
         advance();
         expr.kind = ast::ExprKind::kCall;
         if (!at(TokenKind::kRightParen)) {
@@ -1111,6 +1155,8 @@ class Parser {
   std::size_t pos_ = 0;
   ast::File file_;
   std::set<int> lexer_error_lines_;
+  int expression_depth_ = 0;
+  int expression_operations_ = 0;
 };
 
 }  // namespace

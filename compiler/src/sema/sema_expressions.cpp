@@ -36,13 +36,13 @@ Dimension Checker::check_expr(const ast::Expr& e,
             index.kind == ast::ExprKind::kNumber ? index.text : "expression");
         return Dimension::kNone;
       }
-      const int i = static_cast<int>(index.number);
-      if (i >= c_.arm->dof()) {
-        d_.report(DK::kJointIndexOutOfRange, index.range, i, c_.robot_name,
-                  c_.arm->dof() - 1);
+      // Compared as a double: q[3000000000] or q[1e20] does not fit an int.
+      if (index.number >= c_.arm->dof()) {
+        d_.report(DK::kJointIndexOutOfRange, index.range, index.text,
+                  c_.robot_name, c_.arm->dof() - 1);
         return Dimension::kNone;
       }
-      return joint_dimension(i);
+      return joint_dimension(static_cast<int>(index.number));
     }
     case ast::ExprKind::kMember: {
       const ast::Expr& base = e.args[0];
