@@ -61,6 +61,12 @@ Inspection inspect(const InspectOptions& options) {
         fmt::format("robot '{}' was loaded without a tip frame", model.name));
   }
   result.tip = model.frames[model.tip_frame].name;
+  // The dynamics need a body to work on.
+  if (model.dof() == 0) {
+    throw UsageError(fmt::format(
+        "robot '{}' has no moving joint between its base '{}' and the tip '{}': there is nothing to inspect; choose a tip below a moving joint with --tip",
+        model.name, model.base_link, result.tip));
+  }
   result.q = joint_vector(options.q_option, options.q_text, model);
   result.qd = joint_vector(options.qd_option, options.qd_text, model);
 

@@ -95,6 +95,12 @@ LoadedTask load_task(const std::string& path, const std::string& task_name,
     throw UsageError(
         fmt::format("'{}' names no robot (add `use robot NAME`)", path));
   loaded.arm = c.arm;
+  // The simulation needs a body to move.
+  if (loaded.arm->dof() == 0) {
+    throw UsageError(fmt::format(
+        "'{}': robot '{}' has no moving joint between its base '{}' and its tip '{}': there is nothing to run; choose a tip below a moving joint with `use robot NAME tip LINK`",
+        path, loaded.arm->name, loaded.arm->base_link, loaded.arm->tip_link));
+  }
   return loaded;
 }
 

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -117,6 +119,83 @@ std::string list_names(const std::vector<std::string>& names) {
   return out;
 }
 
+// The values of one link, checked before they reach the dynamics: NaN or
+// inf would poison every result, and a negative mass or an inertia no rigid
+// body has makes M(q) indefinite.
+void check_link(const ArmModelBuilder::LinkSpec& link) {
+  for (const CollisionShape& shape : link.collisions) {
+    if (!shape.origin.matrix().allFinite() || !std::isfinite(shape.radius) ||
+        !std::isfinite(shape.length) || !shape.size.allFinite() ||
+        shape.radius < 0.0 || shape.length < 0.0 ||
+        (shape.size.array() < 0.0).any()) {
+      throw ModelError(fmt::format(
+          "link '{}': a collision shape has a negative or non-finite size or pose",
+          link.name));
+    }
+  }
+  if (!link.inertial) return;
+  const Inertial& in = *link.inertial;
+  if (!std::isfinite(in.mass) || in.mass < 0.0) {
+    throw ModelError(fmt::format(
+        "link '{}': the mass is {}; a mass must be finite and not negative (kg)",
+        link.name, in.mass));
+  }
+  if (!in.com.allFinite() || !in.inertia.allFinite()) {
+    throw ModelError(fmt::format(
+        "link '{}': the centre of mass and the inertia must be finite numbers",
+        link.name));
+  }
+  const double scale = std::max(1e-300, in.inertia.cwiseAbs().maxCoeff());
+  if ((in.inertia - in.inertia.transpose()).cwiseAbs().maxCoeff() >
+      1e-9 * scale) {
+    throw ModelError(
+        fmt::format("link '{}': the inertia is not symmetric", link.name));
+  }
+  const Eigen::Vector3d moments =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(in.inertia,
+                                                     Eigen::EigenvaluesOnly)
+          .eigenvalues();  // ascending
+  const double tolerance = 1e-9 * scale;
+  if (moments[0] < -tolerance) {
+    throw ModelError(fmt::format(
+        "link '{}': the inertia is not positive semi-definite (its smallest principal moment is {}); give moments of inertia >= 0 about the centre of mass",
+        link.name, moments[0]));
+  }
+  // The triangle inequality of the principal moments is not required: the
+  // published Puma 560 parameters (Armstrong, Corke) break it at link 3,
+  // and M(q) stays positive definite without it.
+}
+
+void check_joint(const ArmModelBuilder::JointSpec& joint) {
+  const double values[] = {joint.lower,
+                           joint.upper,
+                           joint.velocity_limit,
+                           joint.effort_limit,
+                           joint.acceleration_limit,
+                           joint.armature,
+                           joint.viscous_friction,
+                           joint.coulomb_friction};
+  bool finite = joint.origin.matrix().allFinite() && joint.axis.allFinite();
+  for (double v : values) finite = finite && std::isfinite(v);
+  if (!finite) {
+    throw ModelError(fmt::format(
+        "joint '{}': its origin, axis, limits, armature and friction must be finite numbers",
+        joint.name));
+  }
+  if (joint.armature < 0.0 || joint.viscous_friction < 0.0 ||
+      joint.coulomb_friction < 0.0) {
+    throw ModelError(fmt::format(
+        "joint '{}': the armature and the friction must not be negative",
+        joint.name));
+  }
+  if (!(joint.velocity_limit > 0.0) || !(joint.effort_limit > 0.0) ||
+      !(joint.acceleration_limit > 0.0)) {
+    throw ModelError(fmt::format(
+        "joint '{}': the velocity, effort and acceleration limits must be positive",
+        joint.name));
+  }
+}
+
 }  // namespace
 
 ArmModel ArmModelBuilder::build(const std::string& base_in,
@@ -131,6 +210,12 @@ ArmModel ArmModelBuilder::build(const std::string& base_in,
   }
   if (links_.empty())
     throw ModelError(fmt::format("robot '{}' has no links", name_));
+  if (!gravity_.allFinite()) {
+    throw ModelError(
+        fmt::format("robot '{}': the gravity must be finite", name_));
+  }
+  for (const LinkSpec& link : links_) check_link(link);
+  for (const JointSpec& joint : joints_) check_joint(joint);
   std::vector<int> parent_joint(links_.size(), -1);
   std::vector<std::vector<int>> child_joints(links_.size());
   std::set<std::string> joint_names;

@@ -327,6 +327,58 @@ std::vector<std::string> child_names(const tinyxml2::XMLElement& robot,
 // natmo reads that as "no limit" rather than "cannot move".
 double limit_or_unlimited(double value) { return value > 0.0 ? value : 1e300; }
 
+// urdfdom reads a mass or an inertia it cannot parse ("nan", "inf",
+// "1e400") as 0 and goes on; natmo refuses it, naming the link.
+void check_inertial_numbers(const tinyxml2::XMLElement& robot,
+                            const std::string& source) {
+  auto check = [&](const tinyxml2::XMLElement& e, const char* attribute,
+                   const char* link) {
+    const char* text = e.Attribute(attribute);
+    if (text == nullptr) return;
+    char* end = nullptr;
+    const double value = std::strtod(text, &end);
+    while (end != nullptr && std::isspace(static_cast<unsigned char>(*end)))
+      ++end;
+    if (end == text || *end != '\0' || !std::isfinite(value)) {
+      throw ModelError(fmt::format(
+          "{}: line {}: link '{}': <{} {}=\"{}\"> is not a finite number",
+          source, e.GetLineNum(), link, e.Name(), attribute, text));
+    }
+  };
+  for (const tinyxml2::XMLElement* link = robot.FirstChildElement("link");
+       link != nullptr; link = link->NextSiblingElement("link")) {
+    const char* name = link->Attribute("name") ? link->Attribute("name") : "";
+    const tinyxml2::XMLElement* inertial = link->FirstChildElement("inertial");
+    if (inertial == nullptr) continue;
+    if (const auto* mass = inertial->FirstChildElement("mass"))
+      check(*mass, "value", name);
+    if (const auto* inertia = inertial->FirstChildElement("inertia")) {
+      for (const char* a : {"ixx", "ixy", "ixz", "iyy", "iyz", "izz"})
+        check(*inertia, a, name);
+    }
+  }
+}
+
+// Every joint must move some mass or inertia, or M(q) is singular and its
+// acceleration undefined (a moving link with zero mass and inertia and
+// nothing beyond it). Checked on M's diagonal at a configuration inside the
+// limits: a zero there is how a degenerate URDF shows.
+void check_mass_matrix(const ArmModel& model, const std::string& source) {
+  if (model.dof() == 0) return;  // the tip is the base: nothing moves
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(model.dof());
+  q = q.cwiseMax(model.lower_limits()).cwiseMin(model.upper_limits());
+  ArmData data(model);
+  const Eigen::MatrixXd& m = mass_matrix(model, data, q);
+  const double scale = std::max(1.0, m.diagonal().cwiseAbs().maxCoeff());
+  for (int i = 0; i < model.dof(); ++i) {
+    if (!(m(i, i) > 1e-12 * scale)) {
+      throw ModelError(fmt::format(
+          "{}: joint '{}' moves no mass or inertia (M(q) is singular): give link '{}' or a link beyond it a positive <mass> and <inertia>",
+          source, model.joints[i].name, model.joints[i].child_link));
+    }
+  }
+}
+
 }  // namespace
 
 ArmModel load_urdf_string(const std::string& urdf_xml,
@@ -358,6 +410,7 @@ ArmModel load_urdf_string(const std::string& urdf_xml,
     }
   }
 
+  check_inertial_numbers(*robot, source);
   const std::vector<std::string> link_order = child_names(*robot, "link");
   const std::vector<std::string> joint_order = child_names(*robot, "joint");
   const Extension ext = read_extension(*robot, source, link_order, joint_order);
@@ -436,11 +489,23 @@ ArmModel load_urdf_string(const std::string& urdf_xml,
   for (const auto& [a, b] : ext.disabled_collisions)
     builder.allow_collision(a, b);
 
+  const bool moves = std::any_of(
+      builder.joints().begin(), builder.joints().end(), [](const auto& joint) {
+        return joint.kind != ArmModelBuilder::JointKind::kFixed;
+      });
+  if (!moves) {
+    throw ModelError(fmt::format(
+        "{}: robot '{}' has no revolute, continuous or prismatic joint: natmo needs at least one degree of freedom",
+        source, urdf_model->getName()));
+  }
+  ArmModel model;
   try {
-    return builder.build(base, tip.empty() ? ext.default_tip : tip);
+    model = builder.build(base, tip.empty() ? ext.default_tip : tip);
   } catch (const ModelError& error) {
     throw ModelError(fmt::format("{}: {}", source, error.what()));
   }
+  check_mass_matrix(model, source);
+  return model;
 }
 
 ArmModel load_urdf_file(const std::string& path, const std::string& base,
