@@ -12,6 +12,7 @@ add_executable(natmo
   task_loading.cpp
   json_output.cpp
   number_list.cpp
+  option_checks.cpp
   text_table.cpp
 )
 target_compile_definitions(natmo PRIVATE NATMO_VERSION="${PROJECT_VERSION}")

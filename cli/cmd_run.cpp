@@ -25,6 +25,7 @@
 #include "natmo/runtime/expectations.hpp"
 #include "natmo/runtime/law.hpp"
 #include "natmo/runtime/simulation.hpp"
+#include "option_checks.hpp"
 #include "task_loading.hpp"
 
 namespace natmo::cli {
@@ -486,6 +487,11 @@ int run_task(const RunOptions& options) {
   SimulationOptions sim;
   sim.dt = options.dt;
   sim.control_period = options.control_period;
+  if (const std::string problem =
+          control_period_problem(options.control_period, options.dt);
+      !problem.empty()) {
+    throw UsageError("--control-period: " + problem);
+  }
   sim.seed = options.seed;
   const auto integrator = parse_integrator(options.integrator);
   if (!integrator) {
@@ -588,18 +594,22 @@ Command add_run_command(CLI::App& natmo) {
   app->add_option("--task", options->task,
                   "Task to run (default: the file's only task)");
   app->add_option(
-      "--duration", options->duration,
-      "Simulated time [s] (default: 1.5x the task's `within`, else 10 s)");
+         "--duration", options->duration,
+         "Simulated time [s] (default: 1.5x the task's `within`, else 10 s)")
+      ->check(duration_range());
   app->add_option("--dt", options->dt, "Integration step [s]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(number_in(kMinStep, 1.0, false, "s"));
   app->add_option("--control-period", options->control_period,
                   "Controller sampling period [s], a multiple of --dt")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(number_in(kMinStep, 1.0, false, "s"));
   app->add_option("--integrator", options->integrator,
                   "rk4 or euler (semi-implicit)")
       ->capture_default_str();
   app->add_option("--seed", options->seed, "Seed of every random source")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(seed_range());
   app->add_option("--out", options->out,
                   "Write DIR/trajectory.csv and DIR/summary.json");
   app->add_flag("--quiet", options->quiet, "No progress bar and no summary");
@@ -607,16 +617,19 @@ Command add_run_command(CLI::App& natmo) {
   app->add_option(
          "--payload", options->payload,
          "Tip payload unknown to the controller: MASS[,X,Y,Z] (kg, m in the tip frame); replaces the task's `plant payload`")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->check(finite_number());
   app->add_flag(
       "--payload-known", options->payload_known,
       "The controller's model includes the payload (gravity compensates it)");
   app->add_flag("--friction", options->friction,
                 "Plant has the model's joint friction");
   app->add_option("--encoder-resolution", options->encoder_resolution,
-                  "Quantise sensed positions [rad]");
+                  "Quantise sensed positions [rad]")
+      ->check(non_negative("rad"));
   app->add_option("--velocity-noise", options->velocity_noise,
-                  "Gaussian noise on sensed velocities, std dev [rad/s]");
+                  "Gaussian noise on sensed velocities, std dev [rad/s]")
+      ->check(non_negative("rad/s"));
   app->add_flag("--delay", options->delay,
                 "One control sample of sensing delay");
   app->add_flag("--joint-stops", options->joint_stops,
@@ -627,13 +640,16 @@ Command add_run_command(CLI::App& natmo) {
   app->add_flag("--plan-first", options->plan_first,
                 "With `on stall replan`: plan from the start before moving");
   app->add_option("--planner-margin", options->planner_margin,
-                  "Clearance the replanner keeps from the objects [m]");
+                  "Clearance the replanner keeps from the objects [m]")
+      ->check(non_negative("m"));
   app->add_option(
-      "--waypoint-spacing", options->waypoint_spacing,
-      "Largest step between waypoints of a plan [rad] (0: as planned)");
+         "--waypoint-spacing", options->waypoint_spacing,
+         "Largest step between waypoints of a plan [rad] (0: as planned)")
+      ->check(non_negative("rad"));
   app->add_option(
-      "--goal-influence-cap", options->goal_influence_cap,
-      "Cap each obstacle pair's influence at this fraction of its clearance at the joint goal (0: off)");
+         "--goal-influence-cap", options->goal_influence_cap,
+         "Cap each obstacle pair's influence at this fraction of its clearance at the joint goal (0: off)")
+      ->check(number_in(0.0, 1.0, false, ""));
   return {app, [options] { return run_task(*options); }};
 }
 

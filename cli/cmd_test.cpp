@@ -38,6 +38,7 @@
 #include "natmo/ir/read_file.hpp"
 #include "natmo/planning/replan.hpp"
 #include "natmo/runtime/expectations.hpp"
+#include "option_checks.hpp"
 
 namespace natmo::cli {
 namespace {
@@ -641,7 +642,7 @@ Command add_test_command(CLI::App& natmo) {
   app->add_option(
          "--duration", options->duration,
          "Simulated time of every run [s] (default: 1.5x the task's largest `within`, else 10 s)")
-      ->check(CLI::PositiveNumber);
+      ->check(duration_range());
   app->add_option(
       "--limits", options->limits,
       "stop or report: what every run does when a joint exceeds its velocity limit (default: each task's `on limit`, else stop)");

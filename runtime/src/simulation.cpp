@@ -100,6 +100,18 @@ void add_task_plant_features(const ir::Task& task, PlantOptions& plant) {
   if (task.plant_friction) plant.friction = true;
 }
 
+std::string control_period_problem(double control_period, double dt) {
+  const double ratio = control_period / dt;
+  if (ratio < 1.0 - 1e-9 ||
+      std::abs(ratio - std::round(ratio)) > 1e-6 * ratio) {
+    return fmt::format(
+        "the control period {} s must be a whole multiple of dt = {} s; choose dt = {} s or a period of {} s",
+        control_period, dt, control_period / std::max(1.0, std::ceil(ratio)),
+        dt * std::max(1.0, std::round(ratio)));
+  }
+  return "";
+}
+
 namespace {
 
 // Throws SimulationError for options the run cannot honour.
@@ -120,15 +132,8 @@ void check_options(const ArmModel& model, const ir::Task& task,
           fmt::format("simulation: the control period {} s must be positive",
                       o.control_period));
     }
-    const double ratio = o.control_period / o.dt;
-    if (ratio < 1.0 - 1e-9 ||
-        std::abs(ratio - std::round(ratio)) > 1e-6 * ratio) {
-      throw SimulationError(fmt::format(
-          "simulation: the control period {} s must be a whole multiple of dt = {} s; choose dt = {} s or a period of {} s",
-          o.control_period, o.dt,
-          o.control_period / std::max(1.0, std::ceil(ratio)),
-          o.dt * std::max(1.0, std::round(ratio))));
-    }
+    const std::string problem = control_period_problem(o.control_period, o.dt);
+    if (!problem.empty()) throw SimulationError("simulation: " + problem);
   } else if (o.plant.encoder_resolution != 0.0 ||
              o.plant.velocity_noise != 0.0 || o.plant.delay) {
     throw SimulationError(

@@ -336,4 +336,9 @@ Payload task_payload(const ir::Task& task);
 // friction`) in `plant`; what is on already stays on (`--joint-stops`).
 void add_task_plant_features(const ir::Task& task, PlantOptions& plant);
 
+// "" when `control_period` is a whole multiple (at least 1) of `dt`, else
+// what is wrong and the nearest valid choices; the simulator's rule, for
+// front ends that check their options first.
+std::string control_period_problem(double control_period, double dt);
+
 }  // namespace natmo
