@@ -40,6 +40,7 @@
 #include "natmo/runtime/path_following.hpp"
 #include "natmo/runtime/path_timing.hpp"
 #include "natmo/runtime/simulation.hpp"
+#include "option_checks.hpp"
 #include "text_table.hpp"
 
 namespace natmo::cli {
@@ -823,14 +824,17 @@ Command add_bench_command(CLI::App& natmo) {
                 "Progress bar even when stderr is not a terminal");
   app->add_flag("--quiet", options->quiet, "No progress bar and no table");
   app->add_option("--seed", options->seed, "Seed of the planner and IK")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(seed_range());
   TaskSettings& t = options->task;
   app->add_option("--duration", t.duration,
                   "Simulated seconds per run (stops at convergence)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(duration_range());
   app->add_option("--tolerance", t.tolerance,
                   "Goal reached: ||q - q*|| below this [rad]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(positive("rad"));
   app->add_option(
       "--stiffness", t.stiffness,
       "Joint goal stiffness, natmo syntax (default diag(100, 100, 60, 60, 10, 10, 4) with --speed, diag(8, 8, 8, 8, 0.75, 0.75, 0.75) with --speed none)");
@@ -842,36 +846,47 @@ Command add_bench_command(CLI::App& natmo) {
                   "Damping, natmo syntax, with --speed none")
       ->capture_default_str();
   app->add_option("--influence", t.influence, "Obstacle influence distance [m]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(positive("m"));
   app->add_option("--avoid-gain", t.avoid_gain, "Obstacle (FIRAS) gain")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(non_negative(""));
   app->add_option("--limit-margin", t.limit_margin,
                   "Joint-limit barrier margin [rad]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(positive("rad"));
   app->add_option("--limit-gain", t.limit_gain, "Joint-limit barrier gain")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(non_negative(""));
   app->add_option("--planner", t.planner, "Planner for hybrid and plan")
       ->capture_default_str();
   app->add_option("--plan-time", t.plan_time, "Planning time per attempt [s]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(number_in(0.0, kMaxDuration, true, "s"));
   app->add_option(
-      "--goal-cap", t.goal_cap,
-      "Cap each obstacle pair's influence at this fraction of its clearance at the goal (0: off)");
-  app->add_option("--margin", t.margin, "Planner clearance to objects [m]");
+         "--goal-cap", t.goal_cap,
+         "Cap each obstacle pair's influence at this fraction of its clearance at the goal (0: off)")
+      ->check(number_in(0.0, 1.0, false, ""));
+  app->add_option("--margin", t.margin, "Planner clearance to objects [m]")
+      ->check(non_negative("m"));
   app->add_option("--resolution", t.resolution,
-                  "Planner motion check step [rad]");
+                  "Planner motion check step [rad]")
+      ->check(positive("rad"));
   app->add_flag(
       "--scaled-saturation", t.scaled_saturation,
       "Meet the effort limits by scaling the whole feedback torque (keeps its direction) instead of clipping each joint");
   app->add_option(
-      "--limit-fraction", t.limit_fraction,
-      "Fraction of the joints' velocity and acceleration limits a replanned path is timed at");
+         "--limit-fraction", t.limit_fraction,
+         "Fraction of the joints' velocity and acceleration limits a replanned path is timed at")
+      ->check(number_in(0.0, 1.0, true, ""));
   app->add_option(
-      "--tracking-frequency", t.tracking_frequency,
-      "Natural frequency of the moving attractor that tracks a replanned path [rad/s]");
+         "--tracking-frequency", t.tracking_frequency,
+         "Natural frequency of the moving attractor that tracks a replanned path [rad/s]")
+      ->check(positive("rad/s"));
   app->add_option(
-      "--spacing", t.spacing,
-      "Largest joint-space step between waypoints [rad] (0: as planned)");
+         "--spacing", t.spacing,
+         "Largest joint-space step between waypoints [rad] (0: as planned)")
+      ->check(non_negative("rad"));
   app->add_option("--attempts", t.attempts, "Replans allowed per run")
       ->capture_default_str();
   app->add_flag(

@@ -54,6 +54,11 @@ CLI::Validator duration_range() {
   return number_in(0.0, kMaxDuration, /*open_lower=*/true, "s");
 }
 
+CLI::Validator positive(const std::string& unit) {
+  return number_in(0.0, std::numeric_limits<double>::infinity(),
+                   /*open_lower=*/true, unit);
+}
+
 CLI::Validator non_negative(const std::string& unit) {
   return number_in(0.0, std::numeric_limits<double>::infinity(),
                    /*open_lower=*/false, unit);

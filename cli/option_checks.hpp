@@ -21,6 +21,8 @@ CLI::Validator number_in(double lower, double upper, bool open_lower,
 
 // A positive duration up to kMaxDuration.
 CLI::Validator duration_range();
+// A finite number > 0, with its unit.
+CLI::Validator positive(const std::string& unit);
 // A finite number >= 0, with its unit.
 CLI::Validator non_negative(const std::string& unit);
 // A finite number, any sign (one item of a list like --payload).

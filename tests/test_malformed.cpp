@@ -334,4 +334,13 @@ TEST_CASE("malformed: option values out of range exit 2, naming the option",
   }
   expect_refused({"test", task, "--duration=nan"},
                  {"--duration: nan is not in (0, 1000000] s"});
+  // natmo bench mbm checks its values the same way, before any problem.
+  const std::string problems =
+      (fs::path(NATMO_SOURCE_DIR) / "tests" / "data" / "mbm_mini").string();
+  expect_refused({"bench", "mbm", problems, "--duration=nan"},
+                 {"--duration: nan is not in (0, 1000000] s"});
+  expect_refused({"bench", "mbm", problems, "--goal-cap=2"},
+                 {"--goal-cap: 2 is not in [0, 1]"});
+  expect_refused({"bench", "mbm", problems, "--influence=-1"},
+                 {"--influence: -1 is not in (0, inf) m"});
 }
