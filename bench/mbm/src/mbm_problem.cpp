@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <set>
 
+#include "natmo/ir/read_file.hpp"
+
 namespace natmo {
 
 namespace fs = std::filesystem;
@@ -90,11 +92,14 @@ std::string MbmProblemFiles::id() const {
 }
 
 MbmRequest read_mbm_request(const std::string& path) {
+  std::string text, why;
+  if (!read_regular_file(path, &text, &why)) {
+    throw MbmError(
+        fmt::format("{}: cannot open the request file: {}", path, why));
+  }
   YAML::Node root;
   try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw MbmError(fmt::format("{}: cannot open the request file", path));
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw MbmError(fmt::format("{}:{}:{}: not valid YAML: {}", path,
                                e.mark.line + 1, e.mark.column + 1, e.msg));
