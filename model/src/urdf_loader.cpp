@@ -327,22 +327,29 @@ std::vector<std::string> child_names(const tinyxml2::XMLElement& robot,
 // natmo reads that as "no limit" rather than "cannot move".
 double limit_or_unlimited(double value) { return value > 0.0 ? value : 1e300; }
 
-// urdfdom reads a mass or an inertia it cannot parse ("nan", "inf",
-// "1e400") as 0 and goes on; natmo refuses it, naming the link.
+// urdfdom reads an <inertial> it cannot parse (a mass, an inertia or an
+// origin of "nan", "inf", "1e400") as none at all and goes on; natmo refuses
+// it, naming the link. `count` numbers separated by spaces.
 void check_inertial_numbers(const tinyxml2::XMLElement& robot,
                             const std::string& source) {
   auto check = [&](const tinyxml2::XMLElement& e, const char* attribute,
-                   const char* link) {
+                   const char* link, int count) {
     const char* text = e.Attribute(attribute);
     if (text == nullptr) return;
-    char* end = nullptr;
-    const double value = std::strtod(text, &end);
-    while (end != nullptr && std::isspace(static_cast<unsigned char>(*end)))
-      ++end;
-    if (end == text || *end != '\0' || !std::isfinite(value)) {
-      throw ModelError(fmt::format(
-          "{}: line {}: link '{}': <{} {}=\"{}\"> is not a finite number",
-          source, e.GetLineNum(), link, e.Name(), attribute, text));
+    const char* at = text;
+    bool valid = true;
+    for (int i = 0; i < count && valid; ++i) {
+      char* end = nullptr;
+      const double value = std::strtod(at, &end);
+      valid = end != at && std::isfinite(value);
+      at = end;
+    }
+    while (std::isspace(static_cast<unsigned char>(*at))) ++at;
+    if (!valid || *at != '\0') {
+      throw ModelError(
+          fmt::format("{}: line {}: link '{}': <{} {}=\"{}\"> is not {}",
+                      source, e.GetLineNum(), link, e.Name(), attribute, text,
+                      count == 1 ? "a finite number" : "three finite numbers"));
     }
   };
   for (const tinyxml2::XMLElement* link = robot.FirstChildElement("link");
@@ -351,10 +358,14 @@ void check_inertial_numbers(const tinyxml2::XMLElement& robot,
     const tinyxml2::XMLElement* inertial = link->FirstChildElement("inertial");
     if (inertial == nullptr) continue;
     if (const auto* mass = inertial->FirstChildElement("mass"))
-      check(*mass, "value", name);
+      check(*mass, "value", name, 1);
     if (const auto* inertia = inertial->FirstChildElement("inertia")) {
       for (const char* a : {"ixx", "ixy", "ixz", "iyy", "iyz", "izz"})
-        check(*inertia, a, name);
+        check(*inertia, a, name, 1);
+    }
+    if (const auto* origin = inertial->FirstChildElement("origin")) {
+      check(*origin, "xyz", name, 3);
+      check(*origin, "rpy", name, 3);
     }
   }
 }
