@@ -6,11 +6,12 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
+#include "natmo/ir/limits.hpp"
+
 namespace natmo::cli {
 
-// The longest simulated time any command accepts, in seconds: with the
-// smallest dt the step count stays far inside a 64-bit integer.
-inline constexpr double kMaxDuration = 1e6;
+// The longest simulated time any command accepts, in seconds.
+inline constexpr double kMaxDuration = kMaxSimulatedTime;
 inline constexpr double kMinStep = 1e-9;  // s, the smallest --dt
 
 // A finite number in [lower, upper] (or (lower, upper] when `open_lower`;

@@ -152,6 +152,7 @@ std::map<DK, Maker> triggers() {
   t[DK::kStartInCollision] =
       text(scene_task("  sphere blob at [0, 0, 0.3] radius 0.2\n"));
   t[DK::kNotPositive] = text(task("  expect converged within 0 s\n"));
+  t[DK::kTimeTooLong] = text(task("  expect converged within 1e300 s\n"));
   t[DK::kSpeedNeedsJointGoal] =
       text("use robot panda\ntask t {\n" + kStart +
            "  goal tip at [0.5, 0, 0.4] stiffness 100 speed limits\n" +

@@ -101,6 +101,8 @@ class Checker {
   bool quantity_ok(const ast::Quantity& q, Dimension expected,
                    const std::string& what);
   bool positive(const ast::Quantity& q, const std::string& what);
+  // Positive and at most kMaxSimulatedTime.
+  bool time_limit(const ast::Quantity& q, const std::string& what);
   bool whole(const ast::Quantity& q, const std::string& what);
   std::optional<Eigen::Vector3d> vector3(const ast::Vector& v, Dimension dim,
                                          const std::string& what,

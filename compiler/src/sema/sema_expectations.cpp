@@ -30,7 +30,7 @@ void Checker::check_expect(const ast::Expect& e, const std::string& task,
     case Kind::kConverged:
       if (e.within && quantity_ok(*e.within, Dimension::kTime,
                                   "the time limit of `expect converged`")) {
-        positive(*e.within, "the time limit of `expect converged`");
+        time_limit(*e.within, "the time limit of `expect converged`");
       }
       // A length bounds point goals, an angle joint and orientation goals;
       // the SI number applies to each goal in its own unit.

@@ -261,7 +261,7 @@ void Checker::check_on_stall(const ast::OnStall& stall) {
   }
   if (stall.within && quantity_ok(*stall.within, Dimension::kTime,
                                   "the planning time of `on stall`")) {
-    positive(*stall.within, "the planning time of `on stall`");
+    time_limit(*stall.within, "the planning time of `on stall`");
   }
   if (stall.attempts && quantity_ok(*stall.attempts, Dimension::kNone,
                                     "the number of attempts")) {

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "natmo/ir/limits.hpp"
 #include "sema/checker.hpp"
 
 namespace natmo::compiler::sema {
@@ -29,6 +30,13 @@ bool Checker::quantity_ok(const ast::Quantity& q, Dimension expected,
 bool Checker::positive(const ast::Quantity& q, const std::string& what) {
   if (q.si() > 0) return true;
   d_.report(DK::kNotPositive, q.range, what, show(q));
+  return false;
+}
+
+bool Checker::time_limit(const ast::Quantity& q, const std::string& what) {
+  if (!positive(q, what)) return false;
+  if (q.si() <= kMaxSimulatedTime) return true;
+  d_.report(DK::kTimeTooLong, q.range, what, kMaxSimulatedTime, show(q));
   return false;
 }
 
