@@ -276,6 +276,10 @@ TEST_CASE("malformed: deep and long expressions get a diagnostic at the place",
       expect_refused({"run", path, "--quiet"}, {place, c.expected});
     }
   }
+  // An IR file nested 200,000 deep is not a natmo IR, and says so.
+  const std::string deep_json =
+      write_file("deep.ir.json", repeat("[", 200000) + repeat("]", 200000));
+  expect_refused({"run", deep_json}, {"deep.ir.json", "IR JSON"});
   // Just inside both limits: checked, lowered, differentiated and run.
   const std::string inside = write_file(
       "inside_limits.natmo",
