@@ -163,7 +163,7 @@ void check_link(const ArmModelBuilder::LinkSpec& link) {
   }
   // The triangle inequality of the principal moments is not required: the
   // published Puma 560 parameters (Armstrong, Corke) break it at link 3,
-  // and M(q) stays positive definite without it.
+  // and M(q) needs only positive semi-definite inertias.
 }
 
 void check_joint(const ArmModelBuilder::JointSpec& joint) {
