@@ -233,6 +233,12 @@ TEST_CASE("malformed: FIFOs, devices and directories are refused at once",
   expect_refused({"inspect", "/dev/zero"}, {device});
   expect_refused({"run", "/dev/null"}, {device});
 
+  // A regular file past the bound (sparse: no disk is used).
+  const std::string huge = write_file("huge.natmo", "");
+  fs::resize_file(huge, std::uintmax_t{100} << 20);
+  expect_refused({"check", huge}, {"it is larger than 64 MiB"});
+  fs::remove(huge);
+
   const fs::path folder = scratch() / "folder.urdf";
   fs::create_directories(folder);
   fs::create_directories(scratch() / "folder.json");
