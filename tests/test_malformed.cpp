@@ -39,16 +39,23 @@ std::string read_text(const fs::path& path) {
   return text.str();
 }
 
-// A fresh folder for the inputs this test makes.
-const fs::path& scratch() {
-  static const fs::path dir = [] {
-    fs::path path = fs::temp_directory_path() /
-                    fmt::format("natmo_test_malformed_{}", getpid());
+// A fresh folder for the inputs this test makes, removed at exit.
+struct ScratchFolder {
+  fs::path path;
+  ScratchFolder()
+      : path(fs::temp_directory_path() /
+             fmt::format("natmo_test_malformed_{}", getpid())) {
     fs::remove_all(path);
     fs::create_directories(path);
-    return path;
-  }();
-  return dir;
+  }
+  ~ScratchFolder() {
+    std::error_code ignored;
+    fs::remove_all(path, ignored);
+  }
+};
+const fs::path& scratch() {
+  static const ScratchFolder folder;
+  return folder.path;
 }
 
 struct Outcome {
