@@ -35,8 +35,10 @@
 #include "natmo/compiler/lower.hpp"
 #include "natmo/compiler/parser.hpp"
 #include "natmo/compiler/sema.hpp"
+#include "natmo/ir/read_file.hpp"
 #include "natmo/planning/replan.hpp"
 #include "natmo/runtime/expectations.hpp"
+#include "option_checks.hpp"
 
 namespace natmo::cli {
 namespace {
@@ -200,7 +202,7 @@ std::vector<ExpectedError> read_expected_errors(const std::string& path) {
       R"(^\s*#\s*expect-error:\s*(?:(\d+):(\d+):\s+)?(.*?)\s*$)");
   std::vector<ExpectedError> expected;
   std::string text, error;
-  if (!compiler::read_text_file(path, &text, &error)) return expected;
+  if (!read_regular_file(path, &text, &error)) return expected;
   std::istringstream in(text);
   std::string line;
   for (int number = 1; std::getline(in, line); ++number) {
@@ -277,7 +279,7 @@ void check_fail_file(FileJob& job) {
 // task file, so that its errors are reported.
 bool declares_task(const std::string& path) {
   std::string text, error;
-  if (!compiler::read_text_file(path, &text, &error)) return true;
+  if (!read_regular_file(path, &text, &error)) return true;
   compiler::SourceManager sources;
   compiler::DiagnosticEngine diags(sources);
   const int id = sources.add(path, std::move(text));
@@ -640,7 +642,7 @@ Command add_test_command(CLI::App& natmo) {
   app->add_option(
          "--duration", options->duration,
          "Simulated time of every run [s] (default: 1.5x the task's largest `within`, else 10 s)")
-      ->check(CLI::PositiveNumber);
+      ->check(duration_range());
   app->add_option(
       "--limits", options->limits,
       "stop, report or govern: what every run does at the joints' limits (default: each task's `on limit`, else stop)");
