@@ -79,9 +79,9 @@ struct TaskSettings {
   std::string speed = "limits";  // the goal's `speed`; "none": without
   std::string damping = "diag(12, 12, 10, 8, 4, 4, 3)";  // without speed
   std::string on_limit = "govern";  // the task's `on limit`
-  double influence = 0.1;                                // m
-  double avoid_gain = 2e-2;                              // FIRAS eta
-  double limit_margin = 0;  // rad; 0: no `limits` statement
+  double influence = 0.1;           // m
+  double avoid_gain = 2e-2;         // FIRAS eta
+  double limit_margin = 0;          // rad; 0: no `limits` statement
   double limit_gain = 1e-3;
   double tolerance = 0.01;  // rad, ||q - q*||
   std::string planner = "rrtconnect";
@@ -693,20 +693,14 @@ int run_bench(const BenchOptions& options) {
   report["jobs"] = jobs;
   report["wall_seconds"] = wall;
   const TaskSettings& t = options.task;
-  report["settings"] = {{"stiffness", goal_stiffness(t)},
-                        {"speed", t.speed},
-                        {"on_limit", t.on_limit},
-                        {"damping", t.damping},
-                        {"influence", t.influence},
-                        {"avoid_gain", t.avoid_gain},
-                        {"limit_margin", t.limit_margin},
-                        {"limit_gain", t.limit_gain},
-                        {"tolerance", t.tolerance},
-                        {"planner", t.planner},
-                        {"plan_time", t.plan_time},
-                        {"attempts", t.attempts},
-                        {"duration", t.duration},
-                        {"seed", options.seed}};
+  report["settings"] = {
+      {"stiffness", goal_stiffness(t)}, {"speed", t.speed},
+      {"on_limit", t.on_limit},         {"damping", t.damping},
+      {"influence", t.influence},       {"avoid_gain", t.avoid_gain},
+      {"limit_margin", t.limit_margin}, {"limit_gain", t.limit_gain},
+      {"tolerance", t.tolerance},       {"planner", t.planner},
+      {"plan_time", t.plan_time},       {"attempts", t.attempts},
+      {"duration", t.duration},         {"seed", options.seed}};
   Json modes_json = Json::object();
   TextTable table(
       {"mode", "valid", "success", "replanned", "plan med ms", "plan p95 ms",
@@ -888,8 +882,9 @@ Command add_bench_command(CLI::App& natmo) {
          "--limit-fraction", t.limit_fraction,
          "Fraction of the joints' velocity and acceleration limits a replanned path is timed at")
       ->check(number_in(0.0, 1.0, true, ""));
-  app->add_option("--corner-deviation", t.corner_deviation,
-                  "How far a replanned path's rounded corners may cut them [rad]")
+  app->add_option(
+         "--corner-deviation", t.corner_deviation,
+         "How far a replanned path's rounded corners may cut them [rad]")
       ->check(positive("rad"))
       ->capture_default_str();
   app->add_option(

@@ -536,8 +536,8 @@ int run_task(const RunOptions& options) {
   if (!options.limits.empty()) {
     sim.on_limit = parse_enum<ir::LimitAction>(options.limits);
     if (!sim.on_limit) {
-      throw UsageError(fmt::format("--limits: '{}' is not one of stop, report, govern",
-                                   options.limits));
+      throw UsageError(fmt::format(
+          "--limits: '{}' is not one of stop, report, govern", options.limits));
     }
   }
   sim.follow.plan_at_start = options.plan_first;

@@ -481,8 +481,8 @@ int run_tests(const TestOptions& options) {
     evaluation.simulation.on_limit =
         parse_enum<ir::LimitAction>(options.limits);
     if (!evaluation.simulation.on_limit) {
-      throw UsageError(fmt::format("--limits: '{}' is not one of stop, report, govern",
-                                   options.limits));
+      throw UsageError(fmt::format(
+          "--limits: '{}' is not one of stop, report, govern", options.limits));
     }
   }
   evaluation.interrupt = &g_test_interrupted;

@@ -225,14 +225,12 @@ TEST_CASE(
   REQUIRE(hit.stop_hits > 0);
   task.on_limit = natmo::ir::LimitAction::kGovern;
   const natmo::RunResult braked = Simulator(model, task, o).run();
-  INFO("governed: stop hits " << braked.stop_hits
-                              << ", peak acceleration ratio "
-                              << braked.limits.acceleration.max_ratio
-                              << ", peak speed ratio "
-                              << braked.limits.velocity.max_ratio << ", status "
-                              << natmo::to_string(braked.status) << ", failure "
-                              << braked.failure << ", final q "
-                              << braked.final_q.transpose());
+  INFO("governed: stop hits "
+       << braked.stop_hits << ", peak acceleration ratio "
+       << braked.limits.acceleration.max_ratio << ", peak speed ratio "
+       << braked.limits.velocity.max_ratio << ", status "
+       << natmo::to_string(braked.status) << ", failure " << braked.failure
+       << ", final q " << braked.final_q.transpose());
   CHECK(braked.limits.within());
   CHECK(braked.final_q[0] <= 0.6 + 1e-9);
   CHECK(braked.final_q[0] > 0.6 - 1e-3);

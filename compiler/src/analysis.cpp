@@ -551,9 +551,18 @@ void Analysis::speed_limits() {
           ? "peak joint speed from the start, energy bound / damped estimate, against the velocity limit"
           : "peak joint speed from the start, damped estimate (no energy bound: gravity is not compensated or the plant carries a payload), against the velocity limit";
   std::string message = fmt::format("{} (rad/s or m/s): {}", what, rows);
+  if (task.on_limit == ir::LimitAction::kGovern) {
+    // The governor bends the command only where a limit binds; there the
+    // energy can rise, so Theorem 1's argument holds on the rest of the
+    // motion, and near the goal, slow and unhurried, it is never bent.
+    message +=
+        "; `on limit govern` keeps every joint within 99% of its velocity, acceleration and position limits by bending the command where one binds: while it bends it the energy can rise, elsewhere (and at rest near the goal, where nothing binds) Theorem 1's argument is unchanged";
+    add(Level::kNote, Id::kSpeedLimit, message);
+    return;
+  }
   if (over >= 0) {
     message += fmt::format(
-        "; {} would exceed its limit, and a run ends limit_exceeded (`on limit stop`): raise its damping or lower the stiffness",
+        "; {} would exceed its limit, and a run ends limit_exceeded (`on limit stop`): raise its damping, lower the stiffness, or write `on limit govern`",
         joint(over));
     add(Level::kWarning, Id::kSpeedLimit, message, task.damping_loc);
   } else if (may >= 0) {

@@ -453,52 +453,50 @@ ir::Task build_task(const LowerState& s, const ast::TaskDecl& decl) {
   t.start = Eigen::VectorXd::Zero(dof);
   t.damping = Eigen::MatrixXd::Zero(dof, dof);
   for (const ast::TaskStmt& stmt : decl.body) {
-    std::visit(overloaded{
-                   [&](const ast::SceneRef& ref) {
-                     t.scene = ref.scene.text;
-                     const auto& scenes = s.program.scenes;
-                     auto it = std::find_if(scenes.begin(), scenes.end(),
-                                            [&](const ir::Scene& sc) {
-                                              return sc.name == t.scene;
-                                            });
-                     assert_checked(it != scenes.end(), s, ref.scene.range,
-                                    "a known scene");
-                     t.objects = it->objects;
-                   },
-                   [&](const ast::Start& start) {
-                     t.start = si_joint_vector(s, start.q);
-                   },
-                   [&](const ast::Damping& damping) {
-                     t.damping = si_gain(s, damping.gain, dof);
-                     t.damping_loc = loc(s, damping.range);
-                   },
-                   [&](const ast::GravityMode& gravity) {
-                     t.gravity = gravity.compensate
-                                     ? ir::GravityMode::kCompensate
-                                     : ir::GravityMode::kNone;
-                   },
-                   [&](const ast::PlantPayload& payload) {
-                     t.plant_payload = lower_payload(s, payload);
-                   },
-                   [&](const ast::PlantFeature& feature) {
-                     (feature.kind == ast::PlantFeature::Kind::kStops
-                          ? t.plant_stops
-                          : t.plant_friction) = loc(s, feature.range);
-                   },
-                   [&](const ast::OnStall& stall) {
-                     t.replan = lower_on_stall(s, stall);
-                   },
-                   [&](const ast::OnLimit& on_limit) {
-                     t.on_limit =
-                         checked_word<ir::LimitAction>(s, on_limit.action);
-                     t.on_limit_loc = loc(s, on_limit.range);
-                   },
-                   [&](const ast::Expect& expect) {
-                     t.expectations.push_back(lower_expectation(s, expect));
-                   },
-                   [](const TermStmt auto&) {},  // pass `terms`
-               },
-               stmt);
+    std::visit(
+        overloaded{
+            [&](const ast::SceneRef& ref) {
+              t.scene = ref.scene.text;
+              const auto& scenes = s.program.scenes;
+              auto it = std::find_if(
+                  scenes.begin(), scenes.end(),
+                  [&](const ir::Scene& sc) { return sc.name == t.scene; });
+              assert_checked(it != scenes.end(), s, ref.scene.range,
+                             "a known scene");
+              t.objects = it->objects;
+            },
+            [&](const ast::Start& start) {
+              t.start = si_joint_vector(s, start.q);
+            },
+            [&](const ast::Damping& damping) {
+              t.damping = si_gain(s, damping.gain, dof);
+              t.damping_loc = loc(s, damping.range);
+            },
+            [&](const ast::GravityMode& gravity) {
+              t.gravity = gravity.compensate ? ir::GravityMode::kCompensate
+                                             : ir::GravityMode::kNone;
+            },
+            [&](const ast::PlantPayload& payload) {
+              t.plant_payload = lower_payload(s, payload);
+            },
+            [&](const ast::PlantFeature& feature) {
+              (feature.kind == ast::PlantFeature::Kind::kStops
+                   ? t.plant_stops
+                   : t.plant_friction) = loc(s, feature.range);
+            },
+            [&](const ast::OnStall& stall) {
+              t.replan = lower_on_stall(s, stall);
+            },
+            [&](const ast::OnLimit& on_limit) {
+              t.on_limit = checked_word<ir::LimitAction>(s, on_limit.action);
+              t.on_limit_loc = loc(s, on_limit.range);
+            },
+            [&](const ast::Expect& expect) {
+              t.expectations.push_back(lower_expectation(s, expect));
+            },
+            [](const TermStmt auto&) {},  // pass `terms`
+        },
+        stmt);
   }
   return t;
 }

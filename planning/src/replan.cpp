@@ -90,9 +90,10 @@ SegmentCheck first_invalid(CollisionChecker& checker,
     ++out.checked;
     if (checker.valid(points[k])) continue;
     out.valid = false;
-    out.fraction = points.size() > 1 ? static_cast<double>(k) /
-                                           static_cast<double>(points.size() - 1)
-                                     : 0.0;
+    out.fraction =
+        points.size() > 1
+            ? static_cast<double>(k) / static_cast<double>(points.size() - 1)
+            : 0.0;
     out.q_blocked = points[k];
     out.contact = checker.describe(checker.first_contact(points[k]));
     break;

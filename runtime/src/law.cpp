@@ -391,7 +391,8 @@ const Eigen::VectorXd& Law::torque(
         tracking_acceleration_[j] =
             w * w * (q[j] - goal.target[a]) + 2.0 * w * relative_velocity_[j];
       }
-      torque_.noalias() = -mass_matrix(model_, data_, q) * tracking_acceleration_;
+      torque_.noalias() =
+          -mass_matrix(model_, data_, q) * tracking_acceleration_;
     } else {
       torque_.noalias() = -damping_ * relative_velocity_;
     }
@@ -497,8 +498,8 @@ void Law::govern(const Eigen::Ref<const Eigen::VectorXd>& q,
     const double brake = std::min(a, 0.5 * effort_limit_[j] / mass(j, j));
     double up = g.velocity[j], down = g.velocity[j];
     if (brake < kNoLimit) {
-      up = std::min(
-          up, std::sqrt(2.0 * brake * std::max(0.0, g.upper[j] - q[j])));
+      up = std::min(up,
+                    std::sqrt(2.0 * brake * std::max(0.0, g.upper[j] - q[j])));
       down = std::min(
           down, std::sqrt(2.0 * brake * std::max(0.0, q[j] - g.lower[j])));
     }
@@ -528,8 +529,7 @@ void Law::govern(const Eigen::Ref<const Eigen::VectorXd>& q,
       g.system(h, h) = 1.0;
     }
     for (int h = 0; h < dof_; ++h) {
-      if (g.held[h])
-        g.rhs[h] = std::clamp(g.predicted[h], g.low[h], g.high[h]);
+      if (g.held[h]) g.rhs[h] = std::clamp(g.predicted[h], g.low[h], g.high[h]);
     }
     g.cholesky.compute(g.system);
     g.allowed = g.rhs;

@@ -80,8 +80,8 @@ class TimedPath {
   struct Piece {
     bool arc = false;
     double s0 = 0.0, length = 0.0;
-    Eigen::VectorXd start, direction;        // segment
-    Eigen::VectorXd center, x, y;            // arc
+    Eigen::VectorXd start, direction;  // segment
+    Eigen::VectorXd center, x, y;      // arc
     double radius = 0.0;
   };
   void build_geometry(const std::vector<Eigen::VectorXd>& waypoints,
@@ -110,7 +110,8 @@ class TimedPath {
 // both ends, when each joint follows a trapezoidal velocity profile at its
 // limits and the slowest sets the time: a lower bound on any motion between
 // them that respects the limits (obstacles ignored).
-double straight_line_time(const Eigen::VectorXd& from, const Eigen::VectorXd& to,
+double straight_line_time(const Eigen::VectorXd& from,
+                          const Eigen::VectorXd& to,
                           const Eigen::VectorXd& velocity_limits,
                           const Eigen::VectorXd& acceleration_limits);
 
