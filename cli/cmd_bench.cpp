@@ -94,6 +94,7 @@ struct TaskSettings {
   double goal_cap = SimulationOptions{}.goal_influence_cap;
   double margin = ReplanOptions{}.margin;
   double spacing = ReplanOptions{}.waypoint_spacing;
+  double raised_margin = ReplanOptions{}.raised_margin_fraction;
   double resolution = ReplanOptions{}.resolution;
   double limit_fraction = PathFollowOptions{}.limit_fraction;
   double tracking_frequency = PathFollowOptions{}.tracking_frequency;
@@ -306,6 +307,7 @@ ModeRun run_mode(const ArmModel& model, const ProblemResult& problem,
   ReplanOptions replan;
   replan.margin = options.task.margin;
   replan.waypoint_spacing = options.task.spacing;
+  replan.raised_margin_fraction = options.task.raised_margin;
   replan.resolution = options.task.resolution;
   sim.scaled_saturation = options.task.scaled_saturation;
   sim.follow.limit_fraction = options.task.limit_fraction;
@@ -882,6 +884,11 @@ Command add_bench_command(CLI::App& natmo) {
          "--limit-fraction", t.limit_fraction,
          "Fraction of the joints' velocity and acceleration limits a replanned path is timed at")
       ->check(number_in(0.0, 1.0, true, ""));
+  app->add_option(
+         "--raised-margin", t.raised_margin,
+         "The planner's raised margin as a fraction of the obstacle influence (0: the plain margin only)")
+      ->check(number_in(0.0, 1.0, false, ""))
+      ->capture_default_str();
   app->add_option(
          "--corner-deviation", t.corner_deviation,
          "How far a replanned path's rounded corners may cut them [rad]")

@@ -62,7 +62,8 @@ CollisionCheckOptions planner_validity(const ArmModel& model,
     const double clearance = probe.min_object_clearance(q);
     if (std::isfinite(clearance)) {
       check.margin =
-          std::max(check.margin, std::min(0.5 * influence, 0.8 * clearance));
+          std::max(check.margin, std::min(options.raised_margin_fraction * influence,
+                                          0.8 * clearance));
     }
   }
   // A joint goal closer to the objects than the raised margin must still be

@@ -30,6 +30,9 @@ struct ReplanOptions {
   // `within`): a raised margin that closes a narrow passage is given up
   // after this, and the rest of the time goes to the plain margin.
   double raised_margin_time = 0.05;
+  // The raised margin: this fraction of the largest obstacle influence, at
+  // most 80 % of the clearance where the plan starts (0: never raised).
+  double raised_margin_fraction = 0.5;
   double resolution = 0.03;  // rad: motion check step
   // > 0: waypoints are added on the planned segments so that consecutive
   // waypoints are at most this far apart [rad]. 0 (the default): the
