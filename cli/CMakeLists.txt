@@ -11,6 +11,7 @@ add_executable(natmo
   cmd_bench.cpp
   task_loading.cpp
   json_output.cpp
+  output_file.cpp
   number_list.cpp
   option_checks.cpp
   text_table.cpp

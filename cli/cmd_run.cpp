@@ -32,7 +32,26 @@ namespace natmo::cli {
 namespace {
 
 std::atomic<bool> g_interrupted{false};
-extern "C" void on_sigint(int) { g_interrupted.store(true); }
+extern "C" void on_interrupt(int) { g_interrupted.store(true); }
+
+// SIGINT and SIGTERM end the run as interrupted (whole CSV rows, a summary)
+// while it lives; the previous handlers come back after.
+class InterruptHandlers {
+ public:
+  InterruptHandlers()
+      : int_(std::signal(SIGINT, on_interrupt)),
+        term_(std::signal(SIGTERM, on_interrupt)) {}
+  ~InterruptHandlers() {
+    std::signal(SIGINT, int_);
+    std::signal(SIGTERM, term_);
+  }
+  InterruptHandlers(const InterruptHandlers&) = delete;
+  InterruptHandlers& operator=(const InterruptHandlers&) = delete;
+
+ private:
+  void (*int_)(int);
+  void (*term_)(int);
+};
 
 struct RunOptions {
   std::string file;
@@ -566,12 +585,15 @@ int run_task(const RunOptions& options) {
   }
 
   Simulator simulator(controller_model, task, sim);
-  RunWriter writer(controller_model, task, options, sim.duration);
-  g_interrupted.store(false);
-  auto previous = std::signal(SIGINT, on_sigint);
-  RunResult result = simulator.run(&writer);
-  std::signal(SIGINT, previous);
-  writer.finish();
+  RunResult result;
+  {
+    // Before trajectory.csv appears: whoever waits for it may signal.
+    g_interrupted.store(false);
+    InterruptHandlers handlers;
+    RunWriter writer(controller_model, task, options, sim.duration);
+    result = simulator.run(&writer);
+    writer.finish();
+  }
 
   const nlohmann::ordered_json summary = summary_json(
       options.file, task, controller_model, result, sim, replan, options);

@@ -39,6 +39,7 @@
 #include "natmo/planning/replan.hpp"
 #include "natmo/runtime/expectations.hpp"
 #include "option_checks.hpp"
+#include "output_file.hpp"
 
 namespace natmo::cli {
 namespace {
@@ -46,7 +47,26 @@ namespace {
 namespace fs = std::filesystem;
 
 std::atomic<bool> g_test_interrupted{false};
-extern "C" void on_test_sigint(int) { g_test_interrupted.store(true); }
+extern "C" void on_test_interrupt(int) { g_test_interrupted.store(true); }
+
+// SIGINT and SIGTERM stop the runs not yet started and skip what they would
+// have checked; the report of what finished is still written.
+class InterruptHandlers {
+ public:
+  InterruptHandlers()
+      : int_(std::signal(SIGINT, on_test_interrupt)),
+        term_(std::signal(SIGTERM, on_test_interrupt)) {}
+  ~InterruptHandlers() {
+    std::signal(SIGINT, int_);
+    std::signal(SIGTERM, term_);
+  }
+  InterruptHandlers(const InterruptHandlers&) = delete;
+  InterruptHandlers& operator=(const InterruptHandlers&) = delete;
+
+ private:
+  void (*int_)(int);
+  void (*term_)(int);
+};
 
 struct TestOptions {
   std::vector<std::string> paths;
@@ -465,13 +485,19 @@ int run_tests(const TestOptions& options) {
     jobs = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
 
   std::vector<std::string> paths = find_task_files(options.paths);
-  std::unique_ptr<std::ofstream> junit;
+  g_test_interrupted.store(false);
+  InterruptHandlers handlers;
+  std::unique_ptr<OutputFile> junit;
   if (!options.junit.empty()) {
-    // Opened first, so that an unwritable path fails before the runs.
-    junit = std::make_unique<std::ofstream>(options.junit);
-    if (!*junit)
-      throw UsageError(
-          fmt::format("--junit: cannot write '{}'", options.junit));
+    // Opened first, so that an unwritable path fails before the runs; it
+    // appears whole at the end, so a killed run leaves no partial report.
+    // A path that cannot be opened before anything ran is a bad option.
+    try {
+      junit = std::make_unique<OutputFile>(options.junit,
+                                           OutputFile::Mode::kAtomic);
+    } catch (const OutputError& e) {
+      throw UsageError(fmt::format("--junit: {}", e.what()));
+    }
   }
 
   ExpectationOptions evaluation;
@@ -486,8 +512,6 @@ int run_tests(const TestOptions& options) {
     }
   }
   evaluation.interrupt = &g_test_interrupted;
-  g_test_interrupted.store(false);
-  auto previous = std::signal(SIGINT, on_test_sigint);
 
   // Compile every file and plan its runs, in parallel.
   std::vector<std::unique_ptr<FileJob>> files;
@@ -517,7 +541,6 @@ int run_tests(const TestOptions& options) {
       kept.push_back(job.get());
   }
   if (kept.empty()) {
-    std::signal(SIGINT, previous);
     throw UsageError(fmt::format(
         "--filter '{}' matches no file path and no task name", options.filter));
   }
@@ -595,14 +618,10 @@ int run_tests(const TestOptions& options) {
     reports.push_back(std::move(report));
   }
   for (std::thread& t : threads) t.join();
-  std::signal(SIGINT, previous);
 
   if (junit) {
-    *junit << junit_xml(reports);
-    junit->flush();
-    if (!*junit)
-      throw UsageError(
-          fmt::format("--junit: cannot write '{}'", options.junit));
+    junit->write(junit_xml(reports));
+    junit->commit();
   }
   std::size_t task_count = 0;
   for (FileJob* file : kept) task_count += file->tasks.size();

@@ -12,6 +12,7 @@
 #include "natmo/compiler/driver.hpp"
 #include "natmo/model/arm_model.hpp"
 #include "natmo/runtime/potentials.hpp"
+#include "output_file.hpp"
 
 int main(int argc, char** argv) {
   using natmo::cli::Command;
@@ -55,6 +56,9 @@ int main(int argc, char** argv) {
     } catch (const natmo::cli::UsageError& e) {
       fmt::print(stderr, "natmo: error: {}\n", e.what());
       return kExitUsage;
+    } catch (const natmo::cli::OutputError& e) {
+      fmt::print(stderr, "natmo: error: {}\n", e.what());
+      return natmo::cli::kExitFailure;
     } catch (const natmo::ModelError& e) {
       fmt::print(stderr, "natmo: error: {}\n", e.what());
       return kExitUsage;

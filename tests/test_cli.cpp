@@ -6,17 +6,22 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <signal.h>
+
 #include <algorithm>
 #include <catch2/catch.hpp>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <set>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "natmo/model/arm_data.hpp"
@@ -543,4 +548,131 @@ TEST_CASE("run reports an IR file it cannot use with status 2", "[cli]") {
         run.err ==
         "natmo: error: cannot read 'no_such_task.ir.json': No such file or directory\n");
   }
+}
+
+namespace {
+
+// A planar 2R arm that swings around its goal with little damping: it takes
+// thousands of simulated seconds (many wall seconds) to converge, so a run
+// is still going when the test signals it. The caller removes the file.
+fs::path endless_task() {
+  const fs::path path = temp_path(".natmo");
+  std::ofstream(path) << "use robot planar2r\n"
+                         "task swing {\n"
+                         "  start q [0, 0]\n"
+                         "  goal q [0.3, -0.2] stiffness 2\n"
+                         "  damping 0.01\n"
+                         "  gravity compensate\n"
+                         "  expect converged within 900 s\n"
+                         "}\n";
+  return path;
+}
+
+bool exists_nonempty(const fs::path& path) {
+  std::error_code ec;
+  return fs::file_size(path, ec) > 0 && !ec;
+}
+
+// natmo started with `args` (its output to `log`), sent SIGTERM once
+// `ready()` holds; the wait status of its end. Polls, with timeouts far
+// beyond what the steps take, so that a slow machine only waits longer.
+int terminate_when(const std::vector<std::string>& args, const fs::path& log,
+                   const std::function<bool()>& ready) {
+  const pid_t pid = fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    std::vector<char*> argv;
+    std::string exe = NATMO_EXE;
+    argv.push_back(exe.data());
+    std::vector<std::string> copies = args;
+    for (std::string& a : copies) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    std::FILE* out = std::fopen(log.c_str(), "w");
+    if (out != nullptr) {
+      dup2(fileno(out), STDOUT_FILENO);
+      dup2(fileno(out), STDERR_FILENO);
+    }
+    execv(exe.c_str(), argv.data());
+    _exit(127);
+  }
+  using Clock = std::chrono::steady_clock;
+  int status = 0;
+  auto give_up = Clock::now() + std::chrono::seconds(120);
+  bool signalled = false;
+  while (Clock::now() < give_up) {
+    const pid_t done = waitpid(pid, &status, WNOHANG);
+    if (done == pid) break;
+    if (!signalled && ready()) {
+      kill(pid, SIGTERM);
+      signalled = true;
+      give_up = Clock::now() + std::chrono::seconds(120);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (waitpid(pid, &status, WNOHANG) == 0) {
+    kill(pid, SIGKILL);
+    waitpid(pid, &status, 0);
+    FAIL("natmo did not end within the timeout");
+  }
+  INFO("natmo said: " << natmo_test::read_text(log));
+  CHECK(signalled);
+  return status;
+}
+
+}  // namespace
+
+TEST_CASE("run ends as interrupted on SIGTERM, with whole rows and a summary",
+          "[cli]") {
+  const fs::path task = endless_task();
+  const fs::path out = temp_path("_sigterm_run");
+  const fs::path csv = out / "trajectory.csv";
+  // Two lines: the header and at least one whole row have reached the file.
+  const int status =
+      terminate_when({"run", task.string(), "--quiet", "--duration", "1000000",
+                      "--out", out.string()},
+                     temp_path(".log"), [&] {
+                       const std::string text = natmo_test::read_text(csv);
+                       return std::count(text.begin(), text.end(), '\n') >= 2;
+                     });
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 1);
+  const Json summary = Json::parse(natmo_test::read_text(out / "summary.json"));
+  CHECK(summary["status"] == "interrupted");
+  const std::string text = natmo_test::read_text(csv);
+  REQUIRE(!text.empty());
+  CHECK(text.back() == '\n');
+  std::istringstream lines(text);
+  std::string line;
+  std::getline(lines, line);
+  const auto columns = std::count(line.begin(), line.end(), ',');
+  int rows = 0;
+  while (std::getline(lines, line)) {
+    ++rows;
+    REQUIRE(std::count(line.begin(), line.end(), ',') == columns);
+  }
+  CHECK(rows >= 1);
+  fs::remove_all(out);
+  fs::remove(task);
+}
+
+TEST_CASE("test writes a whole JUnit report, or none, on SIGTERM", "[cli]") {
+  const fs::path task = endless_task();
+  const fs::path junit = temp_path(".xml");
+  const fs::path partial = junit.string() + ".tmp";
+  // Either name means the report is open, so the handlers are in place.
+  const int status =
+      terminate_when({"test", task.string(), "--jobs", "1", "--duration",
+                      "1000000", "--junit", junit.string()},
+                     temp_path(".log"),
+                     [&] { return fs::exists(junit) || fs::exists(partial); });
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 1);
+  CHECK_FALSE(fs::exists(partial));
+  REQUIRE(exists_nonempty(junit));
+  const std::string xml = natmo_test::read_text(junit);
+  CHECK_THAT(xml, Catch::StartsWith("<?xml"));
+  CHECK_THAT(xml, Catch::EndsWith("</testsuites>\n"));
+  CHECK_THAT(xml, Catch::Contains("<skipped"));
+  fs::remove(junit);
+  fs::remove(task);
 }
