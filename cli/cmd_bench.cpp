@@ -41,6 +41,7 @@
 #include "natmo/runtime/path_timing.hpp"
 #include "natmo/runtime/simulation.hpp"
 #include "option_checks.hpp"
+#include "output_file.hpp"
 #include "text_table.hpp"
 
 namespace natmo::cli {
@@ -757,12 +758,7 @@ int run_bench(const BenchOptions& options) {
   report["invalid_problems"] = invalid_list;
   report["unreadable_problems"] = error_list;
 
-  {
-    std::ofstream out(json_path);
-    out << format_json(report) << "\n";
-    if (!out)
-      throw UsageError(fmt::format("cannot write '{}'", json_path.string()));
-  }
+  write_output_file(json_path, format_json(report) + "\n");
 
   if (!options.quiet) {
     std::printf(

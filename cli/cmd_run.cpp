@@ -26,6 +26,7 @@
 #include "natmo/runtime/law.hpp"
 #include "natmo/runtime/simulation.hpp"
 #include "option_checks.hpp"
+#include "output_file.hpp"
 #include "task_loading.hpp"
 
 namespace natmo::cli {
@@ -134,17 +135,16 @@ class RunWriter : public RunObserver {
     progress_ = !options.quiet && isatty(STDERR_FILENO);
     column_values_.resize(columns_.names.size());
     if (!options.out.empty()) {
-      csv_ = std::fopen(
-          (std::filesystem::path(options.out) / "trajectory.csv").c_str(), "w");
-      if (!csv_) {
-        throw UsageError(
-            fmt::format("cannot write '{}/trajectory.csv'", options.out));
+      // Not opened before the run starts: a bad --out, as for --junit.
+      try {
+        csv_ = std::make_unique<OutputFile>(
+            std::filesystem::path(options.out) / "trajectory.csv",
+            OutputFile::Mode::kStreamed);
+      } catch (const OutputError& e) {
+        throw UsageError(e.what());
       }
-      std::fputs(csv_header(model, columns_).c_str(), csv_);
+      csv_->write(csv_header(model, columns_));
     }
-  }
-  ~RunWriter() override {
-    if (csv_) std::fclose(csv_);
   }
 
   void on_sample(const Sample& s) override {
@@ -170,16 +170,27 @@ class RunWriter : public RunObserver {
         fmt::format_to(std::back_inserter(line_), ",{}", v);
       line_.push_back('\n');
       // Whole lines only, so that an interrupted run leaves a valid file.
-      std::fwrite(line_.data(), 1, line_.size(), csv_);
-      if (++lines_ % 500 == 0) std::fflush(csv_);
+      // A failed write ends the run (it is reported after it): the
+      // trajectory it was for is lost anyway.
+      try {
+        csv_->write(line_);
+        if (++lines_ % 500 == 0) csv_->flush();
+      } catch (const OutputError& e) {
+        write_error_ = e.what();
+        csv_.reset();
+      }
     }
     if (progress_) draw_progress(s.t);
   }
-  bool interrupt_requested() override { return g_interrupted.load(); }
+  bool interrupt_requested() override {
+    return g_interrupted.load() || !write_error_.empty();
+  }
 
+  // Throws OutputError when trajectory.csv could not be written whole.
   void finish() {
-    if (csv_) std::fflush(csv_);
     if (progress_ && drawn_) std::fputs("\r\033[K", stderr);
+    if (!write_error_.empty()) throw OutputError(write_error_);
+    if (csv_) csv_->commit();
   }
 
  private:
@@ -204,7 +215,8 @@ class RunWriter : public RunObserver {
   bool progress_ = false;
   bool drawn_ = false;
   std::chrono::steady_clock::time_point last_draw_;
-  std::FILE* csv_ = nullptr;
+  std::unique_ptr<OutputFile> csv_;
+  std::string write_error_;
   std::string line_;
   std::vector<double> column_values_;
   long lines_ = 0;
@@ -423,17 +435,6 @@ nlohmann::ordered_json summary_json(const std::string& file,
   return j;
 }
 
-void write_file_atomically(const std::filesystem::path& path,
-                           const std::string& text) {
-  const std::filesystem::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << text;
-    if (!out) throw UsageError(fmt::format("cannot write '{}'", path.string()));
-  }
-  std::filesystem::rename(tmp, path);
-}
-
 std::string human_summary(const ir::Task& task, const ArmModel& model,
                           const RunResult& r) {
   std::string s = fmt::format("task {}: {}", task.name, to_string(r.status));
@@ -598,8 +599,8 @@ int run_task(const RunOptions& options) {
   const nlohmann::ordered_json summary = summary_json(
       options.file, task, controller_model, result, sim, replan, options);
   if (!options.out.empty()) {
-    write_file_atomically(std::filesystem::path(options.out) / "summary.json",
-                          format_json(summary) + "\n");
+    write_output_file(std::filesystem::path(options.out) / "summary.json",
+                      format_json(summary) + "\n");
   }
   if (options.json) {
     std::cout << format_json(summary) << "\n";

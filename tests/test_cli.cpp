@@ -676,3 +676,29 @@ TEST_CASE("test writes a whole JUnit report, or none, on SIGTERM", "[cli]") {
   fs::remove(junit);
   fs::remove(task);
 }
+
+TEST_CASE("run exits 1, naming the file, when an output cannot be written",
+          "[cli]") {
+  const std::string task = NATMO_SOURCE_DIR "/tasks/panda_reach.natmo";
+  const fs::path out = temp_path("_full");
+  fs::create_directories(out);
+  // /dev/full takes the open and fails every write: a full disk.
+  const std::string name =
+      GENERATE(std::string("trajectory.csv"), std::string("summary.json"));
+  fs::create_symlink("/dev/full", out / name);
+  const RunResult run =
+      run_natmo({"run", task, "--quiet", "--out", out.string()});
+  INFO("stderr: " << run.err);
+  CHECK(run.status == 1);
+  CHECK_THAT(run.err,
+             Catch::Contains("cannot write '" + (out / name).string() + "'"));
+  fs::remove_all(out);
+}
+
+TEST_CASE("test exits 1 when its JUnit report cannot be written", "[cli]") {
+  const std::string task = NATMO_SOURCE_DIR "/tasks/panda_reach.natmo";
+  const RunResult run = run_natmo({"test", task, "--junit", "/dev/full"});
+  INFO("stderr: " << run.err);
+  CHECK(run.status == 1);
+  CHECK_THAT(run.err, Catch::Contains("cannot write '/dev/full'"));
+}
