@@ -135,7 +135,7 @@ class RunWriter : public RunObserver {
     progress_ = !options.quiet && isatty(STDERR_FILENO);
     column_values_.resize(columns_.names.size());
     if (!options.out.empty()) {
-      // Not opened before the run starts: a bad --out, as for --junit.
+      // Cannot be opened before the run starts: a bad --out, as --junit.
       try {
         csv_ = std::make_unique<OutputFile>(
             std::filesystem::path(options.out) / "trajectory.csv",
@@ -583,6 +583,19 @@ int run_task(const RunOptions& options) {
     if (ec)
       throw UsageError(fmt::format("--out: cannot create '{}': {}", options.out,
                                    ec.message()));
+  }
+  if (!options.out.empty()) {
+    // A previous run's summary must not sit beside this run's trajectory
+    // (trajectory.csv itself is truncated when opened). Only a file: a
+    // device in its place is the user's choice.
+    const std::filesystem::path stale =
+        std::filesystem::path(options.out) / "summary.json";
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(stale, ec) &&
+        !std::filesystem::remove(stale, ec)) {
+      throw OutputError(fmt::format("cannot remove the previous '{}': {}",
+                                    stale.string(), ec.message()));
+    }
   }
 
   Simulator simulator(controller_model, task, sim);

@@ -577,7 +577,7 @@ bool exists_nonempty(const fs::path& path) {
 // `ready()` holds; the wait status of its end. Polls, with timeouts far
 // beyond what the steps take, so that a slow machine only waits longer.
 int terminate_when(const std::vector<std::string>& args, const fs::path& log,
-                   const std::function<bool()>& ready) {
+                   const std::function<bool()>& ready, int signal = SIGTERM) {
   const pid_t pid = fork();
   REQUIRE(pid >= 0);
   if (pid == 0) {
@@ -603,7 +603,7 @@ int terminate_when(const std::vector<std::string>& args, const fs::path& log,
     const pid_t done = waitpid(pid, &status, WNOHANG);
     if (done == pid) break;
     if (!signalled && ready()) {
-      kill(pid, SIGTERM);
+      kill(pid, signal);
       signalled = true;
       give_up = Clock::now() + std::chrono::seconds(120);
     }
@@ -701,4 +701,28 @@ TEST_CASE("test exits 1 when its JUnit report cannot be written", "[cli]") {
   INFO("stderr: " << run.err);
   CHECK(run.status == 1);
   CHECK_THAT(run.err, Catch::Contains("cannot write '/dev/full'"));
+}
+
+TEST_CASE("run in a reused --out folder leaves no summary of a previous run",
+          "[cli]") {
+  const fs::path task = endless_task();
+  const fs::path out = temp_path("_reused");
+  fs::create_directories(out);
+  std::ofstream(out / "summary.json") << "{\"task\": \"previous\"}\n";
+  const fs::path csv = out / "trajectory.csv";
+  // Killed outright while its trajectory grows: no summary of its own.
+  const int status = terminate_when(
+      {"run", task.string(), "--quiet", "--duration", "1000000", "--out",
+       out.string()},
+      temp_path(".log"),
+      [&] {
+        const std::string text = natmo_test::read_text(csv);
+        return std::count(text.begin(), text.end(), '\n') >= 2;
+      },
+      SIGKILL);
+  CHECK(WIFSIGNALED(status));
+  CHECK(fs::exists(csv));
+  CHECK_FALSE(fs::exists(out / "summary.json"));
+  fs::remove_all(out);
+  fs::remove(task);
 }
