@@ -616,6 +616,7 @@ int terminate_when(const std::vector<std::string>& args, const fs::path& log,
   }
   INFO("natmo said: " << natmo_test::read_text(log));
   CHECK(signalled);
+  fs::remove(log);
   return status;
 }
 
