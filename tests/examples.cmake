@@ -19,8 +19,12 @@ natmo_example(planar2r_out_of_reach planar2r_out_of_reach.natmo stalled
 natmo_example(planar2r_local_minimum planar2r_local_minimum.natmo stalled
               STALL_CLASS local_minimum)
 # An unknown 2 kg payload: the stiffness holds its weight, m g / k = 4.9 cm.
+# The limit governor does not know the payload either (the arm falls faster
+# than it predicts and passes a velocity limit within 0.24 s, a stop under
+# `on limit govern`), so this run only reports the limits.
 natmo_example(panda_payload_unknown panda_payload.natmo stalled
-              STALL_CLASS plant_mismatch ARGS "--payload|2" MIN_ERROR 0.04 MAX_ERROR 0.06)
+              STALL_CLASS plant_mismatch ARGS "--payload|2|--limits|report"
+              MIN_ERROR 0.04 MAX_ERROR 0.06)
 natmo_example(panda_payload_compensated panda_payload.natmo converged
               ARGS "--payload|2|--payload-known" MAX_ERROR 0.001)
 # Replanning on stall: a shelf board and a U-shaped trap are each resolved by
