@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "interrupt_handlers.hpp"
 #include "json_output.hpp"
 #include "natmo/compiler/analysis.hpp"
 #include "natmo/compiler/driver.hpp"
@@ -32,27 +33,10 @@
 namespace natmo::cli {
 namespace {
 
+// SIGINT and SIGTERM (InterruptHandlers) end the run as interrupted (whole
+// CSV rows, a summary).
 std::atomic<bool> g_interrupted{false};
 extern "C" void on_interrupt(int) { g_interrupted.store(true); }
-
-// SIGINT and SIGTERM end the run as interrupted (whole CSV rows, a summary)
-// while it lives; the previous handlers come back after.
-class InterruptHandlers {
- public:
-  InterruptHandlers()
-      : int_(std::signal(SIGINT, on_interrupt)),
-        term_(std::signal(SIGTERM, on_interrupt)) {}
-  ~InterruptHandlers() {
-    std::signal(SIGINT, int_);
-    std::signal(SIGTERM, term_);
-  }
-  InterruptHandlers(const InterruptHandlers&) = delete;
-  InterruptHandlers& operator=(const InterruptHandlers&) = delete;
-
- private:
-  void (*int_)(int);
-  void (*term_)(int);
-};
 
 struct RunOptions {
   std::string file;
@@ -603,7 +587,7 @@ int run_task(const RunOptions& options) {
   {
     // Before trajectory.csv appears: whoever waits for it may signal.
     g_interrupted.store(false);
-    InterruptHandlers handlers;
+    InterruptHandlers handlers(on_interrupt);
     RunWriter writer(controller_model, task, options, sim.duration);
     result = simulator.run(&writer);
     writer.finish();

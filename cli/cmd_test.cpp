@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "interrupt_handlers.hpp"
 #include "natmo/compiler/driver.hpp"
 #include "natmo/compiler/lower.hpp"
 #include "natmo/compiler/parser.hpp"
@@ -46,27 +47,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// SIGINT and SIGTERM (InterruptHandlers) stop the runs not yet started and
+// skip what they would have checked; the report of what finished is still
+// written.
 std::atomic<bool> g_test_interrupted{false};
 extern "C" void on_test_interrupt(int) { g_test_interrupted.store(true); }
-
-// SIGINT and SIGTERM stop the runs not yet started and skip what they would
-// have checked; the report of what finished is still written.
-class InterruptHandlers {
- public:
-  InterruptHandlers()
-      : int_(std::signal(SIGINT, on_test_interrupt)),
-        term_(std::signal(SIGTERM, on_test_interrupt)) {}
-  ~InterruptHandlers() {
-    std::signal(SIGINT, int_);
-    std::signal(SIGTERM, term_);
-  }
-  InterruptHandlers(const InterruptHandlers&) = delete;
-  InterruptHandlers& operator=(const InterruptHandlers&) = delete;
-
- private:
-  void (*int_)(int);
-  void (*term_)(int);
-};
 
 struct TestOptions {
   std::vector<std::string> paths;
@@ -486,7 +471,7 @@ int run_tests(const TestOptions& options) {
 
   std::vector<std::string> paths = find_task_files(options.paths);
   g_test_interrupted.store(false);
-  InterruptHandlers handlers;
+  InterruptHandlers handlers(on_test_interrupt);
   std::unique_ptr<OutputFile> junit;
   if (!options.junit.empty()) {
     // Opened first, so that an unwritable path fails before the runs; it
