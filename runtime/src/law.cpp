@@ -482,11 +482,11 @@ void Law::govern_limits(double control_period, double fraction) {
 void Law::govern(const Eigen::Ref<const Eigen::VectorXd>& q,
                  const Eigen::Ref<const Eigen::VectorXd>& qd) {
   Governor& g = governor_;
-  g.predicted = forward_dynamics(model_, data_, q, qd, torque_);
-  const Eigen::MatrixXd& mass = mass_matrix(model_, data_, q);
-  // The command is b + M a (b: C qd + g).
-  g.bias = torque_;
-  g.bias.noalias() -= mass * g.predicted;
+  // The command is b + M a (b: C qd + g); the CRBA's forward dynamics leaves
+  // both b and M behind, which every step below uses.
+  g.predicted = forward_dynamics_crba(model_, data_, q, qd, torque_);
+  const Eigen::MatrixXd& mass = data_.mass_matrix;
+  g.bias = data_.nonlinear;
 
   // 1. Each joint's range of acceleration over one period: its speed kept
   // below its velocity limit and below the speed from which it can still
