@@ -506,3 +506,61 @@ TEST_CASE("scaled saturation keeps the feedback torque's direction") {
       clipped_feedback.dot(raw) / (clipped_feedback.norm() * raw.norm());
   CHECK(cosine < 1.0 - 1e-6);
 }
+
+TEST_CASE("the limit governor's bend never adds energy") {
+  // A stiff goal far away, obstacles and states near the joint limits at up
+  // to the velocity limits: the governor holds joints and scales the rest,
+  // and dE/dt = qd^T (tau - g + grad phi) must stay as the law's own: <= 0.
+  const natmo::ArmModel model = natmo::builtin_robot("panda");
+  const int n = model.dof();
+  natmo::ir::Task task = every_kind_task(model, 0.2);
+  task.damping = Eigen::MatrixXd::Identity(n, n) * 0.5;
+  natmo::Law governed(model, task), plain(model, task);
+  governed.govern_limits(1e-3, 0.99);
+  natmo::ArmData data(model);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  int bent = 0, at_limits = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    Eigen::VectorXd q(n), qd(n);
+    for (int j = 0; j < n; ++j) {
+      const natmo::Joint& joint = model.joints[j];
+      // Within 0.2 rad of a limit half of the time.
+      const double edge = unit(rng) > 0.0 ? joint.upper : joint.lower;
+      const double inner = edge == joint.upper ? -1.0 : 1.0;
+      q[j] = unit(rng) > 0.0
+                 ? edge + inner * 0.1 * (1.0 + unit(rng))
+                 : 0.5 * (joint.lower + joint.upper) +
+                       0.4 * (joint.upper - joint.lower) * unit(rng);
+      qd[j] = joint.velocity_limit * unit(rng);
+    }
+    const Eigen::VectorXd tau = governed.torque(q, qd);
+    if (!governed.governed() || governed.saturated()) continue;
+    const Eigen::VectorXd tau0 = plain.torque(q, qd);
+    const Eigen::VectorXd g = natmo::gravity(model, data, q);
+    const double own = qd.dot(tau0 - g + plain.gradient());
+    const double power = qd.dot(tau - g + governed.gradient());
+    if (own > 0.0) continue;  // the plain law saturated
+    ++bent;
+    // Where no deceleration within the acceleration limits takes the excess
+    // out (a fast approach to a barrier), the brake is at those limits.
+    const Eigen::VectorXd a =
+        natmo::forward_dynamics_crba(model, data, q, qd, tau);
+    double peak = 0.0;
+    for (int j = 0; j < n; ++j)
+      peak =
+          std::max(peak, std::abs(a[j]) / model.joints[j].acceleration_limit);
+    INFO("trial " << trial << ": the law's own dE/dt " << own << ", governed "
+                  << power << ", peak acceleration ratio " << peak);
+    if (power > 1e-9 * (1.0 + std::abs(own))) {
+      // Then the drive is gone and all that is left is the brake -lambda qd.
+      ++at_limits;
+      const double lambda = -a.dot(qd) / qd.squaredNorm();
+      CHECK(lambda > 0.0);
+      CHECK((a + lambda * qd).norm() <= 1e-6 * (1.0 + a.norm()));
+      CHECK(peak >= 0.99 - 1e-6);
+    }
+  }
+  CHECK(bent > 20);
+  CHECK(at_limits < bent / 10);
+}

@@ -571,6 +571,48 @@ void Law::govern(const Eigen::Ref<const Eigen::VectorXd>& q,
   }
   torque_ = g.bias + fit * g.command;
   governed_ = true;
+
+  // 5. The bend never adds energy: with E = 1/2 qd^T M qd + phi,
+  // dE/dt = qd^T (tau - g(q) + grad phi), which holding a joint and scaling
+  // the rest can make positive (the held joint's neighbours thrown through M
+  // into an object). The acceleration becomes sigma a - lambda qd: the drive
+  // scaled back (sigma in [0, 1]) and a brake that slows every joint, the
+  // least brake that takes the excess out, with the largest sigma for which
+  // that stays within the acceleration limits. A tracked reference moves the
+  // potential's minimum and brings energy in by design: not then.
+  if (tracking_) return;
+  const Eigen::VectorXd& weight = gravity(model_, data_, q);
+  const double rest = qd.dot(g.bias - weight + gradient_);
+  const double drive = fit * qd.dot(g.command);
+  g.rhs.noalias() = mass * qd;
+  const double kinetic2 = qd.dot(g.rhs);
+  if (rest + drive <= 0.0 || !(kinetic2 > 0.0)) return;
+  auto fits = [&](double sigma, double lambda) {
+    for (int j = 0; j < dof_; ++j) {
+      const double a = sigma * fit * g.allowed[j] - lambda * qd[j];
+      if (std::abs(a) > g.acceleration[j]) return false;
+    }
+    return lambda * g.period <= 1.0;  // slows a joint, never reverses it
+  };
+  double sigma = 0.0, lambda = 0.0;
+  bool found = false;
+  for (const double s : {1.0, 0.5, 0.25, 0.125, 0.0}) {
+    sigma = s;
+    lambda = std::max(0.0, (rest + s * drive) / kinetic2);
+    if (fits(sigma, lambda)) {
+      found = true;
+      break;
+    }
+  }
+  if (!found) {
+    // The brake alone, as strong as the acceleration limits let it be.
+    for (int j = 0; j < dof_; ++j) {
+      if (qd[j] != 0.0)
+        lambda = std::min(lambda, g.acceleration[j] / std::abs(qd[j]));
+    }
+    lambda = std::min(lambda, 1.0 / g.period);
+  }
+  torque_ = g.bias + (sigma * fit) * g.command - lambda * g.rhs;
 }
 
 void Law::add_speed_brake(const Eigen::Ref<const Eigen::VectorXd>& q,

@@ -96,7 +96,12 @@ class Law {
   // range; the other joints keep their torques and accelerate as the arm
   // with those joints held does, scaled as a whole into their limits (so
   // that it keeps its direction: a barrier's push stays a push away), and
-  // further where the command would pass an effort limit. A joint without
+  // further where the command would pass an effort limit. The bend never
+  // adds energy to E = 1/2 qd^T M qd + phi (outside tracking, whose moving
+  // reference brings energy in by design): where it would, the drive is
+  // scaled back and every joint braked along -qd, within the acceleration
+  // limits (at them, when a fast approach to a barrier leaves no room to take
+  // all of the excess out). A joint without
   // a published limit is not bent for it. Throws std::invalid_argument
   // unless the period is positive and the fraction in (0, 1]. Allocates
   // only here.
