@@ -17,6 +17,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -126,6 +127,20 @@ struct BenchOptions {
   bool quiet = false;
   std::uint64_t seed = 1;
   TaskSettings task;
+  // Potential mode's own: natural motion alone, the law as the theory writes
+  // it (a soft goal, no speed profile, the limits reported rather than
+  // governed: a governed soft goal leaves no room to brake at a barrier), and
+  // a wider obstacle influence. The rest as `task`.
+  std::string potential_speed = "none";
+  std::string potential_on_limit = "report";
+  double potential_influence = 0.4;  // m
+  TaskSettings potential_task() const {
+    TaskSettings t = task;
+    t.speed = potential_speed;
+    t.on_limit = potential_on_limit;
+    t.influence = potential_influence;
+    return t;
+  }
 };
 
 // One problem in one mode.
@@ -376,7 +391,7 @@ ProblemResult run_problem(const ArmModel& model, const MbmProblemFiles& files,
   CompiledTask potential =
       compile_task(files.id() + ".natmo",
                    task_source(fs::absolute(files.scene).string(), start, goal,
-                               options.task, /*replan=*/false));
+                               options.potential_task(), /*replan=*/false));
   const double compile_seconds =
       std::chrono::duration<double>(Clock::now() - begin).count();
   if (!potential.task) {
@@ -591,13 +606,29 @@ std::vector<Mode> parse_modes(const std::vector<std::string>& names) {
   return modes;
 }
 
+// `speed` as the goal statement takes it: limits, none, or a positive number
+// of rad/s.
+void check_speed(const std::string& option, const std::string& speed) {
+  if (speed == "limits" || speed == "none") return;
+  char* end = nullptr;
+  const double value = std::strtod(speed.c_str(), &end);
+  if (speed.empty() || *end != '\0' || !std::isfinite(value) || !(value > 0))
+    throw UsageError(
+        fmt::format("{}: '{}' is not limits, none or a positive speed in rad/s",
+                    option, speed));
+}
+
 void check_settings(const BenchOptions& o) {
+  check_speed("--speed", o.task.speed);
+  check_speed("--potential-speed", o.potential_speed);
   if (o.jobs < 1) throw UsageError("--jobs must be at least 1");
   if (o.limit < -1 || o.limit == 0)
     throw UsageError("--limit must be a positive number of problems");
   if (!(o.task.duration > 0)) throw UsageError("--duration must be positive");
   if (!(o.task.tolerance > 0)) throw UsageError("--tolerance must be positive");
   if (!(o.task.influence > 0)) throw UsageError("--influence must be positive");
+  if (!(o.potential_influence > 0))
+    throw UsageError("--potential-influence must be positive");
   if (!(o.task.plan_time > 0)) throw UsageError("--plan-time must be positive");
   if (o.task.attempts < 1) throw UsageError("--attempts must be at least 1");
   if (!parse_enum<ir::Planner>(o.task.planner)) {
@@ -704,6 +735,12 @@ int run_bench(const BenchOptions& options) {
       {"tolerance", t.tolerance},       {"planner", t.planner},
       {"plan_time", t.plan_time},       {"attempts", t.attempts},
       {"duration", t.duration},         {"seed", options.seed}};
+  const TaskSettings natural = options.potential_task();
+  report["settings"]["potential"] = {{"stiffness", goal_stiffness(natural)},
+                                     {"speed", natural.speed},
+                                     {"on_limit", natural.on_limit},
+                                     {"damping", natural.damping},
+                                     {"influence", natural.influence}};
   Json modes_json = Json::object();
   TextTable table(
       {"mode", "valid", "success", "replanned", "plan med ms", "plan p95 ms",
@@ -837,16 +874,29 @@ Command add_bench_command(CLI::App& natmo) {
       "Joint goal stiffness, natmo syntax (default diag(100, 100, 60, 60, 10, 10, 4) with --speed, diag(8, 8, 8, 8, 0.75, 0.75, 0.75) with --speed none)");
   app->add_option(
          "--speed", t.speed,
-         "The joint goal's `speed`: limits, a speed in rad/s, or none (then --damping)")
+         "Hybrid and plan: the joint goal's `speed`: limits, a speed in rad/s, or none (then --damping)")
       ->capture_default_str();
   app->add_option("--on-limit", t.on_limit,
-                  "The tasks' `on limit`: stop, report or govern")
+                  "Hybrid and plan tasks' `on limit`: stop, report or govern")
       ->check(CLI::IsMember(enum_names<ir::LimitAction>()))
       ->capture_default_str();
+  app->add_option(
+         "--potential-speed", options->potential_speed,
+         "Potential mode's `speed` (limits, a speed in rad/s, or none)")
+      ->capture_default_str();
+  app->add_option("--potential-on-limit", options->potential_on_limit,
+                  "Potential mode's `on limit`: stop, report or govern")
+      ->check(CLI::IsMember(enum_names<ir::LimitAction>()))
+      ->capture_default_str();
+  app->add_option("--potential-influence", options->potential_influence,
+                  "Potential mode's obstacle influence distance [m]")
+      ->capture_default_str()
+      ->check(positive("m"));
   app->add_option("--damping", t.damping,
                   "Damping, natmo syntax, with --speed none")
       ->capture_default_str();
-  app->add_option("--influence", t.influence, "Obstacle influence distance [m]")
+  app->add_option("--influence", t.influence,
+                  "Hybrid and plan: obstacle influence distance [m]")
       ->capture_default_str()
       ->check(positive("m"));
   app->add_option("--avoid-gain", t.avoid_gain, "Obstacle (FIRAS) gain")

@@ -260,6 +260,18 @@ TEST_CASE("mbm: natmo bench mbm runs the mini problems, hybrid reaches all",
   CHECK(p["problems"] == 3);
   CHECK(p["runs"].size() == 3);
   CHECK(p["replanned"] == 0);  // natural motion alone never plans
+  // Potential mode runs the law as the theory writes it, its limits
+  // reported: a soft goal without a speed profile, not governed.
+  const nlohmann::json& natural = j["settings"]["potential"];
+  CHECK(natural["speed"] == "none");
+  CHECK(natural["on_limit"] == "report");
+  CHECK(natural["influence"].get<double>() >
+        j["settings"]["influence"].get<double>());
+  for (const nlohmann::json& r : p["runs"]) {
+    INFO(r.dump());
+    CHECK(r["collisions"] == 0);
+    CHECK(r["acceleration_ratio"].get<double>() > 0.0);  // measured
+  }
   const nlohmann::json& m = j["modes"]["hybrid"];
   CHECK(m["problems"] == 3);
   REQUIRE(m["runs"].size() == 3);
@@ -307,6 +319,14 @@ TEST_CASE("mbm: natmo bench mbm rejects bad options with a message",
   run = run_natmo({"bench", "mbm", kMini.string(), "--family", "kitchen"});
   CHECK(run.status == 2);
   CHECK(run.err.find("no family 'kitchen'") != std::string::npos);
+  run =
+      run_natmo({"bench", "mbm", kMini.string(), "--potential-speed", "fast"});
+  CHECK(run.status == 2);
+  CHECK(run.err.find("--potential-speed: 'fast' is not limits, none or a "
+                     "positive speed in rad/s") != std::string::npos);
+  run = run_natmo({"bench", "mbm", kMini.string(), "--speed", "-1"});
+  CHECK(run.status == 2);
+  CHECK(run.err.find("--speed: '-1'") != std::string::npos);
   run = run_natmo({"bench", "mbm", "/nonexistent/folder"});
   CHECK(run.status == 2);
   CHECK(run.err.find("is not a folder") != std::string::npos);
