@@ -144,3 +144,24 @@ TEST_CASE("lexer: errors", "[front][lexer]") {
     }
   }
 }
+
+TEST_CASE("lexer: a byte-order mark and any line end are taken as written",
+          "[front][lexer]") {
+  using K = TokenKind;
+  const std::vector<K> two_lines = {K::kIdentifier, K::kNumber, K::kNewline,
+                                    K::kIdentifier, K::kEnd};
+  for (const char* text :
+       {"\xEF\xBB\xBFgoal 1\nnext", "goal 1\rnext", "goal 1\r\nnext",
+        "\xEF\xBB\xBFgoal 1\rnext"}) {
+    INFO(std::string(text).size() << " bytes");
+    auto lexed = run(text);
+    CHECK(lexed->diags.diagnostics().empty());
+    CHECK(kinds(*lexed) == two_lines);
+    const Token& first = lexed->result.tokens[0];
+    CHECK(first.text == "goal");
+    CHECK(first.range.begin.line == 1);
+    CHECK(first.range.begin.column == 1);
+    CHECK(lexed->result.tokens[3].range.begin.line == 2);
+    CHECK(lexed->sources.line_text(0, 2) == "next");
+  }
+}

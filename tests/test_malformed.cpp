@@ -365,3 +365,22 @@ TEST_CASE("malformed: option values out of range exit 2, naming the option",
   expect_refused({"bench", "mbm", problems, "--influence=-1"},
                  {"--influence: -1 is not in (0, inf) m"});
 }
+
+TEST_CASE("malformed: a byte-order mark and old Mac line ends are read",
+          "[malformed]") {
+  std::string task = read_text(corpus("valid_planar2r.natmo"));
+  for (char& c : task) {
+    if (c == '\n') c = '\r';
+  }
+  const std::string path = write_file("bom_cr.natmo", "\xEF\xBB\xBF" + task);
+  for (const char* command : {"check", "compile"}) {
+    const Outcome outcome = run_natmo({command, path});
+    INFO(command << " stderr: " << outcome.err);
+    CHECK(outcome.status == 0);
+  }
+  // A mistake in such a file is still shown at its line and column.
+  const std::string broken = write_file(
+      "bom_cr_broken.natmo", "\xEF\xBB\xBFuse robot planar2r\rtask t {\r"
+                             "  start q [0.1, 0.2, 0.3]\r}\r");
+  expect_refused({"check", broken}, {"bom_cr_broken.natmo:3:"});
+}

@@ -4,10 +4,31 @@
 
 namespace natmo::compiler {
 
+namespace {
+
+// Editors may save a UTF-8 byte-order mark, and old Mac files end their
+// lines with a lone CR. Both are taken as written: the mark is dropped and a
+// lone CR becomes a newline (CRLF stays, the lexer skips its CR), so that
+// every later stage sees one kind of line end.
+std::string normalized_line_ends(std::string text) {
+  static const std::string kByteOrderMark = "\xEF\xBB\xBF";
+  if (text.compare(0, kByteOrderMark.size(), kByteOrderMark) == 0) {
+    text.erase(0, kByteOrderMark.size());
+  }
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] == '\r' && (i + 1 == text.size() || text[i + 1] != '\n')) {
+      text[i] = '\n';
+    }
+  }
+  return text;
+}
+
+}  // namespace
+
 int SourceManager::add(std::string name, std::string text) {
   SourceFile file;
   file.name = std::move(name);
-  file.text = std::move(text);
+  file.text = normalized_line_ends(std::move(text));
   file.line_starts.push_back(0);
   for (int i = 0; i < static_cast<int>(file.text.size()); ++i) {
     if (file.text[i] == '\n') file.line_starts.push_back(i + 1);
