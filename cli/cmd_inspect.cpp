@@ -79,6 +79,20 @@ Inspection inspect(const InspectOptions& options) {
   result.mass_matrix = mass_matrix(model, data, result.q);
   result.gravity = gravity(model, data, result.q);
   result.coriolis = coriolis(model, data, result.q, result.qd);
+  // Finite values can still overflow: C(q,qd) qd grows with qd squared and a
+  // prismatic joint's offset enters the pose as it is.
+  const auto finite = [](const auto& values) { return values.allFinite(); };
+  if (!finite(result.tip_pose) || !finite(result.jacobian) ||
+      !finite(result.mass_matrix) || !finite(result.gravity)) {
+    throw UsageError(fmt::format(
+        "--q: the positions {} overflow the kinematics (a result is not a finite number); give smaller positions",
+        options.q_text));
+  }
+  if (!finite(result.coriolis)) {
+    throw UsageError(fmt::format(
+        "--qd: the velocities {} overflow C(q,qd) qd, which grows with their square (a result is not a finite number); give smaller velocities",
+        options.qd_text));
+  }
   return result;
 }
 

@@ -413,6 +413,13 @@ TEST_CASE("inspect reports bad input in one line with status 2", "[cli]") {
     check_usage_error({"inspect", robot, "--q", with_item("1e999")},
                       "natmo: error: --q: '1e999' is not a finite number\n");
   }
+  SECTION("finite values whose results overflow") {
+    const std::string fast = with_item("1e308");
+    check_usage_error(
+        {"inspect", robot, "--qd", fast},
+        fmt::format("natmo: error: --qd: the velocities {} overflow C(q,qd) qd, which grows with their square (a result is not a finite number); give smaller velocities\n",
+                    fast));
+  }
 }
 
 // A Panda joint goal 15 deg from its start with the given gains, written to
