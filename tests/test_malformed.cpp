@@ -192,6 +192,9 @@ TEST_CASE("malformed: degenerate URDFs are refused on load, naming the file",
        {"link 'arm': the inertia is not positive semi-definite"}},
       {"zero_dof.urdf", {"at least one degree of freedom"}},
       {"single_link.urdf", {"at least one degree of freedom"}},
+      {"mimic_joint.urdf",
+       {"joint 'elbow' mimics joint 'shoulder' (<mimic>), which natmo does not support between the base and the tip",
+        "make it fixed, or choose a tip above it"}},
   };
   for (const Case& c : cases) {
     std::vector<std::string> expected = {"natmo: error: ", c.file};
@@ -204,6 +207,13 @@ TEST_CASE("malformed: degenerate URDFs are refused on load, naming the file",
       INFO("expected in stderr: " << text);
       CHECK(outcome.err.find(text) != std::string::npos);
     }
+  }
+  // Above the mimic joint the chain is a plain arm.
+  {
+    const Outcome above =
+        run_natmo({"inspect", corpus("mimic_joint.urdf"), "--tip", "arm"});
+    INFO("stderr: " << above.err);
+    CHECK(above.status == 0);
   }
   // A tip on the fixed base leaves nothing to inspect.
   expect_refused({"inspect", "panda_arm", "--tip", "panda_link0"},

@@ -515,6 +515,18 @@ ArmModel load_urdf_string(const std::string& urdf_xml,
   } catch (const ModelError& error) {
     throw ModelError(fmt::format("{}: {}", source, error.what()));
   }
+  // A mimic joint moves as a function of another, a constraint the chain's
+  // dynamics do not have: as a joint of its own it would be commanded and
+  // simulated as if it were free. Off the chain it is frozen like its subtree.
+  for (const Joint& joint : model.joints) {
+    const urdf::JointConstSharedPtr urdf_joint =
+        urdf_model->getJoint(joint.name);
+    if (urdf_joint && urdf_joint->mimic) {
+      throw ModelError(fmt::format(
+          "{}: joint '{}' mimics joint '{}' (<mimic>), which natmo does not support between the base and the tip: it would move as an independent joint; make it fixed, or choose a tip above it",
+          source, joint.name, urdf_joint->mimic->joint_name));
+    }
+  }
   check_mass_matrix(model, source);
   return model;
 }
