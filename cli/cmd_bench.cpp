@@ -18,7 +18,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -153,6 +152,7 @@ struct ProblemResult {
   MbmProblemFiles files;
   std::string invalid;  // why start or goal is not valid (then not run)
   std::string error;    // the problem could not be read or compiled
+  std::string output_error;  // its --write-tasks file could not be written
   double start_clearance = 0, goal_clearance = 0;  // m, to the scene
   // s: the straight-line move at the joints' velocity and acceleration
   // limits, each joint trapezoidal, the slowest setting the time
@@ -366,9 +366,13 @@ ProblemResult run_problem(const ArmModel& model, const MbmProblemFiles& files,
     const fs::path file =
         fs::path(options.tasks_dir) /
         fmt::format("{}_{:04d}.natmo", files.family, files.number);
-    std::ofstream out(file);
-    out << task_source(fs::absolute(files.scene).string(), start, goal,
-                       options.task, /*replan=*/true);
+    try {
+      write_output_file(file, task_source(fs::absolute(files.scene).string(),
+                                          start, goal, options.task,
+                                          /*replan=*/true));
+    } catch (const OutputError& e) {
+      result.output_error = e.what();
+    }
   }
   // The natural-motion task, compiled first: the compiler rejects a start in
   // collision or outside the limits, which makes the problem invalid.
@@ -628,12 +632,7 @@ int run_bench(const BenchOptions& options) {
   }
   fs::path json_path = options.json.empty() ? "bench_mbm.json" : options.json;
   if (!options.out.empty()) {
-    std::error_code ec;
-    fs::create_directories(options.out, ec);
-    if (ec) {
-      throw UsageError(fmt::format("--out: cannot create '{}': {}", options.out,
-                                   ec.message()));
-    }
+    create_output_folder(options.out, "--out");
     if (json_path.is_relative()) json_path = fs::path(options.out) / json_path;
   }
 
@@ -780,6 +779,17 @@ int run_bench(const BenchOptions& options) {
                     p.error.c_str());
     }
     std::printf("  results: %s\n", json_path.string().c_str());
+  }
+  // The results stand; the task files that are missing make it a failure.
+  std::vector<std::string> output_errors;
+  for (const ProblemResult& p : results) {
+    if (!p.output_error.empty()) output_errors.push_back(p.output_error);
+  }
+  if (!output_errors.empty()) {
+    throw OutputError(fmt::format(
+        "--write-tasks: {} of {} task files were not written: {}",
+        output_errors.size(), problems.size(),
+        fmt::join(output_errors, "; ")));
   }
   return errors == 0 ? kExitOk : kExitFailure;
 }

@@ -119,13 +119,16 @@ class RunWriter : public RunObserver {
     progress_ = !options.quiet && isatty(STDERR_FILENO);
     column_values_.resize(columns_.names.size());
     if (!options.out.empty()) {
-      // Cannot be opened before the run starts: a bad --out, as --junit.
+      // Opened before the run starts: a folder that takes no files fails
+      // at once, not after the run.
       try {
         csv_ = std::make_unique<OutputFile>(
             std::filesystem::path(options.out) / "trajectory.csv",
             OutputFile::Mode::kStreamed);
       } catch (const OutputError& e) {
-        throw UsageError(e.what());
+        throw OutputError(fmt::format(
+            "--out: {}; give --out a folder that can be written to",
+            e.what()));
       }
       csv_->write(csv_header(model, columns_));
     }
@@ -562,11 +565,7 @@ int run_task(const RunOptions& options) {
   }
 
   if (!options.out.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(options.out, ec);
-    if (ec)
-      throw UsageError(fmt::format("--out: cannot create '{}': {}", options.out,
-                                   ec.message()));
+    create_output_folder(options.out, "--out");
   }
   if (!options.out.empty()) {
     // A previous run's summary must not sit beside this run's trajectory

@@ -68,6 +68,19 @@ void OutputFile::fail(int error_number) {
       error_number != 0 ? std::strerror(error_number) : "write error"));
 }
 
+void create_output_folder(const fs::path& folder, std::string_view option) {
+  std::error_code ec;
+  fs::create_directories(folder, ec);
+  if (!ec && !fs::is_directory(folder, ec) && !ec) {
+    ec = std::make_error_code(std::errc::not_a_directory);
+  }
+  if (ec) {
+    throw OutputError(fmt::format(
+        "{}: cannot create the folder '{}': {}; give {} a folder that can be created and written to",
+        option, folder.string(), ec.message(), option));
+  }
+}
+
 void write_output_file(const fs::path& path, std::string_view text) {
   OutputFile out(path, OutputFile::Mode::kAtomic);
   out.write(text);

@@ -54,6 +54,12 @@ class OutputFile {
   std::FILE* file_ = nullptr;
 };
 
+// Creates FOLDER (and its parents) for the results of `option` (--out);
+// throws OutputError "--out: cannot create the folder 'FOLDER': REASON; ..."
+// with the fix when it cannot be created or is not a folder.
+void create_output_folder(const std::filesystem::path& folder,
+                          std::string_view option);
+
 // The whole of `text` as PATH, atomically (OutputFile::Mode::kAtomic).
 void write_output_file(const std::filesystem::path& path,
                        std::string_view text);

@@ -703,6 +703,36 @@ TEST_CASE("run exits 1, naming the file, when an output cannot be written",
   fs::remove_all(out);
 }
 
+TEST_CASE("run exits 1, naming the folder and the fix, when --out cannot be used",
+          "[cli]") {
+  const std::string task = NATMO_SOURCE_DIR "/tasks/panda_reach.natmo";
+  const fs::path file = temp_path("_not_a_folder");
+  std::ofstream(file) << "a file, not a folder\n";
+  for (const fs::path& out : {file, file / "sub"}) {
+    const RunResult run =
+        run_natmo({"run", task, "--quiet", "--out", out.string()});
+    INFO("stderr: " << run.err);
+    CHECK(run.status == 1);
+    CHECK_THAT(run.err,
+               Catch::Contains("--out: cannot create the folder '" +
+                               out.string() + "'") &&
+                   Catch::Contains("give --out a folder that can be created and written to"));
+  }
+  fs::remove(file);
+  // A folder that takes no trajectory.csv (a folder of that name in it).
+  const fs::path out = temp_path("_blocked");
+  fs::create_directories(out / "trajectory.csv");
+  const RunResult run =
+      run_natmo({"run", task, "--quiet", "--out", out.string()});
+  INFO("stderr: " << run.err);
+  CHECK(run.status == 1);
+  CHECK_THAT(run.err, Catch::Contains("--out: cannot write '" +
+                                      (out / "trajectory.csv").string() +
+                                      "'") &&
+                          Catch::Contains("give --out a folder that can be written to"));
+  fs::remove_all(out);
+}
+
 TEST_CASE("test exits 1 when its JUnit report cannot be written", "[cli]") {
   const std::string task = NATMO_SOURCE_DIR "/tasks/panda_reach.natmo";
   const RunResult run = run_natmo({"test", task, "--junit", "/dev/full"});
