@@ -283,6 +283,23 @@ TEST_CASE("an unknown payload holds the arm off its goal: plant mismatch") {
   CHECK(d.total_gradient_norm > 1.0);
 }
 
+TEST_CASE("gravity the task does not compensate is named as what holds the arm") {
+  const natmo::ArmModel model = natmo::builtin_robot("planar2r");
+  natmo::ir::Task task =
+      sim_test::make_task(model, Eigen::Vector2d(1.0, 0.0), 20.0);
+  task.terms.push_back(
+      sim_test::joint_goal(model, Eigen::Vector2d(0.5, -0.5), 100));
+  task.gravity = natmo::ir::GravityMode::kNone;
+  const natmo::RunResult result = run_task(model, task, 10.0);
+  INFO(describe(result));
+  REQUIRE(result.status == RunStatus::kStalled);
+  const natmo::StallDiagnosis& d = result.stalls[0].diagnosis;
+  CHECK(d.kind == StallClass::kPlantMismatch);
+  CHECK_THAT(d.reason, Catch::Contains("gravity holds it") &&
+                           Catch::Contains("`gravity none`") &&
+                           !Catch::Contains("an unknown payload"));
+}
+
 TEST_CASE("classifying a state at the goal says goal reached") {
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
   natmo::ir::Task task = sim_test::make_task(model, Eigen::Vector2d(0, 0), 1.0);

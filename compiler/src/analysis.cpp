@@ -652,11 +652,14 @@ void Analysis::expectations() {
       std::string message = fmt::format(
           "`{}`: the total energy (kinetic + potential) has the rate -qdot^T K2 qdot under continuous control; natmo test checks the largest rise per control sample, which the sampled-and-held torque and the integrator may cause",
           e.text);
+      // Uncompensated gravity is part of the mechanical system: the run's
+      // energy then includes its potential (EnergyWatch::gravity_included),
+      // and that total has the same rate.
       if (!compensated) {
         message +=
-            "; gravity is not compensated, so gravity's work can raise it";
-        add(Level::kWarning, Id::kExpectEnergy, message, e.loc);
-      } else if (!damping_spd) {
+            "; gravity is not compensated, so the energy checked includes gravity's potential, and that total has the same rate";
+      }
+      if (!damping_spd) {
         message += "; the damping is not positive definite, so it can rise";
         add(Level::kWarning, Id::kExpectEnergy, message, e.loc);
       } else {

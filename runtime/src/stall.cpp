@@ -10,6 +10,7 @@
 #include <cmath>
 #include <limits>
 
+#include "natmo/model/dynamics.hpp"
 #include "natmo/model/kinematics.hpp"
 #include "natmo/runtime/potentials.hpp"
 
@@ -17,6 +18,9 @@ namespace natmo {
 namespace {
 
 constexpr double kNoLimit = 1e299;
+// Under `gravity none`, gravity is named as what holds the arm when g(q) and
+// grad phi cancel to within this share of ||grad phi||.
+constexpr double kGravityHoldShare = 0.05;
 
 // Joint j's distance to the limit the goals push it towards and the size of
 // that push (positive: into the limit), given the goals' gradient.
@@ -266,7 +270,8 @@ void measure_curvature(Law& law, const Eigen::VectorXd& q,
 // holds the arm. A joint on its hard limit that phi drives further in is the
 // plant's stop doing so (a plant with hard stops), reported as a joint limit;
 // else a plant mismatch.
-void held_off_critical_point(const ArmModel& model, const Eigen::VectorXd& q,
+void held_off_critical_point(const ArmModel& model, const ir::Task& task,
+                             const Eigen::VectorXd& q,
                              const Eigen::VectorXd& total_gradient,
                              const Eigen::VectorXd& goal_gradient, double scale,
                              const StallClassifierSettings& settings,
@@ -301,9 +306,29 @@ void held_off_critical_point(const ArmModel& model, const Eigen::VectorXd& q,
     return;
   }
   d.kind = StallClass::kPlantMismatch;
-  d.reason = fmt::format(
-      "the arm is at rest but ||grad phi|| = {:.3g} is {:.3g} of the goals' pull {:.3g}: forces the law does not model (friction, an unknown payload, torque saturation) hold it",
+  const std::string unbalanced = fmt::format(
+      "the arm is at rest but ||grad phi|| = {:.3g} is {:.3g} of the goals' pull {:.3g}",
       d.total_gradient_norm, d.total_gradient_norm / scale, d.pull_scale);
+  if (task.gravity == ir::GravityMode::kNone) {
+    // At rest without compensation the plant's g(q) meets the command
+    // -grad phi: when the two cancel, gravity alone holds the arm.
+    ArmData data(model);
+    const Eigen::VectorXd weight = gravity(model, data, q);
+    const double imbalance = (weight + total_gradient).norm();
+    if (imbalance <= kGravityHoldShare * d.total_gradient_norm) {
+      d.reason = fmt::format(
+          "{}: gravity holds it (||g(q)|| = {:.3g}), which the task does not compensate (`gravity none`): the arm rests where the potential carries its weight; write `gravity compensate` or stiffen the goal",
+          unbalanced, weight.norm());
+      return;
+    }
+    d.reason = fmt::format(
+        "{}: forces the law does not model (gravity, which the task does not compensate, friction, an unknown payload, torque saturation) hold it",
+        unbalanced);
+    return;
+  }
+  d.reason = fmt::format(
+      "{}: forces the law does not model (friction, an unknown payload, torque saturation) hold it",
+      unbalanced);
 }
 
 // Test 3: a joint held at a limit (hard, or a barrier's zone) against the
@@ -402,7 +427,7 @@ StallDiagnosis classify_stall(Law& law, const GoalMonitor& goals,
   // it. A joint on its hard limit that phi drives further in is the plant's
   // stop doing so (a plant with hard stops), reported as a joint limit.
   if (d.total_gradient_norm > settings.balance * scale) {
-    held_off_critical_point(model, q, total_gradient, goal_gradient, scale,
+    held_off_critical_point(model, task, q, total_gradient, goal_gradient, scale,
                             settings, d);
     return d;
   }
