@@ -625,8 +625,10 @@ task reach {
   CHECK(reach.has(natmo::ir::FindingId::kExpectSampled));
   CHECK(reach.has(natmo::ir::FindingId::kExpectEnergy));
   for (const nc::Finding& f : reach.findings) {
+    // Uncompensated gravity is in the energy checked: the rate holds.
     if (f.id == natmo::ir::FindingId::kExpectEnergy) {
-      CHECK(f.severity == nc::Finding::Severity::kWarning);
+      CHECK(f.severity == nc::Finding::Severity::kNote);
+      CHECK_THAT(f.message, Catch::Contains("includes gravity's potential"));
     }
     if (f.id == natmo::ir::FindingId::kExpectSampled) {
       CHECK(f.severity == nc::Finding::Severity::kAdvice);
