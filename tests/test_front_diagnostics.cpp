@@ -185,6 +185,10 @@ std::map<DK, Maker> triggers() {
   t[DK::kUnitNotAllowed] = text(task(
       "  expect converged tolerance 1 mm\n  on stall replan with rrt attempts 2 s\n"));
   t[DK::kExprUnitMismatch] = text(task("  potential p = q[0] - 1 m\n"));
+  t[DK::kTolerancePairUnits] =
+      text(task("  expect converged tolerance 1 mm, 2 mm\n"));
+  t[DK::kToleranceUnitForGoal] =
+      text(task("  expect converged tolerance 1 deg\n"));
   t[DK::kUnknownFunction] = text(task("  potential p = sine(q[0])\n"));
   t[DK::kUnknownVariable] = text(task("  potential p = x^2\n"));
   t[DK::kWrongArgumentCount] = text(task("  potential p = sin(q[0], q[1])\n"));
@@ -342,6 +346,17 @@ TEST_CASE("diagnostics: expectation checks name the place and the fix",
        "the seed must be a whole number from 0 to 18446744073709551615 (e.g. `seed 7`), but is 1.5"},
       {"  on stall replan\n  expect replans <= 0.5\n", DK::kNotWholeNumber,
        "the number of replans must be a whole number, but is 0.5"},
+      // The task's goal is a point: an angle is not read as a length.
+      {"  expect converged tolerance 1 deg\n", DK::kToleranceUnitForGoal,
+       "the tolerance of `expect converged` is an angle (`1 deg`), but the goal `goal tip at [0.5, 0, 0.4] stiffness 100` needs a length: give a length and an angle, one for each kind of goal, e.g. `tolerance 1 mm, 1 deg`"},
+      {"  orient tip to rpy [0, 0, 0] stiffness 1\n"
+       "  expect converged tolerance 5 mm\n",
+       DK::kToleranceUnitForGoal,
+       "the tolerance of `expect converged` is a length (`5 mm`), but the goal `orient tip to rpy [0, 0, 0] stiffness 1` needs an angle: give a length and an angle, one for each kind of goal, e.g. `tolerance 5 mm, 1 deg`"},
+      {"  expect converged tolerance 1 deg, 2 deg\n", DK::kTolerancePairUnits,
+       "the two tolerances of `expect converged` must be a length and an angle (for point goals, and for joint and orientation goals), but `1 deg` is an angle and `2 deg` is an angle"},
+      {"  expect converged tolerance 0.001, 1 deg\n", DK::kTolerancePairUnits,
+       "the two tolerances of `expect converged` must be a length and an angle (for point goals, and for joint and orientation goals), but `0.001` is a plain number and `1 deg` is an angle"},
   };
   for (const Case& c : cases) {
     INFO(c.statement);
@@ -350,6 +365,23 @@ TEST_CASE("diagnostics: expectation checks name the place and the fix",
     REQUIRE(compiled->diags.error_count() == 1);
     REQUIRE(compiled->diags.diagnostics()[0].kind == c.kind);
     CHECK(compiled->diags.diagnostics()[0].message == c.message);
+  }
+}
+
+TEST_CASE("diagnostics: a tolerance in each goal's unit is accepted",
+          "[front][diagnostics][expect]") {
+  for (const char* statements : {
+           "  expect converged tolerance 5 mm\n",
+           "  expect converged tolerance 0.005\n",
+           "  orient tip to rpy [0, 0, 0] stiffness 1\n"
+           "  expect converged tolerance 5 mm, 1 deg\n",
+           "  orient tip to rpy [0, 0, 0] stiffness 1\n"
+           "  expect converged tolerance 1 deg, 5 mm\n",
+       }) {
+    INFO(statements);
+    const auto compiled = compile(task(statements));
+    INFO(compiled->diags.render());
+    CHECK(compiled->diags.error_count() == 0);
   }
 }
 

@@ -9,6 +9,7 @@
 #include "natmo/compiler/lower.hpp"
 #include "natmo/compiler/sema.hpp"
 #include "natmo/model/arm_data.hpp"
+#include "natmo/model/goals.hpp"
 #include "natmo/runtime/potentials.hpp"
 
 namespace ir = natmo::ir;
@@ -33,7 +34,7 @@ task reach {
   potential wrist = 2.0 * (q[6] - 45 deg)^2
   damping diag(30, 30, 30, 20, 10, 10, 5)
   gravity compensate
-  expect converged within 6 s tolerance 1 mm
+  expect converged within 6 s tolerance 1 mm, 0.001 rad
   expect no collision
 }
 task home {
@@ -64,6 +65,34 @@ const ir::Term* find_term(const ir::Task& task, const std::string& name) {
 }
 
 }  // namespace
+
+TEST_CASE("a length and an angle tolerance lower to each goal's unit",
+          "[ir][lower]") {
+  for (const char* tolerance : {"5 mm, 2 deg", "2 deg, 5 mm"}) {
+    INFO(tolerance);
+    auto c = checked(
+        std::string("use robot panda\ntask t {\n"
+                    "  start q [0, 0, 0, -90 deg, 0, 90 deg, 45 deg]\n"
+                    "  goal tip at [0.5, 0, 0.4] stiffness 100\n"
+                    "  orient tip to rpy [0, 0, 0] stiffness 1\n"
+                    "  damping 10\n  expect converged tolerance ") +
+        tolerance + "\n}\n");
+    const ir::Program p = nc::lower(*c);
+    REQUIRE(p.tasks.size() == 1);
+    REQUIRE(p.tasks[0].expectations.size() == 1);
+    const ir::Expectation& e = p.tasks[0].expectations[0];
+    CHECK(e.tolerance == Approx(0.005));
+    CHECK(e.angle_tolerance == Approx(2 * M_PI / 180));
+    CHECK(natmo::expected_goal_tolerance(p.tasks[0], natmo::GoalKind::kPoint) ==
+          Approx(0.005));
+    CHECK(natmo::expected_goal_tolerance(p.tasks[0],
+                                         natmo::GoalKind::kOrientation) ==
+          Approx(2 * M_PI / 180));
+    // The IR's text and JSON keep both.
+    CHECK(ir::from_json(ir::to_json(p)).tasks[0].expectations[0]
+              .angle_tolerance == Approx(e.angle_tolerance));
+  }
+}
 
 TEST_CASE("the issue's example lowers to the expected IR", "[ir][lower]") {
   auto c = checked(kReach);

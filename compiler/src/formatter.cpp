@@ -220,6 +220,8 @@ std::string format_task_stmt(const ast::TaskStmt& stmt) {
           out += "converged";
           if (e.within) out += " within " + format_quantity(*e.within);
           if (e.tolerance) out += " tolerance " + format_quantity(*e.tolerance);
+          if (e.second_tolerance)
+            out += ", " + format_quantity(*e.second_tolerance);
           break;
         case Kind::kNoCollision:
           out += "no collision";

@@ -318,6 +318,14 @@ ir::Expectation lower_expectation(const LowerState& s, const ast::Expect& x) {
       e.kind = ir::ExpectKind::kConverged;
       e.within = x.within ? x.within->si() : 0.0;
       e.tolerance = x.tolerance ? x.tolerance->si() : kDefaultTolerance;
+      // A length and an angle, in either order (sema checked the units).
+      if (x.second_tolerance) {
+        const bool angle_first =
+            x.tolerance->dimension() == ast::Dimension::kAngle;
+        e.tolerance = angle_first ? x.second_tolerance->si() : x.tolerance->si();
+        e.angle_tolerance =
+            angle_first ? x.tolerance->si() : x.second_tolerance->si();
+      }
       break;
     case Kind::kNoCollision:
       e.kind = ir::ExpectKind::kNoCollision;

@@ -774,7 +774,7 @@ class Parser {
   }
 
   // expect = "expect" ( "converged" [ "within" quantity ]
-  //                     [ "tolerance" quantity ] [ sampling ]
+  //                     [ "tolerance" quantity [ "," quantity ] ] [ sampling ]
   //                   | "no" "collision" [ sampling ]
   //                   | "stalled" [ "as" IDENT ]
   //                   | "energy" "nonincreasing" [ "tolerance" quantity ]
@@ -800,6 +800,10 @@ class Parser {
       if (at_word("tolerance")) {
         advance();
         result.tolerance = parse_quantity();
+        if (at(TokenKind::kComma)) {
+          advance();
+          result.second_tolerance = parse_quantity();
+        }
       }
       if (at_word("from")) result.sampling = parse_sampling();
       if (at(TokenKind::kIdentifier)) {

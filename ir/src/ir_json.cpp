@@ -205,6 +205,7 @@ json task_json(const Task& t) {
         {{"kind", to_string(e.kind)},
          {"within", e.within},
          {"tolerance", e.tolerance},
+         {"angle_tolerance", e.angle_tolerance},
          {"loc", loc_json(e.loc)},
          {"stall_class",
           e.stall_class ? to_string(*e.stall_class) : std::string_view()},
@@ -662,6 +663,7 @@ Task read_task(const json& j, const std::string& path) {
     e.max_replans = get_or<int>(x, "max_replans", sub, 0);
     if (x.contains("q_near")) e.q_near = read_vec(x, "q_near", sub);
     e.max_torque = get_or<double>(x, "max_torque", sub, 0.0);
+    e.angle_tolerance = get_or<double>(x, "angle_tolerance", sub, 0.0);
     e.random_starts = get_or<int>(x, "random_starts", sub, 0);
     e.within_limits = get_or<bool>(x, "within_limits", sub, false);
     e.seed = get_or<std::uint64_t>(x, "seed", sub, 0);

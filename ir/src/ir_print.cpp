@@ -62,6 +62,8 @@ std::string expectation_text(const Expectation& e) {
     case ExpectKind::kConverged:
       out += fmt::format("converged within {} tolerance {}", num(e.within),
                          num(e.tolerance));
+      if (e.angle_tolerance > 0)
+        out += fmt::format(" angle_tolerance {}", num(e.angle_tolerance));
       break;
     case ExpectKind::kNoCollision:
       out += "no_collision";

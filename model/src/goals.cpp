@@ -28,6 +28,18 @@ bool is_goal_term(const ir::Term& term) {
          pot == ir::PotentialKind::kOrientation;
 }
 
+double expected_goal_tolerance(const ir::Task& task, GoalKind kind) {
+  double tolerance = 0.0;
+  for (const ir::Expectation& e : task.expectations) {
+    if (e.kind != ir::ExpectKind::kConverged || !(e.tolerance > 0.0)) continue;
+    const double own = kind != GoalKind::kPoint && e.angle_tolerance > 0.0
+                           ? e.angle_tolerance
+                           : e.tolerance;
+    tolerance = tolerance > 0.0 ? std::min(tolerance, own) : own;
+  }
+  return tolerance;
+}
+
 Eigen::Vector3d map_point(const ir::TaskMap& map, const ArmData& data) {
   return map.body < 0 ? map.point
                       : Eigen::Vector3d(data.body_pose[map.body] * map.point);

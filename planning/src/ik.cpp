@@ -115,13 +115,8 @@ IkResult solve_goal_region(const ArmModel& model, const ir::Task& task,
 
   // Tolerances: the options', or the task's expect-converged tolerance when
   // that is smaller (as GoalMonitor reads it, in each goal's own unit).
-  double expected = 0.0;
-  for (const ir::Expectation& e : task.expectations) {
-    if (e.kind == ir::ExpectKind::kConverged && e.tolerance > 0.0) {
-      expected = expected > 0.0 ? std::min(expected, e.tolerance) : e.tolerance;
-    }
-  }
-  auto tolerance = [&](double own) {
+  auto tolerance = [&](GoalKind kind, double own) {
+    const double expected = expected_goal_tolerance(task, kind);
     return expected > 0.0 ? std::min(own, expected) : own;
   };
 
@@ -136,7 +131,7 @@ IkResult solve_goal_region(const ArmModel& model, const ir::Task& task,
     if (map.kind == ir::MapKind::kJoints) {
       goal.kind = GoalKind::kJoints;
       goal.rows = static_cast<int>(map.joints.size());
-      goal.tolerance = tolerance(options.angle_tolerance);
+      goal.tolerance = tolerance(GoalKind::kJoints, options.angle_tolerance);
       for (int joint : map.joints) {
         if (joint < 0 || joint >= n) {
           result.message =
@@ -154,7 +149,7 @@ IkResult solve_goal_region(const ArmModel& model, const ir::Task& task,
     } else if (map.kind == ir::MapKind::kPoint) {
       goal.kind = GoalKind::kPoint;
       goal.rows = 3;
-      goal.tolerance = tolerance(options.position_tolerance);
+      goal.tolerance = tolerance(GoalKind::kPoint, options.position_tolerance);
       if (term.potential.target.size() < 3) {
         result.message =
             fmt::format("point goal '{}' has no 3-d target", term.name);
@@ -163,7 +158,8 @@ IkResult solve_goal_region(const ArmModel& model, const ir::Task& task,
     } else {
       goal.kind = GoalKind::kOrientation;
       goal.rows = 3;
-      goal.tolerance = tolerance(options.angle_tolerance);
+      goal.tolerance =
+          tolerance(GoalKind::kOrientation, options.angle_tolerance);
       if (map.frame_index < 0 ||
           map.frame_index >= static_cast<int>(model.frames.size())) {
         result.message = fmt::format(

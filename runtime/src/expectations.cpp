@@ -455,8 +455,12 @@ std::string describe(const ir::Expectation& e) {
     case ir::ExpectKind::kConverged:
       text += "converged";
       if (e.within > 0) text += fmt::format(" within {} s", number(e.within));
-      if (e.tolerance > 0)
+      if (e.tolerance > 0 && e.angle_tolerance > 0) {
+        text += fmt::format(" tolerance {} m, {} rad", number(e.tolerance),
+                            number(e.angle_tolerance));
+      } else if (e.tolerance > 0) {
         text += fmt::format(" tolerance {}", number(e.tolerance));
+      }
       break;
     case ir::ExpectKind::kNoCollision:
       text += "no collision";

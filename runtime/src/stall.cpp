@@ -36,13 +36,6 @@ struct LimitProximity {
 
 GoalMonitor::GoalMonitor(const ArmModel& model, const ir::Task& task)
     : model_(model), task_(task) {
-  double tolerance = 0.0;
-  for (const ir::Expectation& e : task.expectations) {
-    if (e.kind == ir::ExpectKind::kConverged && e.tolerance > 0.0) {
-      tolerance =
-          tolerance > 0.0 ? std::min(tolerance, e.tolerance) : e.tolerance;
-    }
-  }
   for (int t = 0; t < static_cast<int>(task.terms.size()); ++t) {
     const ir::Term& term = task.terms[t];
     if (!is_goal_term(term)) continue;
@@ -60,6 +53,7 @@ GoalMonitor::GoalMonitor(const ArmModel& model, const ir::Task& task)
         goal.kind = GoalKind::kOrientation;
         break;
     }
+    const double tolerance = expected_goal_tolerance(task, goal.kind);
     goal.tolerance = tolerance > 0.0                 ? tolerance
                      : goal.kind == GoalKind::kPoint ? kDefaultPointTolerance
                                                      : kDefaultAngleTolerance;

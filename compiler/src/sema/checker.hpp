@@ -165,6 +165,8 @@ class Checker {
   void check_expect(const ast::Expect& e, const std::string& task,
                     bool has_replan);
   void check_sampling(const ast::Sampling& sampling);
+  // The units of `expect converged`'s tolerances against the task's goals.
+  void check_goal_tolerances(const TaskContext& t, const ast::Expect& e);
 
   // ---- Expressions (sema_expressions.cpp) ----
   // Checks names, calls, indices and units; returns the dimension of the

@@ -34,10 +34,13 @@ void Checker::check_expect(const ast::Expect& e, const std::string& task,
       }
       // A length bounds point goals, an angle joint and orientation goals;
       // the SI number applies to each goal in its own unit.
-      if (e.tolerance && (e.tolerance->dimension() == Dimension::kAngle ||
-                          quantity_ok(*e.tolerance, Dimension::kLength,
-                                      "the tolerance of `expect converged`"))) {
-        positive(*e.tolerance, "the tolerance of `expect converged`");
+      for (const auto* tolerance : {&e.tolerance, &e.second_tolerance}) {
+        if (*tolerance &&
+            ((*tolerance)->dimension() == Dimension::kAngle ||
+             quantity_ok(**tolerance, Dimension::kLength,
+                         "the tolerance of `expect converged`"))) {
+          positive(**tolerance, "the tolerance of `expect converged`");
+        }
       }
       break;
     case Kind::kNoCollision:
@@ -107,6 +110,66 @@ void Checker::check_expect(const ast::Expect& e, const std::string& task,
     }
   }
   if (e.sampling) check_sampling(*e.sampling);
+}
+
+// A point goal's tolerance is a length; a joint goal's an angle (a length
+// when every joint is prismatic) and an orientation goal's an angle. A bare
+// number is SI in each goal's own unit. A tolerance with a unit must not be
+// read in another one (1 deg as 17.45 mm): a task with goals of both units
+// gives both, `tolerance 5 mm, 1 deg`.
+void Checker::check_goal_tolerances(const TaskContext& t,
+                                    const ast::Expect& e) {
+  if (!e.tolerance) return;
+  const auto kind_of = [](Dimension dim) {
+    return dim == Dimension::kAngle    ? "an angle"
+           : dim == Dimension::kLength ? "a length"
+                                       : "a plain number";
+  };
+  const auto fits = [](Dimension dim) {
+    return dim == Dimension::kNone || dim == Dimension::kAngle ||
+           dim == Dimension::kLength;
+  };
+  const Dimension first = e.tolerance->dimension();
+  if (e.second_tolerance) {
+    const Dimension second = e.second_tolerance->dimension();
+    const bool pair = first != second && first != Dimension::kNone &&
+                      second != Dimension::kNone;
+    // Other units are reported by check_expect.
+    if (!pair && fits(first) && fits(second)) {
+      d_.report(DK::kTolerancePairUnits, e.second_tolerance->range,
+                show(*e.tolerance), kind_of(first), show(*e.second_tolerance),
+                kind_of(second));
+    }
+    return;
+  }
+  if (first != Dimension::kAngle && first != Dimension::kLength) return;
+  bool all_prismatic = c_.arm != nullptr && !c_.arm->joints.empty();
+  if (c_.arm != nullptr) {
+    for (const Joint& joint : c_.arm->joints) {
+      all_prismatic = all_prismatic && joint.type == JointType::kPrismatic;
+    }
+  }
+  const Dimension joint_dim =
+      all_prismatic ? Dimension::kLength : Dimension::kAngle;
+  const auto mismatch = [&](const ast::SourceRange& goal, Dimension needs) {
+    if (needs == first) return false;
+    const std::string example =
+        first == Dimension::kAngle ? fmt::format("1 mm, {}", show(*e.tolerance))
+                                   : fmt::format("{}, 1 deg", show(*e.tolerance));
+    d_.report(DK::kToleranceUnitForGoal, e.tolerance->range, kind_of(first),
+              show(*e.tolerance), c_.sources.statement_text(goal),
+              kind_of(needs), example);
+    return true;
+  };
+  for (const ast::PointGoal* goal : t.task.find_all<ast::PointGoal>()) {
+    if (mismatch(goal->range, Dimension::kLength)) return;
+  }
+  for (const ast::JointGoal* goal : t.task.find_all<ast::JointGoal>()) {
+    if (mismatch(goal->range, joint_dim)) return;
+  }
+  for (const ast::Orient* goal : t.task.find_all<ast::Orient>()) {
+    if (mismatch(goal->range, Dimension::kAngle)) return;
+  }
 }
 
 void Checker::check_sampling(const ast::Sampling& sampling) {

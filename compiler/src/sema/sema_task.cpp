@@ -216,6 +216,9 @@ void Checker::check_stmt(TaskContext& t, const ast::OnLimit& on_limit) {
 
 void Checker::check_stmt(TaskContext& t, const ast::Expect& expect) {
   check_expect(expect, t.name, t.task.find<ast::OnStall>() != nullptr);
+  if (expect.kind == ast::Expect::Kind::kConverged) {
+    check_goal_tolerances(t, expect);
+  }
 }
 
 // The plant's payload is rigidly attached to the tip body (the simulator's

@@ -323,7 +323,7 @@ struct Sampling {
 // `expect ...`: what the run must show (grammar rule `expect`).
 struct Expect {
   enum class Kind {
-    kConverged,            // converged [within T] [tolerance E] [sampling]
+    kConverged,            // converged [within T] [tolerance E [, E2]] [sampling]
     kNoCollision,          // no collision [sampling]
     kStalled,              // stalled [as CLASS]
     kEnergyNonincreasing,  // energy nonincreasing [tolerance X]
@@ -336,6 +336,9 @@ struct Expect {
   Kind kind = Kind::kConverged;
   std::optional<Quantity> within;     // kConverged
   std::optional<Quantity> tolerance;  // kConverged, kEnergy..., kFinalQNear
+  // kConverged: `tolerance 5 mm, 1 deg`, a length and an angle for a task
+  // with goals of both units.
+  std::optional<Quantity> second_tolerance;
   std::optional<Name> word;           // kStalled: the class; kStatus: S
   std::optional<Quantity> bound;      // kReplans: N; kMaxTorque: X
   std::optional<Vector> q;            // kFinalQNear

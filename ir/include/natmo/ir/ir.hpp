@@ -237,6 +237,10 @@ struct Expectation {
                            // joint goal (0: default); kEnergyNonincreasing:
                            // J allowed rise per sample (0: default);
                            // kFinalQNear: rad (norm of q - q_near)
+  // kConverged with a length and an angle (`tolerance 5 mm, 1 deg`): rad at
+  // joint and orientation goals, `tolerance` then being the point goals' m;
+  // 0: `tolerance` applies to every goal in its own unit.
+  double angle_tolerance = 0.0;
   SourceLoc loc;
   std::optional<StallClass> stall_class;     // kStalled: none (any) or one
   RunStatus status = RunStatus::kConverged;  // kStatus

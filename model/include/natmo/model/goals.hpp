@@ -32,6 +32,12 @@ struct GoalError {
 // True for the terms GoalMonitor and classify_stall count as goals.
 bool is_goal_term(const ir::Term& term);
 
+// The tolerance the task's `expect converged` statements give a goal of
+// `kind`, in its unit (the smallest of them); 0 when none gives one. Joint
+// and orientation goals take an expectation's angle tolerance when it has
+// one (Expectation::angle_tolerance).
+double expected_goal_tolerance(const ir::Task& task, GoalKind kind);
+
 // Where a point map's point is (base frame) and how an orientation map's
 // frame is turned (base frame), at the body poses of `data` (set by forward
 // kinematics).
