@@ -73,7 +73,8 @@ LoadedTask load_task(const std::string& path, const std::string& task_name,
   LoadedTask loaded;
   loaded.compilation = compiler::load_file(path);
   compiler::Compilation& c = *loaded.compilation;
-  if (!c.files.empty()) compiler::resolve_and_check(c);
+  // As natmo check, compile and test do: the same diagnostics everywhere.
+  compiler::check_if_parsed(c);
   err << c.diags.render();
   if (c.diags.has_errors()) {
     throw UsageError(fmt::format("'{}' has {} error{}; nothing was run", path,

@@ -394,3 +394,26 @@ TEST_CASE("malformed: a byte-order mark and old Mac line ends are read",
                              "  start q [0.1, 0.2, 0.3]\r}\r");
   expect_refused({"check", broken}, {"bom_cr_broken.natmo:3:"});
 }
+
+TEST_CASE("malformed: run and compile give the diagnostics of check",
+          "[malformed]") {
+  // A syntax error (the lone `<`) and, after it, a wrong joint count and an
+  // unknown stall class that only the checks would find.
+  const std::string path = write_file(
+      "parity.natmo",
+      "use robot planar2r\ntask t {\n  start q [0.1, 0.2, 0.3]\n"
+      "  goal q [0.5, 0.5] stiffness 10\n  damping 5\n"
+      "  on stall replan\n  expect replans < 2\n"
+      "  expect stalled as saddel\n}\n");
+  const Outcome check = run_natmo({"check", path});
+  INFO("check stderr: " << check.err);
+  CHECK(check.status == 2);
+  CHECK(check.err.find("parity.natmo:7:") != std::string::npos);
+  for (const char* command : {"compile", "run"}) {
+    const Outcome other = run_natmo({command, path});
+    INFO(command << " stderr: " << other.err);
+    CHECK(other.status == 2);
+    CHECK(other.err.substr(0, check.err.size()) == check.err);
+    CHECK(other.err.find("saddel") == std::string::npos);
+  }
+}
