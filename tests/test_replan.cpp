@@ -267,6 +267,48 @@ TEST_CASE("stall, replan around the ball, converged") {
   CHECK((result.final_q - Eigen::Vector2d(0.0, 1.5)).norm() < 1e-2);
 }
 
+TEST_CASE("the row where the mode changes holds the new law's command") {
+  const natmo::ArmModel model = natmo::builtin_robot("planar2r");
+  const natmo::ir::Task task = link2_trap(model);
+  natmo::SimulationOptions options = fast_options(40);
+  options.goal_influence_cap = 0.0;  // the task's law exactly as written
+  options.stop_at_convergence = false;  // past the plan's end, to the law
+  options.duration = 15.0;
+  // The task's own law, to recompute the command of a logged row.
+  natmo::Law task_law(model, task);
+  task_law.set_scaled_saturation(options.scaled_saturation);
+  struct Row {
+    std::string mode;
+    Eigen::VectorXd q, qd, tau;
+    double potential;
+  };
+  std::vector<Row> switches;  // the first row of each mode
+  std::string previous;
+  natmo::Simulator sim(model, task, options);
+  const natmo::RunResult result = sim.run([&](const natmo::Sample& s) {
+    if (std::string(s.mode) != previous) {
+      switches.push_back({std::string(s.mode), s.q, s.qd, s.tau, s.potential});
+      previous = s.mode;
+    }
+    return true;
+  });
+  INFO(describe(result));
+  REQUIRE(result.replans.size() == 1);
+  REQUIRE(switches.size() == 3);
+  CHECK(switches[1].mode == "plan 1");
+  CHECK(switches[2].mode == "law");
+  // Into the plan: the attractor law's potential (no goal term), not the
+  // task's (at the stall both commands are about g(q)).
+  const Row& into = switches[1];
+  task_law.torque(into.q, into.qd);
+  CHECK(into.potential < 0.5 * task_law.potential());
+  // Back to the law: its command on that row already.
+  const Row& back = switches[2];
+  const Eigen::VectorXd back_tau = task_law.torque(back.q, back.qd);
+  CHECK((back.tau - back_tau).norm() <= 1e-9 * (1.0 + back_tau.norm()));
+  CHECK(back.potential == Approx(task_law.potential()).margin(1e-12));
+}
+
 TEST_CASE("a seeded replanning run is reproducible") {
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
   const natmo::ir::Task task = link2_trap(model);

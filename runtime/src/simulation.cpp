@@ -518,10 +518,13 @@ bool PenetrationWatch::check(double t,
 struct Drive {
   Law* law = nullptr;
   bool law_switched = false;  // the potential jumped: skip one energy step
+  // Counts switch_to (a plan's law may take its predecessor's address).
+  long switches = 0;
   std::unique_ptr<PathFollower> plan;
   void switch_to(Law& next) {
     law = &next;
     law_switched = true;
+    ++switches;
   }
 };
 
@@ -814,6 +817,7 @@ class RunLoop {
   void start();
   void integrate(long step);
   void control_sample();
+  void command_after_switch();
   void after_sample();
   void watch_stall(double speed, bool goals_met);
   void watch_limits();
@@ -972,10 +976,32 @@ void RunLoop::control_sample() {
   s_.energy.sample(t_, energy_, s_.drive.law_switched, result_.energy);
 }
 
+// The law changed at this sample (a plan started, arrived or was replaced):
+// the command held from now on, and the row logged for now, are the new
+// law's, on the state the old one was sensed at. The energy watch counts
+// the jump as a switch, not as the dynamics'.
+void RunLoop::command_after_switch() {
+  const bool sensing_exact = s_.sensors.exact();
+  s_.tau_hold = sensing_exact
+                    ? law().torque(s_.q, s_.qd)
+                    : law().torque(s_.sensors.q(), s_.sensors.qd());
+  potential_ = sensing_exact ? law().potential() : law().evaluate(s_.q);
+  energy_ = potential_ + kinetic_;
+  if (result_.energy.gravity_included) {
+    energy_ += gravity_potential(s_.plant.model(), s_.plant.data(), s_.q);
+  }
+  s_.energy.sample(t_, energy_, s_.drive.law_switched, result_.energy);
+  if (!all_finite(s_.tau_hold)) {
+    diverge(fmt::format("the law's torque became non-finite at q = {}",
+                        vector_text(s_.q)));
+  }
+}
+
 // Decisions after a control sample: collision, convergence, stall, log.
 // control_sample() left the law's body poses at the true q: the
 // penetration check reuses them.
 void RunLoop::after_sample() {
+  const long switches_before = s_.drive.switches;
   if (s_.penetration.check(t_, law().data().body_pose, result_.collisions) &&
       o_.stop_on_collision) {
     end_run(RunStatus::kCollided);
@@ -1002,6 +1028,7 @@ void RunLoop::after_sample() {
   } else if (!stop_) {
     watch_stall(speed, goals_met);
   }
+  if (!stop_ && s_.drive.switches != switches_before) command_after_switch();
   last_logged_ = false;
   if (o_.log_every > 0 && (since_log_++ % o_.log_every == 0 || stop_)) {
     log_sample();
