@@ -62,6 +62,7 @@ struct RunOptions {
   // Replanning (`on stall replan`) and the obstacle terms near the goal.
   bool plan_first = false;
   double planner_margin = -1;    // m; < 0: ReplanOptions' default
+  long planner_budget = 0;       // state checks per replan; 0: the time
   double waypoint_spacing = -1;  // rad; < 0: the default
   double goal_influence_cap = -1;
 };
@@ -127,8 +128,7 @@ class RunWriter : public RunObserver {
             OutputFile::Mode::kStreamed);
       } catch (const OutputError& e) {
         throw OutputError(fmt::format(
-            "--out: {}; give --out a folder that can be written to",
-            e.what()));
+            "--out: {}; give --out a folder that can be written to", e.what()));
       }
       csv_->write(csv_header(model, columns_));
     }
@@ -552,6 +552,8 @@ int run_task(const RunOptions& options) {
   if (options.planner_margin >= 0) replan.margin = options.planner_margin;
   if (options.waypoint_spacing >= 0)
     replan.waypoint_spacing = options.waypoint_spacing;
+  replan.check_budget = options.planner_budget;
+  replan.interrupt = &g_interrupted;
   sim.replanner = make_replanner(replan);
   if (options.goal_influence_cap >= 0)
     sim.goal_influence_cap = options.goal_influence_cap;
@@ -636,6 +638,10 @@ Command add_run_command(CLI::App& natmo) {
   app->add_option("--seed", options->seed, "Seed of every random source")
       ->capture_default_str()
       ->check(seed_range());
+  app->add_option(
+         "--planner-budget", options->planner_budget,
+         "Each replan's planner stops after N state checks instead of the task's `within` time: the same result on any machine")
+      ->check(whole_number_in(1, kMaxPlannerBudget));
   app->add_option("--out", options->out,
                   "Write DIR/trajectory.csv and DIR/summary.json");
   app->add_flag("--quiet", options->quiet, "No progress bar and no summary");

@@ -58,8 +58,9 @@ struct TestOptions {
   int jobs = 0;  // 0: the machine's hardware threads
   std::string junit;
   std::string filter;
-  double duration = -1.0;  // s; <= 0: from each task's expectations
-  std::string limits;      // --limits stop|report; empty: each task's own
+  double duration = -1.0;   // s; <= 0: from each task's expectations
+  long planner_budget = 0;  // state checks per replan; 0: the task's time
+  std::string limits;       // --limits stop|report; empty: each task's own
 };
 
 // One printed line: an expectation of a task, or of a fail_ file.
@@ -487,7 +488,10 @@ int run_tests(const TestOptions& options) {
 
   ExpectationOptions evaluation;
   evaluation.duration = options.duration;
-  evaluation.simulation.replanner = make_replanner();
+  ReplanOptions replan;
+  replan.check_budget = options.planner_budget;
+  replan.interrupt = &g_test_interrupted;
+  evaluation.simulation.replanner = make_replanner(replan);
   if (!options.limits.empty()) {
     evaluation.simulation.on_limit =
         parse_enum<ir::LimitAction>(options.limits);
@@ -647,6 +651,10 @@ Command add_test_command(CLI::App& natmo) {
          "--duration", options->duration,
          "Simulated time of every run [s] (default: 1.5x the task's largest `within`, else 10 s)")
       ->check(duration_range());
+  app->add_option(
+         "--planner-budget", options->planner_budget,
+         "Each replan's planner stops after N state checks instead of the task's `within` time: results that do not depend on the machine's load")
+      ->check(whole_number_in(1, kMaxPlannerBudget));
   app->add_option(
       "--limits", options->limits,
       "stop, report or govern: what every run does at the joints' limits (default: each task's `on limit`, else stop)");

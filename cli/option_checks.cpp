@@ -93,4 +93,21 @@ CLI::Validator seed_range() {
       "0..18446744073709551615");
 }
 
+CLI::Validator whole_number_in(long lower, long upper) {
+  return CLI::Validator(
+      [lower, upper](std::string& text) -> std::string {
+        long value = 0;
+        const auto [end, ec] =
+            std::from_chars(text.data(), text.data() + text.size(), value);
+        if (text.empty() || ec != std::errc() ||
+            end != text.data() + text.size() || value < lower ||
+            value > upper) {
+          return fmt::format("'{}' is not a whole number from {} to {}", text,
+                             lower, upper);
+        }
+        return "";
+      },
+      fmt::format("{}..{}", lower, upper));
+}
+
 }  // namespace natmo::cli

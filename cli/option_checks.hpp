@@ -30,5 +30,10 @@ CLI::Validator non_negative(const std::string& unit);
 CLI::Validator finite_number();
 // A whole number from 0 to 2^64 - 1, as CLI11 would otherwise wrap -1.
 CLI::Validator seed_range();
+// A whole number in [lower, upper] (a count: --planner-budget).
+CLI::Validator whole_number_in(long lower, long upper);
+
+// The largest --planner-budget, in state checks.
+inline constexpr long kMaxPlannerBudget = 1000000000000L;
 
 }  // namespace natmo::cli

@@ -4,5 +4,6 @@
 # cores), hence the generous timeout.
 add_test(NAME conformance
          COMMAND natmo test ${PROJECT_SOURCE_DIR}/tests/conformance --jobs 2
+                 --planner-budget 100000
                  --junit ${PROJECT_BINARY_DIR}/conformance.xml)
 set_tests_properties(conformance PROPERTIES TIMEOUT 900 LABELS conformance)

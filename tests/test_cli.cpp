@@ -417,8 +417,9 @@ TEST_CASE("inspect reports bad input in one line with status 2", "[cli]") {
     const std::string fast = with_item("1e308");
     check_usage_error(
         {"inspect", robot, "--qd", fast},
-        fmt::format("natmo: error: --qd: the velocities {} overflow C(q,qd) qd, which grows with their square (a result is not a finite number); give smaller velocities\n",
-                    fast));
+        fmt::format(
+            "natmo: error: --qd: the velocities {} overflow C(q,qd) qd, which grows with their square (a result is not a finite number); give smaller velocities\n",
+            fast));
   }
 }
 
@@ -663,6 +664,49 @@ TEST_CASE("run ends as interrupted on SIGTERM, with whole rows and a summary",
   fs::remove(task);
 }
 
+TEST_CASE("run ends as interrupted on SIGINT while it replans", "[cli]") {
+  // No path exists past the post: each attempt plans for its whole minute.
+  const fs::path task = temp_path(".natmo");
+  std::ofstream(task)
+      << "use robot planar2r\n"
+         "scene post {\n"
+         "  cylinder post at [0.5, 0, 0] radius 0.05 length 0.4 axis [0, 0, 1]\n"
+         "}\n"
+         "task through_the_post {\n"
+         "  scene post\n"
+         "  start q [-1.5, 0.3]\n"
+         "  goal q [1.5, 0.3] stiffness 10\n"
+         "  avoid scene influence 15 cm gain 0.05\n"
+         "  damping 16\n"
+         "  on stall replan with rrtconnect within 60 s attempts 2\n"
+         "}\n";
+  const fs::path out = temp_path("_replanning");
+  const auto begin = std::chrono::steady_clock::now();
+  // The stall comes within a fraction of a second of wall time; then the
+  // planner runs.
+  const int status = terminate_when(
+      {"run", task.string(), "--quiet", "--out", out.string()},
+      temp_path(".log"),
+      [&] {
+        return exists_nonempty(out / "trajectory.csv") &&
+               std::chrono::steady_clock::now() - begin >
+                   std::chrono::seconds(3);
+      },
+      SIGINT);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - begin)
+          .count();
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 1);
+  CHECK(seconds < 30.0);  // not the 120 s of planning
+  const Json summary = Json::parse(natmo_test::read_text(out / "summary.json"));
+  CHECK(summary["status"] == "interrupted");
+  REQUIRE(summary["replans"].size() >= 1);
+  CHECK(summary["replans"].back()["outcome"] == "interrupted");
+  fs::remove_all(out);
+  fs::remove(task);
+}
+
 TEST_CASE("test writes a whole JUnit report, or none, on SIGTERM", "[cli]") {
   const fs::path task = endless_task();
   const fs::path junit = temp_path(".xml");
@@ -703,8 +747,9 @@ TEST_CASE("run exits 1, naming the file, when an output cannot be written",
   fs::remove_all(out);
 }
 
-TEST_CASE("run exits 1, naming the folder and the fix, when --out cannot be used",
-          "[cli]") {
+TEST_CASE(
+    "run exits 1, naming the folder and the fix, when --out cannot be used",
+    "[cli]") {
   const std::string task = NATMO_SOURCE_DIR "/tasks/panda_reach.natmo";
   const fs::path file = temp_path("_not_a_folder");
   std::ofstream(file) << "a file, not a folder\n";
@@ -713,10 +758,12 @@ TEST_CASE("run exits 1, naming the folder and the fix, when --out cannot be used
         run_natmo({"run", task, "--quiet", "--out", out.string()});
     INFO("stderr: " << run.err);
     CHECK(run.status == 1);
-    CHECK_THAT(run.err,
-               Catch::Contains("--out: cannot create the folder '" +
-                               out.string() + "'") &&
-                   Catch::Contains("give --out a folder that can be created and written to"));
+    CHECK_THAT(
+        run.err,
+        Catch::Contains("--out: cannot create the folder '" + out.string() +
+                        "'") &&
+            Catch::Contains(
+                "give --out a folder that can be created and written to"));
   }
   fs::remove(file);
   // A folder that takes no trajectory.csv (a folder of that name in it).
@@ -726,10 +773,10 @@ TEST_CASE("run exits 1, naming the folder and the fix, when --out cannot be used
       run_natmo({"run", task, "--quiet", "--out", out.string()});
   INFO("stderr: " << run.err);
   CHECK(run.status == 1);
-  CHECK_THAT(run.err, Catch::Contains("--out: cannot write '" +
-                                      (out / "trajectory.csv").string() +
-                                      "'") &&
-                          Catch::Contains("give --out a folder that can be written to"));
+  CHECK_THAT(run.err,
+             Catch::Contains("--out: cannot write '" +
+                             (out / "trajectory.csv").string() + "'") &&
+                 Catch::Contains("give --out a folder that can be written to"));
   fs::remove_all(out);
 }
 

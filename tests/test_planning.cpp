@@ -1,5 +1,6 @@
 // The planning core: CollisionChecker against its brute-force rule, inverse
 // kinematics goal regions, and OMPL planning with each of its outcomes.
+#include <atomic>
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -347,6 +348,51 @@ TEST_CASE("plan_joint_path goes around a wall", "[planning][ompl]") {
       }
     }
   }
+}
+
+TEST_CASE("plan_joint_path: a budget of state checks ends it, not the clock",
+          "[planning][ompl]") {
+  const natmo::ArmModel& model = panda();
+  const WallProblem problem;
+  CollisionChecker checker(model, problem.objects, {.margin = 0.005});
+  PlannerOptions options;
+  options.seed = 11;
+  options.time = 1000.0;  // never reached: the budget ends the solve
+  options.check_budget = 20;
+  const PlanResult starved = natmo::plan_joint_path(
+      model, checker, problem.start, {problem.goal}, options);
+  INFO(starved.message);
+  CHECK(starved.status == PlanStatus::kTimeout);
+  CHECK(starved.message ==
+        "rrtconnect found no path within its budget of 20 state checks");
+  CHECK(starved.planning_time < 10.0);
+  // A budget the wall problem fits in: the same path twice.
+  options.check_budget = 200000;
+  const PlanResult first = natmo::plan_joint_path(model, checker, problem.start,
+                                                  {problem.goal}, options);
+  const PlanResult second = natmo::plan_joint_path(
+      model, checker, problem.start, {problem.goal}, options);
+  INFO(first.message);
+  REQUIRE(first.status == PlanStatus::kSolved);
+  REQUIRE(second.path.size() == first.path.size());
+  for (size_t k = 0; k < first.path.size(); ++k)
+    CHECK(second.path[k] == first.path[k]);
+}
+
+TEST_CASE("plan_joint_path stops at once when interrupted",
+          "[planning][ompl]") {
+  const natmo::ArmModel& model = panda();
+  const WallProblem problem;
+  CollisionChecker checker(model, problem.objects, {.margin = 0.005});
+  const std::atomic<bool> interrupt{true};
+  PlannerOptions options;
+  options.time = 1000.0;
+  options.interrupt = &interrupt;
+  const PlanResult plan = natmo::plan_joint_path(model, checker, problem.start,
+                                                 {problem.goal}, options);
+  CHECK(plan.status == PlanStatus::kInterrupted);
+  CHECK(plan.message == "rrtconnect was interrupted");
+  CHECK(plan.planning_time < 10.0);
 }
 
 TEST_CASE("plan_joint_path is reproducible for a seed", "[planning][ompl]") {

@@ -80,13 +80,20 @@ class CheckerValidity : public ob::StateValidityChecker {
     const double* values =
         state->as<ob::RealVectorStateSpace::StateType>()->values;
     std::lock_guard<std::mutex> lock(mutex_);
+    ++checks_;
     return checker_.valid(Eigen::Map<const Eigen::VectorXd>(values, dof_));
+  }
+  // How many states were checked (PlannerOptions::check_budget).
+  long checks() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return checks_;
   }
 
  private:
   CollisionChecker& checker_;
   int dof_;
   mutable std::mutex mutex_;
+  mutable long checks_ = 0;
 };
 
 // The identity projection of a joint space of at most two joints, for the
@@ -308,8 +315,8 @@ PlanResult plan_joint_path(const ArmModel& model, CollisionChecker& checker,
     }
 
     auto si = std::make_shared<ob::SpaceInformation>(space);
-    si->setStateValidityChecker(
-        std::make_shared<CheckerValidity>(si, checker, n));
+    auto validity = std::make_shared<CheckerValidity>(si, checker, n);
+    si->setStateValidityChecker(validity);
     // OMPL's resolution is a fraction of the space's extent (its diagonal).
     const double extent = space->getMaximumExtent();
     if (extent > 0.0 && options.resolution > 0.0) {
@@ -346,17 +353,42 @@ PlanResult plan_joint_path(const ArmModel& model, CollisionChecker& checker,
                             ? options.time * options.optimizing_time_share
                             : options.time;
     const Clock::time_point solve_start = Clock::now();
-    ob::PlannerStatus status;
-    run_with_stack(kPlannerStackBytes, [&] {
-      status = planner->solve(ob::timedPlannerTerminationCondition(time));
+    const Clock::time_point deadline =
+        solve_start + std::chrono::duration_cast<Clock::duration>(
+                          std::chrono::duration<double>(time));
+    const long budget =
+        options.check_budget > 0 && optimizing
+            ? std::max(1L, static_cast<long>(options.check_budget *
+                                             options.optimizing_time_share))
+            : options.check_budget;
+    const auto interrupted = [&] {
+      return options.interrupt != nullptr && options.interrupt->load();
+    };
+    // Evaluated by the planner between its steps.
+    const ob::PlannerTerminationCondition done([&] {
+      if (interrupted()) return true;
+      if (budget > 0) return validity->checks() >= budget;
+      return Clock::now() >= deadline;
     });
+    ob::PlannerStatus status;
+    run_with_stack(kPlannerStackBytes, [&] { status = planner->solve(done); });
     result.planning_time = seconds_since(solve_start);
 
+    if (status != ob::PlannerStatus::EXACT_SOLUTION && interrupted()) {
+      result.status = PlanStatus::kInterrupted;
+      result.message = fmt::format("{} was interrupted", name);
+      return result;
+    }
     if (status == ob::PlannerStatus::TIMEOUT ||
         status == ob::PlannerStatus::APPROXIMATE_SOLUTION) {
       result.status = PlanStatus::kTimeout;
       result.message =
-          fmt::format("{} found no path within {:g} s", name, options.time);
+          budget > 0
+              ? fmt::format(
+                    "{} found no path within its budget of {} state checks",
+                    name, budget)
+              : fmt::format("{} found no path within {:g} s", name,
+                            options.time);
       return result;
     }
     if (status != ob::PlannerStatus::EXACT_SOLUTION) {

@@ -61,9 +61,9 @@ CollisionCheckOptions planner_validity(const ArmModel& model,
     CollisionChecker probe(model, task.objects, check);
     const double clearance = probe.min_object_clearance(q);
     if (std::isfinite(clearance)) {
-      check.margin =
-          std::max(check.margin, std::min(options.raised_margin_fraction * influence,
-                                          0.8 * clearance));
+      check.margin = std::max(
+          check.margin, std::min(options.raised_margin_fraction * influence,
+                                 0.8 * clearance));
     }
   }
   // A joint goal closer to the objects than the raised margin must still be
@@ -237,14 +237,27 @@ ReplanPlan plan_from_stall(const ArmModel& model, const ir::Task& task,
   planner.time = settings.time;
   planner.seed = planner_seed;
   planner.resolution = options.resolution;
+  planner.interrupt = options.interrupt;
+  planner.check_budget = options.check_budget;
   const bool raised = check.margin > options.margin;
-  if (raised)
+  if (raised) {
     planner.time = std::min(settings.time, options.raised_margin_time);
+    // The raised margin's share of a budget is its share of the time.
+    if (options.check_budget > 0) {
+      planner.check_budget =
+          std::max(1L, static_cast<long>(options.check_budget * planner.time /
+                                         std::max(settings.time, 1e-9)));
+    }
+  }
   PlanResult result = plan_joint_path(model, *checker, from, goals, planner);
   // The raised margin can close a narrow passage: plan once more with the
   // plain margin, for the rest of the time, before reporting a time-out.
   if (result.status == PlanStatus::kTimeout && raised) {
     planner.time = std::max(settings.time - planner.time, 1e-3);
+    if (options.check_budget > 0) {
+      planner.check_budget =
+          std::max(1L, options.check_budget - planner.check_budget);
+    }
     check.margin = options.margin;
     plan.margin = check.margin;
     plan.guard = std::max(check.margin, 1e-3);

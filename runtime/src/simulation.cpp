@@ -72,6 +72,8 @@ ir::ReplanOutcome plan_failure_outcome(PlanStatus status) {
       return ir::ReplanOutcome::kNoIkSolution;
     case PlanStatus::kStartInCollision:
       return ir::ReplanOutcome::kStartInCollision;
+    case PlanStatus::kInterrupted:
+      return ir::ReplanOutcome::kInterrupted;
     case PlanStatus::kSolved:
     case PlanStatus::kError:
       break;
@@ -708,6 +710,11 @@ RunStatus ReplanSupervisor::planning_failed(double t, int index,
       status = RunStatus::kStartInCollision;
       event.outcome = ir::ReplanOutcome::kStartInCollision;
       break;
+    case PlanStatus::kInterrupted:
+      // Stopped from outside, as a run is between samples.
+      status = RunStatus::kInterrupted;
+      event.outcome = ir::ReplanOutcome::kInterrupted;
+      break;
     default:
       event.outcome = plan_failure_outcome(plan.status);
       break;
@@ -982,9 +989,8 @@ void RunLoop::control_sample() {
 // the jump as a switch, not as the dynamics'.
 void RunLoop::command_after_switch() {
   const bool sensing_exact = s_.sensors.exact();
-  s_.tau_hold = sensing_exact
-                    ? law().torque(s_.q, s_.qd)
-                    : law().torque(s_.sensors.q(), s_.sensors.qd());
+  s_.tau_hold = sensing_exact ? law().torque(s_.q, s_.qd)
+                              : law().torque(s_.sensors.q(), s_.sensors.qd());
   potential_ = sensing_exact ? law().potential() : law().evaluate(s_.q);
   energy_ = potential_ + kinetic_;
   if (result_.energy.gravity_included) {

@@ -5,7 +5,10 @@
 #   [-DMIN_ERROR=metres: ... must be above it]
 #   [-DREPLANS=N: exactly N replans, the last one's outcome REPLAN_OUTCOME]
 string(REPLACE "|" ";" extra "${ARGS}")
-execute_process(COMMAND ${NATMO} run ${TASK} --quiet --json ${extra}
+# A planner budget of state checks instead of wall-clock time: the same
+# replans however loaded the machine is (natmo run --planner-budget).
+execute_process(COMMAND ${NATMO} run ${TASK} --quiet --json
+                        --planner-budget 100000 ${extra}
                 OUTPUT_VARIABLE out ERROR_VARIABLE err RESULT_VARIABLE code)
 if(err)
   message("stderr: ${err}")

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -134,6 +135,13 @@ struct PlannerOptions {
   bool simplify = true;              // OMPL's path simplifier
   double simplify_time = 0.2;        // s, at most
   double optimizing_time_share = 1;  // optimizing planners use all of `time`
+  // > 0: the solve ends after this many state validity checks instead of
+  // after `time`: the same work, so the same result for the same seed, on a
+  // loaded machine too (tests and the conformance suite); `time` then only
+  // names the budget in messages.
+  long check_budget = 0;
+  // When set and true, the solve ends at once as PlanStatus::kInterrupted.
+  const std::atomic<bool>* interrupt = nullptr;
 };
 
 struct PlanResult {

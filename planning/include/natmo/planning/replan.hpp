@@ -40,6 +40,12 @@ struct ReplanOptions {
   // points on its straight segments change nothing.
   double waypoint_spacing = 0.0;
   IkOptions ik;
+  // > 0: each replan's planner stops after this many state validity checks
+  // instead of the task's `within` time (PlannerOptions::check_budget): a
+  // result that does not depend on the machine's load. 0: the time.
+  long check_budget = 0;
+  // When set and true, planning stops at once (PlanStatus::kInterrupted).
+  const std::atomic<bool>* interrupt = nullptr;
 };
 
 // `path` with points added on each segment (evenly) so that consecutive
