@@ -31,6 +31,17 @@ if(NATMO_ARCH_FLAGS AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(natmo_warnings INTERFACE -Wno-array-bounds)
 endif()
 
+# Sanitizers for every target, in a build directory of their own (off by
+# default): -DNATMO_SANITIZE=address,undefined. A report ends the program, so
+# that a test with one fails.
+set(NATMO_SANITIZE "" CACHE STRING
+    "Sanitizers for every target, e.g. address,undefined (empty: none)")
+if(NATMO_SANITIZE)
+  add_compile_options(-fsanitize=${NATMO_SANITIZE} -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${NATMO_SANITIZE})
+endif()
+
 # Fuzzing: every library gets the sanitizer coverage; fuzz/ has the targets.
 if(NATMO_BUILD_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link,address -g)
