@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <Eigen/Eigenvalues>
+#include <chrono>
 #include <cmath>
 #include <random>
 #include <stdexcept>
@@ -501,4 +502,51 @@ TEST_CASE("the joint trig: four lanes equal fast_sincos, both near libm") {
     }
   }
   CHECK(worst < 5e-16);
+}
+
+TEST_CASE(
+    "a chain of 1000 joints: kinematics and dynamics are fast and finite") {
+  // Models are not bounded in length: a long chain must load and run its
+  // recursions in O(n) (RNEA, ABA) and O(n^2) (CRBA), without a crash.
+  natmo::testing::RandomArmOptions options;
+  options.dof = 1000;
+  const auto begin = std::chrono::steady_clock::now();
+  const ArmModel model = natmo::testing::random_arm(17, options);
+  REQUIRE(model.dof() == 1000);
+  ArmData data(model);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(-0.05, 0.05);
+  VectorXd q(model.dof()), qd(model.dof()), qdd(model.dof());
+  for (int j = 0; j < model.dof(); ++j) {
+    q[j] = unit(rng);
+    qd[j] = unit(rng);
+    qdd[j] = unit(rng);
+  }
+  natmo::forward_kinematics(model, data, q);
+  const Eigen::Isometry3d tip = natmo::frame_pose(model, data, model.tip_frame);
+  CHECK(tip.matrix().allFinite());
+  MatrixXd jacobian(6, model.dof());
+  natmo::frame_jacobian(model, data, model.tip_frame, jacobian);
+  CHECK(jacobian.allFinite());
+
+  const VectorXd tau = natmo::rnea(model, data, q, qd, qdd);
+  const VectorXd g = natmo::gravity(model, data, q);
+  const VectorXd c = natmo::coriolis(model, data, q, qd);
+  const MatrixXd m = natmo::mass_matrix(model, data, q);
+  REQUIRE(tau.allFinite());
+  REQUIRE(m.allFinite());
+  CHECK((m - m.transpose()).cwiseAbs().maxCoeff() <= 1e-9 * m.norm());
+  CHECK(m.diagonal().minCoeff() > 0.0);
+  // tau = M qdd + C qd + g, the three computed separately (M qdd is a
+  // matrix-vector product, no blocked kernel).
+  const VectorXd rebuilt = m * qdd + c + g;
+  CHECK((rebuilt - tau).norm() <= 1e-9 * (1.0 + tau.norm()));
+  // ABA inverts RNEA.
+  const VectorXd back = natmo::forward_dynamics_aba(model, data, q, qd, tau);
+  REQUIRE(back.allFinite());
+  CHECK((back - qdd).norm() <= 1e-6 * (1.0 + qdd.norm()));
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - begin)
+          .count();
+  CHECK(seconds < 5.0);
 }
