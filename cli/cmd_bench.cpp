@@ -150,8 +150,8 @@ struct ModeRun {
 
 struct ProblemResult {
   MbmProblemFiles files;
-  std::string invalid;  // why start or goal is not valid (then not run)
-  std::string error;    // the problem could not be read or compiled
+  std::string invalid;       // why start or goal is not valid (then not run)
+  std::string error;         // the problem could not be read or compiled
   std::string output_error;  // its --write-tasks file could not be written
   double start_clearance = 0, goal_clearance = 0;  // m, to the scene
   // s: the straight-line move at the joints' velocity and acceleration
@@ -788,8 +788,7 @@ int run_bench(const BenchOptions& options) {
   if (!output_errors.empty()) {
     throw OutputError(fmt::format(
         "--write-tasks: {} of {} task files were not written: {}",
-        output_errors.size(), problems.size(),
-        fmt::join(output_errors, "; ")));
+        output_errors.size(), problems.size(), fmt::join(output_errors, "; ")));
   }
   return errors == 0 ? kExitOk : kExitFailure;
 }

@@ -150,9 +150,8 @@ TEST_CASE("lexer: a byte-order mark and any line end are taken as written",
   using K = TokenKind;
   const std::vector<K> two_lines = {K::kIdentifier, K::kNumber, K::kNewline,
                                     K::kIdentifier, K::kEnd};
-  for (const char* text :
-       {"\xEF\xBB\xBFgoal 1\nnext", "goal 1\rnext", "goal 1\r\nnext",
-        "\xEF\xBB\xBFgoal 1\rnext"}) {
+  for (const char* text : {"\xEF\xBB\xBFgoal 1\nnext", "goal 1\rnext",
+                           "goal 1\r\nnext", "\xEF\xBB\xBFgoal 1\rnext"}) {
     INFO(std::string(text).size() << " bytes");
     auto lexed = run(text);
     CHECK(lexed->diags.diagnostics().empty());

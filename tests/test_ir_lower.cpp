@@ -70,13 +70,13 @@ TEST_CASE("a length and an angle tolerance lower to each goal's unit",
           "[ir][lower]") {
   for (const char* tolerance : {"5 mm, 2 deg", "2 deg, 5 mm"}) {
     INFO(tolerance);
-    auto c = checked(
-        std::string("use robot panda\ntask t {\n"
-                    "  start q [0, 0, 0, -90 deg, 0, 90 deg, 45 deg]\n"
-                    "  goal tip at [0.5, 0, 0.4] stiffness 100\n"
-                    "  orient tip to rpy [0, 0, 0] stiffness 1\n"
-                    "  damping 10\n  expect converged tolerance ") +
-        tolerance + "\n}\n");
+    auto c =
+        checked(std::string("use robot panda\ntask t {\n"
+                            "  start q [0, 0, 0, -90 deg, 0, 90 deg, 45 deg]\n"
+                            "  goal tip at [0.5, 0, 0.4] stiffness 100\n"
+                            "  orient tip to rpy [0, 0, 0] stiffness 1\n"
+                            "  damping 10\n  expect converged tolerance ") +
+                tolerance + "\n}\n");
     const ir::Program p = nc::lower(*c);
     REQUIRE(p.tasks.size() == 1);
     REQUIRE(p.tasks[0].expectations.size() == 1);
@@ -89,7 +89,9 @@ TEST_CASE("a length and an angle tolerance lower to each goal's unit",
                                          natmo::GoalKind::kOrientation) ==
           Approx(2 * M_PI / 180));
     // The IR's text and JSON keep both.
-    CHECK(ir::from_json(ir::to_json(p)).tasks[0].expectations[0]
+    CHECK(ir::from_json(ir::to_json(p))
+              .tasks[0]
+              .expectations[0]
               .angle_tolerance == Approx(e.angle_tolerance));
   }
 }

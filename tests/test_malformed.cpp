@@ -389,9 +389,10 @@ TEST_CASE("malformed: a byte-order mark and old Mac line ends are read",
     CHECK(outcome.status == 0);
   }
   // A mistake in such a file is still shown at its line and column.
-  const std::string broken = write_file(
-      "bom_cr_broken.natmo", "\xEF\xBB\xBFuse robot planar2r\rtask t {\r"
-                             "  start q [0.1, 0.2, 0.3]\r}\r");
+  const std::string broken =
+      write_file("bom_cr_broken.natmo",
+                 "\xEF\xBB\xBFuse robot planar2r\rtask t {\r"
+                 "  start q [0.1, 0.2, 0.3]\r}\r");
   expect_refused({"check", broken}, {"bom_cr_broken.natmo:3:"});
 }
 
@@ -399,12 +400,12 @@ TEST_CASE("malformed: run and compile give the diagnostics of check",
           "[malformed]") {
   // A syntax error (the lone `<`) and, after it, a wrong joint count and an
   // unknown stall class that only the checks would find.
-  const std::string path = write_file(
-      "parity.natmo",
-      "use robot planar2r\ntask t {\n  start q [0.1, 0.2, 0.3]\n"
-      "  goal q [0.5, 0.5] stiffness 10\n  damping 5\n"
-      "  on stall replan\n  expect replans < 2\n"
-      "  expect stalled as saddel\n}\n");
+  const std::string path =
+      write_file("parity.natmo",
+                 "use robot planar2r\ntask t {\n  start q [0.1, 0.2, 0.3]\n"
+                 "  goal q [0.5, 0.5] stiffness 10\n  damping 5\n"
+                 "  on stall replan\n  expect replans < 2\n"
+                 "  expect stalled as saddel\n}\n");
   const Outcome check = run_natmo({"check", path});
   INFO("check stderr: " << check.err);
   CHECK(check.status == 2);

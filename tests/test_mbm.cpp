@@ -318,10 +318,10 @@ TEST_CASE("mbm: a task file --write-tasks cannot write fails the bench",
   // A folder where the second problem's task file goes: no file can be
   // opened there, as root too.
   fs::create_directories(dir / "mini_panda_0002.natmo");
-  const Run run = run_natmo({"bench", "mbm", kMini.string(), "--mode",
-                             "potential", "--quiet", "--json",
-                             (dir / "result.json").string(), "--write-tasks",
-                             dir.string()});
+  const Run run =
+      run_natmo({"bench", "mbm", kMini.string(), "--mode", "potential",
+                 "--quiet", "--json", (dir / "result.json").string(),
+                 "--write-tasks", dir.string()});
   INFO(run.out << run.err);
   CHECK(run.status == 1);
   CHECK(run.err.find("--write-tasks: 1 of 3 task files were not written: "
@@ -333,9 +333,9 @@ TEST_CASE("mbm: a task file --write-tasks cannot write fails the bench",
   CHECK(fs::is_regular_file(dir / "mini_panda_0003.natmo"));
   CHECK(fs::is_regular_file(dir / "result.json"));
   // An --out folder that cannot be created is a failed run, not bad usage.
-  const Run blocked = run_natmo({"bench", "mbm", kMini.string(), "--quiet",
-                                 "--out",
-                                 (dir / "result.json" / "sub").string()});
+  const Run blocked =
+      run_natmo({"bench", "mbm", kMini.string(), "--quiet", "--out",
+                 (dir / "result.json" / "sub").string()});
   CHECK(blocked.status == 1);
   CHECK(blocked.err.find("--out: cannot create the folder") !=
         std::string::npos);

@@ -271,7 +271,7 @@ TEST_CASE("the row where the mode changes holds the new law's command") {
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
   const natmo::ir::Task task = link2_trap(model);
   natmo::SimulationOptions options = fast_options(40);
-  options.goal_influence_cap = 0.0;  // the task's law exactly as written
+  options.goal_influence_cap = 0.0;     // the task's law exactly as written
   options.stop_at_convergence = false;  // past the plan's end, to the law
   options.duration = 15.0;
   // The task's own law, to recompute the command of a logged row.

@@ -283,7 +283,8 @@ TEST_CASE("an unknown payload holds the arm off its goal: plant mismatch") {
   CHECK(d.total_gradient_norm > 1.0);
 }
 
-TEST_CASE("gravity the task does not compensate is named as what holds the arm") {
+TEST_CASE(
+    "gravity the task does not compensate is named as what holds the arm") {
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
   natmo::ir::Task task =
       sim_test::make_task(model, Eigen::Vector2d(1.0, 0.0), 20.0);

@@ -322,7 +322,8 @@ ir::Expectation lower_expectation(const LowerState& s, const ast::Expect& x) {
       if (x.second_tolerance) {
         const bool angle_first =
             x.tolerance->dimension() == ast::Dimension::kAngle;
-        e.tolerance = angle_first ? x.second_tolerance->si() : x.tolerance->si();
+        e.tolerance =
+            angle_first ? x.second_tolerance->si() : x.tolerance->si();
         e.angle_tolerance =
             angle_first ? x.tolerance->si() : x.second_tolerance->si();
       }

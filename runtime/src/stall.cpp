@@ -421,8 +421,8 @@ StallDiagnosis classify_stall(Law& law, const GoalMonitor& goals,
   // it. A joint on its hard limit that phi drives further in is the plant's
   // stop doing so (a plant with hard stops), reported as a joint limit.
   if (d.total_gradient_norm > settings.balance * scale) {
-    held_off_critical_point(model, task, q, total_gradient, goal_gradient, scale,
-                            settings, d);
+    held_off_critical_point(model, task, q, total_gradient, goal_gradient,
+                            scale, settings, d);
     return d;
   }
 

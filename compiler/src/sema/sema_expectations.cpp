@@ -154,8 +154,9 @@ void Checker::check_goal_tolerances(const TaskContext& t,
   const auto mismatch = [&](const ast::SourceRange& goal, Dimension needs) {
     if (needs == first) return false;
     const std::string example =
-        first == Dimension::kAngle ? fmt::format("1 mm, {}", show(*e.tolerance))
-                                   : fmt::format("{}, 1 deg", show(*e.tolerance));
+        first == Dimension::kAngle
+            ? fmt::format("1 mm, {}", show(*e.tolerance))
+            : fmt::format("{}, 1 deg", show(*e.tolerance));
     d_.report(DK::kToleranceUnitForGoal, e.tolerance->range, kind_of(first),
               show(*e.tolerance), c_.sources.statement_text(goal),
               kind_of(needs), example);

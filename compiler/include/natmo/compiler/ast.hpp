@@ -323,9 +323,9 @@ struct Sampling {
 // `expect ...`: what the run must show (grammar rule `expect`).
 struct Expect {
   enum class Kind {
-    kConverged,            // converged [within T] [tolerance E [, E2]] [sampling]
-    kNoCollision,          // no collision [sampling]
-    kStalled,              // stalled [as CLASS]
+    kConverged,    // converged [within T] [tolerance E [, E2]] [sampling]
+    kNoCollision,  // no collision [sampling]
+    kStalled,      // stalled [as CLASS]
     kEnergyNonincreasing,  // energy nonincreasing [tolerance X]
     kReplans,              // replans <= N
     kStatus,               // status S
@@ -339,10 +339,10 @@ struct Expect {
   // kConverged: `tolerance 5 mm, 1 deg`, a length and an angle for a task
   // with goals of both units.
   std::optional<Quantity> second_tolerance;
-  std::optional<Name> word;           // kStalled: the class; kStatus: S
-  std::optional<Quantity> bound;      // kReplans: N; kMaxTorque: X
-  std::optional<Vector> q;            // kFinalQNear
-  std::optional<Sampling> sampling;   // kConverged, kNoCollision
+  std::optional<Name> word;          // kStalled: the class; kStatus: S
+  std::optional<Quantity> bound;     // kReplans: N; kMaxTorque: X
+  std::optional<Vector> q;           // kFinalQNear
+  std::optional<Sampling> sampling;  // kConverged, kNoCollision
   SourceRange range;
 };
 
