@@ -62,6 +62,7 @@ struct RunOptions {
   // Replanning (`on stall replan`) and the obstacle terms near the goal.
   bool plan_first = false;
   double planner_margin = -1;    // m; < 0: ReplanOptions' default
+  long planner_budget = 0;       // state checks per replan; 0: the time
   double waypoint_spacing = -1;  // rad; < 0: the default
   double goal_influence_cap = -1;
 };
@@ -119,13 +120,15 @@ class RunWriter : public RunObserver {
     progress_ = !options.quiet && isatty(STDERR_FILENO);
     column_values_.resize(columns_.names.size());
     if (!options.out.empty()) {
-      // Cannot be opened before the run starts: a bad --out, as --junit.
+      // Opened before the run starts: a folder that takes no files fails
+      // at once, not after the run.
       try {
         csv_ = std::make_unique<OutputFile>(
             std::filesystem::path(options.out) / "trajectory.csv",
             OutputFile::Mode::kStreamed);
       } catch (const OutputError& e) {
-        throw UsageError(e.what());
+        throw OutputError(fmt::format(
+            "--out: {}; give --out a folder that can be written to", e.what()));
       }
       csv_->write(csv_header(model, columns_));
     }
@@ -549,6 +552,8 @@ int run_task(const RunOptions& options) {
   if (options.planner_margin >= 0) replan.margin = options.planner_margin;
   if (options.waypoint_spacing >= 0)
     replan.waypoint_spacing = options.waypoint_spacing;
+  replan.check_budget = options.planner_budget;
+  replan.interrupt = &g_interrupted;
   sim.replanner = make_replanner(replan);
   if (options.goal_influence_cap >= 0)
     sim.goal_influence_cap = options.goal_influence_cap;
@@ -562,11 +567,7 @@ int run_task(const RunOptions& options) {
   }
 
   if (!options.out.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(options.out, ec);
-    if (ec)
-      throw UsageError(fmt::format("--out: cannot create '{}': {}", options.out,
-                                   ec.message()));
+    create_output_folder(options.out, "--out");
   }
   if (!options.out.empty()) {
     // A previous run's summary must not sit beside this run's trajectory
@@ -637,6 +638,10 @@ Command add_run_command(CLI::App& natmo) {
   app->add_option("--seed", options->seed, "Seed of every random source")
       ->capture_default_str()
       ->check(seed_range());
+  app->add_option(
+         "--planner-budget", options->planner_budget,
+         "Each replan's planner stops after N state checks instead of the task's `within` time: the same result on any machine")
+      ->check(whole_number_in(1, kMaxPlannerBudget));
   app->add_option("--out", options->out,
                   "Write DIR/trajectory.csv and DIR/summary.json");
   app->add_flag("--quiet", options->quiet, "No progress bar and no summary");

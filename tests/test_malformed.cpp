@@ -192,6 +192,9 @@ TEST_CASE("malformed: degenerate URDFs are refused on load, naming the file",
        {"link 'arm': the inertia is not positive semi-definite"}},
       {"zero_dof.urdf", {"at least one degree of freedom"}},
       {"single_link.urdf", {"at least one degree of freedom"}},
+      {"mimic_joint.urdf",
+       {"joint 'elbow' mimics joint 'shoulder' (<mimic>), which natmo does not support between the base and the tip",
+        "make it fixed, or choose a tip above it"}},
   };
   for (const Case& c : cases) {
     std::vector<std::string> expected = {"natmo: error: ", c.file};
@@ -204,6 +207,13 @@ TEST_CASE("malformed: degenerate URDFs are refused on load, naming the file",
       INFO("expected in stderr: " << text);
       CHECK(outcome.err.find(text) != std::string::npos);
     }
+  }
+  // Above the mimic joint the chain is a plain arm.
+  {
+    const Outcome above =
+        run_natmo({"inspect", corpus("mimic_joint.urdf"), "--tip", "arm"});
+    INFO("stderr: " << above.err);
+    CHECK(above.status == 0);
   }
   // A tip on the fixed base leaves nothing to inspect.
   expect_refused({"inspect", "panda_arm", "--tip", "panda_link0"},
@@ -364,4 +374,47 @@ TEST_CASE("malformed: option values out of range exit 2, naming the option",
                  {"--goal-cap: 2 is not in [0, 1]"});
   expect_refused({"bench", "mbm", problems, "--influence=-1"},
                  {"--influence: -1 is not in (0, inf) m"});
+}
+
+TEST_CASE("malformed: a byte-order mark and old Mac line ends are read",
+          "[malformed]") {
+  std::string task = read_text(corpus("valid_planar2r.natmo"));
+  for (char& c : task) {
+    if (c == '\n') c = '\r';
+  }
+  const std::string path = write_file("bom_cr.natmo", "\xEF\xBB\xBF" + task);
+  for (const char* command : {"check", "compile"}) {
+    const Outcome outcome = run_natmo({command, path});
+    INFO(command << " stderr: " << outcome.err);
+    CHECK(outcome.status == 0);
+  }
+  // A mistake in such a file is still shown at its line and column.
+  const std::string broken =
+      write_file("bom_cr_broken.natmo",
+                 "\xEF\xBB\xBFuse robot planar2r\rtask t {\r"
+                 "  start q [0.1, 0.2, 0.3]\r}\r");
+  expect_refused({"check", broken}, {"bom_cr_broken.natmo:3:"});
+}
+
+TEST_CASE("malformed: run and compile give the diagnostics of check",
+          "[malformed]") {
+  // A syntax error (the lone `<`) and, after it, a wrong joint count and an
+  // unknown stall class that only the checks would find.
+  const std::string path =
+      write_file("parity.natmo",
+                 "use robot planar2r\ntask t {\n  start q [0.1, 0.2, 0.3]\n"
+                 "  goal q [0.5, 0.5] stiffness 10\n  damping 5\n"
+                 "  on stall replan\n  expect replans < 2\n"
+                 "  expect stalled as saddel\n}\n");
+  const Outcome check = run_natmo({"check", path});
+  INFO("check stderr: " << check.err);
+  CHECK(check.status == 2);
+  CHECK(check.err.find("parity.natmo:7:") != std::string::npos);
+  for (const char* command : {"compile", "run"}) {
+    const Outcome other = run_natmo({command, path});
+    INFO(command << " stderr: " << other.err);
+    CHECK(other.status == 2);
+    CHECK(other.err.substr(0, check.err.size()) == check.err);
+    CHECK(other.err.find("saddel") == std::string::npos);
+  }
 }
