@@ -28,4 +28,5 @@ target_include_directories(natmo_compiler PUBLIC
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(natmo_compiler
   PUBLIC natmo::ir natmo::model fmt::fmt
-  PRIVATE yaml-cpp natmo_warnings)
+  PRIVATE yaml-cpp $<BUILD_INTERFACE:natmo_warnings>)
+natmo_install_library(natmo_compiler compiler)

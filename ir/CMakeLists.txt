@@ -20,4 +20,5 @@ target_include_directories(natmo_ir PUBLIC
 target_compile_definitions(natmo_ir PUBLIC ${NATMO_EIGEN_ABI_DEFINITIONS})
 target_link_libraries(natmo_ir
   PUBLIC Eigen3::Eigen fmt::fmt
-  PRIVATE nlohmann_json::nlohmann_json natmo_warnings)
+  PRIVATE nlohmann_json::nlohmann_json $<BUILD_INTERFACE:natmo_warnings>)
+natmo_install_library(natmo_ir ir)

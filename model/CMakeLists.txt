@@ -44,4 +44,6 @@ target_include_directories(natmo_model PUBLIC
 find_package(tinyxml2 REQUIRED)
 target_link_libraries(natmo_model
   PUBLIC natmo::ir Eigen3::Eigen fmt::fmt
-  PRIVATE fcl urdfdom::urdfdom_model tinyxml2::tinyxml2 natmo_warnings)
+  PRIVATE fcl urdfdom::urdfdom_model tinyxml2::tinyxml2
+          $<BUILD_INTERFACE:natmo_warnings>)
+natmo_install_library(natmo_model model)

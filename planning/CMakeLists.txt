@@ -13,7 +13,7 @@ target_include_directories(natmo_planning PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(natmo_planning
   PUBLIC natmo::runtime
-  PRIVATE natmo_warnings)
+  PRIVATE $<BUILD_INTERFACE:natmo_warnings>)
 
 # OMPL plans joint-space paths (the stall fallback). Its headers are heavy and
 # stay in one translation unit, src/ompl_adapter.cpp; -isystem keeps their
@@ -23,3 +23,4 @@ find_package(ompl REQUIRED)
 set_source_files_properties(src/ompl_adapter.cpp PROPERTIES
   COMPILE_OPTIONS "-isystem;${OMPL_INCLUDE_DIR}")
 target_link_libraries(natmo_planning PRIVATE ${OMPL_LIBRARIES})
+natmo_install_library(natmo_planning planning)

@@ -19,4 +19,5 @@ target_include_directories(natmo_runtime PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(natmo_runtime
   PUBLIC natmo::model Eigen3::Eigen fmt::fmt
-  PRIVATE natmo_warnings)
+  PRIVATE $<BUILD_INTERFACE:natmo_warnings>)
+natmo_install_library(natmo_runtime runtime)
