@@ -506,3 +506,174 @@ TEST_CASE("scaled saturation keeps the feedback torque's direction") {
       clipped_feedback.dot(raw) / (clipped_feedback.norm() * raw.norm());
   CHECK(cosine < 1.0 - 1e-6);
 }
+
+namespace {
+
+// A rigid motion of `pose` by a seeded random shift (up to 10 cm per axis)
+// and rotation (up to 0.5 rad).
+Eigen::Isometry3d moved(const Eigen::Isometry3d& pose, std::mt19937& rng) {
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const Eigen::Vector3d shift(0.1 * unit(rng), 0.1 * unit(rng),
+                              0.1 * unit(rng));
+  const Eigen::Vector3d axis =
+      Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).normalized();
+  Eigen::Isometry3d out = pose;
+  out.translation() += shift;
+  out.linear() = Eigen::AngleAxisd(0.5 * unit(rng), axis).toRotationMatrix() *
+                 pose.linear();
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE(
+    "a moved scene object acts as if the task had placed it there, and the gradient stays that of the potential") {
+  const natmo::ArmModel model = natmo::builtin_robot("panda");
+  natmo::ir::Task task = every_kind_task(model, 0.25);
+  natmo::Law law(model, task);
+  std::mt19937 rng(7);
+  const Eigen::VectorXd qd = Eigen::VectorXd::Constant(model.dof(), 0.1);
+  int changed = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    const Eigen::VectorXd q = random_q(model, rng);
+    const int k = trial % static_cast<int>(task.objects.size());
+    const Eigen::VectorXd before = law.torque(q, qd);
+    task.objects[k].pose = moved(task.objects[k].pose, rng);
+    law.set_object_pose(k, task.objects[k].pose);
+    const Eigen::VectorXd after = law.torque(q, qd);
+    const double phi = law.evaluate(q);
+    const Eigen::VectorXd grad = law.gradient();
+
+    natmo::Law placed(model, task);  // the task with the object moved
+    INFO("trial " << trial << ", object " << task.objects[k].name);
+    CHECK((after - placed.torque(q, qd)).norm() <= 1e-12 * (1 + after.norm()));
+    CHECK(placed.evaluate(q) == Approx(phi).epsilon(1e-12).margin(1e-12));
+    CHECK(law.objects()[k].pose.isApprox(task.objects[k].pose, 1e-15));
+
+    const double h = 1e-6;
+    Eigen::VectorXd fd(model.dof());
+    for (int i = 0; i < model.dof(); ++i) {
+      Eigen::VectorXd qp = q, qm = q;
+      qp[i] += h;
+      qm[i] -= h;
+      fd[i] = (law.evaluate(qp) - law.evaluate(qm)) / (2 * h);
+    }
+    CHECK((grad - fd).norm() <= 1e-5 * (1.0 + grad.norm()));
+    if ((after - before).norm() > 1e-9) ++changed;
+  }
+  // The moves matter: some of them bring an object into or out of reach.
+  CHECK(changed > 0);
+}
+
+TEST_CASE("retargeting a goal acts as if the task had written the new goal") {
+  const natmo::ArmModel model = natmo::builtin_robot("iiwa14");
+  natmo::ir::Task task = every_kind_task(model, 0.25);
+  natmo::Law law(model, task);
+  const int n = model.dof();
+  const int joint_goal = law.term_index("joint_goal");
+  const int tip_goal = law.term_index("tip_goal");
+  const int orientation = law.term_index("tip_orientation");
+  REQUIRE(joint_goal >= 0);
+  REQUIRE(tip_goal >= 0);
+  REQUIRE(orientation >= 0);
+  CHECK(law.term_index("no_such_term") == -1);
+  CHECK(law.object_index("box") == 1);
+  CHECK(law.object_index("ball") == -1);
+
+  const Eigen::VectorXd joint_target = Eigen::VectorXd::LinSpaced(n, 0.3, -0.2);
+  const Eigen::Vector3d point_target(0.3, -0.2, 0.6);
+  const Eigen::Matrix3d rotation =
+      Eigen::AngleAxisd(-1.0, Eigen::Vector3d(0.2, 1, 0).normalized())
+          .toRotationMatrix();
+  const Eigen::Matrix3d point_stiffness =
+      Eigen::Vector3d(50, 60, 70).asDiagonal();
+  law.set_goal_target(joint_goal, joint_target);
+  law.set_goal_target(tip_goal, point_target);
+  law.set_goal_rotation(orientation, rotation);
+  law.set_goal_stiffness(tip_goal, point_stiffness);
+  task.terms[joint_goal].potential.target = joint_target;
+  task.terms[tip_goal].potential.target = point_target;
+  task.terms[tip_goal].potential.stiffness = point_stiffness;
+  task.terms[orientation].potential.target_rotation = rotation;
+  natmo::Law written(model, task);
+
+  CHECK(law.goal_target(tip_goal).isApprox(point_target, 1e-15));
+  CHECK(law.goal_target(orientation).reshaped(3, 3).isApprox(rotation, 1e-15));
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 5; ++trial) {
+    const Eigen::VectorXd q = random_q(model, rng);
+    const Eigen::VectorXd qd = Eigen::VectorXd::Constant(n, -0.2);
+    const Eigen::VectorXd tau = law.torque(q, qd);
+    CHECK((tau - written.torque(q, qd)).norm() <= 1e-12 * (1 + tau.norm()));
+  }
+}
+
+TEST_CASE("an online update that the compiler would refuse is refused") {
+  const natmo::ArmModel model = natmo::builtin_robot("panda");
+  const natmo::ir::Task task = every_kind_task(model, 0.25);
+  natmo::Law law(model, task);
+  const int n = model.dof();
+  const int joint_goal = law.term_index("joint_goal");
+  const int speed_goal = law.term_index("speed_goal");
+  const int tip_goal = law.term_index("tip_goal");
+  const int orientation = law.term_index("tip_orientation");
+  using Catch::Matchers::Contains;
+
+  // Sizes, finiteness, the kind of goal, indices.
+  CHECK_THROWS_WITH(law.set_goal_target(joint_goal, Eigen::VectorXd::Zero(3)),
+                    Contains("takes 7 values") && Contains("not 3"));
+  CHECK_THROWS_WITH(law.set_goal_target(tip_goal, Eigen::Vector3d(0, NAN, 0)),
+                    Contains("not finite"));
+  CHECK_THROWS_WITH(law.set_goal_target(orientation, Eigen::Vector3d::Zero()),
+                    Contains("orientation goal"));
+  CHECK_THROWS_WITH(
+      law.set_goal_target(law.term_index("limits"), Eigen::VectorXd::Zero(n)),
+      Contains("'limits'") && Contains("not a joint, point"));
+  CHECK_THROWS_AS(law.set_goal_target(99, Eigen::Vector3d::Zero()),
+                  std::out_of_range);
+  CHECK_THROWS_AS(law.set_goal_rotation(tip_goal, Eigen::Matrix3d::Identity()),
+                  std::invalid_argument);
+  CHECK_THROWS_WITH(
+      law.set_goal_rotation(orientation, 1.1 * Eigen::Matrix3d::Identity()),
+      Contains("not orthonormal"));
+  CHECK_THROWS_WITH(law.set_goal_rotation(
+                        orientation, Eigen::Vector3d(1, 1, -1).asDiagonal()),
+                    Contains("reflection"));
+
+  // Stiffness: size, symmetry, positive definiteness, diagonal with a speed.
+  CHECK_THROWS_WITH(
+      law.set_goal_stiffness(tip_goal, Eigen::Matrix2d::Identity()),
+      Contains("3x3 stiffness, not 2x2"));
+  Eigen::Matrix3d skew = Eigen::Matrix3d::Identity();
+  skew(0, 1) = 0.5;
+  CHECK_THROWS_WITH(law.set_goal_stiffness(tip_goal, skew),
+                    Contains("not symmetric"));
+  CHECK_THROWS_WITH(
+      law.set_goal_stiffness(
+          tip_goal, Eigen::Vector3d(1, -2, 3).asDiagonal().toDenseMatrix()),
+      Contains("not positive definite") && Contains("-2"));
+  Eigen::Matrix2d coupled;
+  coupled << 2, 1, 1, 2;
+  CHECK_THROWS_WITH(law.set_goal_stiffness(speed_goal, coupled),
+                    Contains("must be diagonal"));
+
+  // Poses.
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  CHECK_THROWS_AS(law.set_object_pose(3, pose), std::out_of_range);
+  CHECK_THROWS_AS(law.set_object_pose(-1, pose), std::out_of_range);
+  pose.translation().x() = INFINITY;
+  CHECK_THROWS_WITH(law.set_object_pose(0, pose), Contains("not finite"));
+  pose.translation().x() = 0;
+  pose.linear() *= 2.0;
+  CHECK_THROWS_WITH(law.set_object_pose(0, pose), Contains("not orthonormal"));
+
+  // A refused update changes nothing.
+  natmo::Law fresh(model, task);
+  const Eigen::VectorXd q = Eigen::VectorXd::Constant(n, 0.2);
+  const Eigen::VectorXd qd = Eigen::VectorXd::Zero(n);
+  const Eigen::VectorXd tau = law.torque(q, qd);
+  CHECK((tau - fresh.torque(q, qd)).norm() <= 1e-12 * (1 + tau.norm()));
+  // A diagonal stiffness is accepted for the speed goal.
+  CHECK_NOTHROW(law.set_goal_stiffness(
+      speed_goal, Eigen::Vector2d(5, 6).asDiagonal().toDenseMatrix()));
+}

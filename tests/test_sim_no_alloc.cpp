@@ -2,11 +2,13 @@
 // not grow with its length. Global operator new and (on glibc) malloc are
 // replaced by counting versions, so this test has its own executable.
 #include <catch2/catch.hpp>
+#include <cmath>
 
 #include "counting_allocator.hpp"
 
 #include "natmo/model/kinematics.hpp"
 #include "natmo/model/robots.hpp"
+#include "natmo/runtime/law.hpp"
 #include "natmo/runtime/simulation.hpp"
 #include "sim_test_tasks.hpp"
 
@@ -94,4 +96,44 @@ TEST_CASE("the plant's hard stops do not allocate either") {
   CHECK(long_hits == short_hits + 800);  // and stays held at every step
   CHECK(short_run > 0);
   CHECK(long_run == short_run);
+}
+
+TEST_CASE("the law's online updates do not allocate") {
+  const natmo::ArmModel model = natmo::builtin_robot("panda");
+  const Eigen::VectorXd start = sim_test::panda_start();
+  natmo::ir::Task task = sim_test::make_task(model, start, 5.0);
+  const Eigen::Isometry3d tip = sim_test::tip_pose(model, start);
+  task.terms.push_back(sim_test::joint_goal(model, start, 10));
+  task.terms.push_back(sim_test::point_goal(model, tip.translation(), 100));
+  task.terms.push_back(sim_test::orientation_goal(model, tip.linear(), 5));
+  task.objects.push_back(sim_test::sphere(
+      "ball", tip.translation() + Eigen::Vector3d(0.05, 0.2, 0), 0.05));
+  sim_test::add_avoid(task, model, 0.02, 0.1);
+  natmo::Law law(model, task);
+  const Eigen::VectorXd qd = Eigen::VectorXd::Zero(model.dof());
+  Eigen::VectorXd joint_target = start;
+  Eigen::Isometry3d pose = task.objects[0].pose;
+  const int joint_goal = law.term_index("joint_goal");
+  const int point_goal = law.term_index("tip_goal");
+  const int orientation = law.term_index("tip_orientation");
+  REQUIRE(joint_goal >= 0);
+  REQUIRE(point_goal >= 0);
+  REQUIRE(orientation >= 0);
+  law.torque(start, qd);
+  g_allocations = 0;
+  g_counting = true;
+  double sum = 0.0;
+  for (int step = 0; step < 100; ++step) {
+    pose.translation().y() -= 1e-3;  // the ball comes closer
+    law.set_object_pose(0, pose);
+    joint_target[0] += 1e-3;
+    law.set_goal_target(joint_goal, joint_target);
+    law.set_goal_target(point_goal, tip.translation());
+    law.set_goal_rotation(orientation, tip.linear());
+    sum += law.torque(start, qd).sum();
+  }
+  g_counting = false;
+  CHECK(g_allocations.load() == 0);
+  CHECK(std::isfinite(sum));
+  CHECK(law.measured_pairs() > 0);  // the ball is in reach: pairs measured
 }

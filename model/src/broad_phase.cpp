@@ -97,6 +97,21 @@ void BroadPhase::set_margin(int element, double margin) {
   }
 }
 
+void BroadPhase::set_object_pose(int object, const Eigen::Isometry3d& pose) {
+  if (object < 0 || object >= static_cast<int>(objects_.size())) {
+    throw std::invalid_argument(
+        fmt::format("BroadPhase::set_object_pose: object {} of {}", object,
+                    objects_.size()));
+  }
+  Solid moved = objects_[object].solid();
+  moved.pose = pose;
+  objects_[object] = PreparedSolid(moved);
+  // The reach is the same: the object's bounding radius does not change.
+  for (BallTest& test : tests_) {
+    if (test.object == object) test.object_center = objects_[object].center();
+  }
+}
+
 BroadPhase primitive_broad_phase(const ArmModel& model,
                                  const std::vector<Solid>& objects,
                                  PrimitiveClusters clusters, double margin) {

@@ -2,8 +2,11 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string_view>
 
 #include "natmo/model/dynamics.hpp"
 #include "natmo/model/kinematics.hpp"
@@ -13,9 +16,25 @@ namespace natmo {
 namespace {
 
 constexpr double kNoLimit = 1e299;  // a limit at or above this is none
+// How far a rotation given to an online update may be from orthonormal.
+constexpr double kRotationTolerance = 1e-6;
 
 std::string where(const ir::Term& term) {
   return term.loc.valid() ? term.loc.str() + ": " : std::string();
+}
+
+// "" when `r` is a rotation (to kRotationTolerance), else what is wrong.
+// Allocates only for the message.
+std::string rotation_problem(const Eigen::Matrix3d& r) {
+  if (!r.allFinite()) return "it is not finite";
+  const double off =
+      (r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (off > kRotationTolerance) {
+    return fmt::format(
+        "its rotation is not orthonormal (R^T R differs from I by {:g})", off);
+  }
+  if (r.determinant() < 0.0) return "its rotation is a reflection (det -1)";
+  return {};
 }
 
 }  // namespace
@@ -24,6 +43,7 @@ Law::Law(const ArmModel& model, const ir::Task& task)
     : model_(model),
       task_(task),
       dof_(model.dof()),
+      objects_(task.objects),
       data_(model),
       work_(model.dof()),
       broad_phase_(scene_solids(task.objects)) {
@@ -329,8 +349,8 @@ double Law::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
   for (int t : generic_terms_) {
     const ir::Term& term = terms[t];
     term_values_[t] =
-        term.weight * natmo::term_potential(model_, data_, term, task_.objects,
-                                            q, term.weight, gradient_, work_);
+        term.weight * natmo::term_potential(model_, data_, term, objects_, q,
+                                            term.weight, gradient_, work_);
   }
 
   potential_ = term_values_.sum();
@@ -642,6 +662,174 @@ void Law::set_reference(const Eigen::Ref<const Eigen::VectorXd>& position,
   joint_goals_.back().target = position;
   reference_velocity_ = velocity;
   feedforward_ = feedforward;
+}
+
+int Law::term_index(std::string_view name) const {
+  for (int t = 0; t < static_cast<int>(task_.terms.size()); ++t) {
+    if (task_.terms[t].name == name) return t;
+  }
+  return -1;
+}
+
+int Law::object_index(std::string_view name) const {
+  for (int k = 0; k < static_cast<int>(objects_.size()); ++k) {
+    if (objects_[k].name == name) return k;
+  }
+  return -1;
+}
+
+void Law::set_object_pose(int object, const Eigen::Isometry3d& pose) {
+  if (object < 0 || object >= static_cast<int>(objects_.size())) {
+    throw std::out_of_range(fmt::format(
+        "Law::set_object_pose: object {}, but task '{}' has {} scene objects",
+        object, task_.name, objects_.size()));
+  }
+  if (!pose.translation().allFinite()) {
+    throw std::invalid_argument(
+        fmt::format("Law::set_object_pose: the position of '{}' is not finite",
+                    objects_[object].name));
+  }
+  if (const std::string problem = rotation_problem(pose.linear());
+      !problem.empty()) {
+    throw std::invalid_argument(
+        fmt::format("Law::set_object_pose: the pose of '{}': {}",
+                    objects_[object].name, problem));
+  }
+  objects_[object].pose = pose;
+  broad_phase_.set_object_pose(object, pose);
+}
+
+Law::GoalRef Law::find_goal(int term, const char* caller) const {
+  if (term < 0 || term >= static_cast<int>(task_.terms.size())) {
+    throw std::out_of_range(
+        fmt::format("Law::{}: term {}, but task '{}' has {} terms", caller,
+                    term, task_.name, task_.terms.size()));
+  }
+  for (int i = 0; i < static_cast<int>(joint_goals_.size()); ++i) {
+    if (joint_goals_[i].term == term) return {GoalKind::kJoint, i};
+  }
+  for (int i = 0; i < static_cast<int>(point_goals_.size()); ++i) {
+    if (point_goals_[i].term == term) return {GoalKind::kPoint, i};
+  }
+  for (int i = 0; i < static_cast<int>(orientation_goals_.size()); ++i) {
+    if (orientation_goals_[i].term == term) return {GoalKind::kOrientation, i};
+  }
+  throw std::invalid_argument(fmt::format(
+      "Law::{}: term '{}' ({}) is not a joint, point or orientation goal",
+      caller, task_.terms[term].name, task_.terms[term].statement));
+}
+
+void Law::set_goal_target(int term,
+                          const Eigen::Ref<const Eigen::VectorXd>& target) {
+  const GoalRef goal = find_goal(term, "set_goal_target");
+  const std::string& name = task_.terms[term].name;
+  if (goal.kind == GoalKind::kOrientation) {
+    throw std::invalid_argument(fmt::format(
+        "Law::set_goal_target: '{}' is an orientation goal: give it a rotation (set_goal_rotation)",
+        name));
+  }
+  const Eigen::Index size =
+      goal.kind == GoalKind::kJoint
+          ? static_cast<Eigen::Index>(joint_goals_[goal.index].joints.size())
+          : 3;
+  if (target.size() != size) {
+    throw std::invalid_argument(fmt::format(
+        "Law::set_goal_target: '{}' takes {} values ({}), not {}", name, size,
+        goal.kind == GoalKind::kJoint ? "one per joint it names, rad or m"
+                                      : "a point in the base frame, m",
+        target.size()));
+  }
+  if (!target.allFinite()) {
+    throw std::invalid_argument(fmt::format(
+        "Law::set_goal_target: the target of '{}' is not finite", name));
+  }
+  if (goal.kind == GoalKind::kJoint) {
+    joint_goals_[goal.index].target = target;
+  } else {
+    point_goals_[goal.index].target = target;
+  }
+}
+
+void Law::set_goal_rotation(int term, const Eigen::Matrix3d& rotation) {
+  const GoalRef goal = find_goal(term, "set_goal_rotation");
+  const std::string& name = task_.terms[term].name;
+  if (goal.kind != GoalKind::kOrientation) {
+    throw std::invalid_argument(fmt::format(
+        "Law::set_goal_rotation: '{}' is not an orientation goal", name));
+  }
+  if (const std::string problem = rotation_problem(rotation);
+      !problem.empty()) {
+    throw std::invalid_argument(fmt::format(
+        "Law::set_goal_rotation: the rotation for '{}': {}", name, problem));
+  }
+  orientation_goals_[goal.index].target = rotation;
+}
+
+void Law::set_goal_stiffness(
+    int term, const Eigen::Ref<const Eigen::MatrixXd>& stiffness) {
+  const GoalRef goal = find_goal(term, "set_goal_stiffness");
+  const std::string& name = task_.terms[term].name;
+  const Eigen::Index size =
+      goal.kind == GoalKind::kJoint
+          ? static_cast<Eigen::Index>(joint_goals_[goal.index].joints.size())
+          : 3;
+  if (stiffness.rows() != size || stiffness.cols() != size) {
+    throw std::invalid_argument(fmt::format(
+        "Law::set_goal_stiffness: '{}' takes a {}x{} stiffness, not {}x{}",
+        name, size, size, stiffness.rows(), stiffness.cols()));
+  }
+  if (!stiffness.allFinite()) {
+    throw std::invalid_argument(fmt::format(
+        "Law::set_goal_stiffness: the stiffness of '{}' is not finite", name));
+  }
+  const double scale = std::max(stiffness.cwiseAbs().maxCoeff(), 1.0);
+  if ((stiffness - stiffness.transpose()).cwiseAbs().maxCoeff() >
+      1e-9 * scale) {
+    throw std::invalid_argument(fmt::format(
+        "Law::set_goal_stiffness: the stiffness of '{}' is not symmetric",
+        name));
+  }
+  // What the compiler requires of a written stiffness
+  // (MatrixNotPositiveDefinite): positive eigenvalues.
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(
+      stiffness, Eigen::EigenvaluesOnly);
+  const double smallest = eigen.eigenvalues().minCoeff();
+  if (!(smallest > 0.0)) {
+    throw std::invalid_argument(fmt::format(
+        "Law::set_goal_stiffness: the stiffness of '{}' is not positive definite (smallest eigenvalue {:g}): the goal would not attract",
+        name, smallest));
+  }
+  switch (goal.kind) {
+    case GoalKind::kJoint: {
+      JointGoal& joint = joint_goals_[goal.index];
+      if (joint.pull_limit.size() > 0 && !stiffness.isDiagonal(1e-12 * scale)) {
+        throw std::invalid_argument(fmt::format(
+            "Law::set_goal_stiffness: '{}' has a speed limit, whose pull limits are per joint: its stiffness must be diagonal",
+            name));
+      }
+      joint.stiffness = stiffness;
+      break;
+    }
+    case GoalKind::kPoint:
+      point_goals_[goal.index].stiffness = stiffness;
+      break;
+    case GoalKind::kOrientation:
+      orientation_goals_[goal.index].stiffness = stiffness;
+      break;
+  }
+}
+
+Eigen::VectorXd Law::goal_target(int term) const {
+  const GoalRef goal = find_goal(term, "goal_target");
+  switch (goal.kind) {
+    case GoalKind::kJoint:
+      return joint_goals_[goal.index].target;
+    case GoalKind::kPoint:
+      return point_goals_[goal.index].target;
+    case GoalKind::kOrientation:
+      break;
+  }
+  return orientation_goals_[goal.index].target.reshaped();
 }
 
 }  // namespace natmo

@@ -77,6 +77,11 @@ class BroadPhase {
   // margin follows.
   void set_margin(int element, double margin);
 
+  // Moves object `object` (index into objects()) to `pose`; the tests
+  // against it follow. Throws std::invalid_argument for an index outside
+  // the scene. Allocates nothing.
+  void set_object_pose(int object, const Eigen::Isometry3d& pose);
+
   const std::vector<Cluster>& clusters() const { return clusters_; }
   const std::vector<Element>& elements() const { return elements_; }
   const std::vector<PreparedSolid>& objects() const { return objects_; }

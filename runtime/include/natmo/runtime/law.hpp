@@ -18,6 +18,7 @@
 #include <Eigen/Core>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "natmo/ir/ir.hpp"
@@ -104,6 +105,40 @@ class Law {
   // Whether the last torque() was bent by the governor.
   bool governed() const { return governed_; }
 
+  // ---- Online updates, between torque() calls ----
+  // The index of the IR term or scene object named `name`
+  // (ir::Term::name, ir::SceneObject::name), or -1.
+  int term_index(std::string_view name) const;
+  int object_index(std::string_view name) const;
+  // Moves scene object `object` (Task::objects index) to `pose` (base
+  // frame): every obstacle term and the potential see it there from the
+  // next evaluate() on. Influence caps (cap_influence_at) stay as they
+  // were. Throws std::out_of_range for an index outside the scene and
+  // std::invalid_argument for a pose that is not finite or whose rotation
+  // is not orthonormal with determinant 1 (to 1e-6). Allocates nothing.
+  void set_object_pose(int object, const Eigen::Isometry3d& pose);
+  const std::vector<ir::SceneObject>& objects() const { return objects_; }
+  // Retargets goal term `term` (Task::terms index): a joint goal to one value
+  // per joint it names [rad | m], a point goal to a point in the base frame
+  // [m]. Throws std::out_of_range for an index outside the task,
+  // std::invalid_argument for a term that is not such a goal, a wrong size
+  // or a value that is not finite. Allocates nothing.
+  void set_goal_target(int term,
+                       const Eigen::Ref<const Eigen::VectorXd>& target);
+  // Retargets orientation goal `term` to `rotation` (base frame), checked
+  // as set_object_pose checks a rotation. Allocates nothing.
+  void set_goal_rotation(int term, const Eigen::Matrix3d& rotation);
+  // Changes the stiffness of goal `term` (joint, point or orientation), with
+  // the compiler's checks: square, of the goal's size, finite, symmetric
+  // and positive definite (diagonal for a goal with a speed limit, whose
+  // pull limits are per joint). Throws as set_goal_target does. Allocates
+  // (the positive-definiteness test).
+  void set_goal_stiffness(int term,
+                          const Eigen::Ref<const Eigen::MatrixXd>& stiffness);
+  // The target of goal `term`: a joint goal's values, a point goal's point,
+  // an orientation goal's rotation matrix by columns (9 values).
+  Eigen::VectorXd goal_target(int term) const;
+
   // The workspace after the last evaluate() (body poses at that q).
   const ArmData& data() const { return data_; }
   const ArmModel& model() const { return model_; }
@@ -177,10 +212,21 @@ class Law {
   // The governor's bend of torque_ (govern_limits).
   void govern(const Eigen::Ref<const Eigen::VectorXd>& q,
               const Eigen::Ref<const Eigen::VectorXd>& qd);
+  // The goal term `term` as the online updates find it: its kind and index
+  // in joint_goals_, point_goals_ or orientation_goals_.
+  enum class GoalKind { kJoint, kPoint, kOrientation };
+  struct GoalRef {
+    GoalKind kind;
+    int index;
+  };
+  GoalRef find_goal(int term, const char* caller) const;
 
   const ArmModel& model_;
   const ir::Task& task_;
   int dof_ = 0;
+  // The task's scene objects as the online updates place them
+  // (set_object_pose): the generic terms measure distances to these.
+  std::vector<ir::SceneObject> objects_;
   ArmData data_;
   natmo::TermWorkspace work_;
 
