@@ -13,6 +13,8 @@ endif()
 option(NATMO_BUILD_TESTS "Build the unit, golden and conformance tests" ON)
 option(NATMO_BUILD_BENCH "Build the benchmarks in bench/ (not part of CI)" OFF)
 option(NATMO_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+option(NATMO_BUILD_PYTHON
+       "Build the Python module (skipped without pybind11 and numpy)" ON)
 include(cmake/natmo_arch.cmake)
 include(cmake/natmo_install.cmake)
 
@@ -54,6 +56,9 @@ add_subdirectory(planning)
 add_subdirectory(compiler)
 add_subdirectory(bench/mbm)
 add_subdirectory(cli)
+if(NATMO_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 natmo_install_package()
 
 if(NATMO_BUILD_TESTS)

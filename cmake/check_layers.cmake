@@ -11,7 +11,7 @@
 #   compiler  natmo/ir, natmo/model, natmo/compiler
 #   runtime   natmo/ir, natmo/model, natmo/runtime
 #   planning  natmo/ir, natmo/model, natmo/runtime, natmo/planning
-# cli, bench, tests and fuzz sit on top and may include any layer.
+# cli, python, bench, tests and fuzz sit on top and may include any layer.
 # Adapters: <ompl/...> only in planning/src/ompl_adapter.cpp, <fcl/...> only
 # in model/src/fcl_adapter.cpp, <urdf_parser/...> and <tinyxml2.h> only in
 # model/src/urdf_loader.cpp (tests may use them as oracles).

@@ -14,6 +14,7 @@ packages=(
   liburdfdom-dev liburdfdom-headers-dev libtinyxml2-dev
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   catch2 libbenchmark-dev liborocos-kdl-dev
+  pybind11-dev python3-dev python3-numpy python3-pytest
 )
 
 missing=()
