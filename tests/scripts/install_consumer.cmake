@@ -6,6 +6,13 @@
 # output.
 file(REMOVE_RECURSE ${WORK_DIR})
 
+# docs/api.md shows the consumer as it is tested.
+file(READ ${SOURCE_DIR}/consumer.cpp consumer_text)
+file(READ ${SOURCE_DIR}/../../docs/api.md api_text)
+string(FIND "${api_text}" "${consumer_text}" at)
+if(at EQUAL -1)
+  message(FATAL_ERROR "install_consumer: docs/api.md does not show tests/consumer/consumer.cpp as it is: copy it into the page")
+endif()
 set(prefix ${WORK_DIR}/prefix)
 
 # Runs one step (ARGN: the command; no argument may hold a ';'), its output
