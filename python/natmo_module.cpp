@@ -695,18 +695,9 @@ PyRunResult run(const ProgramData& program, const ir::Task& task,
           column(recorder.energy)};
 }
 
-}  // namespace
-}  // namespace natmo::python
-
-PYBIND11_MODULE(natmo, m) {
-  using namespace natmo::python;
-  m.doc() =
-      "natmo: robot tasks as potential fields. compile() a task, run() it on "
-      "the simulated arm, or take its law() into your own loop. SI units.";
-  m.attr("__version__") = NATMO_VERSION;
-
-  // Exceptions: natmo.CompileError (diagnostics: a list of (file, line,
-  // column, message)); the C++ layers' errors as ValueError.
+// natmo.CompileError (its `diagnostics`: a list of (file, line, column,
+// message)), and the C++ layers' errors as ValueError.
+void bind_errors(py::module_& m) {
   static py::exception<CompileFailure> compile_error(m, "CompileError");
   compile_error_type() = compile_error;
   py::register_exception_translator([](std::exception_ptr p) {
@@ -724,7 +715,10 @@ PYBIND11_MODULE(natmo, m) {
       PyErr_SetString(PyExc_ValueError, e.what());
     }
   });
+}
 
+// natmo.Model.
+void bind_model(py::module_& m) {
   py::class_<Model, std::shared_ptr<Model>>(
       m, "Model",
       "The arm: kinematics and rigid-body dynamics (M(q) qdd + C(q, qd) qd + "
@@ -769,7 +763,10 @@ PYBIND11_MODULE(natmo, m) {
       .def("step", &Model::step, py::arg("q"), py::arg("qd"), py::arg("tau"),
            py::arg("dt"),
            "One RK4 step of the dynamics under tau held over dt: (q, qd).");
+}
 
+// natmo.Law.
+void bind_law(py::module_& m) {
   py::class_<PyLaw, std::shared_ptr<PyLaw>>(
       m, "Law",
       "A task's compiled law tau = g(q) - K2 qd - grad phi(q), clamped at "
@@ -802,7 +799,10 @@ PYBIND11_MODULE(natmo, m) {
            "definite).")
       .def("goal", &PyLaw::goal_value, py::arg("name"),
            "The goal's current target.");
+}
 
+// natmo.RunResult.
+void bind_run_result(py::module_& m) {
   py::class_<PyRunResult>(m, "RunResult",
                           "A simulated run: status, summary (a dict) and the "
                           "trajectory at every control sample.")
@@ -818,7 +818,10 @@ PYBIND11_MODULE(natmo, m) {
         return fmt::format("<natmo.RunResult {} at t = {:g} s>", r.status,
                            r.summary["end_time"].cast<double>());
       });
+}
 
+// natmo.Program and natmo.compile.
+void bind_program(py::module_& m) {
   py::class_<ProgramData, std::shared_ptr<ProgramData>>(
       m, "Program", "A compiled task file: its tasks, robot and IR.")
       .def_property_readonly(
@@ -873,4 +876,20 @@ PYBIND11_MODULE(natmo, m) {
         "Compiles a task file (a path) or task text (name: the name its "
         "diagnostics give it). Raises natmo.CompileError with .diagnostics, "
         "a list of (file, line, column, message).");
+}
+
+}  // namespace
+}  // namespace natmo::python
+
+PYBIND11_MODULE(natmo, m) {
+  using namespace natmo::python;
+  m.doc() =
+      "natmo: robot tasks as potential fields. compile() a task, run() it on "
+      "the simulated arm, or take its law() into your own loop. SI units.";
+  m.attr("__version__") = NATMO_VERSION;
+  bind_errors(m);
+  bind_model(m);
+  bind_law(m);
+  bind_run_result(m);
+  bind_program(m);
 }
