@@ -8,4 +8,7 @@ find_package(natmo 0.1 REQUIRED)
 
 add_executable(consumer consumer.cpp)
 target_compile_features(consumer PRIVATE cxx_std_20)
-target_link_libraries(consumer PRIVATE natmo::compiler natmo::runtime)
+# natmo::planning (OMPL replanning) is not needed here; it is linked to
+# test that its exported dependencies resolve.
+target_link_libraries(consumer PRIVATE natmo::compiler natmo::runtime
+                      natmo::planning)
