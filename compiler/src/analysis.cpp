@@ -552,11 +552,11 @@ void Analysis::speed_limits() {
           : "peak joint speed from the start, damped estimate (no energy bound: gravity is not compensated or the plant carries a payload), against the velocity limit";
   std::string message = fmt::format("{} (rad/s or m/s): {}", what, rows);
   if (task.on_limit == ir::LimitAction::kGovern) {
-    // The governor bends the command only where a limit binds; there the
-    // energy can rise, so Theorem 1's argument holds on the rest of the
-    // motion, and near the goal, slow and unhurried, it is never bent.
+    // The governor bends the command only where a limit binds, and its bend
+    // adds no energy unless braking at the acceleration limits is too little
+    // (a fast approach to a barrier): Theorem 1's argument holds elsewhere.
     message +=
-        "; `on limit govern` keeps every joint within 99% of its velocity, acceleration and position limits by bending the command where one binds: while it bends it the energy can rise, elsewhere (and at rest near the goal, where nothing binds) Theorem 1's argument is unchanged";
+        "; `on limit govern` keeps every joint within 99% of its velocity, acceleration and position limits by bending the command where one binds, and the bend adds no energy except where braking at the acceleration limits cannot take it all out (a fast approach to a barrier): elsewhere (and at rest near the goal, where nothing binds) Theorem 1's argument is unchanged";
     add(Level::kNote, Id::kSpeedLimit, message);
     return;
   }
