@@ -97,6 +97,7 @@ struct TaskSettings {
   double spacing = ReplanOptions{}.waypoint_spacing;
   double raised_margin = ReplanOptions{}.raised_margin_fraction;
   double resolution = ReplanOptions{}.resolution;
+  double range_fraction = ReplanOptions{}.range_fraction;
   double limit_fraction = PathFollowOptions{}.limit_fraction;
   double tracking_frequency = PathFollowOptions{}.tracking_frequency;
   double corner_deviation = PathFollowOptions{}.max_deviation;
@@ -135,6 +136,19 @@ struct ModeRun {
   bool success = false;
   int replans = 0;
   std::vector<double> planning_times;  // s, per replan
+  // Per replan, where its planning time went and what it planned: the
+  // figures behind the planning and time-to-goal quantiles.
+  struct Replan {
+    double t = 0.0;                 // s simulated, when it planned
+    double ik_time = 0.0;           // s wall, of planning_time
+    double simplify_time = 0.0;     // s wall, of planning_time
+    double path_duration = 0.0;     // s, the path timed at the limits
+    double path_length = 0.0;       // rad
+    double corner_deviation = 0.0;  // rad
+    int waypoints = 0;
+    bool fine_replan = false;  // ReplanEvent::fine_replan
+  };
+  std::vector<Replan> replan_details;
   double compute_time = 0.0;           // s wall: compile + simulate
   double simulated_time = 0.0;         // s
   std::optional<double> time_to_goal;  // s simulated
@@ -310,6 +324,7 @@ ModeRun run_mode(const ArmModel& model, const ProblemResult& problem,
   replan.waypoint_spacing = options.task.spacing;
   replan.raised_margin_fraction = options.task.raised_margin;
   replan.resolution = options.task.resolution;
+  replan.range_fraction = options.task.range_fraction;
   sim.scaled_saturation = options.task.scaled_saturation;
   sim.follow.limit_fraction = options.task.limit_fraction;
   sim.follow.tracking_frequency = options.task.tracking_frequency;
@@ -331,8 +346,12 @@ ModeRun run_mode(const ArmModel& model, const ProblemResult& problem,
   run.collisions = static_cast<int>(r.collisions.size());
   run.success = r.status == RunStatus::kConverged && r.collisions.empty();
   run.replans = static_cast<int>(r.replans.size());
-  for (const ReplanEvent& e : r.replans)
+  for (const ReplanEvent& e : r.replans) {
     run.planning_times.push_back(e.planning_time);
+    run.replan_details.push_back(
+        {e.t, e.ik_time, e.simplify_time, e.path_duration, e.path_length,
+         e.corner_deviation, e.waypoints, e.fine_replan});
+  }
   run.simulated_time = r.end_time;
   run.time_to_goal = r.time_to_converge;
   run.path_length = observer.length();
@@ -522,6 +541,18 @@ Json run_json(const ModeRun& run) {
   j["success"] = run.success;
   j["replans"] = run.replans;
   j["planning_times"] = run.planning_times;
+  Json details = Json::array();
+  for (const ModeRun::Replan& e : run.replan_details) {
+    details.push_back({{"t", e.t},
+                       {"ik_time", e.ik_time},
+                       {"simplify_time", e.simplify_time},
+                       {"path_duration", e.path_duration},
+                       {"path_length", e.path_length},
+                       {"corner_deviation", e.corner_deviation},
+                       {"waypoints", e.waypoints},
+                       {"fine_replan", e.fine_replan}});
+  }
+  j["replan_details"] = details;
   j["compute_time"] = run.compute_time;
   j["simulated_time"] = run.simulated_time;
   j["time_to_goal"] = run.time_to_goal ? Json(*run.time_to_goal) : Json();
@@ -873,6 +904,11 @@ Command add_bench_command(CLI::App& natmo) {
   app->add_option("--resolution", t.resolution,
                   "Planner motion check step [rad]")
       ->check(positive("rad"));
+  app->add_option(
+         "--range-fraction", t.range_fraction,
+         "Longest edge the planner adds in one step, as a fraction of the joint space's extent (0: OMPL's default, 0.2)")
+      ->check(non_negative(""))
+      ->capture_default_str();
   app->add_flag(
       "--scaled-saturation", t.scaled_saturation,
       "Meet the effort limits by scaling the whole feedback torque (keeps its direction) instead of clipping each joint");

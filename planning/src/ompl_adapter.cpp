@@ -8,7 +8,11 @@
 // planner and the simplifier are built gives them the same RNG seeds on every
 // call with the same seed: a single-threaded planner then makes the same
 // random choices and returns the same path. (PRM grows its roadmap in a second
-// thread; its paths depend on thread timing.)
+// thread; its paths depend on thread timing.) The generator being one for the
+// process, plans on two threads at once would interleave their draws (the
+// planner's sampler is made inside solve, the simplifier after it), and each
+// would get seeds that depend on the other's timing: one plan is made at a
+// time, from the seed to the simplified path.
 #include <fmt/format.h>
 
 #include <ompl/base/Goal.h>
@@ -169,6 +173,12 @@ std::uint_fast32_t ompl_seed(std::uint64_t seed) {
   return folded == 0 ? 1u : folded;
 }
 
+// Held from OMPL's seed to the simplified path (see the top of the file).
+std::mutex& seed_mutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
 void silence_ompl() {
   static std::once_flag once;
   std::call_once(once, [] {
@@ -272,13 +282,16 @@ PlanResult plan_joint_path(const ArmModel& model, CollisionChecker& checker,
                   goals.size(), first_goal_problem));
   }
 
+  PlanResult result;
+  result.planner = name;
+  const Clock::time_point wait_start = Clock::now();
+  const std::lock_guard<std::mutex> one_plan_at_a_time(seed_mutex());
+  result.wait_time = seconds_since(wait_start);
+
   silence_ompl();
   // Seed first: every RNG built from here on (space, planner, nearest
   // neighbours, simplifier) draws its seed from this.
   ompl::RNG::setSeed(ompl_seed(options.seed));
-
-  PlanResult result;
-  result.planner = name;
   try {
     // Bounds: the joint limits. A joint without limits gets [-pi, pi]
     // around 0, widened to hold the start and the goals.
@@ -339,24 +352,44 @@ PlanResult plan_joint_path(const ArmModel& model, CollisionChecker& checker,
     pdef->setOptimizationObjective(objective);
 
     ob::PlannerPtr planner = make_planner(name, si);
+    if (options.range_fraction > 0.0 && planner->params().hasParam("range")) {
+      planner->params().setParam(
+          "range", fmt::format("{}", options.range_fraction * extent));
+    }
     planner->setProblemDefinition(pdef);
     planner->setup();
 
     const double time = optimizing
                             ? options.time * options.optimizing_time_share
                             : options.time;
+    // The check budget ends the solve at the same point on any machine (the
+    // time limit depends on its load).
+    const long checks_before = checker.checks();
+    auto out_of_checks = [&] {
+      return options.max_checks > 0 &&
+             checker.checks() - checks_before >= options.max_checks;
+    };
+    const ob::PlannerTerminationCondition stop =
+        options.max_checks > 0
+            ? ob::plannerOrTerminationCondition(
+                  ob::timedPlannerTerminationCondition(time),
+                  ob::PlannerTerminationCondition(out_of_checks))
+            : ob::timedPlannerTerminationCondition(time);
     const Clock::time_point solve_start = Clock::now();
     ob::PlannerStatus status;
-    run_with_stack(kPlannerStackBytes, [&] {
-      status = planner->solve(ob::timedPlannerTerminationCondition(time));
-    });
+    run_with_stack(kPlannerStackBytes, [&] { status = planner->solve(stop); });
     result.planning_time = seconds_since(solve_start);
+    result.checks = checker.checks() - checks_before;
 
     if (status == ob::PlannerStatus::TIMEOUT ||
         status == ob::PlannerStatus::APPROXIMATE_SOLUTION) {
       result.status = PlanStatus::kTimeout;
       result.message =
-          fmt::format("{} found no path within {:g} s", name, options.time);
+          out_of_checks()
+              ? fmt::format("{} found no path within {} collision checks", name,
+                            options.max_checks)
+              : fmt::format("{} found no path within {:g} s", name,
+                            options.time);
       return result;
     }
     if (status != ob::PlannerStatus::EXACT_SOLUTION) {

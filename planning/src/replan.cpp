@@ -61,9 +61,9 @@ CollisionCheckOptions planner_validity(const ArmModel& model,
     CollisionChecker probe(model, task.objects, check);
     const double clearance = probe.min_object_clearance(q);
     if (std::isfinite(clearance)) {
-      check.margin =
-          std::max(check.margin, std::min(options.raised_margin_fraction * influence,
-                                          0.8 * clearance));
+      check.margin = std::max(
+          check.margin, std::min(options.raised_margin_fraction * influence,
+                                 0.8 * clearance));
     }
   }
   // A joint goal closer to the objects than the raised margin must still be
@@ -102,6 +102,24 @@ SegmentCheck first_invalid(CollisionChecker& checker,
   return out;
 }
 
+// Whether every configuration on the segments of `path`, at most `step`
+// apart, is valid for `checker` (the waypoints themselves are not checked
+// again).
+bool segments_valid(CollisionChecker& checker,
+                    const std::vector<Eigen::VectorXd>& path, double step) {
+  for (std::size_t k = 1; k < path.size(); ++k) {
+    const Eigen::VectorXd& a = path[k - 1];
+    const Eigen::VectorXd& b = path[k];
+    const int pieces =
+        std::max(1, static_cast<int>(std::ceil((b - a).norm() / step)));
+    for (int i = 1; i < pieces; ++i) {
+      if (!checker.valid(a + (static_cast<double>(i) / pieces) * (b - a)))
+        return false;
+    }
+  }
+  return true;
+}
+
 }  // namespace
 
 SegmentCheck check_straight_segment(const ArmModel& model, const ir::Task& task,
@@ -125,19 +143,25 @@ SegmentCheck check_straight_segment(const ArmModel& model, const ir::Task& task,
   return out;
 }
 
-int first_valid_set(const ArmModel& model, const ir::Task& task,
-                    const std::vector<std::vector<Eigen::VectorXd>>& candidates,
-                    double margin) {
+std::vector<int> first_valid_each_set(
+    const ArmModel& model, const ir::Task& task,
+    const std::vector<Replanner::Candidates>& groups, double margin) {
   CollisionCheckOptions check;
   check.margin = margin;
   CollisionChecker checker(model, task.objects, check);
-  for (std::size_t c = 0; c < candidates.size(); ++c) {
-    const std::vector<Eigen::VectorXd>& points = candidates[c];
-    if (std::all_of(points.begin(), points.end(),
-                    [&](const Eigen::VectorXd& q) { return checker.valid(q); }))
-      return static_cast<int>(c);
+  std::vector<int> first(groups.size(), -1);
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    for (std::size_t c = 0; c < groups[g].size(); ++c) {
+      const std::vector<Eigen::VectorXd>& points = groups[g][c];
+      if (std::all_of(
+              points.begin(), points.end(),
+              [&](const Eigen::VectorXd& q) { return checker.valid(q); })) {
+        first[g] = static_cast<int>(c);
+        break;
+      }
+    }
   }
-  return -1;
+  return first;
 }
 
 ReplanPlan plan_from_stall(const ArmModel& model, const ir::Task& task,
@@ -237,19 +261,50 @@ ReplanPlan plan_from_stall(const ArmModel& model, const ir::Task& task,
   planner.time = settings.time;
   planner.seed = planner_seed;
   planner.resolution = options.resolution;
+  planner.range_fraction = options.range_fraction;
   const bool raised = check.margin > options.margin;
-  if (raised)
+  if (raised) {
     planner.time = std::min(settings.time, options.raised_margin_time);
-  PlanResult result = plan_joint_path(model, *checker, from, goals, planner);
+    planner.max_checks = options.raised_margin_checks;
+  }
+  // Plans wait for one another (plan_joint_path makes one at a time); the
+  // wait is not planning time.
+  double waited = 0.0;
+  auto elapsed = [&] { return seconds_since(start) - waited; };
+  auto solve = [&] {
+    PlanResult solved = plan_joint_path(model, *checker, from, goals, planner);
+    waited += solved.wait_time;
+    return solved;
+  };
+  PlanResult result = solve();
   // The raised margin can close a narrow passage: plan once more with the
   // plain margin, for the rest of the time, before reporting a time-out.
   if (result.status == PlanStatus::kTimeout && raised) {
-    planner.time = std::max(settings.time - planner.time, 1e-3);
+    planner.time = std::max(settings.time - elapsed(), 1e-3);
+    planner.max_checks = 0;
     check.margin = options.margin;
     plan.margin = check.margin;
     plan.guard = std::max(check.margin, 1e-3);
     checker = std::make_unique<CollisionChecker>(model, task.objects, check);
-    result = plan_joint_path(model, *checker, from, goals, planner);
+    result = solve();
+  }
+  // The planner checks its motions at `resolution` steps at the margin, and
+  // a thin edge between two checks (a table top's, at a finger swept at 0.03
+  // rad a step) is then hit at speed. The path is checked again at a third
+  // of the step, for half the margin; one that fails is planned again at
+  // that step, with the same seed.
+  if (result.status == PlanStatus::kSolved) {
+    constexpr double kRecheckStep = 1.0 / 3.0;  // of the resolution
+    CollisionCheckOptions recheck = check;
+    recheck.margin = 0.5 * check.margin;
+    CollisionChecker fine(model, task.objects, recheck);
+    const double step = kRecheckStep * options.resolution;
+    if (!segments_valid(fine, result.path, step)) {
+      planner.resolution = step;
+      planner.time = std::max(settings.time - elapsed(), 1e-3);
+      result = solve();
+      plan.fine_replan = true;
+    }
   }
   plan.status = result.status;
   plan.message = result.message;
@@ -263,7 +318,7 @@ ReplanPlan plan_from_stall(const ArmModel& model, const ir::Task& task,
         fmt::format("the planner {} ended with {}", to_string(settings.planner),
                     to_string(result.status));
   }
-  plan.planning_time = seconds_since(start);
+  plan.planning_time = elapsed();
   return plan;
 }
 
@@ -286,10 +341,10 @@ class StallReplanner final : public Replanner {
                              const Eigen::VectorXd& q_goal) const override {
     return check_straight_segment(model, task, q, q_goal, options_);
   }
-  int first_valid(const ArmModel& model, const ir::Task& task,
-                  const std::vector<std::vector<Eigen::VectorXd>>& candidates,
-                  double margin) const override {
-    return first_valid_set(model, task, candidates, margin);
+  std::vector<int> first_valid_each(const ArmModel& model, const ir::Task& task,
+                                    const std::vector<Candidates>& groups,
+                                    double margin) const override {
+    return first_valid_each_set(model, task, groups, margin);
   }
 
  private:
@@ -302,9 +357,10 @@ std::shared_ptr<const Replanner> make_replanner(ReplanOptions options) {
   if (!(options.resolution > 0.0) || !(options.margin >= 0.0) ||
       !(options.start_search_radius >= 0.0) ||
       !(options.waypoint_spacing >= 0.0) ||
-      !(options.raised_margin_time > 0.0)) {
+      !(options.raised_margin_time > 0.0) ||
+      !(options.raised_margin_checks > 0) || !(options.range_fraction >= 0.0)) {
     throw SimulationError(
-        "replan options: the resolution and the raised margin's time must be positive, the margin, start search radius and waypoint spacing >= 0");
+        "replan options: the resolution and the raised margin's time and checks must be positive, the margin, start search radius, waypoint spacing and range fraction >= 0");
   }
   return std::make_shared<const StallReplanner>(options);
 }

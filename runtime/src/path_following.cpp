@@ -26,6 +26,7 @@ TimedPath time_path(const ArmModel& model,
                 acceleration);
   PathTimingOptions timing;
   timing.max_deviation = options.max_deviation;
+  timing.corner_deviations = options.corner_deviations;
   return TimedPath(path, velocity, acceleration, timing);
 }
 

@@ -57,6 +57,19 @@ double speed2_limit(const Eigen::VectorXd& dq, const Eigen::VectorXd& ddq,
   return x;
 }
 
+void check_corner_deviations(const std::vector<Eigen::VectorXd>& waypoints,
+                             const PathTimingOptions& options) {
+  const std::vector<double>& d = options.corner_deviations;
+  if (d.empty()) return;
+  const std::size_t corners = waypoints.size() >= 2 ? waypoints.size() - 2 : 0;
+  if (d.size() != corners ||
+      !std::all_of(d.begin(), d.end(), [](double v) { return v > 0.0; })) {
+    throw PathTimingError(fmt::format(
+        "path timing: {} positive corner deviations for {} waypoints, not {}",
+        corners, waypoints.size(), d.size()));
+  }
+}
+
 }  // namespace
 
 TimedPath::TimedPath(const std::vector<Eigen::VectorXd>& waypoints,
@@ -81,6 +94,7 @@ TimedPath::TimedPath(const std::vector<Eigen::VectorXd>& waypoints,
   if (!(options.max_deviation > 0.0) || !(options.grid_step > 0.0))
     throw PathTimingError(
         "path timing: max_deviation and grid_step must be positive");
+  check_corner_deviations(waypoints, options);
   build_geometry(waypoints, options);
   time_grid(velocity_limits, acceleration_limits, options.grid_step);
   stretch_to_limits(velocity_limits, acceleration_limits);
@@ -88,10 +102,14 @@ TimedPath::TimedPath(const std::vector<Eigen::VectorXd>& waypoints,
 
 void TimedPath::build_geometry(const std::vector<Eigen::VectorXd>& waypoints,
                                const PathTimingOptions& options) {
-  // Repeated waypoints add nothing.
+  // Repeated waypoints add nothing; `origin`: each point's waypoint index.
   std::vector<Eigen::VectorXd> points{waypoints.front()};
-  for (const Eigen::VectorXd& q : waypoints) {
-    if ((q - points.back()).norm() > 1e-12) points.push_back(q);
+  std::vector<int> origin{0};
+  for (std::size_t k = 0; k < waypoints.size(); ++k) {
+    if ((waypoints[k] - points.back()).norm() > 1e-12) {
+      points.push_back(waypoints[k]);
+      origin.push_back(static_cast<int>(k));
+    }
   }
   auto add_segment = [&](const Eigen::VectorXd& from,
                          const Eigen::VectorXd& to) {
@@ -129,9 +147,13 @@ void TimedPath::build_geometry(const std::vector<Eigen::VectorXd>& waypoints,
       continue;
     }
     const double half = angle / 2.0;
-    const double reach = std::min(
-        {in.norm() / 2.0, out.norm() / 2.0,
-         options.max_deviation * std::sin(half) / (1.0 - std::cos(half))});
+    const int corner = origin[i] - 1;
+    const double deviation = options.corner_deviations.empty()
+                                 ? options.max_deviation
+                                 : options.corner_deviations[corner];
+    const double reach =
+        std::min({in.norm() / 2.0, out.norm() / 2.0,
+                  deviation * std::sin(half) / (1.0 - std::cos(half))});
     const double radius = reach / std::tan(half);
     const Eigen::VectorXd arc_start = points[i] - reach * y1;
     add_segment(from, arc_start);
@@ -144,6 +166,7 @@ void TimedPath::build_geometry(const std::vector<Eigen::VectorXd>& waypoints,
     arc.x = (arc_start - arc.center) / radius;
     arc.y = y1;
     arc.start = arc_start;
+    arc.corner = corner;
     pieces_.push_back(arc);
     length_ += arc.length;
     from = points[i] + reach * y2;
@@ -151,13 +174,15 @@ void TimedPath::build_geometry(const std::vector<Eigen::VectorXd>& waypoints,
   add_segment(from, points.back());
 }
 
-std::vector<Eigen::VectorXd> TimedPath::corner_points(
+std::vector<std::vector<Eigen::VectorXd>> TimedPath::corner_points(
     const std::vector<Eigen::VectorXd>& waypoints,
     const PathTimingOptions& options, double step) {
   if (!(step > 0.0) || !(options.max_deviation > 0.0))
     throw PathTimingError("corner_points: step and max_deviation must be > 0");
-  std::vector<Eigen::VectorXd> points;
-  if (waypoints.size() < 3) return points;
+  check_corner_deviations(waypoints, options);
+  std::vector<std::vector<Eigen::VectorXd>> corners(
+      waypoints.size() >= 2 ? waypoints.size() - 2 : 0);
+  if (waypoints.size() < 3) return corners;
   TimedPath path;
   path.dof_ = static_cast<int>(waypoints.front().size());
   path.build_geometry(waypoints, options);
@@ -168,10 +193,10 @@ std::vector<Eigen::VectorXd> TimedPath::corner_points(
         std::max(1, static_cast<int>(std::ceil(piece.length / step)));
     for (int k = 0; k <= count; ++k) {
       path.geometry(piece.s0 + piece.length * k / count, q, dq, ddq);
-      points.push_back(q);
+      corners[piece.corner].push_back(q);
     }
   }
-  return points;
+  return corners;
 }
 
 int TimedPath::piece_at(double s) const {

@@ -639,9 +639,9 @@ void ReplanSupervisor::start_following(double t, const Eigen::VectorXd& q,
   // an object than their influence.
   const double guard = std::max({plan.guard, plan.margin, 1e-3});
   // The planner checked the path's segments; the rounded corners cut inside
-  // them and are checked here at the planner's margin: the deepest rounding
-  // that is valid, each a quarter as deep as the one before, else the
-  // shallowest.
+  // them and are checked here at the planner's margin, each corner on its
+  // own: the deepest rounding that is valid, each a quarter as deep as the
+  // one before, else the shallowest.
   constexpr int kCornerRounds = 4;
   constexpr double kCornerStep = 0.01;  // rad of arc between checks
   const auto check_start = std::chrono::steady_clock::now();
@@ -649,22 +649,31 @@ void ReplanSupervisor::start_following(double t, const Eigen::VectorXd& q,
   std::vector<double> depths{follow.max_deviation};
   while (static_cast<int>(depths.size()) < kCornerRounds)
     depths.push_back(0.25 * depths.back());
-  follow.max_deviation = depths.back();
-  if (o_.replanner) {
-    std::vector<std::vector<Eigen::VectorXd>> corners;
+  const std::size_t corners = path.size() - 2;
+  follow.corner_deviations.assign(corners, depths.back());
+  if (o_.replanner && corners > 0) {
+    std::vector<Replanner::Candidates> roundings(corners);
     for (std::size_t k = 0; k + 1 < depths.size(); ++k) {
       PathTimingOptions rounding;
       rounding.max_deviation = depths[k];
-      corners.push_back(TimedPath::corner_points(path, rounding, kCornerStep));
+      std::vector<std::vector<Eigen::VectorXd>> arcs =
+          TimedPath::corner_points(path, rounding, kCornerStep);
+      for (std::size_t c = 0; c < corners; ++c)
+        roundings[c].push_back(std::move(arcs[c]));
     }
-    const int valid =
-        o_.replanner->first_valid(model_, task_, corners, plan.margin);
-    if (valid >= 0) follow.max_deviation = depths[valid];
+    const std::vector<int> valid =
+        o_.replanner->first_valid_each(model_, task_, roundings, plan.margin);
+    for (std::size_t c = 0; c < corners; ++c) {
+      if (valid[c] >= 0) follow.corner_deviations[c] = depths[valid[c]];
+    }
   }
   event.planning_time += std::chrono::duration<double>(
                              std::chrono::steady_clock::now() - check_start)
                              .count();
-  event.corner_deviation = follow.max_deviation;
+  event.corner_deviation =
+      corners > 0 ? *std::min_element(follow.corner_deviations.begin(),
+                                      follow.corner_deviations.end())
+                  : follow.max_deviation;
   drive_.plan = std::make_unique<PathFollower>(
       model_, task_, path, index, follow, t, o_.control_period, guard);
   event.path_duration = drive_.plan->timing().duration();
@@ -674,6 +683,11 @@ void ReplanSupervisor::start_following(double t, const Eigen::VectorXd& q,
       1e3 * plan.margin, 1e3 * event.planning_time, event.corner_deviation,
       event.path_duration);
   event.start_offset = plan.start_offset;
+  event.fine_replan = plan.fine_replan;
+  if (plan.fine_replan) {
+    event.message +=
+        ", planned again at a finer motion check step (the first path failed it)";
+  }
   if (plan.start_offset > 0.0) {
     event.message += fmt::format(
         ", from a valid configuration {:.3f} rad away (the stalled one is not valid: {})",

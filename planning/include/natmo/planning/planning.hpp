@@ -128,9 +128,17 @@ using ir::PlanStatus;
 // (natmo/ir/enums/planner.def: parse_enum<ir::Planner>, enum_names<...>).
 struct PlannerOptions {
   std::string planner = "rrtconnect";
-  double time = 1.0;                 // s, solve time limit
-  std::uint64_t seed = 1;            // OMPL's RNG (set before each solve)
-  double resolution = 0.01;          // rad: motion validity step
+  double time = 1.0;         // s, solve time limit
+  std::uint64_t seed = 1;    // OMPL's RNG (set before each solve)
+  double resolution = 0.01;  // rad: motion validity step
+  // The longest edge a tree planner adds in one step (OMPL's "range"
+  // parameter, for the planners that have one), as a fraction of the joint
+  // space's extent (the diagonal of its bounds); 0 keeps OMPL's default,
+  // 0.2 (2.6 rad for the Panda).
+  double range_fraction = 0.0;
+  // > 0: the solve also ends (a time-out) after this many validity checks,
+  // a limit that, unlike `time`, does not depend on the machine's load.
+  long max_checks = 0;
   bool simplify = true;              // OMPL's path simplifier
   double simplify_time = 0.2;        // s, at most
   double optimizing_time_share = 1;  // optimizing planners use all of `time`
@@ -141,8 +149,12 @@ struct PlanResult {
   std::vector<Eigen::VectorXd> path;  // start ... goal (solved only)
   int goal_index = -1;                // which of the goals was reached
   double planning_time = 0.0;         // s, wall clock, solve only
-  double simplify_time = 0.0;         // s
-  double length = 0.0;                // joint-space length (sum of ||dq||)
+  // s, wall clock: waiting for a plan on another thread to finish (plans
+  // are made one at a time, for reproducible seeds; see ompl_adapter.cpp).
+  double wait_time = 0.0;
+  double simplify_time = 0.0;  // s
+  long checks = 0;             // validity checks of the solve
+  double length = 0.0;         // joint-space length (sum of ||dq||)
   std::string planner;
   std::string message;  // one sentence for users when not solved
 };

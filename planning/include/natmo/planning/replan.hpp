@@ -26,14 +26,28 @@ struct ReplanOptions {
   // The planner's clearance to scene objects; it is raised towards the
   // stall's clearance (see plan_from_stall). Touching is valid at 0.
   double margin = 0.003;  // m
-  // The planner's time with the raised margin [s] (at most the task's
-  // `within`): a raised margin that closes a narrow passage is given up
-  // after this, and the rest of the time goes to the plain margin.
-  double raised_margin_time = 0.05;
+  // The planner's effort with the raised margin: a raised margin that
+  // closes a narrow passage is given up after this many collision checks
+  // (about 45 ms on one core of the machine of docs/benchmarks.md), or
+  // after raised_margin_time [s] (at most the task's `within`) on a machine
+  // so slow or loaded that the time runs out first, and the rest of the
+  // time goes to the plain margin. The count comes first so that which
+  // margin a plan keeps does not depend on the load.
+  long raised_margin_checks = 30000;
+  double raised_margin_time = 0.25;
   // The raised margin: this fraction of the largest obstacle influence, at
   // most 80 % of the clearance where the plan starts (0: never raised).
   double raised_margin_fraction = 0.5;
   double resolution = 0.03;  // rad: motion check step
+  // The planner's range as a fraction of the joint space's extent
+  // (PlannerOptions::range_fraction; 0.52 rad for the Panda, against OMPL's
+  // 2.6). Short edges make RRTConnect's trees feel their way through a
+  // narrow entry such as the cage's instead of wasting long extensions that
+  // collide, and give the simplifier (whose shortcut attempts per pass are
+  // as many as the path's states) more places to cut: on the
+  // MotionBenchMaker problems cage planning went from 124 to 24 ms (median)
+  // and the paths became about 18 % faster to follow (docs/benchmarks.md).
+  double range_fraction = 0.04;
   // > 0: waypoints are added on the planned segments so that consecutive
   // waypoints are at most this far apart [rad]. 0 (the default): the
   // simplified path as is; the runtime times and tracks the path itself, so
@@ -84,11 +98,11 @@ SegmentCheck check_straight_segment(const ArmModel& model, const ir::Task& task,
                                     const Eigen::VectorXd& q_goal,
                                     const ReplanOptions& options);
 
-// Replanner::first_valid of natmo::planning: one CollisionChecker with the
-// default validity and `margin` for every candidate.
-int first_valid_set(const ArmModel& model, const ir::Task& task,
-                    const std::vector<std::vector<Eigen::VectorXd>>& candidates,
-                    double margin);
+// Replanner::first_valid_each of natmo::planning: one CollisionChecker with
+// the default validity and `margin` for every group.
+std::vector<int> first_valid_each_set(
+    const ArmModel& model, const ir::Task& task,
+    const std::vector<Replanner::Candidates>& groups, double margin);
 
 // The Replanner of natmo::planning: plan_from_stall with `options`, its
 // path densified to options.waypoint_spacing.

@@ -60,6 +60,9 @@ struct PathFollowOptions {
   // rad: how far the rounded corners may cut (TimedPath); the replanning
   // supervisor narrows it until the corners are valid for the planner.
   double max_deviation = 0.1;
+  // rad, per interior waypoint of the path (TimedPath's corner_deviations):
+  // the supervisor's choice for each corner; empty: max_deviation for all.
+  std::vector<double> corner_deviations;
   // Plan from task.start at t = 0, as if the arm had stalled there, and
   // follow that path (the `plan` mode of `natmo bench mbm`: plan first, then
   // execute). Needs the task's `on stall replan`; counts as replan 1.

@@ -35,7 +35,12 @@ class PathTimingError : public std::invalid_argument {
 
 struct PathTimingOptions {
   double max_deviation = 0.05;  // rad: how far a rounded corner may cut it
-  double grid_step = 1e-3;      // rad of arc length between grid points
+  // Per corner, when not empty: one deviation [rad] for each interior
+  // waypoint (waypoint k + 1 for entry k) in place of max_deviation, so that
+  // a corner whose deep rounding is not valid does not make the others
+  // shallow too.
+  std::vector<double> corner_deviations;
+  double grid_step = 1e-3;  // rad of arc length between grid points
 };
 
 // One state of the timed path.
@@ -63,11 +68,13 @@ class TimedPath {
   // (1: none).
   double limit_scale() const { return scale_; }
   // Configurations on the rounded corners of the path through `waypoints`
-  // with options.max_deviation, the only places where it leaves the
-  // waypoints' segments, at most `step` [rad] of arc apart (each arc's ends
-  // included): what a planner that checked the segments has still to check.
-  // Empty for a path without corners. Geometry only: no timing.
-  static std::vector<Eigen::VectorXd> corner_points(
+  // with `options`, the only places where it leaves the waypoints'
+  // segments, at most `step` [rad] of arc apart (each arc's ends included):
+  // what a planner that checked the segments has still to check. One list
+  // per interior waypoint (entry k for waypoint k + 1), empty where the path
+  // is not rounded (straight on, turning back, a repeated waypoint).
+  // Geometry only: no timing.
+  static std::vector<std::vector<Eigen::VectorXd>> corner_points(
       const std::vector<Eigen::VectorXd>& waypoints,
       const PathTimingOptions& options, double step);
   int dof() const { return dof_; }
@@ -83,6 +90,7 @@ class TimedPath {
     Eigen::VectorXd start, direction;  // segment
     Eigen::VectorXd center, x, y;      // arc
     double radius = 0.0;
+    int corner = -1;  // arc: the interior waypoint it rounds (index - 1)
   };
   void build_geometry(const std::vector<Eigen::VectorXd>& waypoints,
                       const PathTimingOptions& options);

@@ -21,9 +21,10 @@ using ir::PlanStatus;
 struct ReplanPlan {
   PlanStatus status = PlanStatus::kError;
   std::vector<Eigen::VectorXd> path;  // start ... goal (solved only)
-  double planning_time = 0.0;         // s, wall clock, IK included
-  double ik_time = 0.0;               // s, wall clock
-  double simplify_time = 0.0;         // s, wall clock, of planning_time
+  // s, wall clock, IK included, waiting for another thread's plan not
+  double planning_time = 0.0;
+  double ik_time = 0.0;        // s, wall clock
+  double simplify_time = 0.0;  // s, wall clock, of planning_time
   int ik_solutions = 0;
   double length = 0.0;  // rad, joint space
   double margin = 0.0;  // m, the clearance the planner kept
@@ -40,6 +41,9 @@ struct ReplanPlan {
   // made the stalled configuration invalid.
   double start_offset = 0.0;
   std::string start_contact;
+  // The first path failed the finer check of its segments (plan_from_stall)
+  // and the path is one planned at the finer step.
+  bool fine_replan = false;
   std::string message;  // one sentence when not solved
 };
 
@@ -77,14 +81,15 @@ class Replanner {
                                      const ir::Task& task,
                                      const Eigen::VectorXd& q,
                                      const Eigen::VectorXd& q_goal) const = 0;
-  // The index of the first of `candidates` whose configurations (no
-  // interpolation between them) are all valid for the planner with
-  // clearance `margin` to the objects; -1 when none is. For the rounded
-  // corners of a timed path (TimedPath::corner_points), deepest first.
-  virtual int first_valid(
+  // For each group of candidates, the index of the first candidate whose
+  // configurations (no interpolation between them) are all valid for the
+  // planner with clearance `margin` to the objects; -1 when none is. For the
+  // rounded corners of a timed path (TimedPath::corner_points), one group
+  // per corner, its roundings deepest first.
+  using Candidates = std::vector<std::vector<Eigen::VectorXd>>;
+  virtual std::vector<int> first_valid_each(
       const ArmModel& model, const ir::Task& task,
-      const std::vector<std::vector<Eigen::VectorXd>>& candidates,
-      double margin) const = 0;
+      const std::vector<Candidates>& groups, double margin) const = 0;
 };
 
 }  // namespace natmo

@@ -256,12 +256,14 @@ struct ReplanEvent {
   double path_length = 0.0;    // rad, joint space, simplified path
   int waypoints = 0;
   double path_duration = 0.0;  // s, the path timed at the limits
-  // rad: how far its rounded corners cut (PathFollowOptions::max_deviation,
-  // narrowed until they are valid for the planner)
+  // rad: how far its shallowest rounded corner cuts (each corner's rounding
+  // starts at PathFollowOptions::max_deviation and is narrowed until it is
+  // valid for the planner)
   double corner_deviation = 0.0;
   // > 0: the stalled configuration was not valid and the plan starts this
   // far from it [rad] (ReplanPlan::start_offset).
   double start_offset = 0.0;
+  bool fine_replan = false;  // ReplanPlan::fine_replan
   // How the arm left the path: reached (handed back to the task's law),
   // stalled (stalled again), a planning failure, or how the run ended on it
   // (natmo/ir/enums/replan_outcome.def); none while the run is still on it.
