@@ -106,8 +106,8 @@ TEST_CASE("path timing: the limits hold, at rest at both ends") {
       waypoints.push_back(q);
     }
     const TimedPath path(waypoints, vmax, amax);
-    INFO("trial " << trial << ", " << count << " waypoints, "
-                  << path.duration() << " s, scale " << path.limit_scale());
+    INFO("trial " << trial << ", " << count << " waypoints, " << path.duration()
+                  << " s, scale " << path.limit_scale());
     const Sweep s = sweep(path, vmax, amax, 1e-3);
     CHECK(s.velocity_share <= 1.005);
     CHECK(s.acceleration_share <= 1.005);
@@ -135,7 +135,8 @@ TEST_CASE("path timing: rounded corners stay within the deviation") {
   for (const PathState& state : s.states) {
     double d = 1e9;
     for (std::size_t i = 0; i + 1 < waypoints.size(); ++i)
-      d = std::min(d, segment_distance(state.q, waypoints[i], waypoints[i + 1]));
+      d = std::min(d,
+                   segment_distance(state.q, waypoints[i], waypoints[i + 1]));
     farthest = std::max(farthest, d);
   }
   CHECK(farthest <= options.max_deviation + 1e-9);
@@ -162,6 +163,65 @@ TEST_CASE("path timing: rounded corners stay within the deviation") {
   CHECK(path.duration() < stop_and_go);
 }
 
+TEST_CASE("path timing: each corner rounded as deep as its own deviation") {
+  const Eigen::VectorXd vmax = panda_velocity(), amax = panda_acceleration();
+  // Two corners of the same angle, a repeated waypoint between them.
+  std::vector<Eigen::VectorXd> waypoints(5, Eigen::VectorXd::Zero(7));
+  waypoints[1] << 1.0, 0, 0, 0, 0, 0, 0;
+  waypoints[2] = waypoints[1];
+  waypoints[3] << 1.0, 1.0, 0, 0, 0, 0, 0;
+  waypoints[4] << 2.0, 1.0, 0, 0, 0, 0, 0;
+  natmo::PathTimingOptions options;
+  options.max_deviation = 0.2;
+  options.corner_deviations = {0.2, 0.01, 0.01};
+  const double step = 0.005;
+  const std::vector<std::vector<Eigen::VectorXd>> arcs =
+      TimedPath::corner_points(waypoints, options, step);
+  REQUIRE(arcs.size() == 3);
+  CHECK(!arcs[0].empty());
+  CHECK(arcs[1].empty());  // the repeated waypoint: no corner of its own
+  CHECK(!arcs[2].empty());
+  // Each arc within its corner's deviation, and reaching most of it.
+  // The path's segments: w0-w1, w1-w3 (w2 repeats w1), w3-w4.
+  for (const int corner : {0, 2}) {
+    const int before = corner == 0 ? 0 : 1, at = corner == 0 ? 1 : 3,
+              after = corner == 0 ? 3 : 4;
+    double farthest = 0.0;
+    for (const Eigen::VectorXd& q : arcs[corner]) {
+      farthest = std::max(
+          farthest,
+          std::min(segment_distance(q, waypoints[before], waypoints[at]),
+                   segment_distance(q, waypoints[at], waypoints[after])));
+    }
+    INFO("corner " << corner);
+    CHECK(farthest <= options.corner_deviations[corner] + 1e-9);
+    CHECK(farthest > 0.5 * options.corner_deviations[corner]);
+    CHECK((arcs[corner].front() - arcs[corner].back()).norm() > step);
+  }
+  // A deeper corner is a faster one: the path with both corners at 0.01 is
+  // slower, and the one with both at 0.2 faster.
+  const TimedPath mixed(waypoints, vmax, amax, options);
+  options.corner_deviations = {0.01, 0.01, 0.01};
+  const TimedPath shallow(waypoints, vmax, amax, options);
+  options.corner_deviations.clear();
+  const TimedPath deep(waypoints, vmax, amax, options);
+  CHECK(deep.duration() < mixed.duration());
+  CHECK(mixed.duration() < shallow.duration());
+  // The limits hold with per-corner roundings too.
+  const Sweep s = sweep(mixed, vmax, amax, 1e-3);
+  CHECK(s.velocity_share <= 1.005);
+  CHECK(s.acceleration_share <= 1.005);
+  // One deviation per interior waypoint, each positive.
+  options.corner_deviations = {0.1, 0.1};
+  CHECK_THROWS_AS(TimedPath(waypoints, vmax, amax, options),
+                  natmo::PathTimingError);
+  CHECK_THROWS_AS(TimedPath::corner_points(waypoints, options, step),
+                  natmo::PathTimingError);
+  options.corner_deviations = {0.1, 0.0, 0.1};
+  CHECK_THROWS_AS(TimedPath(waypoints, vmax, amax, options),
+                  natmo::PathTimingError);
+}
+
 TEST_CASE("path timing: a path that turns back stops at the turn") {
   const Eigen::VectorXd vmax = Eigen::VectorXd::Constant(2, 1.0);
   const Eigen::VectorXd amax = Eigen::VectorXd::Constant(2, 2.0);
@@ -183,7 +243,8 @@ TEST_CASE("path timing: a path that turns back stops at the turn") {
 }
 
 TEST_CASE("path timing: bad input is refused") {
-  const Eigen::VectorXd v = Eigen::VectorXd::Ones(2), a = Eigen::VectorXd::Ones(2);
+  const Eigen::VectorXd v = Eigen::VectorXd::Ones(2),
+                        a = Eigen::VectorXd::Ones(2);
   const Eigen::VectorXd q = Eigen::Vector2d(0, 0), r = Eigen::Vector2d(1, 0);
   CHECK_THROWS_AS(TimedPath({q}, v, a), natmo::PathTimingError);
   CHECK_THROWS_AS(TimedPath({q, Eigen::Vector3d(1, 0, 0)}, v, a),
@@ -207,8 +268,9 @@ TEST_CASE("straight_line_time: each joint's trapezoid, the slowest sets it") {
   const Eigen::Vector2d v(2.0, 1.0), a(4.0, 4.0);
   // Joint 1: 3 rad at 2 rad/s, 4 rad/s^2: 1.5 + 0.5 s; joint 2: 0.25 rad,
   // a triangle of 2 sqrt(0.25 / 4) = 0.5 s.
-  CHECK(natmo::straight_line_time(Eigen::Vector2d(0, 0), Eigen::Vector2d(3, 0.25),
-                                  v, a) == Approx(2.0).epsilon(1e-12));
+  CHECK(natmo::straight_line_time(Eigen::Vector2d(0, 0),
+                                  Eigen::Vector2d(3, 0.25), v,
+                                  a) == Approx(2.0).epsilon(1e-12));
   CHECK(natmo::straight_line_time(Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 0),
                                   v, a) == 0.0);
 }

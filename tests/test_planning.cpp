@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <thread>
+#include <vector>
 
 #include "natmo/model/kinematics.hpp"
 #include "natmo/model/robots.hpp"
@@ -372,6 +374,82 @@ TEST_CASE("plan_joint_path is reproducible for a seed", "[planning][ompl]") {
   REQUIRE(other.status == PlanStatus::kSolved);
   CHECK((other.path.size() != first.path.size() ||
          other.path[1] != first.path[1]));
+}
+
+TEST_CASE("plan_joint_path is reproducible on several threads at once",
+          "[planning][ompl]") {
+  // OMPL seeds its random number generators from one generator of the
+  // process: plans on threads at once must not share its draws.
+  const natmo::ArmModel& model = panda();
+  const WallProblem problem;
+  auto plan = [&](std::uint64_t seed) {
+    CollisionChecker checker(model, problem.objects, {.margin = 0.005});
+    PlannerOptions options;
+    options.seed = seed;
+    return natmo::plan_joint_path(model, checker, problem.start, {problem.goal},
+                                  options);
+  };
+  constexpr int kThreads = 4;
+  std::vector<PlanResult> alone;
+  for (int k = 0; k < kThreads; ++k) alone.push_back(plan(21 + k % 2));
+  for (int round = 0; round < 3; ++round) {
+    std::vector<PlanResult> together(kThreads);
+    std::vector<std::thread> threads;
+    for (int k = 0; k < kThreads; ++k)
+      threads.emplace_back([&, k] { together[k] = plan(21 + k % 2); });
+    for (std::thread& thread : threads) thread.join();
+    for (int k = 0; k < kThreads; ++k) {
+      INFO("round " << round << ", thread " << k);
+      REQUIRE(together[k].status == PlanStatus::kSolved);
+      REQUIRE(together[k].path.size() == alone[k].path.size());
+      for (std::size_t i = 0; i < alone[k].path.size(); ++i)
+        CHECK(together[k].path[i] == alone[k].path[i]);
+      CHECK(together[k].wait_time >= 0.0);
+    }
+  }
+}
+
+TEST_CASE(
+    "plan_joint_path: a check budget ends the solve, a range bounds the edges",
+    "[planning][ompl]") {
+  const natmo::ArmModel& model = panda();
+  const WallProblem problem;
+  CollisionChecker checker(model, problem.objects, {.margin = 0.005});
+  PlannerOptions options;
+  options.seed = 5;
+  options.max_checks = 20;
+  const PlanResult stopped = natmo::plan_joint_path(
+      model, checker, problem.start, {problem.goal}, options);
+  INFO(stopped.message);
+  CHECK(stopped.status == PlanStatus::kTimeout);
+  CHECK(stopped.message.find("within 20 collision checks") !=
+        std::string::npos);
+  CHECK(stopped.checks >= 20);
+  // Soon after: the planner looks at the budget between its extensions (one
+  // extension checks its motion at every resolution step), not at the time
+  // limit.
+  CHECK(stopped.checks < 2000);
+
+  // Unsimplified, RRTConnect's path is made of its edges: none longer than
+  // the range, and with OMPL's default range some are.
+  options.max_checks = 0;
+  options.simplify = false;
+  double extent = 0.0;
+  for (const natmo::Joint& joint : model.joints)
+    extent += (joint.upper - joint.lower) * (joint.upper - joint.lower);
+  extent = std::sqrt(extent);
+  auto longest_edge = [&](double fraction) {
+    options.range_fraction = fraction;
+    const PlanResult plan = natmo::plan_joint_path(
+        model, checker, problem.start, {problem.goal}, options);
+    REQUIRE(plan.status == PlanStatus::kSolved);
+    double longest = 0.0;
+    for (std::size_t k = 1; k < plan.path.size(); ++k)
+      longest = std::max(longest, (plan.path[k] - plan.path[k - 1]).norm());
+    return longest;
+  };
+  CHECK(longest_edge(0.04) <= 0.04 * extent + 1e-9);
+  CHECK(longest_edge(0.0) > 0.04 * extent);
 }
 
 TEST_CASE("plan_joint_path picks a reachable goal of several",

@@ -58,8 +58,11 @@ struct PathFollowOptions {
   double final_speed = 0.05;         // rad/s: ||qd|| to hand back
   double settle_timeout = 2.0;       // s after the end: a stall
   // rad: how far the rounded corners may cut (TimedPath); the replanning
-  // supervisor narrows it until the corners are valid for the planner.
-  double max_deviation = 0.1;
+  // supervisor narrows it, corner by corner, until the corners are valid for
+  // the planner. Deep corners are fast ones: on the MotionBenchMaker
+  // problems 0.4 rad against 0.1 took the plan-mode median time to goal from
+  // 1.91 to 1.85 s (docs/benchmarks.md).
+  double max_deviation = 0.4;
   // rad, per interior waypoint of the path (TimedPath's corner_deviations):
   // the supervisor's choice for each corner; empty: max_deviation for all.
   std::vector<double> corner_deviations;
