@@ -461,6 +461,39 @@ TEST_CASE("an invalid stalled state: the plan starts a short step away") {
 
 // ---- `on stall replan ahead` ----
 
+TEST_CASE(
+    "plan_from_stall: a path that skips the ball between two checks is planned again") {
+  // At a coarse motion check step the planner can step link 2 across the
+  // ball; the finer check of the path (a third of the step, half the
+  // margin) finds that, and the path is planned again at the finer step.
+  const natmo::ArmModel model = natmo::builtin_robot("planar2r");
+  const natmo::ir::Task task = link2_trap(model);
+  natmo::ReplanOptions options;
+  options.resolution = 0.9;
+  const double step = options.resolution / 3.0;
+  int planned_again = 0;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    const natmo::ReplanPlan plan =
+        natmo::plan_from_stall(model, task, Eigen::Vector2d(0.0, 0.0),
+                               task.replan, options, seed, seed);
+    INFO("seed " << seed << ": " << plan.message);
+    REQUIRE(plan.status == natmo::PlanStatus::kSolved);
+    natmo::CollisionCheckOptions half;
+    half.margin = 0.5 * plan.margin;
+    natmo::CollisionChecker checker(model, task.objects, half);
+    for (std::size_t k = 1; k < plan.path.size(); ++k) {
+      const Eigen::VectorXd& a = plan.path[k - 1];
+      const Eigen::VectorXd& b = plan.path[k];
+      const int pieces =
+          std::max(1, static_cast<int>(std::ceil((b - a).norm() / step)));
+      for (int i = 0; i <= pieces; ++i)
+        CHECK(checker.valid(a + (static_cast<double>(i) / pieces) * (b - a)));
+    }
+    if (plan.fine_replan) ++planned_again;
+  }
+  CHECK(planned_again > 0);  // the coarse step did skip the ball
+}
+
 TEST_CASE("check_segment: a blocked and a clear straight segment") {
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
   const natmo::ir::Task task = link2_trap(model);
