@@ -28,12 +28,12 @@ struct ReplanOptions {
   double margin = 0.003;  // m
   // The planner's effort with the raised margin: a raised margin that
   // closes a narrow passage is given up after this many collision checks
-  // (about 45 ms on one core of the machine of docs/benchmarks.md), or
+  // (about 20 ms on one core of the machine of docs/benchmarks.md), or
   // after raised_margin_time [s] (at most the task's `within`) on a machine
   // so slow or loaded that the time runs out first, and the rest of the
   // time goes to the plain margin. The count comes first so that which
   // margin a plan keeps does not depend on the load.
-  long raised_margin_checks = 30000;
+  long raised_margin_checks = 15000;
   double raised_margin_time = 0.25;
   // The raised margin: this fraction of the largest obstacle influence, at
   // most 80 % of the clearance where the plan starts (0: never raised).

@@ -21,7 +21,7 @@ using ir::PlanStatus;
 struct ReplanPlan {
   PlanStatus status = PlanStatus::kError;
   std::vector<Eigen::VectorXd> path;  // start ... goal (solved only)
-  // s, wall clock, IK included, waiting for another thread's plan not
+  // s, wall clock: IK included, the wait for another thread's plan not
   double planning_time = 0.0;
   double ik_time = 0.0;        // s, wall clock
   double simplify_time = 0.0;  // s, wall clock, of planning_time
