@@ -8,7 +8,11 @@
 // planner and the simplifier are built gives them the same RNG seeds on every
 // call with the same seed: a single-threaded planner then makes the same
 // random choices and returns the same path. (PRM grows its roadmap in a second
-// thread; its paths depend on thread timing.)
+// thread; its paths depend on thread timing.) The generator being one for the
+// process, plans on two threads at once would interleave their draws (the
+// planner's sampler is made inside solve, the simplifier after it), and each
+// would get seeds that depend on the other's timing: one plan is made at a
+// time, from the seed to the simplified path.
 #include <fmt/format.h>
 
 #include <ompl/base/Goal.h>
@@ -176,6 +180,12 @@ std::uint_fast32_t ompl_seed(std::uint64_t seed) {
   return folded == 0 ? 1u : folded;
 }
 
+// Held from OMPL's seed to the simplified path (see the top of the file).
+std::mutex& seed_mutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
 void silence_ompl() {
   static std::once_flag once;
   std::call_once(once, [] {
@@ -279,13 +289,16 @@ PlanResult plan_joint_path(const ArmModel& model, CollisionChecker& checker,
                   goals.size(), first_goal_problem));
   }
 
+  PlanResult result;
+  result.planner = name;
+  const Clock::time_point wait_start = Clock::now();
+  const std::lock_guard<std::mutex> one_plan_at_a_time(seed_mutex());
+  result.wait_time = seconds_since(wait_start);
+
   silence_ompl();
   // Seed first: every RNG built from here on (space, planner, nearest
   // neighbours, simplifier) draws its seed from this.
   ompl::RNG::setSeed(ompl_seed(options.seed));
-
-  PlanResult result;
-  result.planner = name;
   try {
     // Bounds: the joint limits. A joint without limits gets [-pi, pi]
     // around 0, widened to hold the start and the goals.
@@ -346,12 +359,23 @@ PlanResult plan_joint_path(const ArmModel& model, CollisionChecker& checker,
     pdef->setOptimizationObjective(objective);
 
     ob::PlannerPtr planner = make_planner(name, si);
+    if (options.range_fraction > 0.0 && planner->params().hasParam("range")) {
+      planner->params().setParam(
+          "range", fmt::format("{}", options.range_fraction * extent));
+    }
     planner->setProblemDefinition(pdef);
     planner->setup();
 
     const double time = optimizing
                             ? options.time * options.optimizing_time_share
                             : options.time;
+    // The check budget ends the solve at the same point on any machine (the
+    // time limit depends on its load).
+    const long checks_before = checker.checks();
+    auto out_of_checks = [&] {
+      return options.max_checks > 0 &&
+             checker.checks() - checks_before >= options.max_checks;
+    };
     const Clock::time_point solve_start = Clock::now();
     const Clock::time_point deadline =
         solve_start + std::chrono::duration_cast<Clock::duration>(
@@ -364,15 +388,18 @@ PlanResult plan_joint_path(const ArmModel& model, CollisionChecker& checker,
     const auto interrupted = [&] {
       return options.interrupt != nullptr && options.interrupt->load();
     };
-    // Evaluated by the planner between its steps.
+    // Evaluated by the planner between its steps: a state-check budget
+    // (deterministic) replaces the time limit; the collision-check cap
+    // (max_checks) holds with either.
     const ob::PlannerTerminationCondition done([&] {
-      if (interrupted()) return true;
+      if (interrupted() || out_of_checks()) return true;
       if (budget > 0) return validity->checks() >= budget;
       return Clock::now() >= deadline;
     });
     ob::PlannerStatus status;
     run_with_stack(kPlannerStackBytes, [&] { status = planner->solve(done); });
     result.planning_time = seconds_since(solve_start);
+    result.checks = checker.checks() - checks_before;
 
     if (status != ob::PlannerStatus::EXACT_SOLUTION && interrupted()) {
       result.status = PlanStatus::kInterrupted;
@@ -383,7 +410,10 @@ PlanResult plan_joint_path(const ArmModel& model, CollisionChecker& checker,
         status == ob::PlannerStatus::APPROXIMATE_SOLUTION) {
       result.status = PlanStatus::kTimeout;
       result.message =
-          budget > 0
+          out_of_checks()
+              ? fmt::format("{} found no path within {} collision checks", name,
+                            options.max_checks)
+          : budget > 0
               ? fmt::format(
                     "{} found no path within its budget of {} state checks",
                     name, budget)
