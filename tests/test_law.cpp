@@ -23,6 +23,21 @@ Eigen::VectorXd random_q(const natmo::ArmModel& model, std::mt19937& rng) {
   return q;
 }
 
+// The gradient of the law's potential at q by central differences (step
+// 1e-6); leaves the law evaluated at q's last neighbour.
+Eigen::VectorXd central_difference_gradient(natmo::Law& law,
+                                            const Eigen::VectorXd& q) {
+  const double h = 1e-6;
+  Eigen::VectorXd fd(q.size());
+  for (int i = 0; i < q.size(); ++i) {
+    Eigen::VectorXd qp = q, qm = q;
+    qp[i] += h;
+    qm[i] -= h;
+    fd[i] = (law.evaluate(qp) - law.evaluate(qm)) / (2 * h);
+  }
+  return fd;
+}
+
 natmo::ir::SceneObject object(natmo::ir::ObjectShape shape,
                               Eigen::Vector3d at) {
   const Eigen::Matrix3d tilt =
@@ -203,14 +218,7 @@ TEST_CASE(
     CHECK((grad - reference_grad).norm() <=
           1e-8 * (1.0 + reference_grad.norm()));
 
-    const double h = 1e-6;
-    Eigen::VectorXd fd(model.dof());
-    for (int i = 0; i < model.dof(); ++i) {
-      Eigen::VectorXd qp = q, qm = q;
-      qp[i] += h;
-      qm[i] -= h;
-      fd[i] = (law.evaluate(qp) - law.evaluate(qm)) / (2 * h);
-    }
+    const Eigen::VectorXd fd = central_difference_gradient(law, q);
     CHECK((grad - fd).norm() <= 1e-5 * (1.0 + grad.norm()));
   }
   if (!model.collisions.empty()) CHECK(active_pairs > 0);
@@ -608,14 +616,7 @@ TEST_CASE(
     CHECK(placed.evaluate(q) == Approx(phi).epsilon(1e-12).margin(1e-12));
     CHECK(law.objects()[k].pose.isApprox(task.objects[k].pose, 1e-15));
 
-    const double h = 1e-6;
-    Eigen::VectorXd fd(model.dof());
-    for (int i = 0; i < model.dof(); ++i) {
-      Eigen::VectorXd qp = q, qm = q;
-      qp[i] += h;
-      qm[i] -= h;
-      fd[i] = (law.evaluate(qp) - law.evaluate(qm)) / (2 * h);
-    }
+    const Eigen::VectorXd fd = central_difference_gradient(law, q);
     CHECK((grad - fd).norm() <= 1e-5 * (1.0 + grad.norm()));
     if ((after - before).norm() > 1e-9) ++changed;
   }
