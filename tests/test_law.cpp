@@ -563,6 +563,7 @@ TEST_CASE("the limit governor's bend never adds energy") {
   }
   CHECK(bent > 20);
   CHECK(at_limits < bent / 10);
+}
 
 namespace {
 
