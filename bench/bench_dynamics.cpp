@@ -51,7 +51,7 @@ struct RobotBench {
         jac_solver(kdl.chain),
         dyn(kdl.chain, gravity),
         rne(kdl.chain, gravity),
-        fd(kdl.chain, gravity),
+        fd(natmo::testing::kdl_forward_dynamics(kdl.chain, gravity)),
         jacobian(6, model.dof()),
         kdl_jacobian(static_cast<unsigned>(model.dof())),
         kdl_mass(static_cast<unsigned>(model.dof())),
@@ -138,7 +138,7 @@ struct RobotBench {
   KDL::ChainJntToJacSolver jac_solver;
   KDL::ChainDynParam dyn;
   KDL::ChainIdSolver_RNE rne;
-  KDL::ChainFdSolver_RNE fd;
+  KDL::ChainFdSolver_RNE& fd;  // natmo::testing::kdl_forward_dynamics
   std::vector<State> states;
   // Outputs, preallocated.
   Eigen::MatrixXd jacobian;

@@ -3,6 +3,7 @@
 #include <urdf_model/model.h>
 #include <urdf_parser/urdf_parser.h>
 #include <algorithm>
+#include <deque>
 #include <kdl/frames.hpp>
 #include <kdl/joint.hpp>
 #include <kdl/rigidbodyinertia.hpp>
@@ -123,6 +124,17 @@ KdlChain kdl_chain_from_urdf(const std::string& urdf_xml,
     if (moves) out.joint_names.push_back(joint.name);
   }
   return out;
+}
+
+KDL::ChainFdSolver_RNE& kdl_forward_dynamics(const KDL::Chain& chain,
+                                             const KDL::Vector& gravity) {
+  // Reachable from these statics to the end, so a leak checker does not
+  // count them. The solver holds a reference to its chain: the copies stay.
+  static auto* const chains = new std::deque<KDL::Chain>;
+  static auto* const solvers = new std::deque<KDL::ChainFdSolver_RNE*>;
+  chains->push_back(chain);
+  solvers->push_back(new KDL::ChainFdSolver_RNE(chains->back(), gravity));
+  return *solvers->back();
 }
 
 }  // namespace natmo::testing

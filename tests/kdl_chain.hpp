@@ -5,6 +5,8 @@
 #pragma once
 
 #include <kdl/chain.hpp>
+#include <kdl/chainfdsolver_recursive_newton_euler.hpp>
+#include <kdl/frames.hpp>
 #include <map>
 #include <string>
 #include <vector>
@@ -36,5 +38,13 @@ struct KdlChainOptions {
 KdlChain kdl_chain_from_urdf(const std::string& urdf_xml,
                              const std::string& base, const std::string& tip,
                              const KdlChainOptions& options = {});
+
+// KDL's forward-dynamics solver for a copy of `chain`, kept until the program
+// ends and never destroyed. Its destructor is defined in KDL's header, so it
+// would be compiled here, with natmo's Eigen heap blocks
+// (cmake/natmo_arch.cmake), and free the Eigen members that libkdl allocated
+// with plain malloc.
+KDL::ChainFdSolver_RNE& kdl_forward_dynamics(const KDL::Chain& chain,
+                                             const KDL::Vector& gravity);
 
 }  // namespace natmo::testing

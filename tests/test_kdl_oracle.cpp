@@ -141,7 +141,8 @@ WorstErrors compare_with_kdl(const std::string& label,
     with_rotors.joint_inertia[joint.name] = joint.armature;
   const KdlChain rotor_chain =
       kdl_chain_from_urdf(urdf, model.base_link, model.tip_link, with_rotors);
-  KDL::ChainFdSolver_RNE kdl_fd(rotor_chain.chain, oracle.g);
+  KDL::ChainFdSolver_RNE& kdl_fd =
+      natmo::testing::kdl_forward_dynamics(rotor_chain.chain, oracle.g);
 
   const int n = model.dof();
   std::vector<std::string> natmo_joint_names;

@@ -220,6 +220,53 @@ TEST_CASE("malformed: degenerate URDFs are refused on load, naming the file",
                  {"has no moving joint", "--tip"});
 }
 
+// A chain of `joints` revolute joints, 1 mm apart, alternating about z and y.
+std::string chain_urdf(int joints) {
+  std::string urdf =
+      "<?xml version=\"1.0\"?>\n<robot name=\"chain\">\n"
+      "<link name=\"link0\"/>\n";
+  for (int i = 1; i <= joints; ++i) {
+    urdf += fmt::format(
+        "<link name=\"link{0}\"><inertial><origin xyz=\"0.0005 0 0\"/>"
+        "<mass value=\"0.01\"/><inertia ixx=\"1e-6\" ixy=\"0\" ixz=\"0\" "
+        "iyy=\"1e-6\" iyz=\"0\" izz=\"1e-6\"/></inertial></link>\n"
+        "<joint name=\"joint{0}\" type=\"revolute\"><parent link=\"link{1}\"/>"
+        "<child link=\"link{0}\"/><origin xyz=\"0.001 0 0\"/>"
+        "<axis xyz=\"{2}\"/><limit lower=\"-3\" upper=\"3\" velocity=\"10\" "
+        "effort=\"100\"/></joint>\n",
+        i, i - 1, i % 2 == 1 ? "0 0 1" : "0 1 0");
+  }
+  return urdf + "</robot>\n";
+}
+
+TEST_CASE("malformed: a 1,000-joint chain is checked and run, not crashed",
+          "[malformed]") {
+  // Its mass matrix (8 MB) is factorised by Eigen with buffers above the
+  // stack-allocation limit: they must be aligned for the widest packet.
+  constexpr int kJoints = 1000;
+  write_file("chain1000.urdf", chain_urdf(kJoints));
+  std::string start, goal;
+  for (int i = 0; i < kJoints; ++i) {
+    start += i == 0 ? "0" : ", 0";
+    goal += i == 0 ? "0.001" : ", 0.001";
+  }
+  const std::string task = write_file(
+      "chain1000.natmo", "use robot \"chain1000.urdf\"\ntask t {\n  start q [" +
+                             start + "]\n  goal q [" + goal +
+                             "] stiffness 1e-4\n  damping 1e-4\n}\n");
+  const Outcome checked = run_natmo({"check", task});
+  INFO("check stderr: " << checked.err.substr(0, 2000));
+  CHECK(checked.status == 0);
+  // 10 ms of a slow law: the run ends in a timeout (exit 1), fully logged.
+  const fs::path out = scratch() / "chain1000_out";
+  const Outcome ran =
+      run_natmo({"run", task, "--duration", "0.01", "--out", out.string()});
+  INFO("run stderr: " << ran.err.substr(0, 2000));
+  CHECK(ran.status == 1);
+  CHECK(read_text(out / "summary.json").find("\"status\": \"timeout\"") !=
+        std::string::npos);
+}
+
 TEST_CASE("malformed: FIFOs, devices and directories are refused at once",
           "[malformed]") {
   const fs::path fifo_task = scratch() / "pipe.natmo";
