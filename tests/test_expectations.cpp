@@ -191,8 +191,16 @@ TEST_CASE("expect energy nonincreasing: the energy watch against a bound") {
   const natmo::RunResult run = natmo::Simulator(model, task).run();
   CHECK(relative.bound ==
         Approx(1e-9 * std::max(std::abs(run.energy.initial), 1e-6)));
+  // It bounds the rise beyond the zero-order hold's from rest: here the
+  // first period's rise passes the relative bound and is the hold's.
+  REQUIRE(run.energy.hold_allowance > 0.0);
+  CHECK(run.energy.first_increase > relative.bound);
+  CHECK(run.energy.first_increase <= 1.25 * run.energy.hold_allowance);
+  CHECK(relative.measured == run.energy.max_excess);
   CHECK((relative.verdict == Verdict::kPass) ==
-        (run.energy.max_increase <= relative.bound));
+        (run.energy.max_excess <= relative.bound));
+  CHECK(relative.verdict == Verdict::kPass);
+  CHECK_THAT(relative.message, Catch::Contains("zero-order hold's from rest"));
 }
 
 TEST_CASE("a task's plant payload is simulated unless the options give one") {

@@ -351,6 +351,43 @@ TEST_CASE("failed: every plan stalls and the attempts run out") {
   CHECK(result.failure.find("after 2 replans") != std::string::npos);
 }
 
+TEST_CASE("failed at once: the plan's end lies inside an obstacle's barrier") {
+  const natmo::ArmModel model = natmo::builtin_robot("planar2r");
+  // A tip goal at q = (0, 1.5) with a ball 0.23 m beside it: every
+  // configuration at the goal has link 2 inside the ball's 15 cm influence,
+  // so the task's law holds the arm off it. With 0.01 mm to converge, the
+  // arm slides off the plan's end and stalls beside it.
+  natmo::ir::Task task = sim_test::make_task(model, Eigen::Vector2d(0, 0), 10);
+  task.terms.push_back(
+      sim_test::point_goal(model, {1.0 + std::cos(1.5), std::sin(1.5), 0}, 10));
+  task.objects.push_back(sim_test::sphere("ball", {1.30, 1.0, 0}, 0.1));
+  sim_test::add_avoid(task, model, 2.0, 0.15);
+  task.replan.enabled = true;
+  task.replan.planner = natmo::ir::Planner::kRrtConnect;
+  task.replan.attempts = 3;
+  natmo::ir::Expectation converged;
+  converged.kind = natmo::ir::ExpectKind::kConverged;
+  converged.tolerance = 1e-5;
+  task.expectations.push_back(converged);
+  natmo::SimulationOptions options = fast_options(40);
+  natmo::ReplanOptions budget;
+  budget.check_budget = 100000;  // not the machine's load
+  options.replanner = natmo::make_replanner(budget);
+  const natmo::RunResult result = run(model, task, options);
+  INFO(describe(result));
+  REQUIRE(result.status == RunStatus::kFailed);
+  // One plan, not the same plan until the attempts run out.
+  REQUIRE(result.replans.size() == 1);
+  const natmo::ReplanEvent& plan = result.replans[0];
+  CHECK(plan.outcome == natmo::ir::ReplanOutcome::kReached);
+  CHECK(plan.end_barrier > 0.0);
+  CHECK(plan.end_barrier_object == 0);
+  CHECK(plan.message.find("inside the influence of object 'ball'") !=
+        std::string::npos);
+  CHECK(result.failure.find("lies inside the influence of object 'ball'") !=
+        std::string::npos);
+}
+
 TEST_CASE("planner_timeout: no path exists around the ball") {
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
   // The ball sits in the sweep of link 1 and the shoulder cannot turn the

@@ -176,6 +176,44 @@ TEST_CASE("a held command (zero-order hold) is reported as not exact") {
 }
 
 TEST_CASE(
+    "from rest the held first period raises E by T^4/8 a^T S a, as predicted") {
+  const natmo::ArmModel model = natmo::builtin_robot("panda");
+  const natmo::ir::Task task = panda_reach(model, 2.0);
+  auto first_period = [&](double control_period) {
+    SimulationOptions options;
+    options.duration = 0.05;
+    options.dt = 2.5e-4;
+    options.control_period = control_period;
+    Simulator sim(model, task, options);
+    return sim.run().energy;
+  };
+  const natmo::EnergyWatch coarse = first_period(2e-3);
+  const natmo::EnergyWatch fine = first_period(1e-3);
+  INFO("rise " << coarse.first_increase << " J, predicted "
+               << coarse.hold_allowance << " J; at half the period "
+               << fine.first_increase << " J, predicted " << fine.hold_allowance
+               << " J");
+  REQUIRE(coarse.hold_allowance > 0.0);
+  CHECK(coarse.first_increase > 0.0);  // the hold does raise E from rest
+  CHECK(std::abs(coarse.first_increase - coarse.hold_allowance) <
+        0.05 * coarse.hold_allowance);
+  CHECK(std::abs(fine.first_increase - fine.hold_allowance) <
+        0.05 * fine.hold_allowance);
+  // T^4: half the period, a sixteenth of the rise.
+  CHECK(std::abs(coarse.hold_allowance / fine.hold_allowance - 16.0) < 0.32);
+  // Beyond the allowance the energy fell at every sample.
+  CHECK(coarse.max_excess <= 0.0);
+  CHECK(fine.max_excess <= 0.0);
+
+  // Continuous control holds nothing: no allowance.
+  SimulationOptions continuous;
+  continuous.duration = 0.05;
+  continuous.continuous_control = true;
+  Simulator sim(model, task, continuous);
+  CHECK(sim.run().energy.hold_allowance == 0.0);
+}
+
+TEST_CASE(
     "a joint-space and a task-space goal converge, with the time recorded") {
   SECTION("puma560 joint goal from a far start") {
     const natmo::ArmModel model = natmo::builtin_robot("puma560");

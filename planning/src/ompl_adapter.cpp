@@ -21,6 +21,7 @@
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/ProjectionEvaluator.h>
 #include <ompl/base/SpaceInformation.h>
+#include <ompl/base/StateSampler.h>
 #include <ompl/base/StateValidityChecker.h>
 #include <ompl/base/goals/GoalStates.h>
 #include <ompl/base/objectives/PathLengthOptimizationObjective.h>
@@ -49,6 +50,7 @@
 #include <ompl/util/RandomNumbers.h>
 #include <pthread.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -99,6 +101,40 @@ class CheckerValidity : public ob::StateValidityChecker {
   mutable std::mutex mutex_;
   mutable long checks_ = 0;
 };
+
+// The space's own sampler, counting its samples: the lazy planners check few
+// states while their roadmap grows without bound, so under a check budget
+// their samples are counted too (PlannerOptions::check_budget).
+class CountingSampler : public ob::StateSampler {
+ public:
+  CountingSampler(const ob::StateSpace* space, std::atomic<long>& samples)
+      : ob::StateSampler(space),
+        sampler_(space->allocDefaultStateSampler()),
+        samples_(samples) {}
+
+  void sampleUniform(ob::State* state) override {
+    ++samples_;
+    sampler_->sampleUniform(state);
+  }
+  void sampleUniformNear(ob::State* state, const ob::State* near,
+                         double distance) override {
+    ++samples_;
+    sampler_->sampleUniformNear(state, near, distance);
+  }
+  void sampleGaussian(ob::State* state, const ob::State* mean,
+                      double stddev) override {
+    ++samples_;
+    sampler_->sampleGaussian(state, mean, stddev);
+  }
+
+ private:
+  ob::StateSamplerPtr sampler_;
+  std::atomic<long>& samples_;
+};
+
+bool is_lazy(const std::string& name) {
+  return name == "lazyprm" || name == "lazyprmstar";
+}
 
 // The identity projection of a joint space of at most two joints, for the
 // projection-based planners (KPIECE, SBL, STRIDE...): OMPL 1.5.2's own
@@ -322,6 +358,13 @@ PlanResult plan_joint_path(const ArmModel& model, CollisionChecker& checker,
       }
     }
     space->setBounds(bounds);
+    std::atomic<long> samples{0};
+    const bool count_samples = options.check_budget > 0 && is_lazy(name);
+    if (count_samples) {
+      space->setStateSamplerAllocator([&samples](const ob::StateSpace* s) {
+        return std::make_shared<CountingSampler>(s, samples);
+      });
+    }
     if (n <= 2) {
       space->registerDefaultProjection(
           std::make_shared<IdentityProjection>(space.get(), bounds));
@@ -393,7 +436,7 @@ PlanResult plan_joint_path(const ArmModel& model, CollisionChecker& checker,
     // (max_checks) holds with either.
     const ob::PlannerTerminationCondition done([&] {
       if (interrupted() || out_of_checks()) return true;
-      if (budget > 0) return validity->checks() >= budget;
+      if (budget > 0) return validity->checks() + samples.load() >= budget;
       return Clock::now() >= deadline;
     });
     ob::PlannerStatus status;

@@ -252,16 +252,25 @@ void check_energy(const ir::Expectation& e, const RunRecord& record,
         fmt::format("bound {} x {} J = {} J", number(kEnergyRelativeBound),
                     number(scale), number(out.bound));
   }
-  out.measured = w.max_increase;
-  const std::string figure =
+  // The default bound is on the rise beyond the zero-order hold's from rest
+  // (EnergyWatch::hold_allowance); a stated tolerance is on the rise itself.
+  const bool hold_allowed = e.tolerance <= 0 && w.hold_allowance > 0;
+  out.measured = hold_allowed ? w.max_excess : w.max_increase;
+  std::string figure =
       w.max_increase > 0
           ? fmt::format("energy rose by at most {} J at {} s",
                         number(w.max_increase), number(w.max_increase_time))
           : fmt::format(
                 "energy fell at every control sample (largest change {} J)",
                 number(w.max_increase));
+  if (hold_allowed && w.first_increase > 0) {
+    figure += fmt::format(
+        "; the first control period's {} J is the zero-order hold's from rest "
+        "(T^4/8 a^T S a = {} J, allowed with 25 % for the higher orders)",
+        number(w.first_increase), number(w.hold_allowance));
+  }
   const std::string note = w.exact || w.note.empty() ? "" : "; " + w.note;
-  set_verdict(out, w.max_increase <= out.bound,
+  set_verdict(out, out.measured <= out.bound,
               fmt::format("{} ({}){}", figure, bound_text, note));
 }
 

@@ -380,17 +380,25 @@ class EnergyTracker {
     if (first_) {
       e.initial = energy;
       e.max_increase = -std::numeric_limits<double>::infinity();
+      e.max_excess = -std::numeric_limits<double>::infinity();
       first_ = false;
+      second_ = true;
     } else if (law_switched) {
       // A new law or a moved attractor: its potential differs by a constant and
       // more; that jump is not the dynamics adding energy.
       law_switched = false;
+      second_ = false;
     } else {
       const double increase = energy - previous_;
       if (increase > e.max_increase) {
         e.max_increase = increase;
         e.max_increase_time = t;
       }
+      // A quarter more than the leading order, for the terms it leaves out.
+      const double allowance = second_ ? 1.25 * e.hold_allowance : 0.0;
+      if (second_) e.first_increase = increase;
+      e.max_excess = std::max(e.max_excess, increase - allowance);
+      second_ = false;
     }
     e.max_deviation = std::max(e.max_deviation, std::abs(energy - e.initial));
     e.final = energy;
@@ -399,6 +407,7 @@ class EnergyTracker {
 
  private:
   bool first_ = true;
+  bool second_ = false;  // the next rise is the first control period's
   double previous_ = 0.0;
 };
 
@@ -406,7 +415,7 @@ class EnergyTracker {
 // hold in this run (EnergyWatch::exact, note).
 void finish_energy_watch(const SimulationOptions& o, bool sensing_exact,
                          const RunResult& result, EnergyWatch& e) {
-  if (result.control_samples <= 1) e.max_increase = 0.0;
+  if (result.control_samples <= 1) e.max_increase = e.max_excess = 0.0;
   const double scale = std::max(std::abs(e.initial), EnergyWatch::kEnergyFloor);
   e.max_increase_relative = e.max_increase / scale;
   e.max_deviation_relative = e.max_deviation / scale;
@@ -563,6 +572,10 @@ class ReplanSupervisor {
                        ReplanEvent& event);
   RunStatus planning_failed(double t, int index, const ReplanPlan& plan,
                             ReplanEvent& event, RunResult& result);
+  void measure_end_barrier(const Eigen::VectorXd& end, const Eigen::VectorXd& q,
+                           ReplanEvent& event);
+  std::optional<std::string> stalled_at_barrier_end(
+      const Eigen::VectorXd& q, const RunResult& result) const;
   void leave_plan() {
     drive_.switch_to(task_law_);
     stall_.reset();
@@ -583,6 +596,13 @@ std::optional<RunStatus> ReplanSupervisor::replan(double t,
                                                   const std::string& why,
                                                   RunResult& result) {
   const ir::ReplanSettings& settings = task_.replan;
+  // The last plan reached its end, inside a barrier, and the task's law let
+  // the arm stall beside it: the same plan would end the same way.
+  if (const std::optional<std::string> barrier =
+          stalled_at_barrier_end(q, result)) {
+    result.failure = fmt::format("{}; {}", why, *barrier);
+    return RunStatus::kFailed;
+  }
   // A planner time-out tries again, with the next seed, while attempts
   // remain: a sampling planner that timed out once may well succeed on a
   // second draw.
@@ -638,6 +658,7 @@ void ReplanSupervisor::start_following(double t, const Eigen::VectorXd& q,
   for (const Eigen::VectorXd& p : plan.path) path.push_back(p);
   event.path_length = plan.length;
   event.waypoints = static_cast<int>(plan.path.size()) - 1;
+  measure_end_barrier(path.back(), q, event);
   // The obstacle terms guard the corridor the planner checked (its margin,
   // at least 1 mm): along the path they are zero, and they only push back an
   // arm that leaves it, instead of holding it off a path that runs closer to
@@ -698,6 +719,12 @@ void ReplanSupervisor::start_following(double t, const Eigen::VectorXd& q,
         ", from a valid configuration {:.3f} rad away (the stalled one is not valid: {})",
         plan.start_offset, plan.start_contact);
   }
+  if (event.end_barrier_object >= 0) {
+    event.message += fmt::format(
+        ", its end inside the influence of object '{}' (barrier {:.3g} J there)",
+        task_.objects[static_cast<std::size_t>(event.end_barrier_object)].name,
+        event.end_barrier);
+  }
   if (o_.goal_influence_cap > 0.0)
     drive_.plan->cap_influence(o_.goal_influence_cap);
   drive_.plan->set_scaled_saturation(o_.scaled_saturation);
@@ -741,6 +768,46 @@ RunStatus ReplanSupervisor::planning_failed(double t, int index,
     result.failure += fmt::format(" (all {} attempts timed out)", index);
   result.replans.push_back(std::move(event));
   return status;
+}
+
+// The task's obstacle potential at the path's end (ReplanEvent::end_barrier);
+// the task's law is evaluated there and back at q.
+void ReplanSupervisor::measure_end_barrier(const Eigen::VectorXd& end,
+                                           const Eigen::VectorXd& q,
+                                           ReplanEvent& event) {
+  event.path_end = end;
+  task_law_.evaluate(end);
+  const Eigen::VectorXd& values = task_law_.object_values();
+  if (values.size() > 0) {
+    Eigen::Index worst = 0;
+    const double largest = values.maxCoeff(&worst);
+    event.end_barrier = values.sum();
+    if (largest > 0.0) event.end_barrier_object = static_cast<int>(worst);
+  }
+  task_law_.evaluate(q);
+}
+
+// Why replanning again is futile, when it is: the last plan was followed to
+// its end, which lies inside an object's influence, and the arm stalled
+// within kNear of that end under the task's law.
+std::optional<std::string> ReplanSupervisor::stalled_at_barrier_end(
+    const Eigen::VectorXd& q, const RunResult& result) const {
+  constexpr double kNear = 0.25;  // rad
+  if (result.replans.empty()) return std::nullopt;
+  const ReplanEvent& last = result.replans.back();
+  if (last.outcome != ir::ReplanOutcome::kReached ||
+      last.end_barrier_object < 0 || last.path_end.size() != q.size() ||
+      (q - last.path_end).norm() > kNear)
+    return std::nullopt;
+  const ir::SceneObject& object =
+      task_.objects[static_cast<std::size_t>(last.end_barrier_object)];
+  return fmt::format(
+      "the goal configuration that plan {} reached lies inside the influence "
+      "of object '{}' (the task's obstacle potential there is {:.3g} J), so "
+      "the task's law holds the arm off it and the same plan would end the "
+      "same way ({:.3f} rad from that end); move the goal or the object "
+      "apart, or give `avoid` a smaller `influence` or `gain`",
+      last.index, object.name, last.end_barrier, (q - last.path_end).norm());
 }
 
 std::optional<RunStatus> ReplanSupervisor::follow(double t,
@@ -838,6 +905,7 @@ class RunLoop {
   void start();
   void integrate(long step);
   void control_sample();
+  void measure_hold_allowance();
   void command_after_switch();
   void after_sample();
   void watch_stall(double speed, bool goals_met);
@@ -994,7 +1062,34 @@ void RunLoop::control_sample() {
   if (result_.energy.gravity_included)
     energy_ += gravity_potential(plant, data, s_.q);
   s_.goals.update(law().data(), s_.q);
+  if (result_.control_samples == 1 && !o_.continuous_control &&
+      s_.qd.isZero(0.0))
+    measure_hold_allowance();
   s_.energy.sample(t_, energy_, s_.drive.law_switched, result_.energy);
+}
+
+// EnergyWatch::hold_allowance, T^4/8 a^T S a, at the start from rest: a from
+// the plant's M and g under the held command, a^T S a as the law's torque's
+// directional derivative along a (one more law evaluation, then the law is
+// evaluated again at the true q so that its data stays there).
+void RunLoop::measure_hold_allowance() {
+  const ArmModel& plant = s_.plant.model();
+  ArmData& data = s_.plant.data();
+  const Eigen::VectorXd tau0 = s_.tau_hold;
+  const Eigen::VectorXd a = mass_matrix(plant, data, s_.q)
+                                .llt()
+                                .solve(tau0 - gravity(plant, data, s_.q));
+  const double scale = a.lpNorm<Eigen::Infinity>();
+  if (!std::isfinite(scale) || scale == 0.0) return;
+  const double h = 1e-6 / scale;  // a step of 1e-6 rad on the fastest joint
+  const Eigen::VectorXd q_ahead = s_.q + h * a;
+  const Eigen::VectorXd rest = Eigen::VectorXd::Zero(s_.q.size());
+  const double a_s_a = -a.dot(law().torque(q_ahead, rest) - tau0) / h;
+  law().torque(s_.q, s_.qd);
+  const double period = static_cast<double>(substeps_) * o_.dt;
+  const double allowance = std::pow(period, 4) / 8.0 * a_s_a;
+  result_.energy.hold_allowance =
+      std::isfinite(allowance) ? std::max(0.0, allowance) : 0.0;
 }
 
 // The law changed at this sample (a plan started, arrived or was replaced):

@@ -146,7 +146,9 @@ struct PlannerOptions {
   // > 0: the solve ends after this many state validity checks instead of
   // after `time`: the same work, so the same result for the same seed, on a
   // loaded machine too (tests and the conformance suite); `time` then only
-  // names the budget in messages.
+  // names the budget in messages. The lazy planners (lazyprm, lazyprmstar)
+  // check few states while their roadmap grows, so for them each sample
+  // drawn counts against the budget too.
   long check_budget = 0;
   // When set and true, the solve ends at once as PlanStatus::kInterrupted.
   const std::atomic<bool>* interrupt = nullptr;

@@ -232,6 +232,15 @@ struct EnergyWatch {
   double max_increase = 0.0;
   double max_increase_time = 0.0;
   double max_increase_relative = 0.0;
+  // From rest under the zero-order hold, the first control period's command
+  // has no damping in it while the potentials' pull changes: to leading order
+  // E rises over it by T^4/8 a^T S a (a the start acceleration, S = -d
+  // tau(q, 0)/dq), the hold's allowance. first_increase is E(t_1) - E(0);
+  // max_excess is max_k (E(t_k) - E(t_{k-1}) - allowance_k), the allowance
+  // 1.25 x hold_allowance on the first period and 0 after it.
+  double hold_allowance = 0.0;
+  double first_increase = 0.0;
+  double max_excess = 0.0;
   double max_deviation = 0.0;           // max |E(t) - E(0)|
   double max_deviation_relative = 0.0;  // / max(|E(0)|, kEnergyFloor)
   bool gravity_included = false;        // the task does not compensate gravity
@@ -269,6 +278,12 @@ struct ReplanEvent {
   // (natmo/ir/enums/replan_outcome.def); none while the run is still on it.
   std::optional<ir::ReplanOutcome> outcome;
   double end_time = -1.0;  // when the path was left (-1: run ended on it)
+  // The path's last configuration, and the task's obstacle potential there
+  // with the object that gives most of it (-1: none): a path that ends inside
+  // a barrier hands the arm to a law that holds it off that end.
+  Eigen::VectorXd path_end;
+  double end_barrier = 0.0;     // J
+  int end_barrier_object = -1;  // Task::objects index
   std::string message;
 };
 
