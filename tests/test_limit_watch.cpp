@@ -239,6 +239,31 @@ TEST_CASE(
   CHECK(std::abs(braked.final_q[1] - 0.3) < 0.05);
 }
 
+TEST_CASE(
+    "on limit govern: a barrier met at speed at the effort limits names them") {
+  // planar2r (velocity limits 2 rad/s, effort 100 N m) swings at its speed
+  // limit into a stiff barrier: the push saturates both joints, and what the
+  // effort leaves cannot brake the shoulder, which the elbow's braking throws
+  // past its limit. The message blames the effort, not a model mismatch
+  // (the plant here is the model).
+  const natmo::ArmModel model = natmo::builtin_robot("planar2r");
+  natmo::ir::Task task =
+      sim_test::make_task(model, Eigen::Vector2d(0.0, 0.0), 10.0);
+  task.terms.push_back(sim_test::point_goal(
+      model, {1.0 + std::cos(1.5), std::sin(1.5), 0}, 50.0));
+  task.objects.push_back(sim_test::sphere("ball", {1.30, 1.0, 0}, 0.1));
+  sim_test::add_avoid(task, model, 2.0, 0.15);
+  task.on_limit = natmo::ir::LimitAction::kGovern;
+  SimulationOptions o;
+  o.duration = 2.0;
+  const natmo::RunResult r = Simulator(model, task, o).run();
+  INFO(natmo::to_string(r.status) << ": " << r.failure);
+  REQUIRE(r.status == RunStatus::kLimitExceeded);
+  CHECK(r.saturated_samples > 0);
+  CHECK_THAT(r.failure, Catch::Contains("the command is at the effort limits"));
+  CHECK_THAT(r.failure, !Catch::Contains("not the plant's"));
+}
+
 TEST_CASE("expect within limits passes and fails") {
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
   natmo::ir::Expectation e;

@@ -1212,8 +1212,13 @@ void RunLoop::watch_limits() {
   const LimitViolation& v = s_.limits.last_velocity_violation();
   const Joint& joint = model_.joints[v.joint];
   const char* unit = joint.type == JointType::kPrismatic ? "m/s" : "rad/s";
+  const bool governed = limit_action(o_, task_) == ir::LimitAction::kGovern;
+  // Governed, a command held at the effort limits is why: the governor keeps
+  // the effort first, and what is left cannot brake every joint.
   const char* fix =
-      limit_action(o_, task_) == ir::LimitAction::kGovern
+      governed && law().saturated()
+          ? "the command is at the effort limits, which the governor keeps first, and what they leave cannot brake every joint (a stiff barrier or goal met at speed): give the obstacles' `avoid` a wider `influence` or a smaller `gain`, lower the stiffness, or write `on limit report`"
+      : governed
           ? "the governor's model of the arm is not the plant's (a payload, friction, sensing): lower the governor's fraction or write `on limit report`"
           : "slow the task (more damping, less stiffness), write `on limit govern` to keep the command within the limits, or `on limit report`";
   result_.failure = fmt::format(
