@@ -9,6 +9,9 @@ add_executable(natmo
   cmd_run.cpp
   cmd_test.cpp
   cmd_bench.cpp
+  cmd_sweep.cpp
+  sweep_output.cpp
+  sweep_mpi.cpp
   task_loading.cpp
   json_output.cpp
   output_file.cpp
@@ -24,3 +27,16 @@ target_link_libraries(natmo PRIVATE
 # build/natmo, not build/cli/natmo: the path the scripts and docs use.
 set_target_properties(natmo PROPERTIES
   RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+# MPI is optional: with it, `mpirun -n P natmo sweep ...` splits the samples
+# over the ranks; without it natmo sweep runs in one process (and says so
+# when started by mpirun).
+find_package(MPI COMPONENTS CXX QUIET)
+if(MPI_CXX_FOUND)
+  target_compile_definitions(natmo PRIVATE NATMO_HAVE_MPI)
+  target_link_libraries(natmo PRIVATE MPI::MPI_CXX)
+  message(STATUS "natmo: MPI found (${MPI_CXX_LIBRARY_VERSION_STRING}): natmo sweep runs under mpirun")
+else()
+  message(STATUS "natmo: MPI not found: natmo sweep runs in one process (install libopenmpi-dev for mpirun)")
+endif()
+set(NATMO_HAVE_MPI ${MPI_CXX_FOUND} CACHE INTERNAL "natmo sweep has MPI")

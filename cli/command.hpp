@@ -37,5 +37,6 @@ Command add_fmt_command(CLI::App& natmo);      // cmd_fmt.cpp
 Command add_run_command(CLI::App& natmo);      // cmd_run.cpp
 Command add_test_command(CLI::App& natmo);     // cmd_test.cpp
 Command add_bench_command(CLI::App& natmo);    // cmd_bench.cpp
+Command add_sweep_command(CLI::App& natmo);    // cmd_sweep.cpp
 
 }  // namespace natmo::cli

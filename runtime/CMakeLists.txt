@@ -13,6 +13,7 @@ add_library(natmo_runtime
   src/simulation.cpp
   src/stall.cpp
   src/expectations.cpp
+  src/sweep.cpp
 )
 add_library(natmo::runtime ALIAS natmo_runtime)
 target_include_directories(natmo_runtime PUBLIC

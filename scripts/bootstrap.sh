@@ -15,6 +15,7 @@ packages=(
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   catch2 libbenchmark-dev liborocos-kdl-dev
   pybind11-dev python3-dev python3-numpy python3-pytest
+  libopenmpi-dev openmpi-bin
 )
 
 missing=()

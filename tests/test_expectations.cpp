@@ -316,7 +316,8 @@ TEST_CASE("sampled converged: N seeded runs, counted") {
   CHECK(all.verdict == Verdict::kPass);
   CHECK(all.runs == 10);
   CHECK(all.held == 10);
-  CHECK(all.message == "10/10 converged within 6 s");
+  // With the Wilson interval of the rate: 10/10 gives [10 / (10 + z^2), 1].
+  CHECK(all.message == "10/10 converged within 6 s (95 % interval 72.25-100 %)");
 
   e.within = 0.3;  // some starts are that close to the goal, most are not
   const ExpectationOutcome few = evaluate_one(model, task, e);

@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <exception>
-#include <random>
+#include <map>
 
 #include "natmo/model/arm_data.hpp"
 #include "natmo/model/broad_phase.hpp"
@@ -15,6 +15,7 @@
 #include "natmo/model/scene_geometry.hpp"
 #include "natmo/runtime/law.hpp"
 #include "natmo/runtime/potentials.hpp"
+#include "natmo/runtime/sweep.hpp"
 
 namespace natmo {
 namespace {
@@ -391,6 +392,8 @@ void check_sampled(const ir::Expectation& e, const ExpectationPlan& plan,
   const bool converged = e.kind == ir::ExpectKind::kConverged;
   int held = 0;
   int first_failure = -1;
+  // How the failed runs ended, as the sweep counts outcomes.
+  std::map<SweepOutcome, int> failures;
   for (int i = 0;
        i < set.count && set.first_run + i < static_cast<int>(records.size());
        ++i) {
@@ -401,9 +404,11 @@ void check_sampled(const ir::Expectation& e, const ExpectationPlan& plan,
                                : record.result.collisions.empty());
     if (ok) {
       ++held;
-    } else if (first_failure < 0) {
-      first_failure = i;
+      continue;
     }
+    ++failures[record.error.empty() ? sweep_outcome(record.result)
+                                    : SweepOutcome::kNotRun];
+    if (first_failure < 0) first_failure = i;
   }
   const int drawn = std::min<int>(
       set.count, static_cast<int>(records.size()) - set.first_run);
@@ -418,6 +423,16 @@ void check_sampled(const ir::Expectation& e, const ExpectationPlan& plan,
                             ? fmt::format(" within {} s", number(e.within))
                             : "")
           : fmt::format("{}/{} without collision", held, e.random_starts);
+  const Interval rate = wilson_interval(held, drawn);
+  message += fmt::format(" (95 % interval {}-{} %)", number(100 * rate.lower),
+                         number(100 * rate.upper));
+  if (!failures.empty()) {
+    std::string ends;
+    for (const auto& [outcome, count] : failures)
+      ends += fmt::format("{}{} {}", ends.empty() ? "" : ", ", count,
+                          to_string(outcome));
+    message += "; failed runs: " + ends;
+  }
   if (set.redrawn > 0)
     message += fmt::format("; {} start{} in collision drawn again", set.redrawn,
                            set.redrawn == 1 ? "" : "s");
@@ -515,40 +530,23 @@ std::vector<Eigen::VectorXd> draw_random_starts(const ArmModel& model,
                                                 bool within_limits,
                                                 std::uint64_t seed,
                                                 int max_redraws, int* redrawn) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  const int dof = model.dof();
-  Eigen::VectorXd start = task.start.size() == dof
-                              ? task.start
-                              : Eigen::VectorXd(Eigen::VectorXd::Zero(dof));
+  // The sweep's samples, one stream per index (sweep.hpp): start i is the
+  // same whatever else is drawn.
+  SweepSpace space;
+  space.seed = seed;
+  space.starts = within_limits ? StartRegion::kLimits : StartRegion::kAround;
+  space.start_radius = kNoiseHalfWidth;
   std::vector<Eigen::VectorXd> starts;
   int rejected = 0;
-  Eigen::VectorXd q(dof);
-  while (static_cast<int>(starts.size()) < count) {
-    for (int j = 0; j < dof; ++j) {
-      const Joint& joint = model.joints[static_cast<std::size_t>(j)];
-      const bool limited = joint.lower > -1e299 && joint.upper < 1e299;
-      double lower, upper;
-      if (within_limits && limited) {
-        lower = joint.lower;
-        upper = joint.upper;
-      } else if (within_limits && joint.type == JointType::kRevolute) {
-        lower = std::max(joint.lower, -M_PI);
-        upper = std::min(joint.upper, M_PI);
-      } else {
-        lower = start[j] - kNoiseHalfWidth;
-        upper = start[j] + kNoiseHalfWidth;
-      }
-      q[j] = std::clamp(lower + (upper - lower) * unit(rng), joint.lower,
-                        joint.upper);
-    }
-    if (penetrates_scene(model, task.objects, q)) {
-      if (++rejected > max_redraws) break;
-      continue;
-    }
-    starts.push_back(q);
+  for (int i = 0; i < count; ++i) {
+    space.max_redraws = max_redraws - rejected;
+    SweepDraw draw =
+        draw_sample(model, task, space, static_cast<std::uint64_t>(i));
+    rejected += draw.redraws;
+    if (!draw.clear) break;
+    starts.push_back(std::move(draw.start));
   }
-  if (redrawn) *redrawn = std::min(rejected, max_redraws);
+  if (redrawn) *redrawn = rejected;
   return starts;
 }
 

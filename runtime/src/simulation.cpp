@@ -178,6 +178,13 @@ void check_options(const ArmModel& model, const ir::Task& task,
           task.name, task.replan.attempts, task.replan.time));
     }
   }
+  if (o.initial_velocity.size() != 0 &&
+      (o.initial_velocity.size() != model.dof() ||
+       !o.initial_velocity.allFinite())) {
+    throw SimulationError(fmt::format(
+        "simulation: the initial velocity has {} entries but {} has {} joints; give one finite value per joint (or none: at rest)",
+        o.initial_velocity.size(), model.name, model.dof()));
+  }
   if (o.log_every < 0) {
     throw SimulationError(
         fmt::format("simulation: log_every = {} must be >= 0", o.log_every));
@@ -907,11 +914,16 @@ RunResult RunLoop::run() {
   return std::move(result_);
 }
 
-// From task.start at rest, the task's law driving.
+// From task.start at rest (or at the options' initial velocity), the task's
+// law driving.
 void RunLoop::start() {
   result_.energy.gravity_included = task_.gravity == ir::GravityMode::kNone;
   s_.q = task_.start;
-  s_.qd.setZero();
+  if (o_.initial_velocity.size() == s_.qd.size()) {
+    s_.qd = o_.initial_velocity;
+  } else {
+    s_.qd.setZero();
+  }
   s_.sensors.reset(o_.seed);
   s_.stall.reset();
   s_.penetration.reset();

@@ -135,6 +135,9 @@ struct SimulationOptions {
   PlantOptions plant;
   std::uint64_t seed = 1;  // velocity noise
   int log_every = 1;       // observer gets every Nth control sample; 0: none
+  // The joint velocities at t = 0 [rad/s | m/s], one per joint; empty: at
+  // rest (natmo sweep's sampled initial velocities).
+  Eigen::VectorXd initial_velocity;
   bool stop_at_convergence = true;
   bool stop_on_stall = true;      // `on stall` without replanning ends the run
   bool stop_on_collision = true;  // else penetrations are only recorded
@@ -318,7 +321,8 @@ class Simulator {
   Simulator(const Simulator&) = delete;
   Simulator& operator=(const Simulator&) = delete;
 
-  // Runs from task.start at rest. Each call starts afresh.
+  // Runs from task.start, at rest unless options.initial_velocity says
+  // otherwise. Each call starts afresh.
   RunResult run(RunObserver* observer = nullptr);
   // Convenience: on_sample returns false to interrupt.
   RunResult run(const std::function<bool(const Sample&)>& on_sample);
