@@ -437,6 +437,13 @@ void set_task_property(const ArmModel& model, ir::Task& task,
                        std::string_view name, const Eigen::VectorXd& value) {
   if (!value.allFinite())
     throw SweepError(fmt::format("{}: every value must be finite", name));
+  // Gains, distances and the stall settings are positive (K2 and K1
+  // positive definite, as the theorems need); a weight may be 0 (term off).
+  const bool weight =
+      name.size() >= 7 && name.substr(name.size() - 7) == ".weight";
+  if (weight ? (value.array() < 0.0).any() : (value.array() <= 0.0).any())
+    throw SweepError(fmt::format("{}: every value must be {}", name,
+                                 weight ? ">= 0" : "positive"));
   const std::size_t dot = name.find('.');
   if (name == "damping") {
     task.damping = gain_matrix(name, value, model.dof(),
@@ -479,9 +486,6 @@ void set_task_property(const ArmModel& model, ir::Task& task,
         "{} = {}: {}", name,
         fmt::join(value.data(), value.data() + value.size(), ";"), problem));
   }
-  if (task.stall.velocity <= 0.0 || task.stall.window <= 0.0 ||
-      task.stall.progress <= 0.0)
-    throw SweepError(fmt::format("{}: must be positive", name));
 }
 
 std::vector<std::vector<int>> sweep_cells(const std::vector<SweepAxis>& axes,
