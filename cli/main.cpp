@@ -37,8 +37,7 @@ int main(int argc, char** argv) {
       natmo::cli::add_inspect_command(app), natmo::cli::add_check_command(app),
       natmo::cli::add_compile_command(app), natmo::cli::add_fmt_command(app),
       natmo::cli::add_run_command(app),     natmo::cli::add_test_command(app),
-      natmo::cli::add_sweep_command(app),
-      natmo::cli::add_bench_command(app),
+      natmo::cli::add_sweep_command(app),   natmo::cli::add_bench_command(app),
   };
 
   try {

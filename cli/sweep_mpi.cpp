@@ -106,6 +106,7 @@ std::string serialize_records(const std::vector<SweepRecord>& records) {
     w.put_vector(r.final_q);
     w.put_vector(r.final_point);
     w.put<double>(r.final_error);
+    w.put<std::uint8_t>(r.beyond_limits);
     w.put_string(r.error);
   }
   return w.bytes_;
@@ -133,6 +134,7 @@ std::vector<SweepRecord> deserialize_records(const std::string& bytes) {
     r.final_q = in.get_vector();
     r.final_point = Eigen::Vector3d(in.get_vector());
     r.final_error = in.get<double>();
+    r.beyond_limits = in.get<std::uint8_t>() != 0;
     r.error = in.get_string();
     records.push_back(std::move(r));
   }

@@ -331,13 +331,13 @@ std::string samples_csv(const SweepConfig& c,
   if (target) out += ",target_x,target_y,target_z";
   out += ",redraws,outcome,status,end_time,time_to_goal";
   for (const std::string& j : c.joints) out += ",q_" + j;
-  out += ",final_x,final_y,final_z,final_error,error\n";
+  out += ",final_x,final_y,final_z,final_error,beyond_limits,error\n";
   for (const SweepRecord& r : records) {
     out += fmt::format("{}", r.cell);
     for (std::size_t a = 0; a < c.axes.size(); ++a)
-      out += "," + c.value_text(r.cell, a);
+      out += fmt::format(",{}", c.value_text(r.cell, a));
     out += fmt::format(",{},{}", r.index, vector_text(r.draw.start, ","));
-    if (velocity) out += "," + vector_text(r.draw.velocity, ",");
+    if (velocity) out += fmt::format(",{}", vector_text(r.draw.velocity, ","));
     if (target) {
       const Eigen::Vector3d t = r.draw.target.value_or(Eigen::Vector3d::Zero());
       out += fmt::format(",{},{},{}", exact(t[0]), exact(t[1]), exact(t[2]));
@@ -346,15 +346,16 @@ std::string samples_csv(const SweepConfig& c,
                        to_string(r.status), exact(r.end_time),
                        r.time_to_goal ? exact(*r.time_to_goal) : "");
     for (std::size_t j = 0; j < c.joints.size(); ++j)
-      out += "," + (static_cast<Eigen::Index>(j) < r.final_q.size()
-                        ? exact(r.final_q[static_cast<Eigen::Index>(j)])
-                        : std::string());
+      out += fmt::format(",{}",
+                         static_cast<Eigen::Index>(j) < r.final_q.size()
+                             ? exact(r.final_q[static_cast<Eigen::Index>(j)])
+                             : std::string());
     std::string error = r.error;
     std::replace(error.begin(), error.end(), ',', ';');
     std::replace(error.begin(), error.end(), '\n', ' ');
-    out += fmt::format(",{},{},{},{},{}\n", exact(r.final_point[0]),
+    out += fmt::format(",{},{},{},{},{},{}\n", exact(r.final_point[0]),
                        exact(r.final_point[1]), exact(r.final_point[2]),
-                       exact(r.final_error), error);
+                       exact(r.final_error), r.beyond_limits ? 1 : 0, error);
   }
   return out;
 }
@@ -428,6 +429,7 @@ std::vector<SweepRecord> read_samples_csv(const SweepConfig& c,
     }
     r.final_point = vector(3);
     r.final_error = number(cells[at++]);
+    r.beyond_limits = cells[at++] == "1";
     r.error = cells[at++];
     r.draw.clear = r.error.rfind("no start clear", 0) != 0;
     records.push_back(std::move(r));
@@ -469,6 +471,7 @@ std::string summary_json(const SweepConfig& config,
         {"stopped_early", config.precision > 0 && s.samples < config.samples},
         {"outcomes", shares},
         {"stalls", s.stalls},
+        {"beyond_limits", s.beyond_limits},
         {"stall_fraction",
          s.samples ? static_cast<double>(s.stalls) / s.samples : 0.0},
         {"stall_interval", interval_json(s.stall_interval)},
@@ -613,6 +616,8 @@ void print_summary_table(std::FILE* out, const SweepConfig& config,
   aligns.push_back(TextTable::Align::kRight);
   headers.emplace_back("equilibria");
   aligns.push_back(TextTable::Align::kRight);
+  headers.emplace_back("beyond limits");
+  aligns.push_back(TextTable::Align::kRight);
   TextTable table(headers, aligns);
   for (const CellSummary& s : cells) {
     std::vector<std::string> row;
@@ -633,6 +638,7 @@ void print_summary_table(std::FILE* out, const SweepConfig& config,
         percent(s.samples ? static_cast<double>(s.stalls) / s.samples : 0.0),
         percent(s.stall_interval.lower), percent(s.stall_interval.upper)));
     row.push_back(fmt::format("{}", s.clusters.size()));
+    row.push_back(fmt::format("{}", s.beyond_limits));
     table.add_row(std::move(row));
   }
   fmt::print(out, "outcome fractions in % [95 % Wilson interval]:\n");

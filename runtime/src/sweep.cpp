@@ -557,6 +557,7 @@ SweepRecord run_sample(const ArmModel& model, const ir::Task& task,
   record.end_time = result.end_time;
   record.time_to_goal = result.time_to_converge;
   record.final_q = result.final_q;
+  record.beyond_limits = !result.limits.within();
   for (const GoalError& e : result.final_errors)
     record.final_error =
         std::max(record.final_error, e.error / std::max(e.tolerance, 1e-300));
@@ -623,6 +624,7 @@ CellSummary summarize_cell(int cell, const std::vector<SweepRecord>& records,
   std::vector<const SweepRecord*> stalls;
   for (const SweepRecord& r : records) {
     ++counts[r.outcome];
+    if (r.beyond_limits) ++s.beyond_limits;
     if (r.time_to_goal) times.push_back(*r.time_to_goal);
     if (is_stall(r.outcome)) stalls.push_back(&r);
   }

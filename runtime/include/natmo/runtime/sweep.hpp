@@ -170,7 +170,10 @@ struct SweepRecord {
   Eigen::VectorXd final_q;                                // empty when not run
   Eigen::Vector3d final_point = Eigen::Vector3d::Zero();  // goal or tip point
   double final_error = 0.0;  // the largest goal error / its tolerance
-  std::string error;         // kNotRun: why
+  // Some control sample beyond a velocity, acceleration or effort limit
+  // (RunResult::limits), whether or not that ended the run.
+  bool beyond_limits = false;
+  std::string error;  // kNotRun: why
 };
 
 // Runs one sample of `task` (the cell's task): draws it, simulates from it
@@ -225,6 +228,7 @@ struct CellSummary {
   long samples = 0;                  // kept
   std::vector<OutcomeShare> shares;  // every outcome seen, in enum order
   long stalls = 0;
+  long beyond_limits = 0;              // samples that passed a joint limit
   Interval stall_interval;             // of the stall fraction
   std::vector<StallCluster> clusters;  // largest first
   // Target-space goals: the stall fraction x the target region's measure,
