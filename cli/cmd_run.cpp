@@ -540,13 +540,8 @@ int run_task(const RunOptions& options) {
   sim.plant.delay = options.delay;
   sim.plant.joint_stops = options.joint_stops;
   add_task_plant_features(task, sim.plant);  // `plant stops`, `plant friction`
-  if (!options.limits.empty()) {
-    sim.on_limit = parse_enum<ir::LimitAction>(options.limits);
-    if (!sim.on_limit) {
-      throw UsageError(fmt::format(
-          "--limits: '{}' is not one of stop, report, govern", options.limits));
-    }
-  }
+  if (!options.limits.empty())
+    sim.on_limit = limit_action_option(options.limits);
   sim.follow.plan_at_start = options.plan_first;
   ReplanOptions replan;
   if (options.planner_margin >= 0) replan.margin = options.planner_margin;

@@ -377,12 +377,7 @@ SimulationOptions simulation_options(const SweepConfig& c,
   sim.duration = c.duration;
   sim.plant.payload = task_payload(task);
   add_task_plant_features(task, sim.plant);
-  if (!c.limits.empty()) {
-    sim.on_limit = parse_enum<ir::LimitAction>(c.limits);
-    if (!sim.on_limit)
-      throw UsageError(fmt::format(
-          "--limits: '{}' is not one of stop, report, govern", c.limits));
-  }
+  if (!c.limits.empty()) sim.on_limit = limit_action_option(c.limits);
   return sim;
 }
 

@@ -492,14 +492,8 @@ int run_tests(const TestOptions& options) {
   replan.check_budget = options.planner_budget;
   replan.interrupt = &g_test_interrupted;
   evaluation.simulation.replanner = make_replanner(replan);
-  if (!options.limits.empty()) {
-    evaluation.simulation.on_limit =
-        parse_enum<ir::LimitAction>(options.limits);
-    if (!evaluation.simulation.on_limit) {
-      throw UsageError(fmt::format(
-          "--limits: '{}' is not one of stop, report, govern", options.limits));
-    }
-  }
+  if (!options.limits.empty())
+    evaluation.simulation.on_limit = limit_action_option(options.limits);
   evaluation.interrupt = &g_test_interrupted;
 
   // Compile every file and plan its runs, in parallel.

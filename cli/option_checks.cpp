@@ -1,5 +1,7 @@
 #include "option_checks.hpp"
 
+#include "command.hpp"
+
 #include <fmt/format.h>
 
 #include <charconv>
@@ -108,6 +110,16 @@ CLI::Validator whole_number_in(long lower, long upper) {
         return "";
       },
       fmt::format("{}..{}", lower, upper));
+}
+
+ir::LimitAction limit_action_option(const std::string& text) {
+  const std::optional<ir::LimitAction> action =
+      parse_enum<ir::LimitAction>(text);
+  if (!action) {
+    throw UsageError(
+        fmt::format("--limits: '{}' is not one of stop, report, govern", text));
+  }
+  return *action;
 }
 
 }  // namespace natmo::cli

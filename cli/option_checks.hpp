@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
+#include "natmo/ir/ir.hpp"
 #include "natmo/ir/limits.hpp"
 
 namespace natmo::cli {
@@ -32,6 +33,10 @@ CLI::Validator finite_number();
 CLI::Validator seed_range();
 // A whole number in [lower, upper] (a count: --planner-budget).
 CLI::Validator whole_number_in(long lower, long upper);
+
+// The value of --limits (stop, report, govern); throws UsageError naming
+// the choices.
+ir::LimitAction limit_action_option(const std::string& text);
 
 // The largest --planner-budget, in state checks.
 inline constexpr long kMaxPlannerBudget = 1000000000000L;

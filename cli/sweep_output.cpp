@@ -206,6 +206,28 @@ std::string scatter(const std::vector<Dot>& dots, const std::string& x_label,
   return s + "</svg></figure>";
 }
 
+// Every outcome some cell has, in enum order.
+std::vector<SweepOutcome> outcomes_seen(const std::vector<CellSummary>& cells) {
+  std::vector<SweepOutcome> outcomes;
+  for (const CellSummary& s : cells)
+    for (const OutcomeShare& sh : s.shares)
+      if (std::find(outcomes.begin(), outcomes.end(), sh.outcome) ==
+          outcomes.end())
+        outcomes.push_back(sh.outcome);
+  std::sort(outcomes.begin(), outcomes.end());
+  return outcomes;
+}
+
+// "12.5 [5.5, 26.1]" (percent), or "0" for an outcome the cell never had.
+std::string share_text(const CellSummary& cell, SweepOutcome outcome) {
+  for (const OutcomeShare& sh : cell.shares)
+    if (sh.outcome == outcome)
+      return fmt::format("{} [{}, {}]", percent(sh.fraction),
+                         percent(sh.interval.lower),
+                         percent(sh.interval.upper));
+  return "0";
+}
+
 }  // namespace
 
 std::string SweepConfig::value_text(int cell, std::size_t axis) const {
@@ -492,13 +514,7 @@ std::string summary_json(const SweepConfig& config,
 std::string report_html(const SweepConfig& config,
                         const std::vector<SweepRecord>& records,
                         const std::vector<CellSummary>& cells) {
-  std::vector<SweepOutcome> outcomes;
-  for (const CellSummary& s : cells)
-    for (const OutcomeShare& sh : s.shares)
-      if (std::find(outcomes.begin(), outcomes.end(), sh.outcome) ==
-          outcomes.end())
-        outcomes.push_back(sh.outcome);
-  std::sort(outcomes.begin(), outcomes.end());
+  const std::vector<SweepOutcome> outcomes = outcomes_seen(cells);
   std::string h =
       "<!DOCTYPE html><html><head><meta charset='utf-8'><title>natmo sweep " +
       config.task_name +
@@ -511,8 +527,8 @@ std::string report_html(const SweepConfig& config,
       config.samples, to_string(config.space.sampler),
       to_string(config.space.starts), to_string(config.space.targets),
       config.space.seed);
-  h += "<h2>Outcome fractions (95 % Wilson intervals)</h2>" + legend(outcomes) +
-       fraction_plot(config, cells, outcomes);
+  h += "<h2>Outcome fractions in % (95 % Wilson intervals)</h2>" +
+       legend(outcomes) + fraction_plot(config, cells, outcomes);
   h += "<table><tr><th>cell</th><th>parameters</th><th>samples</th>";
   for (const SweepOutcome o : outcomes)
     h += fmt::format("<th>{}</th>", to_string(o));
@@ -521,13 +537,7 @@ std::string report_html(const SweepConfig& config,
     h += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td>", s.cell,
                      config.cell_label(s.cell), s.samples);
     for (const SweepOutcome o : outcomes) {
-      std::string text = "0";
-      for (const OutcomeShare& sh : s.shares)
-        if (sh.outcome == o)
-          text = fmt::format("{} % [{}, {}]", percent(sh.fraction),
-                             percent(sh.interval.lower),
-                             percent(sh.interval.upper));
-      h += "<td>" + text + "</td>";
+      h += "<td>" + share_text(s, o) + "</td>";
     }
     h += "</tr>";
   }
@@ -593,13 +603,7 @@ std::string report_html(const SweepConfig& config,
 
 void print_summary_table(std::FILE* out, const SweepConfig& config,
                          const std::vector<CellSummary>& cells) {
-  std::vector<SweepOutcome> outcomes;
-  for (const CellSummary& s : cells)
-    for (const OutcomeShare& sh : s.shares)
-      if (std::find(outcomes.begin(), outcomes.end(), sh.outcome) ==
-          outcomes.end())
-        outcomes.push_back(sh.outcome);
-  std::sort(outcomes.begin(), outcomes.end());
+  const std::vector<SweepOutcome> outcomes = outcomes_seen(cells);
   std::vector<std::string> headers;
   std::vector<TextTable::Align> aligns;
   for (const SweepAxis& a : config.axes) {
@@ -625,13 +629,7 @@ void print_summary_table(std::FILE* out, const SweepConfig& config,
       row.push_back(config.value_text(s.cell, a));
     row.push_back(fmt::format("{}", s.samples));
     for (const SweepOutcome o : outcomes) {
-      std::string text = "0";
-      for (const OutcomeShare& sh : s.shares)
-        if (sh.outcome == o)
-          text = fmt::format("{} [{}, {}]", percent(sh.fraction),
-                             percent(sh.interval.lower),
-                             percent(sh.interval.upper));
-      row.push_back(text);
+      row.push_back(share_text(s, o));
     }
     row.push_back(fmt::format(
         "{} [{}, {}]",
