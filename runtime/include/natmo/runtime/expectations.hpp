@@ -15,12 +15,13 @@
 // sampled one, plus, for each sampled expectation (`from N random starts
 // [within limits] seed S`), N runs from seeded random starts; sampled
 // expectations with the same N, seed, start rule and duration share their
-// runs. Random starts come from std::mt19937_64(S), joint by joint in order:
+// runs. Random starts are the sweep's samples (sweep.hpp, draw_sample with
+// the uniform sampler): start i comes from its own stream, seeded by (S, i);
 // with `within limits` uniform between the joint's limits (a joint without
 // limits: uniform in [-pi, pi] if revolute, start +- 0.5 m if prismatic);
 // otherwise the task's start plus U(-0.5, 0.5) per joint, clipped to the
 // limits. A start where a robot collision primitive penetrates a scene object
-// is drawn again (counted and reported).
+// is drawn again from the same stream (counted and reported).
 //
 // The plant: the task's `plant payload` (task_payload) when the options'
 // plant carries none, else the options' payload.
