@@ -1,5 +1,20 @@
 # natmo: the command line. Each subcommand lives in its own cmd_NAME.cpp,
 # declared in command.hpp and registered in main.cpp (one line each).
+
+# The report's script and style (report/CMakeLists.txt), embedded as the
+# built-in robots are; none when natmo is built without the report.
+string(REPLACE ";" "|" NATMO_REPORT_BUNDLE_ARG "${NATMO_REPORT_BUNDLE}")
+set(NATMO_EMBEDDED_REPORT_CPP ${CMAKE_CURRENT_BINARY_DIR}/embedded_report.cpp)
+add_custom_command(
+  OUTPUT ${NATMO_EMBEDDED_REPORT_CPP}
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${NATMO_EMBEDDED_REPORT_CPP}
+          "-DINPUTS=${NATMO_REPORT_BUNDLE_ARG}"
+          -DFUNCTION=embedded_report -DKEEP_EXTENSION=ON
+          -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+  DEPENDS ${NATMO_REPORT_BUNDLE} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+  COMMENT "Embedding the report's script"
+  VERBATIM)
+
 add_executable(natmo
   main.cpp
   cmd_inspect.cpp
@@ -7,6 +22,7 @@ add_executable(natmo
   cmd_compile.cpp
   cmd_fmt.cpp
   cmd_run.cpp
+  cmd_report.cpp
   cmd_test.cpp
   cmd_bench.cpp
   task_loading.cpp
@@ -15,7 +31,14 @@ add_executable(natmo
   number_list.cpp
   option_checks.cpp
   text_table.cpp
+  trajectory_log.cpp
+  run_files.cpp
+  report_html.cpp
+  ${NATMO_EMBEDDED_REPORT_CPP}
 )
+if(TARGET natmo_report_bundle)
+  add_dependencies(natmo natmo_report_bundle)
+endif()
 target_compile_definitions(natmo PRIVATE NATMO_VERSION="${PROJECT_VERSION}")
 target_link_libraries(natmo PRIVATE
   natmo::compiler natmo::planning natmo::mbm CLI11::CLI11

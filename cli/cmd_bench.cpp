@@ -42,6 +42,7 @@
 #include "natmo/runtime/simulation.hpp"
 #include "option_checks.hpp"
 #include "output_file.hpp"
+#include "report_html.hpp"
 #include "text_table.hpp"
 
 namespace natmo::cli {
@@ -122,6 +123,7 @@ struct BenchOptions {
   int jobs = 1;
   std::string json;  // default bench_mbm.json (in --out when given)
   std::string out;
+  std::string report;     // the HTML page of the plots per family
   std::string tasks_dir;  // --write-tasks: each problem's hybrid task source
   bool progress = false;
   bool quiet = false;
@@ -673,8 +675,47 @@ void check_settings(const BenchOptions& o) {
   }
 }
 
+// The --report page's data: per family and mode, the success, the times to
+// goal, the planning times and the failure causes.
+Json bench_report_data(const std::vector<ProblemResult>& results,
+                       const std::vector<Mode>& modes, const std::string& dir) {
+  std::vector<std::string> names;
+  for (const ProblemResult& p : results) {
+    if (std::find(names.begin(), names.end(), p.files.family) == names.end())
+      names.push_back(p.files.family);
+  }
+  Json families = Json::array();
+  for (const std::string& name : names) {
+    std::vector<ProblemResult> family;
+    for (const ProblemResult& p : results)
+      if (p.files.family == name) family.push_back(p);
+    Json per_mode = Json::array();
+    for (Mode mode : modes) {
+      const ModeSummary s = summarize(family, mode);
+      per_mode.push_back(
+          {{"mode", std::string(mode_name(mode))},
+           {"problems", s.problems},
+           {"successes", s.successes},
+           {"success_rate", s.successes / std::max(1.0, 1.0 * s.problems)},
+           {"times_to_goal", s.times_to_goal},
+           {"planning_times", s.planning_times},
+           {"causes", s.causes}});
+    }
+    families.push_back(
+        {{"name", name}, {"problems", family.size()}, {"modes", per_mode}});
+  }
+  return {{"kind", "bench"},
+          {"title", fmt::format("natmo bench mbm {}", dir)},
+          {"families", families}};
+}
+
 int run_bench(const BenchOptions& options) {
   check_settings(options);
+  if (!options.report.empty() && !report_built_in()) {
+    fmt::print(stderr, "natmo: error: --report: {}\n",
+               report_missing_message());
+    return kExitFailure;
+  }
   const std::vector<Mode> modes = parse_modes(options.modes);
   MbmSelection selection;
   selection.families = options.families;
@@ -826,6 +867,10 @@ int run_bench(const BenchOptions& options) {
   report["unreadable_problems"] = error_list;
 
   write_output_file(json_path, format_json(report) + "\n");
+  if (!options.report.empty()) {
+    write_output_file(options.report, report_page(bench_report_data(
+                                          results, modes, options.dir)));
+  }
 
   if (!options.quiet) {
     std::printf(
@@ -890,6 +935,9 @@ Command add_bench_command(CLI::App& natmo) {
       "--json", options->json,
       "Write the results here (default bench_mbm.json, in --out when given)");
   app->add_option("--out", options->out, "Folder for the JSON results");
+  app->add_option(
+      "--report", options->report,
+      "Write an HTML page of plots per family here: success, time to goal, planning times, failure causes");
   app->add_option(
          "--write-tasks", options->tasks_dir,
          "Folder to write each problem's task file into (the hybrid task; rerun one with natmo run)")

@@ -1,7 +1,8 @@
 // natmo run FILE: compiles a task (or reads its IR from a .json file) and
 // executes its feedback law on the simulated arm; prints what happened and
-// writes DIR/trajectory.csv and DIR/summary.json with --out. Exit 0 when the
-// goal was reached, 1 when the run ended otherwise, 2 on bad input.
+// writes DIR/trajectory.csv, summary.json, scene.json and report.html with
+// --out. Exit 0 when the goal was reached, 1 when the run ended otherwise, 2
+// on bad input.
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -25,10 +26,14 @@
 #include "natmo/planning/replan.hpp"
 #include "natmo/runtime/expectations.hpp"
 #include "natmo/runtime/law.hpp"
+#include "natmo/runtime/potentials.hpp"
 #include "natmo/runtime/simulation.hpp"
 #include "option_checks.hpp"
 #include "output_file.hpp"
+#include "report_html.hpp"
+#include "run_files.hpp"
 #include "task_loading.hpp"
+#include "trajectory_log.hpp"
 
 namespace natmo::cli {
 namespace {
@@ -47,6 +52,7 @@ struct RunOptions {
   std::string integrator = "rk4";
   std::uint64_t seed = 1;
   std::string out;
+  long log_every = 1;  // a row of trajectory.csv every N control samples
   bool quiet = false;
   bool json = false;
   // Plant mismatch (the controller does not know these).
@@ -67,58 +73,12 @@ struct RunOptions {
   double goal_influence_cap = -1;
 };
 
-// The trajectory's columns: one per term, except that the obstacle terms
-// (one per `avoid` statement, each a selection of robot spheres and scene
-// objects) give one column per scene object they reach, "avoid_OBJECT", the
-// sum of every obstacle pair on that object.
-struct TermColumns {
-  std::vector<std::string> names;
-  std::vector<int> column_of_term;    // -1: an obstacle term
-  std::vector<int> column_of_object;  // -1: no obstacle pair on it
-  explicit TermColumns(const ir::Task& task)
-      : column_of_object(task.objects.size(), -1) {
-    std::map<std::string, int> index;
-    auto column = [&](const std::string& name) {
-      auto [it, added] = index.emplace(name, static_cast<int>(names.size()));
-      if (added) names.push_back(name);
-      return it->second;
-    };
-    for (const ir::Term& term : task.terms) {
-      const ir::TaskMap& map = term.map;
-      if (map.kind != ir::MapKind::kDistance ||
-          term.potential.kind != ir::PotentialKind::kFiras) {
-        column_of_term.push_back(column(term.name));
-        continue;
-      }
-      column_of_term.push_back(-1);
-      if (map.is_selection() && map.pair_count <= 0) continue;
-      for (int k : natmo::selected_objects(
-               map, static_cast<int>(task.objects.size()))) {
-        if (column_of_object[k] < 0) {
-          column_of_object[k] = column("avoid_" + task.objects[k].name);
-        }
-      }
-    }
-  }
-};
-
-std::string csv_header(const ArmModel& model, const TermColumns& columns) {
-  std::string header = "t";
-  for (int i = 0; i < model.dof(); ++i) header += fmt::format(",q{}", i);
-  for (int i = 0; i < model.dof(); ++i) header += fmt::format(",qd{}", i);
-  for (int i = 0; i < model.dof(); ++i) header += fmt::format(",tau{}", i);
-  header += ",potential,kinetic,energy,mode";
-  for (const std::string& name : columns.names) header += "," + name;
-  return header + "\n";
-}
-
 class RunWriter : public RunObserver {
  public:
   RunWriter(const ArmModel& model, const ir::Task& task,
             const RunOptions& options, double duration)
-      : columns_(task), duration_(duration), quiet_(options.quiet) {
+      : log_(model, task), duration_(duration), quiet_(options.quiet) {
     progress_ = !options.quiet && isatty(STDERR_FILENO);
-    column_values_.resize(columns_.names.size());
     if (!options.out.empty()) {
       // Opened before the run starts: a folder that takes no files fails
       // at once, not after the run.
@@ -130,32 +90,14 @@ class RunWriter : public RunObserver {
         throw OutputError(fmt::format(
             "--out: {}; give --out a folder that can be written to", e.what()));
       }
-      csv_->write(csv_header(model, columns_));
+      csv_->write(log_.header());
     }
   }
 
   void on_sample(const Sample& s) override {
     if (csv_) {
       line_.clear();
-      fmt::format_to(std::back_inserter(line_), "{}", s.t);
-      for (double v : s.q) fmt::format_to(std::back_inserter(line_), ",{}", v);
-      for (double v : s.qd) fmt::format_to(std::back_inserter(line_), ",{}", v);
-      for (double v : s.tau)
-        fmt::format_to(std::back_inserter(line_), ",{}", v);
-      fmt::format_to(std::back_inserter(line_), ",{},{},{},{}", s.potential,
-                     s.kinetic, s.energy, s.mode);
-      std::fill(column_values_.begin(), column_values_.end(), 0.0);
-      for (Eigen::Index i = 0; i < s.term_values.size(); ++i) {
-        const int column = columns_.column_of_term[i];
-        if (column >= 0) column_values_[column] += s.term_values[i];
-      }
-      for (Eigen::Index k = 0; k < s.object_values.size(); ++k) {
-        const int column = columns_.column_of_object[k];
-        if (column >= 0) column_values_[column] += s.object_values[k];
-      }
-      for (double v : column_values_)
-        fmt::format_to(std::back_inserter(line_), ",{}", v);
-      line_.push_back('\n');
+      log_.append_row(s, line_);
       // Whole lines only, so that an interrupted run leaves a valid file.
       // A failed write ends the run (it is reported after it): the
       // trajectory it was for is lost anyway.
@@ -196,7 +138,7 @@ class RunWriter : public RunObserver {
     std::fflush(stderr);
   }
 
-  TermColumns columns_;
+  TrajectoryLog log_;
   double duration_;
   bool quiet_;
   bool progress_ = false;
@@ -205,55 +147,8 @@ class RunWriter : public RunObserver {
   std::unique_ptr<OutputFile> csv_;
   std::string write_error_;
   std::string line_;
-  std::vector<double> column_values_;
   long lines_ = 0;
 };
-
-nlohmann::ordered_json vector_json(const Eigen::VectorXd& v) {
-  nlohmann::ordered_json out = nlohmann::ordered_json::array();
-  for (double x : v) out.push_back(x);
-  return out;
-}
-
-// summary.json's "limits": per kind the per-joint peaks, limits (null:
-// none) and ratios, the largest ratio and its joint, the control samples
-// beyond; and the first violation.
-nlohmann::ordered_json limits_json(const ArmModel& model,
-                                   const LimitReport& limits) {
-  auto limit_value = [](double v) {
-    return v < 1e299 ? nlohmann::ordered_json(v) : nlohmann::ordered_json();
-  };
-  nlohmann::ordered_json j;
-  for (const LimitKind kind : enum_values<LimitKind>()) {
-    const LimitPeaks& p = limits.of(kind);
-    nlohmann::ordered_json joints = nlohmann::ordered_json::array();
-    for (Eigen::Index i = 0; i < p.peak.size(); ++i) {
-      joints.push_back({{"joint", model.joints[i].name},
-                        {"peak", p.peak[i]},
-                        {"limit", limit_value(p.limit[i])},
-                        {"ratio", p.ratio[i]}});
-    }
-    j[std::string(to_string(kind))] = {
-        {"joints", joints},
-        {"max_ratio", p.max_ratio},
-        {"max_joint", p.max_joint >= 0 ? nlohmann::ordered_json(
-                                             model.joints[p.max_joint].name)
-                                       : nlohmann::ordered_json()},
-        {"violation_samples", p.violation_samples}};
-  }
-  j["within"] = limits.within();
-  if (limits.first_violation) {
-    const LimitViolation& v = *limits.first_violation;
-    j["first_violation"] = {{"t", v.t},
-                            {"joint", v.joint_name},
-                            {"kind", std::string(to_string(v.kind))},
-                            {"value", v.value},
-                            {"limit", v.limit}};
-  } else {
-    j["first_violation"] = nullptr;
-  }
-  return j;
-}
 
 // One line: the peak ratio of each kind that has limits.
 std::string limits_text(const ArmModel& model, const LimitReport& limits) {
@@ -271,155 +166,6 @@ std::string limits_text(const ArmModel& model, const LimitReport& limits) {
       s += fmt::format(" EXCEEDED at {} samples", p.violation_samples);
   }
   return s + "\n";
-}
-
-nlohmann::ordered_json summary_json(const std::string& file,
-                                    const ir::Task& task, const ArmModel& model,
-                                    const RunResult& r,
-                                    const SimulationOptions& sim,
-                                    const ReplanOptions& replan,
-                                    const RunOptions& options) {
-  nlohmann::ordered_json j;
-  j["file"] = file;
-  j["task"] = task.name;
-  j["robot"] = model.name;
-  j["status"] = std::string(to_string(r.status));
-  j["end_time"] = r.end_time;
-  j["time_to_converge"] = r.time_to_converge
-                              ? nlohmann::ordered_json(*r.time_to_converge)
-                              : nlohmann::ordered_json();
-  nlohmann::ordered_json errors = nlohmann::ordered_json::array();
-  for (const GoalError& e : r.final_errors) {
-    errors.push_back({{"term", e.name},
-                      {"kind", std::string(to_string(e.kind))},
-                      {"error", e.error},
-                      {"tolerance", e.tolerance},
-                      {"unit", std::string(e.unit())},
-                      {"met", e.met()}});
-  }
-  j["final_errors"] = errors;
-  j["limits"] = limits_json(model, r.limits);
-  j["final_speed"] = r.final_speed;
-  j["final_q"] = vector_json(r.final_q);
-  j["final_qd"] = vector_json(r.final_qd);
-  nlohmann::ordered_json events = nlohmann::ordered_json::array();
-  for (const StallEvent& s : r.stalls) {
-    nlohmann::ordered_json e;
-    e["type"] = "stall";
-    e["t"] = s.t;
-    e["window_start"] = s.window_start;
-    e["class"] = std::string(to_string(s.diagnosis.kind));
-    const StallDiagnosis& d = s.diagnosis;
-    e["reason"] = d.reason;
-    e["figures"] = {
-        {"potential", d.potential},
-        {"goal_gradient_norm", d.goal_gradient_norm},
-        {"total_gradient_norm", d.total_gradient_norm},
-        {"pull_scale", d.pull_scale},
-        {"hessian_min_eigenvalue", d.hessian_min_eigenvalue},
-        {"hessian_max_eigenvalue", d.hessian_max_eigenvalue},
-        {"goal", d.goal},
-        {"jacobian_min_singular_value", d.jacobian_min_singular_value},
-        {"jacobian_max_singular_value", d.jacobian_max_singular_value},
-        {"task_gradient_norm", d.task_gradient_norm},
-        {"pull_ratio", d.pull_ratio},
-        {"joint", d.joint_name},
-        {"limit_distance", d.limit_distance},
-        {"goal_push", d.goal_push}};
-    e["q"] = vector_json(s.q);
-    events.push_back(e);
-  }
-  for (const CollisionEvent& c : r.collisions) {
-    events.push_back({{"type", "collision"},
-                      {"t", c.t},
-                      {"end_time", c.end_time},
-                      {"link", c.link},
-                      {"object", c.object_name},
-                      {"depth", c.depth}});
-  }
-  if (r.divergence) {
-    events.push_back({{"type", "divergence"},
-                      {"t", r.divergence->t},
-                      {"reason", r.divergence->reason},
-                      {"q", vector_json(r.divergence->q)},
-                      {"qd", vector_json(r.divergence->qd)}});
-  }
-  j["events"] = events;
-  if (task.replan.enabled || !r.replans.empty()) {
-    nlohmann::ordered_json replans = nlohmann::ordered_json::array();
-    for (const ReplanEvent& p : r.replans) {
-      replans.push_back(
-          {{"index", p.index},
-           {"t", p.t},
-           {"cause", std::string(to_string(p.cause))},
-           {"planner", std::string(to_string(p.planner))},
-           {"plan_status", std::string(to_string(p.status))},
-           {"planning_time", p.planning_time},
-           {"ik_time", p.ik_time},
-           {"simplify_time", p.simplify_time},
-           {"ik_solutions", p.ik_solutions},
-           {"path_length", p.path_length},
-           {"waypoints", p.waypoints},
-           {"path_duration", p.path_duration},
-           {"corner_deviation", p.corner_deviation},
-           {"start_offset", p.start_offset},
-           {"outcome",
-            p.outcome ? std::string(to_string(*p.outcome)) : std::string()},
-           {"end_time", p.end_time >= 0 ? nlohmann::ordered_json(p.end_time)
-                                        : nlohmann::ordered_json()},
-           {"message", p.message}});
-    }
-    j["replans"] = replans;
-  }
-  j["failure"] = r.failure.empty() ? nlohmann::ordered_json()
-                                   : nlohmann::ordered_json(r.failure);
-  j["energy"] = {{"initial", r.energy.initial},
-                 {"final", r.energy.final},
-                 {"max_increase", r.energy.max_increase},
-                 {"max_increase_time", r.energy.max_increase_time},
-                 {"max_increase_relative", r.energy.max_increase_relative},
-                 {"gravity_included", r.energy.gravity_included},
-                 {"exact", r.energy.exact},
-                 {"note", r.energy.note}};
-  j["steps"] = r.steps;
-  j["control_samples"] = r.control_samples;
-  j["saturated_samples"] = r.saturated_samples;
-  j["governed_samples"] = r.governed_samples;
-  j["stop_hits"] = r.stop_hits;
-  j["wall_seconds"] = r.wall_seconds;
-  j["real_time_factor"] = r.real_time_factor();
-  j["settings"] = {{"duration", sim.duration},
-                   {"dt", sim.dt},
-                   {"control_period", sim.control_period},
-                   {"integrator", std::string(to_string(sim.integrator))},
-                   {"seed", sim.seed},
-                   {"payload_mass", sim.plant.payload.mass},
-                   {"payload_known", options.payload_known},
-                   {"friction", sim.plant.friction},
-                   {"encoder_resolution", sim.plant.encoder_resolution},
-                   {"velocity_noise", sim.plant.velocity_noise},
-                   {"delay", sim.plant.delay},
-                   {"joint_stops", sim.plant.joint_stops},
-                   {"gravity", std::string(ir::to_string(task.gravity))}};
-  if (task.replan.enabled) {
-    j["settings"]["replan"] = {
-        {"planner", std::string(to_string(task.replan.planner))},
-        {"time", task.replan.time},
-        {"attempts", task.replan.attempts},
-        {"ahead", task.replan.ahead},
-        {"limit_fraction", sim.follow.limit_fraction},
-        {"tracking_frequency", sim.follow.tracking_frequency},
-        {"final_distance", sim.follow.final_distance},
-        {"hold_timeout", sim.follow.hold_timeout},
-        {"margin", replan.margin},
-        {"resolution", replan.resolution},
-        {"waypoint_spacing", replan.waypoint_spacing}};
-  }
-  j["settings"]["goal_influence_cap"] = sim.goal_influence_cap;
-  j["settings"]["no_progress_window"] = sim.no_progress_window;
-  j["settings"]["slow_progress_window"] = sim.slow_progress_window;
-  j["settings"]["slow_progress_fraction"] = sim.slow_progress_fraction;
-  return j;
 }
 
 std::string human_summary(const ir::Task& task, const ArmModel& model,
@@ -483,13 +229,14 @@ int run_task(const RunOptions& options) {
   const ir::Task& task = *loaded.task;
 
   // The analysis's run-time warning for this run's control period: the arm
-  // would chatter (check --explain has the rest).
+  // would chatter (check --explain has the rest, and so has the report).
+  compiler::AnalysisOptions analysis_options;
+  analysis_options.control_period = options.control_period;
+  analysis_options.task_potential = natmo::evaluate_task_potential;
+  const compiler::StabilityReport analysis =
+      compiler::analyze(task, loaded.arm.get(), analysis_options);
   {
-    compiler::AnalysisOptions analysis;
-    analysis.control_period = options.control_period;
-    const compiler::StabilityReport report =
-        compiler::analyze(task, loaded.arm.get(), analysis);
-    for (const compiler::Finding& f : report.findings) {
+    for (const compiler::Finding& f : analysis.findings) {
       if (f.id != ir::FindingId::kSampledDamping &&
           f.id != ir::FindingId::kSampledStiffness)
         continue;
@@ -507,6 +254,7 @@ int run_task(const RunOptions& options) {
     throw UsageError("--control-period: " + problem);
   }
   sim.seed = options.seed;
+  sim.log_every = static_cast<int>(options.log_every);
   const auto integrator = parse_integrator(options.integrator);
   if (!integrator) {
     throw UsageError(fmt::format("--integrator: '{}' is not one of rk4, euler",
@@ -570,16 +318,18 @@ int run_task(const RunOptions& options) {
     create_output_folder(options.out, "--out");
   }
   if (!options.out.empty()) {
-    // A previous run's summary must not sit beside this run's trajectory
-    // (trajectory.csv itself is truncated when opened). Only a file: a
-    // device in its place is the user's choice.
-    const std::filesystem::path stale =
-        std::filesystem::path(options.out) / "summary.json";
-    std::error_code ec;
-    if (std::filesystem::is_regular_file(stale, ec) &&
-        !std::filesystem::remove(stale, ec)) {
-      throw OutputError(fmt::format("cannot remove the previous '{}': {}",
-                                    stale.string(), ec.message()));
+    // A previous run's summary, scene and report must not sit beside this
+    // run's trajectory (trajectory.csv itself is truncated when opened).
+    // Only files: a device in their place is the user's choice.
+    for (const char* name : {"summary.json", "scene.json", "report.html"}) {
+      const std::filesystem::path stale =
+          std::filesystem::path(options.out) / name;
+      std::error_code ec;
+      if (std::filesystem::is_regular_file(stale, ec) &&
+          !std::filesystem::remove(stale, ec)) {
+        throw OutputError(fmt::format("cannot remove the previous '{}': {}",
+                                      stale.string(), ec.message()));
+      }
     }
   }
 
@@ -594,11 +344,21 @@ int run_task(const RunOptions& options) {
     writer.finish();
   }
 
-  const nlohmann::ordered_json summary = summary_json(
-      options.file, task, controller_model, result, sim, replan, options);
+  const nlohmann::ordered_json summary =
+      summary_json(options.file, task, controller_model, result, sim, replan,
+                   options.payload_known);
   if (!options.out.empty()) {
-    write_output_file(std::filesystem::path(options.out) / "summary.json",
-                      format_json(summary) + "\n");
+    const std::filesystem::path out(options.out);
+    write_output_file(
+        out / "scene.json",
+        format_json(scene_json(controller_model, task, &analysis)) + "\n");
+    write_output_file(out / "summary.json", format_json(summary) + "\n");
+    if (report_built_in()) {
+      write_run_report(out, out / "report.html");
+    } else {
+      std::cerr << "natmo: warning: no report.html: "
+                << report_missing_message() << "\n";
+    }
   }
   if (options.json) {
     std::cout << format_json(summary) << "\n";
@@ -642,8 +402,14 @@ Command add_run_command(CLI::App& natmo) {
          "--planner-budget", options->planner_budget,
          "Each replan's planner stops after N state checks instead of the task's `within` time: the same result on any machine")
       ->check(whole_number_in(1, kMaxPlannerBudget));
-  app->add_option("--out", options->out,
-                  "Write DIR/trajectory.csv and DIR/summary.json");
+  app->add_option(
+      "--out", options->out,
+      "Write DIR/trajectory.csv, DIR/summary.json, DIR/scene.json and DIR/report.html (open it in a browser)");
+  app->add_option(
+         "--log-every", options->log_every,
+         "A row of trajectory.csv every N control samples (and the last)")
+      ->capture_default_str()
+      ->check(whole_number_in(1, 1000000));
   app->add_flag("--quiet", options->quiet, "No progress bar and no summary");
   app->add_flag("--json", options->json, "Print the summary as JSON");
   app->add_option(

@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <csignal>
 #include <cstdio>
@@ -41,6 +42,9 @@
 #include "natmo/runtime/expectations.hpp"
 #include "option_checks.hpp"
 #include "output_file.hpp"
+#include "report_html.hpp"
+#include "run_files.hpp"
+#include "trajectory_log.hpp"
 
 namespace natmo::cli {
 namespace {
@@ -57,6 +61,7 @@ struct TestOptions {
   std::vector<std::string> paths;
   int jobs = 0;  // 0: the machine's hardware threads
   std::string junit;
+  std::string report;  // the HTML index of every case
   std::string filter;
   double duration = -1.0;   // s; <= 0: from each task's expectations
   long planner_budget = 0;  // state checks per replan; 0: the task's time
@@ -461,6 +466,110 @@ std::string format_line(const std::string& path, const Line& l) {
                      l.message);
 }
 
+// ---- The HTML report ----
+
+// trajectory.csv's rows of a replayed run, in memory: every `stride`-th
+// and the last, so that a long run stays within the report's frames.
+class ReplayRecorder : public RunObserver {
+ public:
+  ReplayRecorder(const ArmModel& model, const ir::Task& task, long stride)
+      : log_(model, task), stride_(stride) {
+    csv_ = log_.header();
+  }
+  void on_sample(const Sample& s) override {
+    last_.clear();
+    log_.append_row(s, last_);
+    last_kept_ = rows_++ % stride_ == 0;
+    if (last_kept_) csv_ += last_;
+  }
+  std::string csv() const { return last_kept_ ? csv_ : csv_ + last_; }
+
+ private:
+  TrajectoryLog log_;
+  long stride_;
+  long rows_ = 0;
+  bool last_kept_ = true;
+  std::string csv_, last_;
+};
+
+// A failed task's run again, recorded: the run from the task's start, else
+// the first of the failed sampled expectation's set.
+struct Replay {
+  const FileJob* file = nullptr;
+  const TaskJob* task = nullptr;
+  int run = -1;
+  nlohmann::ordered_json data;
+};
+
+int replay_run(const TaskJob& task, int failed_expectation) {
+  if (task.plan.nominal_run >= 0) return task.plan.nominal_run;
+  const int set =
+      task.plan.set_of[static_cast<std::size_t>(failed_expectation)];
+  return set >= 0 ? task.plan.sets[static_cast<std::size_t>(set)].first_run
+                  : -1;
+}
+
+void record_replay(Replay& replay, const ReplanOptions& replan) {
+  const ArmModel& arm = *replay.file->arm;
+  const ir::Task& task = *replay.task->task;
+  const ExpectationPlan& plan = replay.task->plan;
+  const PlannedRun& planned = plan.runs[static_cast<std::size_t>(replay.run)];
+  const SimulationOptions& sim = plan.options.simulation;
+  const double samples = planned.duration / sim.control_period;
+  const long stride =
+      std::max(1L, static_cast<long>(std::ceil(samples / kReportFrames)));
+  ReplayRecorder recorder(arm, task, stride);
+  const RunRecord record = execute_run(arm, task, plan, replay.run, &recorder);
+  SimulationOptions shown = sim;
+  shown.duration = planned.duration;
+  std::vector<std::string> notes = {fmt::format(
+      "Run {} of the task, simulated again for this replay{}.", replay.run + 1,
+      replan.check_budget > 0 ? ""
+                              : " (a planner bounded by time, not "
+                                "--planner-budget, may plan differently)")};
+  if (!record.error.empty()) notes.push_back("The run failed: " + record.error);
+  std::istringstream csv(recorder.csv());
+  replay.data =
+      run_report_data(fmt::format("{}: {}", replay.file->path, task.name), csv,
+                      summary_json(replay.file->path, task, arm, record.result,
+                                   shown, replan, false),
+                      scene_json(arm, task, nullptr), std::move(notes));
+}
+
+std::string test_report_page(const std::vector<FileReport>& files,
+                             const Counts& counts,
+                             std::vector<Replay>& replays) {
+  nlohmann::ordered_json cases = nlohmann::ordered_json::array();
+  for (const FileReport& f : files) {
+    for (const Line& l : f.lines) {
+      int replay = -1;
+      for (std::size_t k = 0; k < replays.size(); ++k) {
+        if (replays[k].file->path == f.path &&
+            replays[k].task->task->name == l.label &&
+            l.verdict == Verdict::kFail)
+          replay = static_cast<int>(k);
+      }
+      cases.push_back({{"file", f.path},
+                       {"line", l.line},
+                       {"label", l.label},
+                       {"text", l.text},
+                       {"verdict", std::string(to_string(l.verdict))},
+                       {"message", l.message},
+                       {"replay", replay}});
+    }
+  }
+  nlohmann::ordered_json data;
+  data["kind"] = "test";
+  data["title"] = "natmo test";
+  data["counts"] = {{"passed", counts.passed},
+                    {"failed", counts.failed},
+                    {"skipped", counts.skipped}};
+  data["cases"] = cases;
+  data["replays"] = nlohmann::ordered_json::array();
+  for (Replay& r : replays) data["replays"].push_back(std::move(r.data));
+  return report_page(data);
+}
+
 int run_tests(const TestOptions& options) {
   const auto begin = std::chrono::steady_clock::now();
   if (options.paths.empty())
@@ -473,6 +582,20 @@ int run_tests(const TestOptions& options) {
   std::vector<std::string> paths = find_task_files(options.paths);
   g_test_interrupted.store(false);
   InterruptHandlers handlers(on_test_interrupt);
+  if (!options.report.empty() && !report_built_in()) {
+    fmt::print(stderr, "natmo: error: --report: {}\n",
+               report_missing_message());
+    return kExitFailure;
+  }
+  std::unique_ptr<OutputFile> report_file;
+  if (!options.report.empty()) {
+    try {
+      report_file = std::make_unique<OutputFile>(options.report,
+                                                 OutputFile::Mode::kAtomic);
+    } catch (const OutputError& e) {
+      throw UsageError(fmt::format("--report: {}", e.what()));
+    }
+  }
   std::unique_ptr<OutputFile> junit;
   if (!options.junit.empty()) {
     // Opened first, so that an unwritable path fails before the runs; it
@@ -579,6 +702,7 @@ int run_tests(const TestOptions& options) {
 
   Counts counts;
   std::vector<FileReport> reports;
+  std::vector<Replay> replays;
   for (FileJob* file : kept) {
     FileReport report{file->path, file->lines, file->seconds};
     for (const Line& l : file->lines) {
@@ -595,8 +719,15 @@ int run_tests(const TestOptions& options) {
       double seconds = 0.0;
       for (const RunRecord& r : task->records) seconds += r.result.wall_seconds;
       report.seconds += seconds;
-      for (const ExpectationOutcome& o : judge_expectations(
-               *file->arm, *task->task, task->plan, task->records)) {
+      const std::vector<ExpectationOutcome> outcomes = judge_expectations(
+          *file->arm, *task->task, task->plan, task->records);
+      for (std::size_t k = 0; k < outcomes.size(); ++k) {
+        const ExpectationOutcome& o = outcomes[k];
+        if (o.verdict == Verdict::kFail && report_file &&
+            (replays.empty() || replays.back().task != task.get())) {
+          const int run = replay_run(*task, static_cast<int>(k));
+          if (run >= 0) replays.push_back({file, task.get(), run, {}});
+        }
         Line l{o.verdict, o.loc.line, task->task->name, o.text, o.message};
         std::cout << format_line(file->path, l);
         counts.add(l.verdict);
@@ -611,6 +742,13 @@ int run_tests(const TestOptions& options) {
   if (junit) {
     junit->write(junit_xml(reports));
     junit->commit();
+  }
+  if (report_file) {
+    parallel_for(static_cast<int>(replays.size()), jobs, [&](int i) {
+      record_replay(replays[static_cast<std::size_t>(i)], replan);
+    });
+    report_file->write(test_report_page(reports, counts, replays));
+    report_file->commit();
   }
   std::size_t task_count = 0;
   for (FileJob* file : kept) task_count += file->tasks.size();
@@ -645,6 +783,9 @@ Command add_test_command(CLI::App& natmo) {
                   "Simulations in parallel (default: the machine's cores)")
       ->check(CLI::NonNegativeNumber);
   app->add_option("--junit", options->junit, "Write a JUnit XML report here");
+  app->add_option(
+      "--report", options->report,
+      "Write an HTML index of every case here, with a 3D replay of each failed task (open it in a browser)");
   app->add_option("--filter", options->filter,
                   "Keep files whose path, or tasks whose name, contains TEXT");
   app->add_option(

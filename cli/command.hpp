@@ -35,6 +35,7 @@ Command add_check_command(CLI::App& natmo);    // cmd_check.cpp
 Command add_compile_command(CLI::App& natmo);  // cmd_compile.cpp
 Command add_fmt_command(CLI::App& natmo);      // cmd_fmt.cpp
 Command add_run_command(CLI::App& natmo);      // cmd_run.cpp
+Command add_report_command(CLI::App& natmo);   // cmd_report.cpp
 Command add_test_command(CLI::App& natmo);     // cmd_test.cpp
 Command add_bench_command(CLI::App& natmo);    // cmd_bench.cpp
 

@@ -36,8 +36,8 @@ int main(int argc, char** argv) {
   std::vector<Command> commands = {
       natmo::cli::add_inspect_command(app), natmo::cli::add_check_command(app),
       natmo::cli::add_compile_command(app), natmo::cli::add_fmt_command(app),
-      natmo::cli::add_run_command(app),     natmo::cli::add_test_command(app),
-      natmo::cli::add_bench_command(app),
+      natmo::cli::add_run_command(app),     natmo::cli::add_report_command(app),
+      natmo::cli::add_test_command(app),    natmo::cli::add_bench_command(app),
   };
 
   try {

@@ -13,8 +13,9 @@ add_custom_command(
   OUTPUT ${NATMO_EMBEDDED_ROBOTS_CPP}
   COMMAND ${CMAKE_COMMAND} -DOUTPUT=${NATMO_EMBEDDED_ROBOTS_CPP}
           "-DINPUTS=${NATMO_ROBOT_FILES_ARG}"
-          -P ${PROJECT_SOURCE_DIR}/cmake/embed_robots.cmake
-  DEPENDS ${NATMO_ROBOT_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_robots.cmake
+          -DFUNCTION=embedded_robots
+          -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+  DEPENDS ${NATMO_ROBOT_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
   COMMENT "Embedding built-in robot models"
   VERBATIM)
 

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian packages natmo needs (skipping what is there), builds in
-# Release into build/, and runs the main job on an embedded default.
+# Release into build/ (with the HTML report: the configure runs `npm ci` for
+# report/web's pinned libraries, into build/report_web), and runs the main
+# job on an embedded default.
 # NATMO_BOOTSTRAP_NO_RUN=1 skips that last run; NATMO_BOOTSTRAP_INSTALL_ONLY=1
 # stops after installing the packages.
 set -euo pipefail
@@ -15,10 +17,15 @@ packages=(
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   catch2 libbenchmark-dev liborocos-kdl-dev
   pybind11-dev python3-dev python3-numpy python3-pytest
+  nodejs npm chromium
 )
 
+# A command already on PATH stands for its package (e.g. node and npm from
+# NodeSource instead of Debian's nodejs and npm).
+declare -A provided_by=([nodejs]=node [npm]=npm [chromium]=chromium)
 missing=()
 for p in "${packages[@]}"; do
+  command -v "${provided_by[$p]:-/nonexistent}" >/dev/null 2>&1 && continue
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if [ ${#missing[@]} -gt 0 ]; then

@@ -811,3 +811,224 @@ TEST_CASE("run in a reused --out folder leaves no summary of a previous run",
   fs::remove_all(out);
   fs::remove(task);
 }
+
+namespace {
+
+// The lines of a CSV file, split at commas.
+std::vector<std::vector<std::string>> csv_rows(const fs::path& path) {
+  std::vector<std::vector<std::string>> rows;
+  std::istringstream lines(natmo_test::read_text(path));
+  std::string line;
+  while (std::getline(lines, line)) {
+    std::vector<std::string> fields;
+    std::stringstream items(line);
+    std::string item;
+    while (std::getline(items, item, ',')) fields.push_back(item);
+    rows.push_back(fields);
+  }
+  return rows;
+}
+
+// The data a report page carries (script#natmo-data), parsed.
+Json report_data(const fs::path& page) {
+  const std::string html = natmo_test::read_text(page);
+  const std::string open =
+      "<script type=\"application/json\" id=\"natmo-data\">";
+  const auto begin = html.find(open);
+  REQUIRE(begin != std::string::npos);
+  const auto end = html.find("</script>", begin);
+  REQUIRE(end != std::string::npos);
+  return Json::parse(
+      html.substr(begin + open.size(), end - begin - open.size()));
+}
+
+fs::path reach_task_2r() {
+  const fs::path path = temp_path(".natmo");
+  std::ofstream(path) << "use robot planar2r\n"
+                         "task reach {\n"
+                         "  start q [0.2, 0.4]\n"
+                         "  goal q [0.5, -0.3] stiffness 20\n"
+                         "  damping 8\n"
+                         "  gravity compensate\n"
+                         "}\n";
+  return path;
+}
+
+bool built_with_report() {
+  const RunResult probe = run_natmo({"report", "/nonexistent"});
+  if (probe.status == 1 &&
+      probe.err.find("built without the HTML report") != std::string::npos) {
+    WARN("natmo was built without the HTML report: its checks are skipped");
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+TEST_CASE(
+    "run --out names the columns with their units, logs the tip and the goal "
+    "errors, and thins the rows with --log-every",
+    "[cli]") {
+  const fs::path task = reach_task_2r();
+  const fs::path out = temp_path("_log");
+  const RunResult run = run_natmo({"run", task.string(), "--quiet",
+                                   "--duration", "0.2", "--out", out.string()});
+  INFO("stderr: " << run.err);
+  REQUIRE(run.status == 1);  // 0.2 s: not there yet
+  const auto rows = csv_rows(out / "trajectory.csv");
+  REQUIRE(rows.size() == 201);  // the header, t = 0 ... 0.2 s at 1 ms
+  const std::vector<std::string> header = {"t [s]",
+                                           "q:joint1 [rad]",
+                                           "q:joint2 [rad]",
+                                           "qd:joint1 [rad/s]",
+                                           "qd:joint2 [rad/s]",
+                                           "tau:joint1 [N m]",
+                                           "tau:joint2 [N m]",
+                                           "potential [J]",
+                                           "kinetic [J]",
+                                           "energy [J]",
+                                           "mode",
+                                           "term:reach_goal [J]",
+                                           "tip_x [m]",
+                                           "tip_y [m]",
+                                           "tip_z [m]",
+                                           "error:reach_goal [rad]"};
+  CHECK(rows[0] == header);
+  // The tip and the error columns against the library.
+  const natmo::ArmModel model = natmo::builtin_robot("planar2r");
+  natmo::ArmData data(model);
+  for (std::size_t r : {std::size_t{1}, std::size_t{100}, rows.size() - 1}) {
+    INFO("row " << r);
+    REQUIRE(rows[r].size() == header.size());
+    const Eigen::Vector2d q(std::stod(rows[r][1]), std::stod(rows[r][2]));
+    natmo::forward_kinematics(model, data, q);
+    const Eigen::Vector3d tip =
+        natmo::frame_pose(model, data, model.tip_frame).translation();
+    for (int k = 0; k < 3; ++k)
+      CHECK(std::abs(std::stod(rows[r][12 + k]) - tip[k]) < 1e-12);
+    CHECK(std::abs(std::stod(rows[r][15]) -
+                   (q - Eigen::Vector2d(0.5, -0.3)).norm()) < 1e-12);
+  }
+  const Json scene = Json::parse(natmo_test::read_text(out / "scene.json"));
+  CHECK(scene["robot"]["joints"].size() == 2);
+  CHECK(scene["robot"]["joints"][0]["name"] == "joint1");
+  CHECK(scene["goals"][0]["kind"] == "joints");
+
+  // Every 7th control sample, and the last.
+  const RunResult thin =
+      run_natmo({"run", task.string(), "--quiet", "--duration", "0.2",
+                 "--log-every", "7", "--out", out.string()});
+  REQUIRE(thin.status == 1);
+  const auto thinned = csv_rows(out / "trajectory.csv");
+  CHECK(thinned.size() == 1 + 29 + 1);  // samples 0, 7, ..., 196, and 200
+  CHECK(thinned[2][0] == rows[8][0]);
+  CHECK(thinned.back()[0] == rows.back()[0]);
+  CHECK(run_natmo({"run", task.string(), "--log-every", "0"}).status == 2);
+  fs::remove_all(out);
+  fs::remove(task);
+}
+
+TEST_CASE("report rebuilds a run folder's page, an older natmo's too",
+          "[cli]") {
+  if (!built_with_report()) return;
+  const fs::path task = reach_task_2r();
+  const fs::path out = temp_path("_report");
+  const RunResult run = run_natmo({"run", task.string(), "--quiet",
+                                   "--duration", "4", "--out", out.string()});
+  INFO("stderr: " << run.err);
+  REQUIRE(run.status <= 1);
+  REQUIRE(fs::exists(out / "report.html"));
+  fs::remove(out / "report.html");
+  const RunResult report = run_natmo({"report", out.string()});
+  INFO("report stderr: " << report.err);
+  REQUIRE(report.status == 0);
+  const Json data = report_data(out / "report.html");
+  const std::size_t rows = csv_rows(out / "trajectory.csv").size() - 1;
+  CHECK(data["kind"] == "run");
+  CHECK(data["trajectory"]["rows_logged"] == rows);
+  // 4001 rows, at most 3000 frames: every 2nd row and the last.
+  CHECK(data["trajectory"]["stride"] == 2);
+  CHECK(data["trajectory"]["t"].size() == (rows + 1) / 2);
+  CHECK(data["trajectory"]["q"].size() == 2);
+  CHECK(data["trajectory"]["errors"][0]["name"] == "reach_goal");
+  CHECK(data["scene"]["robot"]["name"] == "planar2r");
+
+  // An older natmo's folder: bare names, no tip or errors, no scene.json,
+  // no summary.json, and a last line cut short.
+  const fs::path old = temp_path("_old");
+  fs::create_directories(old);
+  std::ofstream(old / "trajectory.csv")
+      << "t,q0,q1,qd0,qd1,tau0,tau1,potential,kinetic,energy,mode,goal\n"
+         "0,0.2,0.4,0,0,1,2,0.5,0,0.5,law,0.5\n"
+         "0.001,0.21,0.39,0.1,-0.1,1,2,0.4,0.1,0.5,law,0.4\n"
+         "0.002,0.22,0.38,0.1,-0.1,1,2,0.3,0.2,0.5,law,0.3\n"
+         "0.003,0.2";
+  const RunResult old_report = run_natmo({"report", old.string()});
+  INFO("old report stderr: " << old_report.err);
+  REQUIRE(old_report.status == 0);
+  const Json old_data = report_data(old / "report.html");
+  CHECK(old_data["trajectory"]["rows_logged"] == 3);
+  CHECK(old_data["trajectory"]["q"][1] == Json::array({0.4, 0.39, 0.38}));
+  CHECK(old_data["trajectory"]["terms"][0]["name"] == "goal");
+  CHECK(old_data["trajectory"]["tip"].is_null());
+  CHECK(old_data["scene"].is_null());
+  CHECK(old_data["notes"].size() == 3);  // no summary, no scene, a cut line
+
+  // Not a run folder: bad input.
+  const RunResult none = run_natmo({"report", temp_path("_none").string()});
+  CHECK(none.status == 2);
+  CHECK_THAT(none.err, Catch::Contains("is not a run folder"));
+  fs::remove_all(old);
+  fs::create_directories(old);
+  const RunResult empty = run_natmo({"report", old.string()});
+  CHECK(empty.status == 2);
+  CHECK_THAT(empty.err, Catch::Contains("has no trajectory.csv"));
+  fs::remove_all(old);
+  fs::remove_all(out);
+  fs::remove(task);
+}
+
+TEST_CASE("test --report indexes every case, with a replay of each failed one",
+          "[cli]") {
+  if (!built_with_report()) return;
+  const fs::path task = temp_path(".natmo");
+  std::ofstream(task) << "use robot planar2r\n"
+                         "task quick {\n"
+                         "  start q [0.2, 0.4]\n"
+                         "  goal q [0.5, -0.3] stiffness 20\n"
+                         "  damping 8\n"
+                         "  gravity compensate\n"
+                         "  expect converged within 3 s tolerance 0.01\n"
+                         "}\n"
+                         "task too_quick {\n"
+                         "  start q [0.2, 0.4]\n"
+                         "  goal q [0.5, -0.3] stiffness 20\n"
+                         "  damping 8\n"
+                         "  gravity compensate\n"
+                         "  expect converged within 0.1 s tolerance 0.01\n"
+                         "}\n";
+  const fs::path page = temp_path(".html");
+  const RunResult run =
+      run_natmo({"test", task.string(), "--report", page.string()});
+  INFO("stdout: " << run.out << "\nstderr: " << run.err);
+  CHECK(run.status == 1);
+  const Json data = report_data(page);
+  CHECK(data["kind"] == "test");
+  REQUIRE(data["cases"].size() == 2);
+  CHECK(data["counts"]["passed"] == 1);
+  CHECK(data["counts"]["failed"] == 1);
+  REQUIRE(data["replays"].size() == 1);
+  for (const Json& c : data["cases"]) {
+    INFO(c.dump());
+    CHECK(c["text"].get<std::string>().find("expect converged") == 0);
+    CHECK(c["replay"] == (c["verdict"] == "FAIL" ? 0 : -1));
+  }
+  const Json& replay = data["replays"][0];
+  CHECK(replay["summary"]["task"] == "too_quick");
+  CHECK(replay["trajectory"]["t"].size() ==
+        replay["trajectory"]["rows_logged"]);
+  CHECK(replay["trajectory"]["t"].size() > 100);
+  fs::remove(page);
+  fs::remove(task);
+}

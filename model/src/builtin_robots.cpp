@@ -1,5 +1,5 @@
 // The built-in robots: robots/*.urdf, embedded at build time by
-// cmake/embed_robots.cmake into natmo::detail::embedded_robots().
+// cmake/embed_files.cmake into natmo::detail::embedded_robots().
 #include <fmt/format.h>
 
 #include <map>

@@ -118,9 +118,11 @@ double nominal_duration(const ir::Task& task,
 
 class TorqueRecorder : public RunObserver {
  public:
-  TorqueRecorder(RunRecord& record, const std::atomic<bool>* interrupt)
-      : record_(record), interrupt_(interrupt) {}
+  TorqueRecorder(RunRecord& record, const std::atomic<bool>* interrupt,
+                 RunObserver* next)
+      : record_(record), interrupt_(interrupt), next_(next) {}
   void on_sample(const Sample& s) override {
+    if (next_) next_->on_sample(s);
     for (Eigen::Index j = 0; j < s.tau.size(); ++j) {
       const double magnitude = std::abs(s.tau[j]);
       if (record_.max_torque_joint < 0 || magnitude > record_.max_torque) {
@@ -137,6 +139,7 @@ class TorqueRecorder : public RunObserver {
  private:
   RunRecord& record_;
   const std::atomic<bool>* interrupt_;
+  RunObserver* next_;
 };
 
 // ---- The checks, on one run ----
@@ -629,20 +632,21 @@ ExpectationPlan plan_expectations(const ArmModel& model, const ir::Task& task,
 }
 
 RunRecord execute_run(const ArmModel& model, const ir::Task& task,
-                      const ExpectationPlan& plan, int run) {
+                      const ExpectationPlan& plan, int run,
+                      RunObserver* observer) {
   const PlannedRun& planned = plan.runs.at(static_cast<std::size_t>(run));
   RunRecord record;
   record.executed = true;
   SimulationOptions sim = plan.options.simulation;
   sim.duration = planned.duration;
-  sim.log_every = planned.record_torque ? 1 : 0;
+  sim.log_every = planned.record_torque || observer ? 1 : 0;
   // The simulator keeps a reference to its task: a copy with this start.
   ir::Task started = task;
   started.start = planned.start;
-  TorqueRecorder observer(record, plan.options.interrupt);
+  TorqueRecorder recorder(record, plan.options.interrupt, observer);
   try {
     Simulator simulator(model, started, sim);
-    record.result = simulator.run(&observer);
+    record.result = simulator.run(&recorder);
   } catch (const SimulationError& e) {
     record.error = e.what();
   } catch (const LawError& e) {

@@ -638,6 +638,7 @@ void ReplanSupervisor::start_following(double t, const Eigen::VectorXd& q,
   for (const Eigen::VectorXd& p : plan.path) path.push_back(p);
   event.path_length = plan.length;
   event.waypoints = static_cast<int>(plan.path.size()) - 1;
+  event.path = path;
   // The obstacle terms guard the corridor the planner checked (its margin,
   // at least 1 mm): along the path they are zero, and they only push back an
   // arm that leaves it, instead of holding it off a path that runs closer to

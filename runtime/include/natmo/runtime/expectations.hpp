@@ -159,8 +159,11 @@ ExpectationPlan plan_expectations(const ArmModel& model, const ir::Task& task,
 // Runs plan.runs[run] with its own Simulator; safe to call for different
 // runs from several threads at once (model and task are only read). Never
 // throws for a task the simulator refuses (RunRecord::error says why).
+// `observer`, when given, is handed every control sample too (a report's
+// replay of the run).
 RunRecord execute_run(const ArmModel& model, const ir::Task& task,
-                      const ExpectationPlan& plan, int run);
+                      const ExpectationPlan& plan, int run,
+                      RunObserver* observer = nullptr);
 
 // One outcome per task.expectations entry, in order. `records` has one entry
 // per plan.runs entry.

@@ -255,6 +255,9 @@ struct ReplanEvent {
   int ik_solutions = 0;        // task-space goal: goal configurations found
   double path_length = 0.0;    // rad, joint space, simplified path
   int waypoints = 0;
+  // The path followed: from where the arm stalled, then the plan's
+  // configurations (empty when none was solved).
+  std::vector<Eigen::VectorXd> path;
   double path_duration = 0.0;  // s, the path timed at the limits
   // rad: how far its shallowest rounded corner cuts (each corner's rounding
   // starts at PathFollowOptions::max_deviation and is narrowed until it is

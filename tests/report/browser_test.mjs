@@ -1,0 +1,273 @@
+// The HTML report in a real browser: runs tasks with natmo run --out, opens
+// each report.html from file:// in headless Chromium (puppeteer-core from
+// report/web's pinned packages) and checks that the page logs no error and
+// asks for nothing over the network, that the 3D canvas is drawn and changes
+// between two positions of the time cursor, that the arm the page draws is
+// where the run logged its tip, that the replay has a frame per logged row
+// (decimated by the stride the page reports), and that each plot has its
+// series. Writes a PNG of each page. Exit 0: passed, 1: failed, 77: skipped
+// (no Chromium or no puppeteer-core), which ctest reports as skipped.
+//
+//   node browser_test.mjs --natmo build/natmo --source . --modules DIR
+//        --chromium /usr/bin/chromium --out DIR
+import {execFileSync} from 'node:child_process';
+import fs from 'node:fs';
+import {createRequire} from 'node:module';
+import path from 'node:path';
+import {pathToFileURL} from 'node:url';
+
+const kSkip = 77;
+
+function args() {
+  const out = {};
+  const argv = process.argv.slice(2);
+  for (let i = 0; i + 1 < argv.length; i += 2) out[argv[i].replace(/^--/, '')] = argv[i + 1];
+  for (const key of ['natmo', 'source', 'modules', 'chromium', 'out']) {
+    if (!out[key]) {
+      console.error(`browser_test: --${key} is required`);
+      process.exit(2);
+    }
+  }
+  return out;
+}
+
+const opt = args();
+if (!fs.existsSync(opt.chromium)) {
+  console.error(`SKIPPED: no Chromium at ${opt.chromium} (apt-get install chromium, or scripts/bootstrap.sh): the report was not tested in a browser`);
+  process.exit(kSkip);
+}
+let puppeteer;
+try {
+  puppeteer = createRequire(path.resolve(opt.modules, 'package.json'))('puppeteer-core');
+} catch (e) {
+  console.error(`SKIPPED: puppeteer-core is not in ${opt.modules} (${e.message}): the report was not tested in a browser`);
+  process.exit(kSkip);
+}
+
+const failures = [];
+function check(ok, what) {
+  if (!ok) failures.push(what);
+  console.log(`${ok ? 'ok  ' : 'FAIL'} ${what}`);
+}
+
+// trajectory.csv as the test reads it: header names, whole rows.
+function readCsv(file) {
+  const text = fs.readFileSync(file, 'utf8');
+  const lines = text.split('\n');
+  const header = lines[0].split(',');
+  const rows = lines.slice(1).filter((l) => l.length > 0 &&
+                                           l.split(',').length === header.length);
+  return {header, rows};
+}
+
+function names(header, prefix) {
+  return header.filter((h) => h.startsWith(prefix)).map((h) => h.slice(prefix.length).replace(/ \[.*\]$/, ''));
+}
+
+function runTask(task, folder) {
+  fs.rmSync(folder, {recursive: true, force: true});
+  try {
+    execFileSync(opt.natmo, ['run', path.join(opt.source, task), '--out', folder, '--quiet',
+                             '--planner-budget', '100000'], {stdio: 'inherit'});
+  } catch (e) {
+    // 1: the run ended without reaching its goal; its report is still
+    // written. 2 or 3: the test cannot go on.
+    if (e.status !== 1) throw new Error(`natmo run ${task} exited ${e.status}`);
+  }
+}
+
+// An older natmo's folder: bare column names (q0, the terms after mode),
+// no tip or error columns, no scene.json.
+function makeOldFolder(from, folder) {
+  fs.rmSync(folder, {recursive: true, force: true});
+  fs.mkdirSync(folder, {recursive: true});
+  const {header, rows} = readCsv(path.join(from, 'trajectory.csv'));
+  const keep = header.map((h) => !h.startsWith('tip_') && !h.startsWith('error:'));
+  const counters = {q: 0, qd: 0, tau: 0};
+  const old = header.map((h) => {
+    const m = h.match(/^(q|qd|tau):/);
+    if (m) return `${m[1]}${counters[m[1]]++}`;
+    return h.replace(/^term:/, '').replace(/ \[.*\]$/, '');
+  });
+  const pick = (fields) => fields.filter((_, i) => keep[i]).join(',');
+  fs.writeFileSync(path.join(folder, 'trajectory.csv'),
+                   [pick(old), ...rows.map((r) => pick(r.split(',')))].join('\n') + '\n');
+  fs.copyFileSync(path.join(from, 'summary.json'), path.join(folder, 'summary.json'));
+  execFileSync(opt.natmo, ['report', folder, '--quiet'], {stdio: 'inherit'});
+}
+
+async function canvasPixels(page) {
+  return page.evaluate(() => {
+    const c = window.natmoReport.canvas;
+    const copy = document.createElement('canvas');
+    copy.width = c.width;
+    copy.height = c.height;
+    const ctx = copy.getContext('2d');
+    ctx.drawImage(c, 0, 0);
+    return Array.from(ctx.getImageData(0, 0, c.width, c.height).data);
+  });
+}
+
+function compare(a, b) {
+  let differing = 0;
+  for (let i = 0; i < a.length; i += 4) {
+    if (Math.abs(a[i] - b[i]) + Math.abs(a[i + 1] - b[i + 1]) + Math.abs(a[i + 2] - b[i + 2]) > 30) ++differing;
+  }
+  return differing;
+}
+
+// Pixels unlike the top-left one (the background).
+function drawn(a) {
+  let count = 0;
+  for (let i = 0; i < a.length; i += 4) {
+    if (Math.abs(a[i] - a[0]) + Math.abs(a[i + 1] - a[1]) + Math.abs(a[i + 2] - a[2]) > 30) ++count;
+  }
+  return count;
+}
+
+async function openReport(browser, file, name) {
+  const page = await browser.newPage();
+  await page.setViewport({width: 1280, height: 940});
+  const errors = [];
+  page.on('console', (m) => {
+    if (m.type() === 'error') errors.push(`console: ${m.text()}`);
+  });
+  page.on('pageerror', (e) => errors.push(`page error: ${e.message}`));
+  page.on('requestfailed', (r) => errors.push(`request failed: ${r.url()}`));
+  page.on('request', (r) => {
+    if (!r.url().startsWith('file:') && !r.url().startsWith('data:')) {
+      errors.push(`network request: ${r.url()}`);
+    }
+  });
+  await page.goto(pathToFileURL(file).href, {waitUntil: 'load'});
+  await page.waitForFunction(() => window.natmoReport && window.natmoReport.ready, {timeout: 15000});
+  return {page, errors, name};
+}
+
+async function testRun(browser, folder, name, expect) {
+  console.log(`-- ${name}: ${folder}/report.html`);
+  const file = path.join(folder, 'report.html');
+  check(fs.existsSync(file), `${name}: report.html written`);
+  const size = fs.statSync(file).size;
+  console.log(`   ${(size / 1e6).toFixed(2)} MB`);
+  check(size < 5e6, `${name}: report under 5 MB (${size} bytes)`);
+  const {header, rows} = readCsv(path.join(folder, 'trajectory.csv'));
+  const {page, errors} = await openReport(browser, file, name);
+  const info = await page.evaluate(() => {
+    const r = window.natmoReport;
+    return {frames: r.frames, rowsLogged: r.rowsLogged, stride: r.stride, plots: r.plots(),
+            markers: r.markers.map((m) => m.type), hasCanvas: !!r.canvas,
+            planPaths: r.planPaths, tipError: r.canvas ? r.tipError() : null};
+  });
+  check(info.rowsLogged === rows.length, `${name}: rows logged ${info.rowsLogged} = CSV rows ${rows.length}`);
+  let expected = 0;
+  for (let i = 0; i < rows.length; ++i) if (i % info.stride === 0 || i === rows.length - 1) ++expected;
+  check(info.frames === expected && info.frames > 1,
+        `${name}: ${info.frames} replay frames = every ${info.stride}th of ${rows.length} rows and the last (${expected})`);
+  const plot = (id) => info.plots.find((p) => p.id === id);
+  const hasSeries = (id, labels) => {
+    const p = plot(id);
+    const ok = !!p && labels.every((l) => p.series.includes(l)) && p.points === info.frames;
+    check(ok, `${name}: plot ${id} has ${labels.join(', ')} over ${info.frames} points` +
+              (p ? '' : ' (no such plot)'));
+  };
+  const legacy = expect.legacy;
+  hasSeries('energy', ['kinetic', 'potential', 'total']);
+  const terms = legacy ? expect.terms : names(header, 'term:');
+  hasSeries('terms', terms);
+  if (!legacy) {
+    const errorsPlot = names(header, 'error:');
+    check(errorsPlot.length > 0, `${name}: the CSV has goal error columns`);
+    const units = header.filter((h) => h.startsWith('error:')).map((h) => h.match(/\[(.*)\]$/)[1]);
+    hasSeries('errors', errorsPlot.map((e, i) => `${e} [${units[i]}]`));
+    check(header.includes('tip_x [m]'), `${name}: the CSV has the tip's position`);
+  }
+  // An older folder's joints are named after summary.json's limits.
+  const summary = JSON.parse(fs.readFileSync(path.join(folder, 'summary.json'), 'utf8'));
+  const joints = legacy ? summary.limits.velocity.joints.map((j) => j.joint) : names(header, 'q:');
+  check(!legacy || names(header, 'q').filter((n) => /^[0-9]+$/.test(n)).length === joints.length,
+        `${name}: a q column per joint`);
+  check(joints.length > 0, `${name}: ${joints.length} joints`);
+  const scene = legacy ? null : JSON.parse(fs.readFileSync(path.join(folder, 'scene.json'), 'utf8'));
+  joints.forEach((j, i) => {
+    const joint = scene ? scene.robot.joints[i] : {};
+    const limit = (v) => (typeof v === 'number' ? ['upper limit'] : []);
+    hasSeries(`q:${j}`, [`q ${j}`, ...(typeof joint.lower === 'number' ? ['upper limit', 'lower limit'] : [])]);
+    hasSeries(`qd:${j}`, [`qd ${j}`, ...limit(joint.velocity_limit)]);
+    hasSeries(`tau:${j}`, [`tau ${j}`, ...limit(joint.effort_limit)]);
+  });
+  const stalls = (summary.events || []).filter((e) => e.type === 'stall').length;
+  const count = (type) => info.markers.filter((m) => m === type).length;
+  check(count('stall') === stalls, `${name}: ${stalls} stall markers`);
+  check(count('replan') === (summary.replans || []).length, `${name}: ${(summary.replans || []).length} replan markers`);
+  check(count('arrival') === (summary.status === 'converged' ? 1 : 0), `${name}: arrival marker as the status ${summary.status}`);
+  for (const [type, least] of Object.entries(expect.markers || {})) {
+    check(count(type) >= least, `${name}: at least ${least} ${type} marker(s) (${count(type)})`);
+  }
+  if (expect.planPaths) {
+    check(info.planPaths >= expect.planPaths, `${name}: ${info.planPaths} planned path(s) drawn`);
+  }
+
+  if (legacy) {
+    check(!info.hasCanvas, `${name}: no 3D replay without scene.json`);
+  } else {
+    check(info.hasCanvas, `${name}: a 3D canvas`);
+    // The page's forward kinematics against the tip the run logged.
+    check(info.tipError !== null && info.tipError < 1e-4,
+          `${name}: the drawn tip is where the run logged it (largest gap ${info.tipError} m)`);
+    await page.evaluate(() => window.natmoReport.setFrame(0));
+    const first = await canvasPixels(page);
+    await page.evaluate(() => window.natmoReport.setFrame(window.natmoReport.frames - 1));
+    const last = await canvasPixels(page);
+    const pixels = first.length / 4;
+    check(drawn(first) > 0.02 * pixels, `${name}: the canvas is drawn (${drawn(first)} of ${pixels} pixels)`);
+    const changed = compare(first, last);
+    check(changed > 0.001 * pixels, `${name}: ${changed} pixels change between the first and the last frame`);
+    // The picture: at expect.shotAt seconds (else half way).
+    await page.evaluate((at) => {
+      const r = window.natmoReport;
+      r.setFrame(at === undefined ? Math.floor(r.frames / 2) : r.frameAt(at));
+    }, expect.shotAt);
+  }
+  fs.mkdirSync(opt.out, {recursive: true});
+  const png = path.join(opt.out, `report_${name}.png`);
+  await page.screenshot({path: png, fullPage: false});
+  console.log(`   screenshot ${png}`);
+  check(errors.length === 0, `${name}: no console error or network request${errors.length ? ': ' + errors.join('; ') : ''}`);
+  await page.close();
+}
+
+const started = Date.now();
+const work = path.join(opt.out, 'runs');
+const tasks = [
+  // The picture while the arm follows the plan over the board.
+  {task: 'tasks/panda_shelf.natmo', name: 'panda_shelf', markers: {stall: 1, replan: 1, mode: 1, arrival: 1},
+   planPaths: 1, shotAt: 8.4},
+  {task: 'tasks/planar2r_out_of_reach.natmo', name: 'planar2r_out_of_reach'},
+  {task: 'tasks/panda_payload.natmo', name: 'panda_payload'},
+];
+for (const t of tasks) runTask(t.task, path.join(work, t.name));
+const legacyFolder = path.join(work, 'planar2r_older_natmo');
+makeOldFolder(path.join(work, 'planar2r_out_of_reach'), legacyFolder);
+const legacyTerms = names(readCsv(path.join(work, 'planar2r_out_of_reach', 'trajectory.csv')).header, 'term:');
+
+const useRoot = typeof process.getuid === 'function' && process.getuid() === 0;
+const browser = await puppeteer.launch({
+  executablePath: opt.chromium,
+  headless: true,
+  args: [...(useRoot ? ['--no-sandbox'] : []), '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
+         '--allow-file-access-from-files', '--disable-gpu-sandbox'],
+});
+try {
+  for (const t of tasks) await testRun(browser, path.join(work, t.name), t.name, t);
+  await testRun(browser, legacyFolder, 'planar2r_older_natmo', {legacy: true, terms: legacyTerms});
+} finally {
+  await browser.close();
+}
+const seconds = (Date.now() - started) / 1000;
+console.log(`${seconds.toFixed(1)} s`);
+if (failures.length > 0) {
+  console.error(`${failures.length} check(s) failed:\n  ${failures.join('\n  ')}`);
+  process.exit(1);
+}
+console.log('all browser checks passed');
