@@ -524,9 +524,10 @@ void record_replay(Replay& replay, const ReplanOptions& replan) {
   shown.duration = planned.duration;
   std::vector<std::string> notes = {fmt::format(
       "Run {} of the task, simulated again for this replay{}.", replay.run + 1,
-      replan.check_budget > 0 ? ""
-                              : " (a planner bounded by time, not "
-                                "--planner-budget, may plan differently)")};
+      replan.check_budget > 0 || !task.replan.enabled
+          ? ""
+          : " (a planner bounded by time, not --planner-budget, may plan "
+            "differently)")};
   if (!record.error.empty()) notes.push_back("The run failed: " + record.error);
   std::istringstream csv(recorder.csv());
   replay.data =

@@ -877,7 +877,7 @@ TEST_CASE(
   INFO("stderr: " << run.err);
   REQUIRE(run.status == 1);  // 0.2 s: not there yet
   const auto rows = csv_rows(out / "trajectory.csv");
-  REQUIRE(rows.size() == 201);  // the header, t = 0 ... 0.2 s at 1 ms
+  REQUIRE(rows.size() == 202);  // the header, t = 0 ... 0.2 s at 1 ms
   const std::vector<std::string> header = {"t [s]",
                                            "q:joint1 [rad]",
                                            "q:joint2 [rad]",
@@ -889,11 +889,11 @@ TEST_CASE(
                                            "kinetic [J]",
                                            "energy [J]",
                                            "mode",
-                                           "term:reach_goal [J]",
+                                           "term:goal_q [J]",
                                            "tip_x [m]",
                                            "tip_y [m]",
                                            "tip_z [m]",
-                                           "error:reach_goal [rad]"};
+                                           "error:goal_q [rad]"};
   CHECK(rows[0] == header);
   // The tip and the error columns against the library.
   const natmo::ArmModel model = natmo::builtin_robot("planar2r");
@@ -932,7 +932,7 @@ TEST_CASE(
 TEST_CASE("report rebuilds a run folder's page, an older natmo's too",
           "[cli]") {
   if (!built_with_report()) return;
-  const fs::path task = reach_task_2r();
+  const fs::path task = endless_task();  // no convergence: 4 s of rows
   const fs::path out = temp_path("_report");
   const RunResult run = run_natmo({"run", task.string(), "--quiet",
                                    "--duration", "4", "--out", out.string()});
@@ -951,7 +951,7 @@ TEST_CASE("report rebuilds a run folder's page, an older natmo's too",
   CHECK(data["trajectory"]["stride"] == 2);
   CHECK(data["trajectory"]["t"].size() == (rows + 1) / 2);
   CHECK(data["trajectory"]["q"].size() == 2);
-  CHECK(data["trajectory"]["errors"][0]["name"] == "reach_goal");
+  CHECK(data["trajectory"]["errors"][0]["name"] == "goal_q");
   CHECK(data["scene"]["robot"]["name"] == "planar2r");
 
   // An older natmo's folder: bare names, no tip or errors, no scene.json,

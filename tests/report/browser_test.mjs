@@ -96,33 +96,31 @@ function makeOldFolder(from, folder) {
   execFileSync(opt.natmo, ['report', folder, '--quiet'], {stdio: 'inherit'});
 }
 
-async function canvasPixels(page) {
-  return page.evaluate(() => {
+// The canvas's pixels, kept in the page (window.__pixels[key]): its count
+// of drawn pixels (unlike the top-left one, the background) and, against
+// another key's, of pixels that differ.
+async function canvasPixels(page, key, against) {
+  return page.evaluate((key, against) => {
     const c = window.natmoReport.canvas;
     const copy = document.createElement('canvas');
     copy.width = c.width;
     copy.height = c.height;
     const ctx = copy.getContext('2d');
     ctx.drawImage(c, 0, 0);
-    return Array.from(ctx.getImageData(0, 0, c.width, c.height).data);
-  });
-}
-
-function compare(a, b) {
-  let differing = 0;
-  for (let i = 0; i < a.length; i += 4) {
-    if (Math.abs(a[i] - b[i]) + Math.abs(a[i + 1] - b[i + 1]) + Math.abs(a[i + 2] - b[i + 2]) > 30) ++differing;
-  }
-  return differing;
-}
-
-// Pixels unlike the top-left one (the background).
-function drawn(a) {
-  let count = 0;
-  for (let i = 0; i < a.length; i += 4) {
-    if (Math.abs(a[i] - a[0]) + Math.abs(a[i + 1] - a[1]) + Math.abs(a[i + 2] - a[2]) > 30) ++count;
-  }
-  return count;
+    const a = ctx.getImageData(0, 0, c.width, c.height).data;
+    window.__pixels = window.__pixels || {};
+    window.__pixels[key] = a;
+    const far = (x, y, i, j) =>
+      Math.abs(x[i] - y[j]) + Math.abs(x[i + 1] - y[j + 1]) + Math.abs(x[i + 2] - y[j + 2]) > 30;
+    let drawn = 0;
+    let changed = 0;
+    const b = against ? window.__pixels[against] : null;
+    for (let i = 0; i < a.length; i += 4) {
+      if (far(a, a, i, 0)) ++drawn;
+      if (b && far(a, b, i, i)) ++changed;
+    }
+    return {pixels: a.length / 4, drawn, changed};
+  }, key, against);
 }
 
 async function openReport(browser, file, name) {
@@ -145,6 +143,7 @@ async function openReport(browser, file, name) {
 }
 
 async function testRun(browser, folder, name, expect) {
+  const began = Date.now();
   console.log(`-- ${name}: ${folder}/report.html`);
   const file = path.join(folder, 'report.html');
   check(fs.existsSync(file), `${name}: report.html written`);
@@ -216,13 +215,13 @@ async function testRun(browser, folder, name, expect) {
     check(info.tipError !== null && info.tipError < 1e-4,
           `${name}: the drawn tip is where the run logged it (largest gap ${info.tipError} m)`);
     await page.evaluate(() => window.natmoReport.setFrame(0));
-    const first = await canvasPixels(page);
+    const first = await canvasPixels(page, 'first');
     await page.evaluate(() => window.natmoReport.setFrame(window.natmoReport.frames - 1));
-    const last = await canvasPixels(page);
-    const pixels = first.length / 4;
-    check(drawn(first) > 0.02 * pixels, `${name}: the canvas is drawn (${drawn(first)} of ${pixels} pixels)`);
-    const changed = compare(first, last);
-    check(changed > 0.001 * pixels, `${name}: ${changed} pixels change between the first and the last frame`);
+    const last = await canvasPixels(page, 'last', 'first');
+    check(first.drawn > 0.02 * first.pixels,
+          `${name}: the canvas is drawn (${first.drawn} of ${first.pixels} pixels)`);
+    check(last.changed > 0.001 * last.pixels,
+          `${name}: ${last.changed} pixels change between the first and the last frame`);
     // The picture: at expect.shotAt seconds (else half way).
     await page.evaluate((at) => {
       const r = window.natmoReport;
@@ -234,6 +233,67 @@ async function testRun(browser, folder, name, expect) {
   await page.screenshot({path: png, fullPage: false});
   console.log(`   screenshot ${png}`);
   check(errors.length === 0, `${name}: no console error or network request${errors.length ? ': ' + errors.join('; ') : ''}`);
+  await page.close();
+  console.log(`   ${((Date.now() - began) / 1000).toFixed(1)} s`);
+}
+
+// natmo test --report: every case listed, the failed task's replay drawn.
+async function testIndex(browser) {
+  const name = 'test_index';
+  const task = path.join(work, 'two_cases.natmo');
+  fs.writeFileSync(task, ['use robot planar2r',
+    'task quick {', '  start q [0.2, 0.4]', '  goal q [0.5, -0.3] stiffness 20', '  damping 8',
+    '  gravity compensate', '  expect converged within 3 s tolerance 0.01', '}',
+    'task too_quick {', '  start q [0.2, 0.4]', '  goal q [0.5, -0.3] stiffness 20', '  damping 8',
+    '  gravity compensate', '  expect converged within 0.1 s tolerance 0.01', '}', ''].join('\n'));
+  const file = path.join(work, 'test_index.html');
+  try {
+    execFileSync(opt.natmo, ['test', task, '--report', file], {stdio: 'inherit'});
+  } catch (e) {
+    if (e.status !== 1) throw new Error(`natmo test exited ${e.status}`);
+  }
+  console.log(`-- ${name}: ${file}`);
+  const {page, errors} = await openReport(browser, file, name);
+  const info = await page.evaluate(() => {
+    const r = window.natmoReport;
+    return {kind: r.kind, cases: r.cases, replays: r.replays,
+            rows: document.querySelectorAll('tr').length,
+            replayFrames: r.run ? r.run.frames : 0, replayRows: r.run ? r.run.rowsLogged : 0,
+            replayPlots: r.run ? r.run.plots().map((p) => p.id) : []};
+  });
+  check(info.kind === 'test' && info.cases === 2, `${name}: 2 cases listed`);
+  check(info.replays === 1, `${name}: a replay of the failed case`);
+  check(info.replayFrames === info.replayRows && info.replayFrames > 100,
+        `${name}: the replay has its ${info.replayRows} rows`);
+  check(['energy', 'terms', 'errors'].every((p) => info.replayPlots.includes(p)), `${name}: the replay's plots`);
+  await page.screenshot({path: path.join(opt.out, `report_${name}.png`)});
+  check(errors.length === 0, `${name}: no console error${errors.length ? ': ' + errors.join('; ') : ''}`);
+  await page.close();
+}
+
+// natmo bench mbm --report: a success chart per family, histograms, causes.
+async function benchPage(browser) {
+  const name = 'bench_mbm';
+  const file = path.join(work, 'bench_mbm.html');
+  execFileSync(opt.natmo, ['bench', 'mbm', path.join(opt.source, 'tests/data/mbm_mini'), '--quiet',
+                           '--jobs', '1', '--json', path.join(work, 'bench_mbm.json'), '--report', file],
+               {stdio: 'inherit'});
+  const results = JSON.parse(fs.readFileSync(path.join(work, 'bench_mbm.json'), 'utf8'));
+  console.log(`-- ${name}: ${file}`);
+  const {page, errors} = await openReport(browser, file, name);
+  const info = await page.evaluate(() => ({kind: window.natmoReport.kind,
+                                           families: window.natmoReport.families,
+                                           charts: window.natmoReport.charts}));
+  check(info.kind === 'bench' && info.families >= 1, `${name}: ${info.families} family(ies)`);
+  const success = info.charts.filter((c) => c.what === 'success');
+  check(success.length === info.families &&
+        success.every((c) => c.points === Object.keys(results.modes).length),
+        `${name}: a success chart per family, a bar per mode`);
+  const goals = Object.values(results.modes).filter((m) => m.successes > 0).length;
+  check(info.charts.filter((c) => c.what.startsWith('time to goal')).length >= Math.min(goals, 1),
+        `${name}: time-to-goal histograms`);
+  await page.screenshot({path: path.join(opt.out, `report_${name}.png`)});
+  check(errors.length === 0, `${name}: no console error${errors.length ? ': ' + errors.join('; ') : ''}`);
   await page.close();
 }
 
@@ -247,6 +307,7 @@ const tasks = [
   {task: 'tasks/panda_payload.natmo', name: 'panda_payload'},
 ];
 for (const t of tasks) runTask(t.task, path.join(work, t.name));
+console.log(`runs: ${((Date.now() - started) / 1000).toFixed(1)} s`);
 const legacyFolder = path.join(work, 'planar2r_older_natmo');
 makeOldFolder(path.join(work, 'planar2r_out_of_reach'), legacyFolder);
 const legacyTerms = names(readCsv(path.join(work, 'planar2r_out_of_reach', 'trajectory.csv')).header, 'term:');
@@ -255,12 +316,15 @@ const useRoot = typeof process.getuid === 'function' && process.getuid() === 0;
 const browser = await puppeteer.launch({
   executablePath: opt.chromium,
   headless: true,
-  args: [...(useRoot ? ['--no-sandbox'] : []), '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
-         '--allow-file-access-from-files', '--disable-gpu-sandbox'],
+  // WebGL without a GPU: SwiftShader (ANGLE's default when there is none;
+  // --use-angle=swiftshader takes seconds longer to start its context).
+  args: [...(useRoot ? ['--no-sandbox'] : []), '--enable-unsafe-swiftshader'],
 });
 try {
   for (const t of tasks) await testRun(browser, path.join(work, t.name), t.name, t);
   await testRun(browser, legacyFolder, 'planar2r_older_natmo', {legacy: true, terms: legacyTerms});
+  await testIndex(browser);
+  await benchPage(browser);
 } finally {
   await browser.close();
 }

@@ -218,6 +218,8 @@ function renderRun(root, run) {
   top.append(left, side);
   root.append(top);
 
+  const timings = {};
+  let began = performance.now();
   let viewer = null;
   if (run.scene && run.scene.robot && frames > 0) {
     viewer = new Viewer(view, run);
@@ -261,7 +263,10 @@ function renderRun(root, run) {
     if (viewer) viewer.showFrame(frame);
     plots.setTime(tr.t[frame]);
   }
+  timings.viewer = performance.now() - began;
+  began = performance.now();
   runPlots(plotBox, run, plots, markers);
+  timings.plots = performance.now() - began;
 
   let playing = false;
   let last = 0;
@@ -298,9 +303,12 @@ function renderRun(root, run) {
     e.preventDefault();
     show(frameAt(Number(a.dataset.t)));
   });
+  began = performance.now();
   show(0);
+  timings.firstFrame = performance.now() - began;
 
   return {
+    timings,
     frames,
     rowsLogged: tr.rows_logged,
     stride: tr.stride,

@@ -26,7 +26,7 @@ function markerPlugin(markers) {
         ctx.font = `${10 * uPlot.pxRatio}px sans-serif`;
         // Labels only where there is room for them, staggered: a stall, its
         // replan and the mode change share an instant.
-        const labels = u.bbox.width > 300 * uPlot.pxRatio;
+        const labels = u.bbox.width > 250 * uPlot.pxRatio;
         markers.forEach((m, k) => {
           const x = u.valToPos(m.t, 'x', true);
           if (!(x >= u.bbox.left && x <= u.bbox.left + u.bbox.width)) return;
@@ -126,6 +126,7 @@ export function barChart(container, title, labels, series, unit) {
     title,
     width: 560,
     height: 240,
+    legend: {show: false},
     scales: {
       x: {time: false, range: [-0.5, labels.length - 0.5]},
       y: {range: (self, min, max) => [0, max > 0 ? 1.1 * max : 1]},

@@ -100,7 +100,7 @@ export class Viewer {
   }
 
   addObjects(objects) {
-    const material = new THREE.MeshStandardMaterial(
+    const material = new THREE.MeshLambertMaterial(
         {color: kObjectColor, transparent: true, opacity: 0.55});
     for (const o of objects) {
       const geometry = shapeGeometry({...o, kind: o.shape});
@@ -121,8 +121,8 @@ export class Viewer {
       this.scene.add(g);
       return g;
     });
-    const solid = new THREE.MeshStandardMaterial(
-        {color: kArmColor, metalness: 0.1, roughness: 0.6});
+    const solid = new THREE.MeshLambertMaterial(
+        {color: kArmColor});
     const sphereMaterial = new THREE.MeshBasicMaterial(
         {color: 0x335577, wireframe: true, transparent: true, opacity: 0.25});
     this.coverSpheres = new THREE.Group();
@@ -148,7 +148,7 @@ export class Viewer {
     this.skeleton.material.linewidth = 2;
     this.scene.add(this.skeleton);
     const ball = new THREE.SphereGeometry(0.012, 12, 8);
-    const ballMaterial = new THREE.MeshStandardMaterial({color: 0x333333});
+    const ballMaterial = new THREE.MeshLambertMaterial({color: 0x333333});
     for (const body of this.bodies) body.add(new THREE.Mesh(ball, ballMaterial));
     this.tipAxes = new THREE.AxesHelper(0.08);
     this.tipAxes.matrixAutoUpdate = false;
@@ -163,7 +163,7 @@ export class Viewer {
   }
 
   addGoals(goals) {
-    const material = new THREE.MeshStandardMaterial({color: kGoalColor});
+    const material = new THREE.MeshLambertMaterial({color: kGoalColor});
     for (const g of goals) {
       if (g.kind === 'point') {
         const marker = new THREE.Mesh(new THREE.SphereGeometry(0.015, 16, 12),
