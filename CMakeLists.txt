@@ -17,6 +17,7 @@ option(NATMO_BUILD_PYTHON
        "Build the Python module (skipped without pybind11 and numpy)" ON)
 include(cmake/natmo_arch.cmake)
 include(cmake/natmo_install.cmake)
+include(cmake/natmo_embed.cmake)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)

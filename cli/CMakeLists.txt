@@ -3,17 +3,10 @@
 
 # The report's script and style (report/CMakeLists.txt), embedded as the
 # built-in robots are; none when natmo is built without the report.
-string(REPLACE ";" "|" NATMO_REPORT_BUNDLE_ARG "${NATMO_REPORT_BUNDLE}")
 set(NATMO_EMBEDDED_REPORT_CPP ${CMAKE_CURRENT_BINARY_DIR}/embedded_report.cpp)
-add_custom_command(
-  OUTPUT ${NATMO_EMBEDDED_REPORT_CPP}
-  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${NATMO_EMBEDDED_REPORT_CPP}
-          "-DINPUTS=${NATMO_REPORT_BUNDLE_ARG}"
-          -DFUNCTION=embedded_report -DKEEP_EXTENSION=ON
-          -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
-  DEPENDS ${NATMO_REPORT_BUNDLE} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
-  COMMENT "Embedding the report's script"
-  VERBATIM)
+natmo_embed_files(${NATMO_EMBEDDED_REPORT_CPP} FUNCTION embedded_report
+                  KEEP_EXTENSION FILES ${NATMO_REPORT_BUNDLE}
+                  COMMENT "Embedding the report's script")
 
 add_executable(natmo
   main.cpp

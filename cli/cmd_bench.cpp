@@ -668,6 +668,7 @@ void check_settings(const BenchOptions& o) {
     throw UsageError("--potential-influence must be positive");
   if (!(o.task.plan_time > 0)) throw UsageError("--plan-time must be positive");
   if (o.task.attempts < 1) throw UsageError("--attempts must be at least 1");
+  if (!o.report.empty()) require_report("--report");
   if (!parse_enum<ir::Planner>(o.task.planner)) {
     throw UsageError(fmt::format("--planner: '{}' is not one of {}",
                                  o.task.planner,
@@ -711,11 +712,6 @@ Json bench_report_data(const std::vector<ProblemResult>& results,
 
 int run_bench(const BenchOptions& options) {
   check_settings(options);
-  if (!options.report.empty() && !report_built_in()) {
-    fmt::print(stderr, "natmo: error: --report: {}\n",
-               report_missing_message());
-    return kExitFailure;
-  }
   const std::vector<Mode> modes = parse_modes(options.modes);
   MbmSelection selection;
   selection.families = options.families;

@@ -22,10 +22,7 @@ struct ReportOptions {
 };
 
 int write_report(const ReportOptions& options) {
-  if (!report_built_in()) {
-    fmt::print(stderr, "natmo: error: {}\n", report_missing_message());
-    return kExitFailure;
-  }
+  require_report("");
   const std::filesystem::path file =
       options.output.empty()
           ? std::filesystem::path(options.folder) / "report.html"

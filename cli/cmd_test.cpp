@@ -501,12 +501,16 @@ struct Replay {
   nlohmann::ordered_json data;
 };
 
-int replay_run(const TaskJob& task, int failed_expectation) {
-  if (task.plan.nominal_run >= 0) return task.plan.nominal_run;
+// One replay per failed task, of its first failed expectation's run.
+void add_replay(std::vector<Replay>& replays, const FileJob& file,
+                const TaskJob& task, int failed_expectation) {
+  if (!replays.empty() && replays.back().task == &task) return;
+  int run = task.plan.nominal_run;
   const int set =
       task.plan.set_of[static_cast<std::size_t>(failed_expectation)];
-  return set >= 0 ? task.plan.sets[static_cast<std::size_t>(set)].first_run
-                  : -1;
+  if (run < 0 && set >= 0)
+    run = task.plan.sets[static_cast<std::size_t>(set)].first_run;
+  if (run >= 0) replays.push_back({&file, &task, run, {}});
 }
 
 void record_replay(Replay& replay, const ReplanOptions& replan) {
@@ -571,6 +575,30 @@ std::string test_report_page(const std::vector<FileReport>& files,
   return report_page(data);
 }
 
+// A --junit or --report file, opened for writing whole (none for no path);
+// throws UsageError naming the option when it cannot be.
+std::unique_ptr<OutputFile> open_result_file(const std::string& path,
+                                             std::string_view option) {
+  if (path.empty()) return nullptr;
+  try {
+    return std::make_unique<OutputFile>(path, OutputFile::Mode::kAtomic);
+  } catch (const OutputError& e) {
+    throw UsageError(fmt::format("{}: {}", option, e.what()));
+  }
+}
+
+// The report of the runs: every failed task's replay recorded (over the
+// jobs), then the page.
+void write_test_report(OutputFile& file, const std::vector<FileReport>& reports,
+                       const Counts& counts, std::vector<Replay>& replays,
+                       int jobs, const ReplanOptions& replan) {
+  parallel_for(static_cast<int>(replays.size()), jobs, [&](int i) {
+    record_replay(replays[static_cast<std::size_t>(i)], replan);
+  });
+  file.write(test_report_page(reports, counts, replays));
+  file.commit();
+}
+
 int run_tests(const TestOptions& options) {
   const auto begin = std::chrono::steady_clock::now();
   if (options.paths.empty())
@@ -583,32 +611,14 @@ int run_tests(const TestOptions& options) {
   std::vector<std::string> paths = find_task_files(options.paths);
   g_test_interrupted.store(false);
   InterruptHandlers handlers(on_test_interrupt);
-  if (!options.report.empty() && !report_built_in()) {
-    fmt::print(stderr, "natmo: error: --report: {}\n",
-               report_missing_message());
-    return kExitFailure;
-  }
-  std::unique_ptr<OutputFile> report_file;
-  if (!options.report.empty()) {
-    try {
-      report_file = std::make_unique<OutputFile>(options.report,
-                                                 OutputFile::Mode::kAtomic);
-    } catch (const OutputError& e) {
-      throw UsageError(fmt::format("--report: {}", e.what()));
-    }
-  }
-  std::unique_ptr<OutputFile> junit;
-  if (!options.junit.empty()) {
-    // Opened first, so that an unwritable path fails before the runs; it
-    // appears whole at the end, so a killed run leaves no partial report.
-    // A path that cannot be opened before anything ran is a bad option.
-    try {
-      junit = std::make_unique<OutputFile>(options.junit,
-                                           OutputFile::Mode::kAtomic);
-    } catch (const OutputError& e) {
-      throw UsageError(fmt::format("--junit: {}", e.what()));
-    }
-  }
+  if (!options.report.empty()) require_report("--report");
+  // Opened first, so that an unwritable path fails before the runs (a bad
+  // option); each appears whole at the end, so a killed run leaves no
+  // partial report.
+  std::unique_ptr<OutputFile> report_file =
+      open_result_file(options.report, "--report");
+  std::unique_ptr<OutputFile> junit =
+      open_result_file(options.junit, "--junit");
 
   ExpectationOptions evaluation;
   evaluation.duration = options.duration;
@@ -724,11 +734,8 @@ int run_tests(const TestOptions& options) {
           *file->arm, *task->task, task->plan, task->records);
       for (std::size_t k = 0; k < outcomes.size(); ++k) {
         const ExpectationOutcome& o = outcomes[k];
-        if (o.verdict == Verdict::kFail && report_file &&
-            (replays.empty() || replays.back().task != task.get())) {
-          const int run = replay_run(*task, static_cast<int>(k));
-          if (run >= 0) replays.push_back({file, task.get(), run, {}});
-        }
+        if (o.verdict == Verdict::kFail && report_file)
+          add_replay(replays, *file, *task, static_cast<int>(k));
         Line l{o.verdict, o.loc.line, task->task->name, o.text, o.message};
         std::cout << format_line(file->path, l);
         counts.add(l.verdict);
@@ -744,13 +751,8 @@ int run_tests(const TestOptions& options) {
     junit->write(junit_xml(reports));
     junit->commit();
   }
-  if (report_file) {
-    parallel_for(static_cast<int>(replays.size()), jobs, [&](int i) {
-      record_replay(replays[static_cast<std::size_t>(i)], replan);
-    });
-    report_file->write(test_report_page(reports, counts, replays));
-    report_file->commit();
-  }
+  if (report_file)
+    write_test_report(*report_file, reports, counts, replays, jobs, replan);
   std::size_t task_count = 0;
   for (FileJob* file : kept) task_count += file->tasks.size();
   std::cerr << fmt::format(

@@ -175,6 +175,13 @@ std::string report_missing_message() {
          "nodejs and npm (scripts/bootstrap.sh) and build natmo again";
 }
 
+void require_report(std::string_view option) {
+  if (report_built_in()) return;
+  throw OutputError(
+      option.empty() ? report_missing_message()
+                     : fmt::format("{}: {}", option, report_missing_message()));
+}
+
 Json run_report_data(const std::string& title, std::istream& csv,
                      const Json& summary, const Json& scene,
                      std::vector<std::string> notes) {

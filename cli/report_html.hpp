@@ -24,6 +24,9 @@ inline constexpr long kReportFrames = 3000;
 bool report_built_in();
 // The message for that case, naming the fix.
 std::string report_missing_message();
+// Throws OutputError (exit 1) with that message when !report_built_in():
+// `option` is what asked for a page ("--report"; empty for natmo report).
+void require_report(std::string_view option);
 
 // A run's data for the page, from trajectory.csv's text (`csv`; the rows of
 // the columns it has, old and new headers alike), summary.json and

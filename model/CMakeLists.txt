@@ -7,17 +7,10 @@ find_package(fcl 0.6 REQUIRED)
 # `natmo` finds them wherever it is run from.
 file(GLOB NATMO_ROBOT_FILES CONFIGURE_DEPENDS
      ${PROJECT_SOURCE_DIR}/robots/*.urdf)
-string(REPLACE ";" "|" NATMO_ROBOT_FILES_ARG "${NATMO_ROBOT_FILES}")
 set(NATMO_EMBEDDED_ROBOTS_CPP ${CMAKE_CURRENT_BINARY_DIR}/embedded_robots.cpp)
-add_custom_command(
-  OUTPUT ${NATMO_EMBEDDED_ROBOTS_CPP}
-  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${NATMO_EMBEDDED_ROBOTS_CPP}
-          "-DINPUTS=${NATMO_ROBOT_FILES_ARG}"
-          -DFUNCTION=embedded_robots
-          -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
-  DEPENDS ${NATMO_ROBOT_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
-  COMMENT "Embedding built-in robot models"
-  VERBATIM)
+natmo_embed_files(${NATMO_EMBEDDED_ROBOTS_CPP} FUNCTION embedded_robots
+                  FILES ${NATMO_ROBOT_FILES}
+                  COMMENT "Embedding built-in robot models")
 
 add_library(natmo_model
   src/arm_model.cpp

@@ -9,6 +9,7 @@
 # without the report, loudly: `natmo report` then says so and exits 1, and
 # `natmo run --out` writes no report.html. -DNATMO_REQUIRE_REPORT=ON turns
 # that into a configure error instead.
+option(NATMO_BUILD_REPORT "Build the HTML report in (needs node and npm)" ON)
 option(NATMO_REQUIRE_REPORT "Fail the configure when the report cannot be built" OFF)
 
 set(NATMO_REPORT_ENABLED OFF)
@@ -26,7 +27,9 @@ endfunction()
 
 find_program(NATMO_NODE node)
 find_program(NATMO_NPM npm)
-if(NOT NATMO_NODE OR NOT NATMO_NPM)
+if(NOT NATMO_BUILD_REPORT)
+  natmo_report_disabled("-DNATMO_BUILD_REPORT=OFF")
+elseif(NOT NATMO_NODE OR NOT NATMO_NPM)
   natmo_report_disabled("node or npm not found")
 else()
   # Copied: configure_file makes a changed package.json or lock file
@@ -54,7 +57,9 @@ else()
       file(WRITE ${stamp} "${lock_hash}")
     else()
       file(REMOVE ${stamp})
-      natmo_report_disabled("`npm ci` failed (${npm_status}): ${npm_output}")
+      string(SUBSTRING "${npm_output}" 0 300 npm_start)
+      natmo_report_disabled(
+        "`npm ci` failed (${npm_status}) in ${NATMO_REPORT_WEB_DIR}: ${npm_start}")
     endif()
   endif()
   if(EXISTS ${stamp})

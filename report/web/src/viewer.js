@@ -83,6 +83,7 @@ export class Viewer {
 
     this.controls = new OrbitControls(this.camera, this.canvas);
     this.controls.addEventListener('change', () => this.render());
+    this.placeArm(0);  // the camera frames the arm where it starts
     this.frameView();
     this.resize();
     window.addEventListener('resize', () => {
@@ -288,6 +289,7 @@ export class Viewer {
 
   // The camera on the arm, the objects and the paths (not the floor).
   frameView() {
+    this.scene.updateMatrixWorld(true);
     const box = new THREE.Box3();
     for (const o of this.scene.children) {
       if (o.userData.floor) continue;
@@ -314,6 +316,11 @@ export class Viewer {
 
   // Shows logged frame `frame`.
   showFrame(frame) {
+    this.placeArm(frame);
+    this.render();
+  }
+
+  placeArm(frame) {
     const q = this.frameQ(frame);
     const points = this.skeletonPoints(q);
     this.bodies.forEach((b, i) => {
@@ -324,7 +331,6 @@ export class Viewer {
     this.tipAxes.matrix.copy(this.chain.tipPose(this.poses, new THREE.Matrix4()));
     this.tipAxes.matrixWorldNeedsUpdate = true;
     if (this.tracePoints[frame]) this.tipMarker.position.copy(this.tracePoints[frame]);
-    this.render();
   }
 
   render() {
