@@ -137,8 +137,11 @@ async function openReport(browser, file, name) {
       errors.push(`network request: ${r.url()}`);
     }
   });
+  // Generous: a loaded machine's software WebGL takes its time (the test
+  // checks what the page shows, not how fast).
+  page.setDefaultTimeout(120000);
   await page.goto(pathToFileURL(file).href, {waitUntil: 'load'});
-  await page.waitForFunction(() => window.natmoReport && window.natmoReport.ready, {timeout: 15000});
+  await page.waitForFunction(() => window.natmoReport && window.natmoReport.ready);
   return {page, errors, name};
 }
 
@@ -314,6 +317,7 @@ const legacyTerms = names(readCsv(path.join(work, 'planar2r_out_of_reach', 'traj
 
 const useRoot = typeof process.getuid === 'function' && process.getuid() === 0;
 const browser = await puppeteer.launch({
+  protocolTimeout: 300000,
   executablePath: opt.chromium,
   headless: true,
   // WebGL without a GPU: SwiftShader (ANGLE's default when there is none;
