@@ -395,6 +395,9 @@ std::string report_page(const Json& data) {
   page += "<script type=\"application/json\" id=\"natmo-data\">";
   page += escaped;
   page += "</script>\n<script>\n";
+  // The bundle is inlined as it is: it must not end its element itself.
+  if (files.at("report.js").find("</script") != std::string::npos)
+    throw std::logic_error("the embedded report.js contains \"</script\"");
   page += files.at("report.js");
   page += "\n</script>\n</body>\n</html>\n";
   return page;
