@@ -1,5 +1,13 @@
 # natmo: the command line. Each subcommand lives in its own cmd_NAME.cpp,
 # declared in command.hpp and registered in main.cpp (one line each).
+
+# The report's script and style (report/CMakeLists.txt), embedded as the
+# built-in robots are; none when natmo is built without the report.
+set(NATMO_EMBEDDED_REPORT_CPP ${CMAKE_CURRENT_BINARY_DIR}/embedded_report.cpp)
+natmo_embed_files(${NATMO_EMBEDDED_REPORT_CPP} FUNCTION embedded_report
+                  KEEP_EXTENSION FILES ${NATMO_REPORT_BUNDLE}
+                  COMMENT "Embedding the report's script")
+
 add_executable(natmo
   main.cpp
   cmd_inspect.cpp
@@ -7,6 +15,7 @@ add_executable(natmo
   cmd_compile.cpp
   cmd_fmt.cpp
   cmd_run.cpp
+  cmd_report.cpp
   cmd_test.cpp
   cmd_bench.cpp
   cmd_sweep.cpp
@@ -18,7 +27,14 @@ add_executable(natmo
   number_list.cpp
   option_checks.cpp
   text_table.cpp
+  trajectory_log.cpp
+  run_files.cpp
+  report_html.cpp
+  ${NATMO_EMBEDDED_REPORT_CPP}
 )
+if(TARGET natmo_report_bundle)
+  add_dependencies(natmo natmo_report_bundle)
+endif()
 target_compile_definitions(natmo PRIVATE NATMO_VERSION="${PROJECT_VERSION}")
 target_link_libraries(natmo PRIVATE
   natmo::compiler natmo::planning natmo::mbm CLI11::CLI11
