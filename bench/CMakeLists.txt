@@ -38,3 +38,9 @@ target_link_libraries(bench_law PRIVATE natmo::runtime natmo_kdl_chain
 add_executable(bench_compiler bench_compiler.cpp)
 target_link_libraries(bench_compiler PRIVATE natmo::compiler
                       natmo_bench_reporter natmo_warnings)
+
+# The sphere fit of a 50,000-triangle collision mesh and its cached load
+# (targets: under 1 s and under 10 ms).
+add_executable(bench_mesh bench_mesh.cpp)
+target_link_libraries(bench_mesh PRIVATE natmo::model natmo_bench_reporter
+                      natmo_warnings)

@@ -15,6 +15,7 @@ add_executable(natmo
   number_list.cpp
   option_checks.cpp
   text_table.cpp
+  mesh_options.cpp
 )
 target_compile_definitions(natmo PRIVATE NATMO_VERSION="${PROJECT_VERSION}")
 target_link_libraries(natmo PRIVATE

@@ -12,11 +12,13 @@
 
 #include "command.hpp"
 #include "json_output.hpp"
+#include "natmo/ir/read_file.hpp"
 #include "natmo/model/arm_data.hpp"
 #include "natmo/model/dynamics.hpp"
 #include "natmo/model/kinematics.hpp"
 #include "natmo/model/robots.hpp"
 #include "number_list.hpp"
+#include "output_file.hpp"
 #include "text_table.hpp"
 
 namespace natmo::cli {
@@ -28,6 +30,8 @@ struct InspectOptions {
   std::string q_text;
   std::string qd_text;
   bool json = false;
+  bool spheres = false;
+  std::string write_urdf;
   CLI::Option* q_option = nullptr;
   CLI::Option* qd_option = nullptr;
 };
@@ -234,6 +238,88 @@ void print_table(const Inspection& in) {
   print_matrix(in.mass_matrix, joint_labels, joint_labels);
 }
 
+// --- Spheres ----------------------------------------------------------------
+
+// The collision spheres and primitives of each link, the meshes' spheres
+// in the frame of the link they were declared on (as --write-urdf writes
+// them).
+struct LinkShape {
+  const CollisionShape* shape;
+  Eigen::Vector3d center;  // link frame
+};
+
+std::vector<LinkShape> link_shapes(const ArmModel& model) {
+  std::vector<LinkShape> out;
+  for (const CollisionShape& shape : model.collisions) {
+    const std::optional<int> frame = model.find_frame(shape.link);
+    const Eigen::Isometry3d body_T_link =
+        frame ? model.frames[*frame].placement : Eigen::Isometry3d::Identity();
+    out.push_back({&shape, body_T_link.inverse() * shape.origin.translation()});
+  }
+  return out;
+}
+
+void print_spheres(const ArmModel& model, bool json) {
+  const std::vector<LinkShape> shapes = link_shapes(model);
+  if (json) {
+    Json meshes = Json::array();
+    for (const MeshCover& cover : model.mesh_covers) {
+      Json spheres = Json::array();
+      for (const LinkShape& s : shapes) {
+        if (s.shape->link != cover.link || s.shape->mesh != cover.mesh)
+          continue;
+        spheres.push_back(
+            {{"center", vector_json(s.center)}, {"radius", s.shape->radius}});
+      }
+      meshes.push_back({{"link", cover.link},
+                        {"mesh", cover.mesh},
+                        {"path", cover.path},
+                        {"tolerance", cover.tolerance},
+                        {"samples", cover.samples},
+                        {"spheres", spheres}});
+    }
+    Json primitives = Json::array();
+    for (const LinkShape& s : shapes) {
+      if (!s.shape->mesh.empty()) continue;
+      primitives.push_back({{"link", s.shape->link},
+                            {"kind", std::string(to_string(s.shape->kind))},
+                            {"moving", s.shape->body >= 0}});
+    }
+    const Json out = {
+        {"robot", model.name}, {"meshes", meshes}, {"primitives", primitives}};
+    fmt::print("{}\n", format_json(out));
+    return;
+  }
+  fmt::print("robot  {}\n", model.name);
+  fmt::print("collision meshes as spheres (centres in the link frame [m])\n");
+  for (const MeshCover& cover : model.mesh_covers) {
+    fmt::print("\n{}  {}  ({} spheres, tolerance {} m, {} surface samples)\n",
+               cover.link, cover.mesh, cover.spheres,
+               format_number(cover.tolerance), cover.samples);
+    TextTable table({"x", "y", "z", "radius"}, {Align::kRight, Align::kRight,
+                                                Align::kRight, Align::kRight});
+    for (const LinkShape& s : shapes) {
+      if (s.shape->link != cover.link || s.shape->mesh != cover.mesh) continue;
+      table.add_row({format_number(s.center.x()), format_number(s.center.y()),
+                     format_number(s.center.z()),
+                     format_number(s.shape->radius)});
+    }
+    table.print(stdout);
+  }
+  if (model.mesh_covers.empty()) fmt::print("\n(none: no collision meshes)\n");
+  int primitives = 0;
+  for (const LinkShape& s : shapes) primitives += s.shape->mesh.empty();
+  fmt::print("\nother collision primitives: {}\n", primitives);
+}
+
+std::string robot_urdf_text(const std::string& robot) {
+  if (is_builtin_robot(robot)) return builtin_robot_urdf(robot);
+  std::string text, why;
+  if (!read_regular_file(robot, &text, &why))
+    throw UsageError(fmt::format("cannot read '{}': {}", robot, why));
+  return text;
+}
+
 }  // namespace
 
 Command add_inspect_command(CLI::App& natmo) {
@@ -257,7 +343,27 @@ Command add_inspect_command(CLI::App& natmo) {
       "Joint velocities v1,v2,... [rad/s or m/s] (default: zeros)");
   app->add_flag("--json", options->json,
                 "Print one JSON object instead of tables (SI units, radians)");
+  app->add_flag("--spheres", options->spheres,
+                "Show the spheres fitted to the collision meshes instead");
+  app->add_option("--write-urdf", options->write_urdf,
+                  "Write the URDF with its collision meshes replaced by the "
+                  "fitted spheres to FILE ('-': standard output)");
   return Command{app, [options] {
+                   if (options->spheres || !options->write_urdf.empty()) {
+                     const ArmModel model =
+                         load_robot(options->robot, options->tip);
+                     if (!options->write_urdf.empty()) {
+                       const std::string urdf = urdf_with_sphere_collisions(
+                           robot_urdf_text(options->robot), model);
+                       if (options->write_urdf == "-") {
+                         fmt::print("{}", urdf);
+                       } else {
+                         write_output_file(options->write_urdf, urdf);
+                       }
+                     }
+                     if (options->spheres) print_spheres(model, options->json);
+                     return kExitOk;
+                   }
                    const Inspection result = inspect(*options);
                    if (options->json) {
                      print_json(result);

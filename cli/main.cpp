@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "mesh_options.hpp"
 #include "natmo/compiler/analysis.hpp"
 #include "natmo/compiler/driver.hpp"
 #include "natmo/model/arm_model.hpp"
@@ -40,6 +41,13 @@ int main(int argc, char** argv) {
       natmo::cli::add_bench_command(app),
   };
 
+  // Every command that loads robots reads their meshes the same way.
+  natmo::cli::MeshOptions mesh_options;
+  for (const Command& command : commands) {
+    if (command.app->get_name() != "fmt")
+      natmo::cli::add_mesh_options(command.app, &mesh_options);
+  }
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -52,6 +60,7 @@ int main(int argc, char** argv) {
   for (const Command& command : commands) {
     if (!command.app->parsed()) continue;
     try {
+      natmo::cli::apply_mesh_options(mesh_options);
       return command.run();
     } catch (const natmo::cli::UsageError& e) {
       fmt::print(stderr, "natmo: error: {}\n", e.what());

@@ -14,7 +14,8 @@
 # cli, python, bench, tests and fuzz sit on top and may include any layer.
 # Adapters: <ompl/...> only in planning/src/ompl_adapter.cpp, <fcl/...> only
 # in model/src/fcl_adapter.cpp, <urdf_parser/...> and <tinyxml2.h> only in
-# model/src/urdf_loader.cpp (tests may use them as oracles).
+# model/src/urdf_loader.cpp, <assimp/...> only in model/src/mesh_file.cpp
+# (tests may use them as oracles).
 # Exits non-zero, listing each offending line as FILE:LINE, when any rule is
 # broken.
 cmake_minimum_required(VERSION 3.20)
@@ -34,7 +35,8 @@ set(adapter_ompl "planning/src/ompl_adapter.cpp")
 set(adapter_fcl "model/src/fcl_adapter.cpp")
 set(adapter_urdf_parser "model/src/urdf_loader.cpp")
 set(adapter_tinyxml2 "model/src/urdf_loader.cpp")
-set(adapters ompl fcl urdf_parser tinyxml2)
+set(adapter_assimp "model/src/mesh_file.cpp")
+set(adapters ompl fcl urdf_parser tinyxml2 assimp)
 
 set(violations "")
 foreach(layer IN LISTS layers)
@@ -55,7 +57,7 @@ foreach(layer IN LISTS layers)
         endif()
       else()
         set(library "")
-        if(line MATCHES "^[ \t]*#[ \t]*include[ \t]*<(ompl|fcl|urdf_parser)/")
+        if(line MATCHES "^[ \t]*#[ \t]*include[ \t]*<(ompl|fcl|urdf_parser|assimp)/")
           set(library "${CMAKE_MATCH_1}")
         elseif(line MATCHES "^[ \t]*#[ \t]*include[ \t]*<(tinyxml2)\\.h>")
           set(library "${CMAKE_MATCH_1}")

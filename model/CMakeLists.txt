@@ -35,6 +35,9 @@ add_library(natmo_model
   src/motion_limits.cpp
   src/scene_geometry.cpp
   src/broad_phase.cpp
+  src/mesh_file.cpp
+  src/sphere_fit.cpp
+  src/mesh_spheres.cpp
   ${NATMO_EMBEDDED_ROBOTS_CPP}
 )
 add_library(natmo::model ALIAS natmo_model)
@@ -42,8 +45,10 @@ target_include_directories(natmo_model PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 # tinyxml2 reads natmo's <natmo> URDF extension and the document order.
 find_package(tinyxml2 REQUIRED)
+# assimp reads collision meshes (mesh_file.cpp only).
+find_package(assimp REQUIRED)
 target_link_libraries(natmo_model
   PUBLIC natmo::ir Eigen3::Eigen fmt::fmt
-  PRIVATE fcl urdfdom::urdfdom_model tinyxml2::tinyxml2
+  PRIVATE fcl urdfdom::urdfdom_model tinyxml2::tinyxml2 assimp::assimp
           $<BUILD_INTERFACE:natmo_warnings>)
 natmo_install_library(natmo_model model)

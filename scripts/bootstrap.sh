@@ -11,7 +11,7 @@ packages=(
   libeigen3-dev libfmt-dev
   libfcl-dev libccd-dev
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
-  liburdfdom-dev liburdfdom-headers-dev libtinyxml2-dev
+  liburdfdom-dev liburdfdom-headers-dev libtinyxml2-dev libassimp-dev
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   catch2 libbenchmark-dev liborocos-kdl-dev
   pybind11-dev python3-dev python3-numpy python3-pytest

@@ -105,15 +105,6 @@ std::map<DK, Maker> triggers() {
     return load_file((temp_dir() / "chain_0.natmo").string());
   };
   t[DK::kSceneFileError] = text("scene s from \"no_such_scene.yaml\"\n");
-  t[DK::kSceneFileSkipped] = [] {
-    write("mesh_scene.yaml",
-          "world:\n  collision_objects:\n    - id: bunny\n      meshes:\n"
-          "        - vertices: [[0, 0, 0]]\n");
-    auto c =
-        load_file(write("mesh.natmo", "scene s from \"mesh_scene.yaml\"\n"));
-    resolve_and_check(*c);
-    return c;
-  };
   t[DK::kDuplicateDefinition] = text(task("", "scene s {\n}\nscene s {\n}\n"));
   t[DK::kPreviousDefinition] = t[DK::kDuplicateDefinition];
   t[DK::kDuplicateStatement] = text(task(kDamping));

@@ -294,7 +294,7 @@ TEST_CASE("the URDF loader reads every feature of the fixture", "[robots]") {
   CHECK(extend.upper == 0.1);
   CHECK(extend.armature == 0.5);
 
-  // box on base, cylinder on upper (the mesh skipped), sphere and capsule on
+  // box on base, cylinder on upper, sphere and capsule on
   // fore.
   CHECK(model.collisions.size() == 4);
   CHECK(count_shapes(model, natmo::ShapeKind::kBox) == 1);

@@ -193,8 +193,9 @@ std::optional<Compilation::LoadedRobot> resolve_robot(
     }
     Compilation::LoadedRobot loaded =
         load_robot(use, [&](const std::string& tip) {
-          return std::make_shared<const ArmModel>(
-              load_urdf_string(urdf, name, "", tip));
+          return std::make_shared<const ArmModel>(load_urdf_string(
+              urdf, name, "", tip,
+              std::filesystem::path(source).parent_path().string()));
         });
     loaded.source = source;
     return loaded;

@@ -4,11 +4,14 @@
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Geometry>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <stdexcept>
 
 #include "natmo/ir/read_file.hpp"
+#include "natmo/model/arm_model.hpp"
+#include "natmo/model/mesh.hpp"
 
 namespace natmo::compiler {
 
@@ -49,15 +52,16 @@ ast::ShapeProperty scalar_property(const std::string& key, double value,
   return property;
 }
 
-// A scene number: finite, or the file is refused at the number's line.
-struct NotFinite : std::runtime_error {
+// A scene file natmo refuses, with the reason (the number's line, the
+// object's name).
+struct SceneError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 double number(const YAML::Node& node) {
   const double value = node.as<double>();
   if (!std::isfinite(value)) {
-    throw NotFinite(fmt::format("line {}: the number '{}' is not finite",
-                                node.Mark().line + 1, node.Scalar()));
+    throw SceneError(fmt::format("line {}: the number '{}' is not finite",
+                                 node.Mark().line + 1, node.Scalar()));
   }
   return value;
 }
@@ -98,6 +102,88 @@ Eigen::Vector3d rpy_of(const Eigen::Matrix3d& r) {
   return {roll, pitch, yaw};
 }
 
+// An object's shape at `pose` (its translation; add_rotation its rotation).
+ast::Shape placed_shape(const std::string& name, const Eigen::Isometry3d& pose,
+                        const ast::SourceRange& range) {
+  ast::Shape shape;
+  shape.name = {name, range};
+  shape.range = range;
+  shape.properties.push_back(
+      vector_property("at", pose.translation(), ast::Unit::kM, range));
+  return shape;
+}
+
+void add_rotation(ast::Shape& shape, const Eigen::Isometry3d& pose,
+                  const ast::SourceRange& range) {
+  const Eigen::Vector3d rpy = rpy_of(pose.rotation());
+  if (!rpy.isZero(0.0)) {
+    shape.properties.push_back(
+        vector_property("rpy", rpy, ast::Unit::kRad, range));
+  }
+}
+
+enum class Primitive { kBox, kSphere, kCylinder };
+
+// A primitive's type: a word (box, sphere, cylinder) or a SolidPrimitive
+// constant as ROS message dumps write it (1 box, 2 sphere, 3 cylinder).
+Primitive primitive_type(const YAML::Node& type, const std::string& object) {
+  std::string word = type ? type.as<std::string>("") : "";
+  for (char& c : word)
+    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (word == "box" || word == "1") return Primitive::kBox;
+  if (word == "sphere" || word == "2") return Primitive::kSphere;
+  if (word == "cylinder" || word == "3") return Primitive::kCylinder;
+  const std::string line =
+      type ? fmt::format("line {}: ", type.Mark().line + 1) : "";
+  if (word == "cone" || word == "4") {
+    throw SceneError(fmt::format(
+        "{}object '{}' is a cone, which natmo does not have; give it as a cylinder around it or as a mesh",
+        line, object));
+  }
+  throw SceneError(fmt::format(
+      "{}object '{}' has the primitive type '{}'; natmo knows box (1), sphere (2) and cylinder (3), and meshes under `meshes`",
+      line, object, word.empty() ? "(none)" : word));
+}
+
+// A scene mesh: vertices as [x, y, z] or {x:, y:, z:}; triangles as
+// [i, j, k] or {vertex_indices: [i, j, k]} (shape_msgs/Mesh).
+TriangleMesh read_mesh(const YAML::Node& node, const std::string& object) {
+  TriangleMesh mesh;
+  const YAML::Node vertices = node["vertices"];
+  const YAML::Node triangles = node["triangles"];
+  if (!vertices || !vertices.IsSequence() || !triangles ||
+      !triangles.IsSequence()) {
+    throw SceneError(fmt::format(
+        "line {}: mesh '{}' needs a `vertices` list and a `triangles` list",
+        node.Mark().line + 1, object));
+  }
+  for (const YAML::Node& v : vertices)
+    mesh.vertices.push_back(read_position(v));
+  for (const YAML::Node& t : triangles) {
+    const YAML::Node indices = t.IsMap() ? t["vertex_indices"] : t;
+    if (!indices || !indices.IsSequence() || indices.size() != 3) {
+      throw SceneError(
+          fmt::format("line {}: mesh '{}': a triangle is three vertex indices",
+                      t.Mark().line + 1, object));
+    }
+    Eigen::Vector3i tri;
+    for (int k = 0; k < 3; ++k) {
+      tri[k] = indices[k].as<int>();
+      if (tri[k] < 0 || tri[k] >= static_cast<int>(mesh.vertices.size())) {
+        throw SceneError(fmt::format(
+            "line {}: mesh '{}': vertex index {} is outside its {} vertices",
+            t.Mark().line + 1, object, tri[k], mesh.vertices.size()));
+      }
+    }
+    mesh.triangles.push_back(tri);
+  }
+  if (mesh.triangles.empty()) {
+    throw SceneError(fmt::format("line {}: mesh '{}' has no triangles",
+                                 node.Mark().line + 1, object));
+  }
+  return mesh;
+}
+
 }  // namespace
 
 SceneYamlResult read_scene_yaml(const std::string& path,
@@ -130,55 +216,73 @@ SceneYamlResult read_scene_yaml(const std::string& path,
       }
       const YAML::Node primitives = object["primitives"];
       const YAML::Node poses = object["primitive_poses"];
-      if (object["meshes"] && object["meshes"].size() > 0) {
-        result.skipped.emplace_back(id, "mesh");
-      }
-      if (!primitives) continue;
-      for (std::size_t i = 0; i < primitives.size(); ++i) {
+      for (std::size_t i = 0; primitives && i < primitives.size(); ++i) {
         const YAML::Node primitive = primitives[i];
-        const std::string type = primitive["type"].as<std::string>("");
         const YAML::Node dims = primitive["dimensions"];
         Eigen::Isometry3d pose = object_pose;
         if (poses && i < poses.size()) {
           pose.translate(read_position(poses[i]["position"]));
           pose.rotate(read_orientation(poses[i]["orientation"]));
         }
-        ast::Shape shape;
-        shape.name = {primitives.size() == 1 ? id : fmt::format("{}_{}", id, i),
-                      range};
-        shape.range = range;
-        shape.properties.push_back(
-            vector_property("at", pose.translation(), ast::Unit::kM, range));
-        if (type == "box") {
-          shape.kind = ast::ShapeKind::kBox;
-          shape.properties.push_back(vector_property(
-              "size", {number(dims[0]), number(dims[1]), number(dims[2])},
-              ast::Unit::kM, range));
-        } else if (type == "sphere") {
-          shape.kind = ast::ShapeKind::kSphere;
-          shape.properties.push_back(
-              scalar_property("radius", number(dims[0]), range));
-        } else if (type == "cylinder") {
-          // MoveIt: dimensions = [height, radius], along the local z axis.
-          shape.kind = ast::ShapeKind::kCylinder;
-          shape.properties.push_back(
-              scalar_property("radius", number(dims[1]), range));
-          shape.properties.push_back(
-              scalar_property("length", number(dims[0]), range));
-        } else {
-          result.skipped.emplace_back(shape.name.text,
-                                      type.empty() ? "unnamed" : type);
-          continue;
+        const std::string name =
+            primitives.size() == 1 ? id : fmt::format("{}_{}", id, i);
+        ast::Shape shape = placed_shape(name, pose, range);
+        switch (primitive_type(primitive["type"], name)) {
+          case Primitive::kBox:
+            shape.kind = ast::ShapeKind::kBox;
+            shape.properties.push_back(vector_property(
+                "size", {number(dims[0]), number(dims[1]), number(dims[2])},
+                ast::Unit::kM, range));
+            break;
+          case Primitive::kSphere:
+            shape.kind = ast::ShapeKind::kSphere;
+            shape.properties.push_back(
+                scalar_property("radius", number(dims[0]), range));
+            break;
+          case Primitive::kCylinder:
+            // MoveIt: dimensions = [height, radius], along the local z axis.
+            shape.kind = ast::ShapeKind::kCylinder;
+            shape.properties.push_back(
+                scalar_property("radius", number(dims[1]), range));
+            shape.properties.push_back(
+                scalar_property("length", number(dims[0]), range));
+            break;
         }
-        const Eigen::Vector3d rpy = rpy_of(pose.rotation());
-        if (!rpy.isZero(0.0)) {
-          shape.properties.push_back(
-              vector_property("rpy", rpy, ast::Unit::kRad, range));
-        }
+        add_rotation(shape, pose, range);
         result.objects.push_back(std::move(shape));
       }
+      const YAML::Node meshes = object["meshes"];
+      const YAML::Node mesh_poses = object["mesh_poses"];
+      for (std::size_t m = 0; meshes && m < meshes.size(); ++m) {
+        Eigen::Isometry3d pose = object_pose;
+        if (mesh_poses && m < mesh_poses.size()) {
+          pose.translate(read_position(mesh_poses[m]["position"]));
+          pose.rotate(read_orientation(mesh_poses[m]["orientation"]));
+        }
+        const std::string name =
+            meshes.size() == 1 ? id : fmt::format("{}_mesh{}", id, m);
+        const TriangleMesh mesh = read_mesh(meshes[m], name);
+        SphereFit fit;
+        try {
+          fit = mesh_spheres(mesh, mesh_settings());
+        } catch (const ModelError& e) {
+          throw SceneError(fmt::format("object '{}': {}", name, e.what()));
+        }
+        // A mesh takes part as the spheres fitted to it (mesh.hpp), each an
+        // object of its own.
+        for (std::size_t j = 0; j < fit.spheres.size(); ++j) {
+          const FittedSphere& sphere = fit.spheres[j];
+          ast::Shape shape =
+              placed_shape(fmt::format("{}_s{}", name, j),
+                           pose * Eigen::Translation3d(sphere.center), range);
+          shape.kind = ast::ShapeKind::kSphere;
+          shape.properties.push_back(
+              scalar_property("radius", sphere.radius, range));
+          result.objects.push_back(std::move(shape));
+        }
+      }
     }
-  } catch (const NotFinite& e) {
+  } catch (const SceneError& e) {
     result.error = e.what();
   } catch (const YAML::Exception& e) {
     result.error = e.what();

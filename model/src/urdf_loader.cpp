@@ -22,6 +22,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <map>
 #include <mutex>
 #include <sstream>
@@ -29,6 +30,7 @@
 #include "natmo/ir/read_file.hpp"
 #include "natmo/model/arm_data.hpp"
 #include "natmo/model/dynamics.hpp"
+#include "natmo/model/mesh.hpp"
 #include "natmo/model/robots.hpp"
 
 namespace natmo {
@@ -137,9 +139,76 @@ Inertial to_inertial(const urdf::Inertial& in) {
   return local.transformed(link_T_inertial);
 }
 
-// Meshes have no primitive: they are skipped, as documented.
-std::optional<CollisionShape> to_shape(const urdf::Collision& collision) {
-  if (!collision.geometry) return std::nullopt;
+// Where each collision mesh is written (by link and filename), for messages.
+std::map<std::pair<std::string, std::string>, int> mesh_lines(
+    const tinyxml2::XMLElement& robot) {
+  std::map<std::pair<std::string, std::string>, int> lines;
+  for (const tinyxml2::XMLElement* link = robot.FirstChildElement("link");
+       link != nullptr; link = link->NextSiblingElement("link")) {
+    const char* name = link->Attribute("name") ? link->Attribute("name") : "";
+    for (const auto* c = link->FirstChildElement("collision"); c != nullptr;
+         c = c->NextSiblingElement("collision")) {
+      const auto* geometry = c->FirstChildElement("geometry");
+      const auto* mesh =
+          geometry ? geometry->FirstChildElement("mesh") : nullptr;
+      if (mesh && mesh->Attribute("filename"))
+        lines.try_emplace({name, mesh->Attribute("filename")},
+                          mesh->GetLineNum());
+    }
+  }
+  return lines;
+}
+
+// Where the meshes of a URDF are looked for, and where it is, for messages.
+struct MeshContext {
+  std::string source;
+  std::string folder;  // relative mesh paths start here
+  MeshSettings settings;
+  std::map<std::pair<std::string, std::string>, int> lines;
+  mutable std::vector<MeshCover> covers;
+};
+
+// A collision mesh as the spheres fitted to it, each a sphere primitive at
+// the collision's origin.
+void append_mesh_spheres(const urdf::Mesh& mesh, const std::string& link,
+                         const Eigen::Isometry3d& origin,
+                         const MeshContext& context,
+                         std::vector<CollisionShape>& out) {
+  const auto line = context.lines.find({link, mesh.filename});
+  const std::string place =
+      line == context.lines.end()
+          ? fmt::format("{}: link '{}'", context.source, link)
+          : fmt::format("{}: line {}: link '{}'", context.source, line->second,
+                        link);
+  SphereFit fit;
+  std::string path;
+  try {
+    path = resolve_mesh_path(mesh.filename, context.folder, context.settings);
+    fit = mesh_file_spheres(
+        path, Eigen::Vector3d(mesh.scale.x, mesh.scale.y, mesh.scale.z),
+        context.settings);
+  } catch (const ModelError& e) {
+    throw ModelError(fmt::format("{}: {}", place, e.what()));
+  }
+  context.covers.push_back({link, mesh.filename, path,
+                            static_cast<int>(fit.spheres.size()), fit.tolerance,
+                            fit.samples});
+  for (const FittedSphere& sphere : fit.spheres) {
+    CollisionShape shape;
+    shape.kind = ShapeKind::kSphere;
+    shape.origin = origin * Eigen::Translation3d(sphere.center);
+    shape.radius = sphere.radius;
+    shape.mesh = mesh.filename;
+    out.push_back(shape);
+  }
+}
+
+// A URDF collision element as natmo's primitives: itself, or a mesh's
+// spheres. Throws ModelError for a geometry natmo does not know.
+void append_shapes(const urdf::Collision& collision, const std::string& link,
+                   const MeshContext& context,
+                   std::vector<CollisionShape>& out) {
+  if (!collision.geometry) return;
   CollisionShape shape;
   shape.origin = to_isometry(collision.origin);
   switch (collision.geometry->type) {
@@ -148,13 +217,15 @@ std::optional<CollisionShape> to_shape(const urdf::Collision& collision) {
           static_cast<const urdf::Sphere&>(*collision.geometry);
       shape.kind = ShapeKind::kSphere;
       shape.radius = sphere.radius;
-      return shape;
+      out.push_back(shape);
+      return;
     }
     case urdf::Geometry::BOX: {
       const auto& box = static_cast<const urdf::Box&>(*collision.geometry);
       shape.kind = ShapeKind::kBox;
       shape.size << box.dim.x, box.dim.y, box.dim.z;
-      return shape;
+      out.push_back(shape);
+      return;
     }
     case urdf::Geometry::CYLINDER: {
       const auto& cylinder =
@@ -162,11 +233,17 @@ std::optional<CollisionShape> to_shape(const urdf::Collision& collision) {
       shape.kind = ShapeKind::kCylinder;
       shape.radius = cylinder.radius;
       shape.length = cylinder.length;
-      return shape;
+      out.push_back(shape);
+      return;
     }
-    default:
-      return std::nullopt;
+    case urdf::Geometry::MESH:
+      append_mesh_spheres(static_cast<const urdf::Mesh&>(*collision.geometry),
+                          link, shape.origin, context, out);
+      return;
   }
+  throw ModelError(fmt::format(
+      "{}: link '{}' has a collision geometry natmo does not know; give a box, sphere, cylinder or mesh",
+      context.source, link));
 }
 
 // Closest name by edit distance, for "did you mean" hints.
@@ -392,9 +469,63 @@ void check_mass_matrix(const ArmModel& model, const std::string& source) {
 
 }  // namespace
 
+std::string urdf_with_sphere_collisions(const std::string& urdf_xml,
+                                        const ArmModel& model) {
+  tinyxml2::XMLDocument document;
+  if (document.Parse(urdf_xml.c_str(), urdf_xml.size()) !=
+          tinyxml2::XML_SUCCESS ||
+      document.FirstChildElement("robot") == nullptr) {
+    throw ModelError("the URDF to write spheres into does not parse");
+  }
+  // Each mesh sphere in the frame of the link it was declared on.
+  std::map<std::string, std::vector<std::pair<Eigen::Vector3d, double>>>
+      by_link;
+  for (const CollisionShape& shape : model.collisions) {
+    if (shape.mesh.empty()) continue;
+    const std::optional<int> frame = model.find_frame(shape.link);
+    const Eigen::Isometry3d body_T_link =
+        frame ? model.frames[*frame].placement : Eigen::Isometry3d::Identity();
+    by_link[shape.link].emplace_back(
+        body_T_link.inverse() * shape.origin.translation(), shape.radius);
+  }
+  tinyxml2::XMLElement* robot = document.FirstChildElement("robot");
+  for (tinyxml2::XMLElement* link = robot->FirstChildElement("link");
+       link != nullptr; link = link->NextSiblingElement("link")) {
+    const char* name = link->Attribute("name");
+    if (name == nullptr) continue;
+    const auto spheres = by_link.find(name);
+    if (spheres == by_link.end()) continue;
+    for (tinyxml2::XMLElement* c = link->FirstChildElement("collision");
+         c != nullptr;) {
+      tinyxml2::XMLElement* next = c->NextSiblingElement("collision");
+      const auto* geometry = c->FirstChildElement("geometry");
+      if (geometry && geometry->FirstChildElement("mesh")) link->DeleteChild(c);
+      c = next;
+    }
+    for (const auto& [center, radius] : spheres->second) {
+      tinyxml2::XMLElement* collision = document.NewElement("collision");
+      tinyxml2::XMLElement* origin = document.NewElement("origin");
+      origin->SetAttribute(
+          "xyz",
+          fmt::format("{} {} {}", center.x(), center.y(), center.z()).c_str());
+      collision->InsertEndChild(origin);
+      tinyxml2::XMLElement* geometry = document.NewElement("geometry");
+      tinyxml2::XMLElement* sphere = document.NewElement("sphere");
+      sphere->SetAttribute("radius", fmt::format("{}", radius).c_str());
+      geometry->InsertEndChild(sphere);
+      collision->InsertEndChild(geometry);
+      link->InsertEndChild(collision);
+    }
+  }
+  tinyxml2::XMLPrinter printer;
+  document.Print(&printer);
+  return printer.CStr();
+}
+
 ArmModel load_urdf_string(const std::string& urdf_xml,
                           const std::string& source, const std::string& base,
-                          const std::string& tip) {
+                          const std::string& tip,
+                          const std::string& mesh_folder) {
   tinyxml2::XMLDocument document;
   if (document.Parse(urdf_xml.c_str(), urdf_xml.size()) !=
       tinyxml2::XML_SUCCESS) {
@@ -426,6 +557,8 @@ ArmModel load_urdf_string(const std::string& urdf_xml,
   const std::vector<std::string> joint_order = child_names(*robot, "joint");
   const Extension ext = read_extension(*robot, source, link_order, joint_order);
 
+  MeshContext meshes{
+      source, mesh_folder, mesh_settings(), mesh_lines(*robot), {}};
   ArmModelBuilder builder(urdf_model->getName());
   if (ext.gravity) builder.set_gravity(*ext.gravity);
   for (const std::string& name : link_order) {
@@ -435,10 +568,7 @@ ArmModel load_urdf_string(const std::string& urdf_xml,
     spec.name = name;
     if (link->inertial) spec.inertial = to_inertial(*link->inertial);
     for (const urdf::CollisionSharedPtr& collision : link->collision_array) {
-      if (!collision) continue;
-      if (std::optional<CollisionShape> shape = to_shape(*collision)) {
-        spec.collisions.push_back(*shape);
-      }
+      if (collision) append_shapes(*collision, name, meshes, spec.collisions);
     }
     if (auto it = ext.capsules.find(name); it != ext.capsules.end()) {
       spec.collisions.insert(spec.collisions.end(), it->second.begin(),
@@ -528,6 +658,7 @@ ArmModel load_urdf_string(const std::string& urdf_xml,
     }
   }
   check_mass_matrix(model, source);
+  model.mesh_covers = std::move(meshes.covers);
   return model;
 }
 
@@ -538,7 +669,8 @@ ArmModel load_urdf_file(const std::string& path, const std::string& base,
     throw ModelError(fmt::format(
         "cannot open URDF file '{}': {}; check the path", path, why));
   }
-  return load_urdf_string(text, path, base, tip);
+  return load_urdf_string(text, path, base, tip,
+                          std::filesystem::path(path).parent_path().string());
 }
 
 }  // namespace natmo

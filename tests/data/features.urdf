@@ -13,7 +13,6 @@
       <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.03"/>
     </inertial>
     <collision><origin xyz="0 0 0.2"/><geometry><cylinder radius="0.05" length="0.4"/></geometry></collision>
-    <collision><geometry><mesh filename="package://nowhere/upper.stl"/></geometry></collision>
   </link>
   <link name="elbow_plate">
     <inertial><mass value="0.5"/><inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial>

@@ -114,10 +114,6 @@ void Checker::check_scene(ast::SceneDecl& scene) {
                 read.error);
       return;
     }
-    for (const auto& [id, type] : read.skipped) {
-      d_.report(DK::kSceneFileSkipped, scene.from_file->range, written, id,
-                type);
-    }
   }
   std::map<std::string, ast::SourceRange> names;
   std::vector<SceneObject>& objects = scene_objects_[scene.name.text];

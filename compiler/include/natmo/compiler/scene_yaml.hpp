@@ -13,8 +13,6 @@ namespace natmo::compiler {
 struct SceneYamlResult {
   std::vector<ast::Shape> objects;
   std::string error;  // empty on success
-  // Objects that natmo cannot represent (meshes, cones): id and type.
-  std::vector<std::pair<std::string, std::string>> skipped;
 };
 
 // `range` becomes every object's source range (the `from "..."` string).

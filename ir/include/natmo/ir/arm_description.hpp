@@ -52,6 +52,9 @@ struct CollisionShape {
   double radius = 0.0;                             // sphere, cylinder, capsule
   double length = 0.0;                             // cylinder, capsule
   Eigen::Vector3d size = Eigen::Vector3d::Zero();  // box: full edge lengths
+  // A sphere fitted to a URDF collision mesh: the mesh's filename as written
+  // (for messages and `natmo inspect --spheres`); empty for a primitive.
+  std::string mesh;
 };
 
 // A DH table, one row per joint, for arms that have no URDF.

@@ -63,6 +63,17 @@ class ModelError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A URDF collision mesh made into spheres (the model's collisions whose
+// `mesh` is this one's filename, on `link`).
+struct MeshCover {
+  std::string link;
+  std::string mesh;  // the filename as written
+  std::string path;  // the file it resolved to
+  int spheres = 0;
+  double tolerance = 0.0;  // reached [m]
+  int samples = 0;         // surface samples covered
+};
+
 struct ArmModel {
   std::string name;
   std::string base_link;
@@ -70,6 +81,7 @@ struct ArmModel {
   std::vector<Joint> joints;  // in chain order, joints[i].parent == i - 1
   std::vector<Frame> frames;
   std::vector<CollisionShape> collisions;
+  std::vector<MeshCover> mesh_covers;  // in the order the URDF gives them
   // Pairs of bodies (-1 = base) whose collision is not checked, e.g. adjacent
   // links; kept sorted with first < second.
   std::vector<std::pair<int, int>> allowed_collisions;

@@ -14,12 +14,21 @@ namespace natmo {
 
 // URDF text or file. `base` empty: the URDF root link. `tip` empty: the leaf
 // reached through the most moving joints. `source` names the text in messages.
+// Collision meshes become the spheres fitted to them (natmo/model/mesh.hpp,
+// with mesh_settings()); relative mesh paths start at `mesh_folder` (a
+// file's: its folder).
 ArmModel load_urdf_string(const std::string& urdf_xml,
                           const std::string& source = "<urdf>",
                           const std::string& base = "",
-                          const std::string& tip = "");
+                          const std::string& tip = "",
+                          const std::string& mesh_folder = "");
 ArmModel load_urdf_file(const std::string& path, const std::string& base = "",
                         const std::string& tip = "");
+// `urdf_xml` with the collision meshes of each link of `model` (loaded from
+// it) replaced by the spheres fitted to them, as <sphere> collisions in the
+// link's frame, for users who keep and edit them. Throws ModelError.
+std::string urdf_with_sphere_collisions(const std::string& urdf_xml,
+                                        const ArmModel& model);
 
 // Built-in models (robots/*.urdf, embedded at build time). A URDF has no
 // acceleration limits: builtin_robot sets the maker's published figures from
