@@ -4,6 +4,7 @@
 #pragma once
 
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include <Eigen/Core>
 #include <array>
@@ -156,6 +157,17 @@ inline void write_dae(const std::filesystem::path& path, const Soup& s,
 )",
       3 * s.vertices.size(), positions, s.vertices.size(), s.triangles.size(),
       indices, offset.x(), offset.y(), offset.z());
+}
+
+// A fresh, empty folder under the system's temporary folder.
+inline std::filesystem::path temp_folder(const std::string& name) {
+  static int counter = 0;
+  const std::filesystem::path folder =
+      std::filesystem::temp_directory_path() /
+      fmt::format("natmo_test_mesh_{}_{}_{}", getpid(), counter++, name);
+  std::filesystem::remove_all(folder);
+  std::filesystem::create_directories(folder);
+  return folder;
 }
 
 inline void write_package_xml(const std::filesystem::path& folder,

@@ -140,6 +140,10 @@ std::map<DK, Maker> triggers() {
       text("use robot panda\ntask t {\n" + kStart + kDamping + "}\n");
   t[DK::kOutsideJointLimits] = text(
       task("  goal q [170 deg, 0, 0, -90 deg, 0, 90 deg, 0] stiffness 1\n"));
+  t[DK::kAvoidSelectsNoPair] =
+      text(scene_task("", "  avoid scene influence 5 cm gain 0.01\n"));
+  t[DK::kLinkWithoutCollision] = text(
+      "use robot puma560\nscene s {\n  sphere b at [2, 2, 2] radius 1 cm\n}\n");
   t[DK::kStartInCollision] =
       text(scene_task("  sphere blob at [0, 0, 0.3] radius 0.2\n"));
   t[DK::kNotPositive] = text(task("  expect converged within 0 s\n"));

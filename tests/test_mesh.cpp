@@ -21,15 +21,7 @@ using natmo::SphereFit;
 using natmo::TriangleMesh;
 using natmo_test::Soup;
 
-fs::path temp_folder(const std::string& name) {
-  static int counter = 0;
-  const fs::path folder =
-      fs::temp_directory_path() /
-      fmt::format("natmo_test_mesh_{}_{}_{}", getpid(), counter++, name);
-  fs::remove_all(folder);
-  fs::create_directories(folder);
-  return folder;
-}
+using natmo_test::temp_folder;
 
 // The closest point of triangle abc to p (Ericson, Real-Time Collision
 // Detection, 5.1.5).

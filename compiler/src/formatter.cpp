@@ -465,6 +465,8 @@ std::string format(const ast::File& file, const SourceManager& /*sources*/) {
                   "use robot " + (use.robot_is_string ? quote(use.robot.text)
                                                       : use.robot.text);
               if (use.tip) text += " tip " + format_name(*use.tip);
+              if (use.at) text += " at " + format_vector(*use.at);
+              if (use.rpy) text += " rpy " + format_vector(*use.rpy);
               if (use.acceleration)
                 text += " acceleration " + format_vector(*use.acceleration);
               emit.entry(0, use.range.begin, text, use.range.end,
@@ -621,6 +623,8 @@ std::string dump_ast(const ast::File& file, const SourceManager& sources) {
                        (use.robot_is_string ? quote(use.robot.text)
                                             : use.robot.text) +
                        (use.tip ? " tip=" + use.tip->text : "") +
+                       (use.at ? " at=" + format_vector(*use.at) : "") +
+                       (use.rpy ? " rpy=" + format_vector(*use.rpy) : "") +
                        (use.acceleration ? " acceleration=" +
                                                format_vector(*use.acceleration)
                                          : ""),

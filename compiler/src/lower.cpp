@@ -389,6 +389,7 @@ void pass_build(LowerState& s) {
   if (c.use_robot) {
     r.loc = loc(s, c.use_robot->range);
     if (c.use_robot->tip) r.tip = c.use_robot->tip->text;
+    r.base_pose = c.base_pose;
     if (c.use_robot->acceleration) {
       for (const ast::Quantity& a : c.use_robot->acceleration->elements)
         r.acceleration_limits.push_back(a.si());

@@ -323,6 +323,7 @@ class Parser {
   }
 
   // use_robot = "use" "robot" ( IDENT | STRING ) [ "tip" ( IDENT | STRING ) ]
+  //             [ "at" vector [ "rpy" vector ] ]
   //             [ "acceleration" vector ] ;
   ast::UseRobot parse_use_robot() {
     const ast::SourceLoc begin = advance().range.begin;
@@ -342,6 +343,14 @@ class Parser {
         use.tip = ast::Name{string_value(tip), tip.range};
       } else {
         use.tip = expect_name("a link name");
+      }
+    }
+    if (at_word("at")) {
+      advance();
+      use.at = parse_vector();
+      if (at_word("rpy")) {
+        advance();
+        use.rpy = parse_vector();
       }
     }
     if (at_word("acceleration")) {

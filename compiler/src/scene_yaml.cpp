@@ -102,6 +102,18 @@ Eigen::Vector3d rpy_of(const Eigen::Matrix3d& r) {
   return {roll, pitch, yaw};
 }
 
+// Part i of an object (a primitive or a mesh) at poses[i], which composes
+// with the object's pose; the object's pose when poses has no entry i.
+Eigen::Isometry3d part_pose(const Eigen::Isometry3d& object_pose,
+                            const YAML::Node& poses, std::size_t i) {
+  Eigen::Isometry3d pose = object_pose;
+  if (poses && i < poses.size()) {
+    pose.translate(read_position(poses[i]["position"]));
+    pose.rotate(read_orientation(poses[i]["orientation"]));
+  }
+  return pose;
+}
+
 // An object's shape at `pose` (its translation; add_rotation its rotation).
 ast::Shape placed_shape(const std::string& name, const Eigen::Isometry3d& pose,
                         const ast::SourceRange& range) {
@@ -219,11 +231,7 @@ SceneYamlResult read_scene_yaml(const std::string& path,
       for (std::size_t i = 0; primitives && i < primitives.size(); ++i) {
         const YAML::Node primitive = primitives[i];
         const YAML::Node dims = primitive["dimensions"];
-        Eigen::Isometry3d pose = object_pose;
-        if (poses && i < poses.size()) {
-          pose.translate(read_position(poses[i]["position"]));
-          pose.rotate(read_orientation(poses[i]["orientation"]));
-        }
+        const Eigen::Isometry3d pose = part_pose(object_pose, poses, i);
         const std::string name =
             primitives.size() == 1 ? id : fmt::format("{}_{}", id, i);
         ast::Shape shape = placed_shape(name, pose, range);
@@ -254,11 +262,7 @@ SceneYamlResult read_scene_yaml(const std::string& path,
       const YAML::Node meshes = object["meshes"];
       const YAML::Node mesh_poses = object["mesh_poses"];
       for (std::size_t m = 0; meshes && m < meshes.size(); ++m) {
-        Eigen::Isometry3d pose = object_pose;
-        if (mesh_poses && m < mesh_poses.size()) {
-          pose.translate(read_position(mesh_poses[m]["position"]));
-          pose.rotate(read_orientation(mesh_poses[m]["orientation"]));
-        }
+        const Eigen::Isometry3d pose = part_pose(object_pose, mesh_poses, m);
         const std::string name =
             meshes.size() == 1 ? id : fmt::format("{}_mesh{}", id, m);
         const TriangleMesh mesh = read_mesh(meshes[m], name);

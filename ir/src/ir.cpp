@@ -232,6 +232,16 @@ std::vector<std::string> validate(const Program& program) {
   std::vector<std::string> out;
   const int dof = program.robot.dof;
   if (dof <= 0) out.push_back("robot: no joints");
+  {
+    const Eigen::Isometry3d& base = program.robot.base_pose;
+    const Eigen::Matrix3d r = base.linear();
+    if (!base.matrix().allFinite() ||
+        !(r.transpose() * r).isApprox(Eigen::Matrix3d::Identity(), 1e-9) ||
+        !(r.determinant() > 0.0)) {
+      out.push_back(
+          "robot: base_pose is not a rigid transform (finite, with a rotation)");
+    }
+  }
   for (const Task& task : program.tasks) {
     const std::string t = "task " + task.name;
     if (task.start.size() != dof) {

@@ -687,6 +687,8 @@ std::string to_json(const Program& program) {
   if (r.dh) robot["dh"] = dh_json(*r.dh);
   if (!r.acceleration_limits.empty())
     robot["acceleration_limits"] = r.acceleration_limits;
+  if (!r.base_pose.isApprox(Eigen::Isometry3d::Identity(), 0.0))
+    robot["base_pose"] = pose_json(r.base_pose);
   json scenes = json::array();
   for (const Scene& s : program.scenes) {
     json objects = json::array();
@@ -727,6 +729,8 @@ Program from_json(const std::string& json_text) {
   if (r.contains("dh")) p.robot.dh = read_dh(r.at("dh"), "robot.dh");
   p.robot.acceleration_limits =
       get_or<std::vector<double>>(r, "acceleration_limits", "robot", {});
+  if (r.contains("base_pose"))
+    p.robot.base_pose = read_pose(r, "base_pose", "robot");
   const json& scenes = field(j, "scenes", "the document");
   for (std::size_t i = 0; i < scenes.size(); ++i) {
     const std::string sub = fmt::format("scenes[{}]", i);

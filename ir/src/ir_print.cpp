@@ -308,6 +308,9 @@ std::string to_text(const Program& program) {
     for (const std::string& j : r.joint_names) out += " " + j;
     out += "\n";
   }
+  if (!r.base_pose.isApprox(Eigen::Isometry3d::Identity(), 0.0)) {
+    out += "  base " + pose(r.base_pose) + "\n";
+  }
   if (!r.acceleration_limits.empty()) {
     out += "  acceleration";
     for (double a : r.acceleration_limits) {

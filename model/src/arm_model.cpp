@@ -397,8 +397,12 @@ ArmModel ArmModelBuilder::build(const std::string& base_in,
   // Frames, inertials and collision shapes of every link in the model.
   for (int link : order) {
     const int body = link_body[link];
-    if (body == -2) continue;
     const LinkSpec& spec = links_[link];
+    if (body == -2) {
+      if (!spec.collisions.empty())
+        model.collisions_beyond_tip.push_back(spec.name);
+      continue;
+    }
     model.frames.push_back({spec.name, body, body_T_link[link]});
     if (body >= 0 && spec.inertial) {
       model.joints[body].inertial =

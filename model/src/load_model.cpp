@@ -39,6 +39,18 @@ void set_dh_tip(ArmModel& model, const std::string& tip) {
 
 }  // namespace
 
+void set_base_pose(ArmModel& model, const Eigen::Isometry3d& world_T_base) {
+  for (Joint& joint : model.joints) {
+    if (joint.parent < 0) joint.placement = world_T_base * joint.placement;
+  }
+  for (Frame& frame : model.frames) {
+    if (frame.body < 0) frame.placement = world_T_base * frame.placement;
+  }
+  for (CollisionShape& shape : model.collisions) {
+    if (shape.body < 0) shape.origin = world_T_base * shape.origin;
+  }
+}
+
 ArmModel load_model(const ir::RobotRef& robot) {
   ArmModel model;
   switch (robot.source) {
@@ -66,6 +78,7 @@ ArmModel load_model(const ir::RobotRef& robot) {
         robot.name, model.dof(), robot.dof));
   }
   set_acceleration_limits(model, robot.acceleration_limits);
+  set_base_pose(model, robot.base_pose);
   return model;
 }
 

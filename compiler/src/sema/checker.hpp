@@ -91,6 +91,10 @@ class Checker {
   void resolve_robot();
   void use_loaded_robot(const ast::UseRobot& use);
   void set_acceleration_limits(const ast::UseRobot& use);
+  void set_base_pose(const ast::UseRobot& use);
+  // Warnings for moving links without collision geometry, when a scene is
+  // there to meet them.
+  void check_collision_geometry();
   void set_tip(const ast::Name& tip);
   void build_dh_robot(const ast::RobotDecl& decl);
   bool robot_setting(const ast::RobotSetting& setting, DhTable& table);

@@ -69,6 +69,7 @@ void Checker::run() {
   resolve_robot();
   for (ast::SceneDecl* scene : scenes_) check_scene(*scene);
   for (ast::TaskDecl* task : tasks_) check_task(*task);
+  check_collision_geometry();
   c_.checked = true;
 }
 

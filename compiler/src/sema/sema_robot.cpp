@@ -1,5 +1,6 @@
 // The robot: a `robot` block built into a DH model, or the robot the
 // driver loaded (a built-in robot or a URDF file), and its tip.
+#include <algorithm>
 #include <map>
 
 #include "natmo/compiler/overloaded.hpp"
@@ -18,12 +19,14 @@ void Checker::resolve_robot() {
       build_dh_robot(*decl);
       if (c_.arm && use->tip) set_tip(*use->tip);
       set_acceleration_limits(*use);
+      set_base_pose(*use);
       return;
     }
   }
   if (c_.loaded_robot) {
     use_loaded_robot(*use);
     set_acceleration_limits(*use);
+    set_base_pose(*use);
     return;
   }
   std::vector<std::string> names = builtin_robot_names();
@@ -89,6 +92,46 @@ void Checker::set_acceleration_limits(const ast::UseRobot& use) {
   auto arm = std::make_shared<ArmModel>(*c_.arm);
   natmo::set_acceleration_limits(*arm, limits);
   c_.arm = arm;
+}
+
+// `use robot NAME ... at [x, y, z] rpy [r, p, y]`: a position (lengths)
+// and roll, pitch, yaw (angles); the model the checks read is placed there,
+// so that it meets the scenes and goals in their world frame.
+void Checker::set_base_pose(const ast::UseRobot& use) {
+  if (!use.at || !c_.arm) return;
+  const auto at = vector3(*use.at, Dimension::kLength, "the base position",
+                          "a position has 3");
+  std::optional<Eigen::Vector3d> rpy = Eigen::Vector3d::Zero();
+  if (use.rpy) {
+    rpy = vector3(*use.rpy, Dimension::kAngle, "the base orientation",
+                  "roll, pitch, yaw are 3");
+  }
+  if (!at || !rpy) return;
+  c_.base_pose = Eigen::Isometry3d::Identity();
+  c_.base_pose.translation() = *at;
+  c_.base_pose.linear() = rpy_matrix(*rpy);
+  auto arm = std::make_shared<ArmModel>(*c_.arm);
+  natmo::set_base_pose(*arm, c_.base_pose);
+  c_.arm = arm;
+}
+
+void Checker::check_collision_geometry() {
+  if (!c_.arm || !c_.use_robot) return;
+  const bool any_object =
+      std::any_of(scene_objects_.begin(), scene_objects_.end(),
+                  [](const auto& scene) { return !scene.second.empty(); });
+  if (!any_object) return;
+  const ArmModel& arm = *c_.arm;
+  const ast::SourceRange& place = c_.use_robot->robot.range;
+  for (int body = 0; body < arm.dof(); ++body) {
+    const bool has = std::any_of(
+        arm.collisions.begin(), arm.collisions.end(),
+        [&](const CollisionShape& shape) { return shape.body == body; });
+    if (!has) {
+      d_.report(DK::kLinkWithoutCollision, place, arm.joints[body].child_link,
+                c_.robot_name);
+    }
+  }
 }
 
 // Checks that the tip names a frame of the model loaded without it.

@@ -1,4 +1,5 @@
 // A task's statements, each against the robot and the task's scene.
+#include <algorithm>
 #include <cmath>
 
 #include "natmo/model/arm_data.hpp"
@@ -284,6 +285,24 @@ int Checker::resolve_frame(const ast::Name& frame) {
 
 void Checker::check_avoid(const ast::Avoid& avoid, const ast::SceneDecl* scene,
                           const std::string& task) {
+  if (scene && c_.arm) {
+    const auto moving = std::count_if(
+        c_.arm->collisions.begin(), c_.arm->collisions.end(),
+        [](const CollisionShape& shape) { return shape.body >= 0; });
+    auto objects = scene_objects_.find(scene->name.text);
+    const bool no_objects =
+        avoid.whole_scene &&
+        (objects == scene_objects_.end() || objects->second.empty());
+    if (moving == 0) {
+      d_.report(DK::kAvoidSelectsNoPair, avoid.range, avoid.target.text,
+                fmt::format(
+                    "robot '{}' has no collision geometry on its moving links",
+                    c_.robot_name));
+    } else if (no_objects) {
+      d_.report(DK::kAvoidSelectsNoPair, avoid.range, avoid.target.text,
+                fmt::format("scene '{}' has no objects", scene->name.text));
+    }
+  }
   if (!scene) {
     d_.report(DK::kNoSceneToAvoid, avoid.target.range, avoid.target.text, task);
   } else if (!avoid.whole_scene) {

@@ -122,6 +122,8 @@ struct UseRobot {
   Name robot;
   bool robot_is_string = false;  // written "..." (a path)
   std::optional<Name> tip;
+  // `at [x, y, z] rpy [r, p, y]`: the base's pose in the world frame.
+  std::optional<Vector> at, rpy;
   // `acceleration [...]`: one acceleration limit per joint.
   std::optional<Vector> acceleration;
   SourceRange range;

@@ -54,6 +54,9 @@ struct Compilation {
   std::optional<DhTable> dh_table;  // that block's table, SI (for the IR)
   std::string robot_name;           // as written in `use robot`
   std::string robot_source;         // built-in name, or the URDF path as opened
+  // `use robot ... at [..] rpy [..]`: the base in the world frame (`arm` is
+  // already placed there: natmo::set_base_pose).
+  Eigen::Isometry3d base_pose = Eigen::Isometry3d::Identity();
   std::vector<const ast::SceneDecl*> scenes;  // every scene, in file order
   std::vector<const ast::TaskDecl*> tasks;    // every task, in file order
 

@@ -50,6 +50,10 @@ struct RobotRef {
   // `use robot NAME ... acceleration [...]`: one acceleration limit per
   // joint [rad/s^2 | m/s^2] in place of the model's own; empty: the model's.
   std::vector<double> acceleration_limits;
+  // `use robot NAME ... at [..] rpy [..]`: the robot base's frame in the
+  // world frame, where the scenes and goals are; the runtime places the
+  // model there (natmo::set_base_pose). Identity: the base is the world.
+  Eigen::Isometry3d base_pose = Eigen::Isometry3d::Identity();
   SourceLoc loc;
 };
 
@@ -65,7 +69,8 @@ NATMO_DECLARE_ENUM_FUNCTIONS(ObjectShape)
 struct SceneObject {
   std::string name;
   ObjectShape shape = ObjectShape::kSphere;
-  // Object frame in the robot base frame; a cylinder's axis is its local z.
+  // Object frame in the world frame (the robot's base frame unless
+  // RobotRef::base_pose places it); a cylinder's axis is its local z.
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
   double radius = 0.0;                             // sphere, cylinder
   double length = 0.0;                             // cylinder: full length

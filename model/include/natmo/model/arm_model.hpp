@@ -82,6 +82,8 @@ struct ArmModel {
   std::vector<Frame> frames;
   std::vector<CollisionShape> collisions;
   std::vector<MeshCover> mesh_covers;  // in the order the URDF gives them
+  // Links beyond the tip whose collision geometry the model leaves out.
+  std::vector<std::string> collisions_beyond_tip;
   // Pairs of bodies (-1 = base) whose collision is not checked, e.g. adjacent
   // links; kept sorted with first < second.
   std::vector<std::pair<int, int>> allowed_collisions;

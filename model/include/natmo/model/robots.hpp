@@ -50,6 +50,12 @@ std::vector<double> builtin_acceleration_limits(const std::string& name);
 void set_acceleration_limits(ArmModel& model,
                              const std::vector<double>& limits);
 
+// Places the model's base at `world_T_base`: the first joint's placement,
+// the frames and collision primitives on the base are mapped into the world
+// frame, so that every pose the kinematics give is a world pose; gravity
+// stays the world's. (ir::RobotRef::base_pose.)
+void set_base_pose(ArmModel& model, const Eigen::Isometry3d& world_T_base);
+
 // A built-in name or a path to a URDF file.
 ArmModel load_robot(const std::string& name_or_path,
                     const std::string& tip = "");
