@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -259,15 +260,36 @@ std::vector<LinkShape> link_shapes(const ArmModel& model) {
   return out;
 }
 
+// The spheres of each mesh cover, in model.mesh_covers order: a link's
+// mesh spheres follow its collision elements' order, as its covers do, so
+// each cover takes the next `spheres` of its link.
+std::vector<std::vector<LinkShape>> cover_spheres(
+    const ArmModel& model, const std::vector<LinkShape>& shapes) {
+  std::map<std::string, std::size_t> cursor;  // by link, into shapes
+  std::vector<std::vector<LinkShape>> out;
+  for (const MeshCover& cover : model.mesh_covers) {
+    std::vector<LinkShape>& spheres = out.emplace_back();
+    std::size_t& at = cursor[cover.link];
+    while (at < shapes.size() &&
+           static_cast<int>(spheres.size()) < cover.spheres) {
+      const LinkShape& s = shapes[at++];
+      if (s.shape->link == cover.link && s.shape->mesh == cover.mesh)
+        spheres.push_back(s);
+    }
+  }
+  return out;
+}
+
 void print_spheres(const ArmModel& model, bool json) {
   const std::vector<LinkShape> shapes = link_shapes(model);
+  const std::vector<std::vector<LinkShape>> covers =
+      cover_spheres(model, shapes);
   if (json) {
     Json meshes = Json::array();
-    for (const MeshCover& cover : model.mesh_covers) {
+    for (std::size_t k = 0; k < covers.size(); ++k) {
+      const MeshCover& cover = model.mesh_covers[k];
       Json spheres = Json::array();
-      for (const LinkShape& s : shapes) {
-        if (s.shape->link != cover.link || s.shape->mesh != cover.mesh)
-          continue;
+      for (const LinkShape& s : covers[k]) {
         spheres.push_back(
             {{"center", vector_json(s.center)}, {"radius", s.shape->radius}});
       }
@@ -292,14 +314,14 @@ void print_spheres(const ArmModel& model, bool json) {
   }
   fmt::print("robot  {}\n", model.name);
   fmt::print("collision meshes as spheres (centres in the link frame [m])\n");
-  for (const MeshCover& cover : model.mesh_covers) {
+  for (std::size_t k = 0; k < covers.size(); ++k) {
+    const MeshCover& cover = model.mesh_covers[k];
     fmt::print("\n{}  {}  ({} spheres, tolerance {} m, {} surface samples)\n",
                cover.link, cover.mesh, cover.spheres,
                format_number(cover.tolerance), cover.samples);
     TextTable table({"x", "y", "z", "radius"}, {Align::kRight, Align::kRight,
                                                 Align::kRight, Align::kRight});
-    for (const LinkShape& s : shapes) {
-      if (s.shape->link != cover.link || s.shape->mesh != cover.mesh) continue;
+    for (const LinkShape& s : covers[k]) {
       table.add_row({format_number(s.center.x()), format_number(s.center.y()),
                      format_number(s.center.z()),
                      format_number(s.shape->radius)});
@@ -310,6 +332,10 @@ void print_spheres(const ArmModel& model, bool json) {
   int primitives = 0;
   for (const LinkShape& s : shapes) primitives += s.shape->mesh.empty();
   fmt::print("\nother collision primitives: {}\n", primitives);
+  if (!model.collisions_beyond_tip.empty()) {
+    fmt::print("collision geometry left out (not on the model): {}\n",
+               fmt::join(model.collisions_beyond_tip, ", "));
+  }
 }
 
 std::string robot_urdf_text(const std::string& robot) {

@@ -262,11 +262,13 @@ TEST_CASE("diagnostics: independent mistakes each report",
 
 TEST_CASE("diagnostics: printed form", "[front][diagnostics]") {
   const auto c2 = compile(
-      "use robot panda\nscene s {\n}\ntask t {\n" + kStart + kGoal + kDamping +
+      "use robot panda\nscene s {\n  sphere b at [2, 2, 2] radius 1 cm\n}\n"
+      "task t {\n" +
+      kStart + kGoal + kDamping +
       "  scene s\n  avoid scene influence 12 deg gain 0.05\n}\n");
   CHECK(
       c2->diags.render() ==
-      "t.natmo:9:25: error: the influence distance must be a length, but `12 deg` is an angle\n"
+      "t.natmo:10:25: error: the influence distance must be a length, but `12 deg` is an angle\n"
       "  avoid scene influence 12 deg gain 0.05\n"
       "                        ^~~~~~\n");
 }
