@@ -31,6 +31,7 @@ add_executable(natmo
   run_files.cpp
   report_html.cpp
   ${NATMO_EMBEDDED_REPORT_CPP}
+  mesh_options.cpp
 )
 if(TARGET natmo_report_bundle)
   add_dependencies(natmo natmo_report_bundle)

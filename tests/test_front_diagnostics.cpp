@@ -105,15 +105,6 @@ std::map<DK, Maker> triggers() {
     return load_file((temp_dir() / "chain_0.natmo").string());
   };
   t[DK::kSceneFileError] = text("scene s from \"no_such_scene.yaml\"\n");
-  t[DK::kSceneFileSkipped] = [] {
-    write("mesh_scene.yaml",
-          "world:\n  collision_objects:\n    - id: bunny\n      meshes:\n"
-          "        - vertices: [[0, 0, 0]]\n");
-    auto c =
-        load_file(write("mesh.natmo", "scene s from \"mesh_scene.yaml\"\n"));
-    resolve_and_check(*c);
-    return c;
-  };
   t[DK::kDuplicateDefinition] = text(task("", "scene s {\n}\nscene s {\n}\n"));
   t[DK::kPreviousDefinition] = t[DK::kDuplicateDefinition];
   t[DK::kDuplicateStatement] = text(task(kDamping));
@@ -149,6 +140,10 @@ std::map<DK, Maker> triggers() {
       text("use robot panda\ntask t {\n" + kStart + kDamping + "}\n");
   t[DK::kOutsideJointLimits] = text(
       task("  goal q [170 deg, 0, 0, -90 deg, 0, 90 deg, 0] stiffness 1\n"));
+  t[DK::kAvoidSelectsNoPair] =
+      text(scene_task("", "  avoid scene influence 5 cm gain 0.01\n"));
+  t[DK::kLinkWithoutCollision] = text(
+      "use robot puma560\nscene s {\n  sphere b at [2, 2, 2] radius 1 cm\n}\n");
   t[DK::kStartInCollision] =
       text(scene_task("  sphere blob at [0, 0, 0.3] radius 0.2\n"));
   t[DK::kNotPositive] = text(task("  expect converged within 0 s\n"));
@@ -267,11 +262,13 @@ TEST_CASE("diagnostics: independent mistakes each report",
 
 TEST_CASE("diagnostics: printed form", "[front][diagnostics]") {
   const auto c2 = compile(
-      "use robot panda\nscene s {\n}\ntask t {\n" + kStart + kGoal + kDamping +
+      "use robot panda\nscene s {\n  sphere b at [2, 2, 2] radius 1 cm\n}\n"
+      "task t {\n" +
+      kStart + kGoal + kDamping +
       "  scene s\n  avoid scene influence 12 deg gain 0.05\n}\n");
   CHECK(
       c2->diags.render() ==
-      "t.natmo:9:25: error: the influence distance must be a length, but `12 deg` is an angle\n"
+      "t.natmo:10:25: error: the influence distance must be a length, but `12 deg` is an angle\n"
       "  avoid scene influence 12 deg gain 0.05\n"
       "                        ^~~~~~\n");
 }

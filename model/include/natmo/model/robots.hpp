@@ -14,12 +14,21 @@ namespace natmo {
 
 // URDF text or file. `base` empty: the URDF root link. `tip` empty: the leaf
 // reached through the most moving joints. `source` names the text in messages.
+// Collision meshes become the spheres fitted to them (natmo/model/mesh.hpp,
+// with mesh_settings()); relative mesh paths start at `mesh_folder` (a
+// file's: its folder).
 ArmModel load_urdf_string(const std::string& urdf_xml,
                           const std::string& source = "<urdf>",
                           const std::string& base = "",
-                          const std::string& tip = "");
+                          const std::string& tip = "",
+                          const std::string& mesh_folder = "");
 ArmModel load_urdf_file(const std::string& path, const std::string& base = "",
                         const std::string& tip = "");
+// `urdf_xml` with the collision meshes of each link of `model` (loaded from
+// it) replaced by the spheres fitted to them, as <sphere> collisions in the
+// link's frame, for users who keep and edit them. Throws ModelError.
+std::string urdf_with_sphere_collisions(const std::string& urdf_xml,
+                                        const ArmModel& model);
 
 // Built-in models (robots/*.urdf, embedded at build time). A URDF has no
 // acceleration limits: builtin_robot sets the maker's published figures from
@@ -40,6 +49,12 @@ std::vector<double> builtin_acceleration_limits(const std::string& name);
 // positive.
 void set_acceleration_limits(ArmModel& model,
                              const std::vector<double>& limits);
+
+// Places the model's base at `world_T_base`: the first joint's placement,
+// the frames and collision primitives on the base are mapped into the world
+// frame, so that every pose the kinematics give is a world pose; gravity
+// stays the world's. (ir::RobotRef::base_pose.)
+void set_base_pose(ArmModel& model, const Eigen::Isometry3d& world_T_base);
 
 // A built-in name or a path to a URDF file.
 ArmModel load_robot(const std::string& name_or_path,
