@@ -25,6 +25,7 @@
 #include "natmo/planning/replan.hpp"
 #include "natmo/runtime/expectations.hpp"
 #include "natmo/runtime/law.hpp"
+#include "natmo/runtime/sequence.hpp"
 #include "natmo/runtime/simulation.hpp"
 #include "option_checks.hpp"
 #include "output_file.hpp"
@@ -102,21 +103,42 @@ struct TermColumns {
   }
 };
 
-std::string csv_header(const ArmModel& model, const TermColumns& columns) {
+// `gravity adaptive`: the law's payload estimate [m, m c] (kg, kg m).
+constexpr const char* kEstimateColumns =
+    ",estimate_mass,estimate_mcx,estimate_mcy,estimate_mcz";
+
+std::string csv_header(const ArmModel& model, const TermColumns& columns,
+                       bool estimate) {
   std::string header = "t";
   for (int i = 0; i < model.dof(); ++i) header += fmt::format(",q{}", i);
   for (int i = 0; i < model.dof(); ++i) header += fmt::format(",qd{}", i);
   for (int i = 0; i < model.dof(); ++i) header += fmt::format(",tau{}", i);
   header += ",potential,kinetic,energy,mode";
   for (const std::string& name : columns.names) header += "," + name;
+  if (estimate) header += kEstimateColumns;
   return header + "\n";
 }
 
 class RunWriter : public RunObserver {
  public:
+  // A sequence's writer (`sequence`) has no term columns: its steps' tasks
+  // have different terms.
   RunWriter(const ArmModel& model, const ir::Task& task,
-            const RunOptions& options, double duration)
-      : columns_(task), duration_(duration), quiet_(options.quiet) {
+            const RunOptions& options, double duration,
+            const ir::Sequence* sequence = nullptr,
+            const ir::Program* program = nullptr)
+      : columns_(sequence ? ir::Task{} : task),
+        duration_(duration),
+        quiet_(options.quiet) {
+    estimate_ = task.gravity == ir::GravityMode::kAdaptive;
+    if (sequence) {
+      for (const ir::Step& step : sequence->steps) {
+        estimate_ =
+            estimate_ ||
+            program->tasks[static_cast<std::size_t>(step.task)].gravity ==
+                ir::GravityMode::kAdaptive;
+      }
+    }
     progress_ = !options.quiet && isatty(STDERR_FILENO);
     column_values_.resize(columns_.names.size());
     if (!options.out.empty()) {
@@ -130,7 +152,7 @@ class RunWriter : public RunObserver {
         throw OutputError(fmt::format(
             "--out: {}; give --out a folder that can be written to", e.what()));
       }
-      csv_->write(csv_header(model, columns_));
+      csv_->write(csv_header(model, columns_, estimate_));
     }
   }
 
@@ -145,16 +167,27 @@ class RunWriter : public RunObserver {
       fmt::format_to(std::back_inserter(line_), ",{},{},{},{}", s.potential,
                      s.kinetic, s.energy, s.mode);
       std::fill(column_values_.begin(), column_values_.end(), 0.0);
-      for (Eigen::Index i = 0; i < s.term_values.size(); ++i) {
+      const auto terms = std::min<Eigen::Index>(s.term_values.size(),
+                                                columns_.column_of_term.size());
+      for (Eigen::Index i = 0; i < terms; ++i) {
         const int column = columns_.column_of_term[i];
         if (column >= 0) column_values_[column] += s.term_values[i];
       }
-      for (Eigen::Index k = 0; k < s.object_values.size(); ++k) {
+      const auto objects = std::min<Eigen::Index>(
+          s.object_values.size(), columns_.column_of_object.size());
+      for (Eigen::Index k = 0; k < objects; ++k) {
         const int column = columns_.column_of_object[k];
         if (column >= 0) column_values_[column] += s.object_values[k];
       }
       for (double v : column_values_)
         fmt::format_to(std::back_inserter(line_), ",{}", v);
+      if (estimate_) {
+        // A step without adaptation estimates nothing: 0.
+        for (int k = 0; k < kPayloadParameters; ++k) {
+          fmt::format_to(std::back_inserter(line_), ",{}",
+                         s.payload_estimate ? (*s.payload_estimate)[k] : 0.0);
+        }
+      }
       line_.push_back('\n');
       // Whole lines only, so that an interrupted run leaves a valid file.
       // A failed write ends the run (it is reported after it): the
@@ -199,6 +232,7 @@ class RunWriter : public RunObserver {
   TermColumns columns_;
   double duration_;
   bool quiet_;
+  bool estimate_ = false;
   bool progress_ = false;
   bool drawn_ = false;
   std::chrono::steady_clock::time_point last_draw_;
@@ -271,6 +305,21 @@ std::string limits_text(const ArmModel& model, const LimitReport& limits) {
       s += fmt::format(" EXCEEDED at {} samples", p.violation_samples);
   }
   return s + "\n";
+}
+
+// summary.json's "adaptation" (`gravity adaptive`): the estimate against the
+// plant's payload and their gravity torques at the final q.
+nlohmann::ordered_json adaptation_json(const AdaptationReport& a) {
+  auto theta = [](const PayloadParameters& p) {
+    return nlohmann::ordered_json{{"mass", p[0]},
+                                  {"first_moment", {p[1], p[2], p[3]}}};
+  };
+  return {{"estimate", theta(a.estimate)},
+          {"plant", theta(a.plant)},
+          {"estimate_gravity_torque", a.estimate_torque},
+          {"plant_gravity_torque", a.plant_torque},
+          {"gravity_torque_error", a.torque_error},
+          {"gravity_torque_error_relative", a.torque_error_relative}};
 }
 
 nlohmann::ordered_json summary_json(const std::string& file,
@@ -373,6 +422,7 @@ nlohmann::ordered_json summary_json(const std::string& file,
   }
   j["failure"] = r.failure.empty() ? nlohmann::ordered_json()
                                    : nlohmann::ordered_json(r.failure);
+  if (r.adaptation) j["adaptation"] = adaptation_json(*r.adaptation);
   j["energy"] = {{"initial", r.energy.initial},
                  {"final", r.energy.final},
                  {"max_increase", r.energy.max_increase},
@@ -467,6 +517,12 @@ std::string human_summary(const ir::Task& task, const ArmModel& model,
   }
   if (!r.failure.empty())
     s += fmt::format("  {}: {}\n", to_string(r.status), r.failure);
+  if (r.adaptation) {
+    const AdaptationReport& a = *r.adaptation;
+    s += fmt::format(
+        "  payload estimate {:.4g} kg (plant {:.4g} kg), gravity torque error {:.3g} N m ({:.3g} relative)\n",
+        a.estimate[0], a.plant[0], a.torque_error, a.torque_error_relative);
+  }
   if (r.divergence) {
     s += fmt::format("  diverged at t = {:.3f} s: {}\n", r.divergence->t,
                      r.divergence->reason);
@@ -479,6 +535,164 @@ std::string human_summary(const ir::Task& task, const ArmModel& model,
   s += fmt::format("  wall time {:.3f} s, {:.0f}x real time\n", r.wall_seconds,
                    r.real_time_factor());
   return s;
+}
+
+// summary.json of a sequence: its outcome, each step run (criterion, met,
+// status, payload, time, goal errors, stalls, limits, estimate) and the
+// whole (limits over every step, the final state).
+nlohmann::ordered_json sequence_summary_json(const std::string& file,
+                                             const ir::Program& program,
+                                             const ir::Sequence& sequence,
+                                             const ArmModel& model,
+                                             const SequenceResult& r) {
+  nlohmann::ordered_json j;
+  j["file"] = file;
+  j["sequence"] = sequence.name;
+  j["robot"] = model.name;
+  j["outcome"] = std::string(to_string(r.outcome));
+  const RunResult& whole = r.merged.result;
+  j["status"] = std::string(to_string(whole.status));
+  j["end_time"] = whole.end_time;
+  nlohmann::ordered_json steps = nlohmann::ordered_json::array();
+  for (const StepRun& run : r.steps) {
+    const ir::Step& step = sequence.steps[static_cast<std::size_t>(run.step)];
+    const RunResult& s = run.record.result;
+    nlohmann::ordered_json errors = nlohmann::ordered_json::array();
+    for (const GoalError& e : s.final_errors) {
+      errors.push_back({{"term", e.name},
+                        {"error", e.error},
+                        {"tolerance", e.tolerance},
+                        {"unit", std::string(e.unit())},
+                        {"met", e.met()}});
+    }
+    nlohmann::ordered_json stalls = nlohmann::ordered_json::array();
+    for (const StallEvent& st : s.stalls) {
+      stalls.push_back({{"t", run.start_time + st.t},
+                        {"class", std::string(to_string(st.diagnosis.kind))},
+                        {"reason", st.diagnosis.reason}});
+    }
+    nlohmann::ordered_json entry = {
+        {"step", run.name},
+        {"task", program.tasks[static_cast<std::size_t>(step.task)].name},
+        {"until", std::string(to_string(step.until))},
+        {"met", run.met},
+        {"status", run.record.error.empty() ? std::string(to_string(s.status))
+                                            : std::string("refused")},
+        {"error", run.record.error},
+        {"start_time", run.start_time},
+        {"end_time", run.start_time + s.end_time},
+        {"payload_mass", run.payload.mass},
+        {"payload_known", run.payload_known},
+        {"final_errors", errors},
+        {"stalls", stalls},
+        {"within_limits", s.limits.within()},
+        {"max_velocity_ratio", s.limits.velocity.max_ratio},
+        {"max_acceleration_ratio", s.limits.acceleration.max_ratio},
+        {"max_effort_ratio", s.limits.effort.max_ratio}};
+    if (s.adaptation) entry["adaptation"] = adaptation_json(*s.adaptation);
+    steps.push_back(entry);
+  }
+  j["steps"] = steps;
+  nlohmann::ordered_json final_errors = nlohmann::ordered_json::array();
+  for (const GoalError& e : whole.final_errors) {
+    final_errors.push_back({{"term", e.name},
+                            {"kind", std::string(to_string(e.kind))},
+                            {"error", e.error},
+                            {"tolerance", e.tolerance},
+                            {"unit", std::string(e.unit())},
+                            {"met", e.met()}});
+  }
+  j["final_errors"] = final_errors;  // the last step's
+  j["limits"] = limits_json(model, whole.limits);
+  j["final_q"] = vector_json(whole.final_q);
+  j["final_qd"] = vector_json(whole.final_qd);
+  j["wall_seconds"] = whole.wall_seconds;
+  return j;
+}
+
+std::string sequence_human_summary(const ir::Sequence& sequence,
+                                   const ArmModel& model,
+                                   const SequenceResult& r) {
+  std::string s =
+      fmt::format("sequence {}: {} (simulated {:.3f} s)\n", sequence.name,
+                  to_string(r.outcome), r.merged.result.end_time);
+  for (const StepRun& run : r.steps) {
+    const RunResult& res = run.record.result;
+    s += fmt::format(
+        "  step {:<16} {:<8} {}{} at t = {:.3f} s", run.name,
+        run.met ? "met" : "NOT met",
+        run.record.error.empty() ? to_string(res.status) : "refused",
+        run.payload.mass > 0
+            ? fmt::format(" carrying {:.4g} kg{}", run.payload.mass,
+                          run.payload_known ? " (known)" : "")
+            : std::string(),
+        run.start_time + res.end_time);
+    for (const GoalError& e : res.final_errors)
+      s += fmt::format(", {} error {:.3e} {}", e.name, e.error, e.unit());
+    for (const StallEvent& st : res.stalls)
+      s += fmt::format(", stall {}", to_string(st.diagnosis.kind));
+    if (res.adaptation) {
+      s += fmt::format(", estimate {:.4g} kg ({:.3g} relative torque error)",
+                       res.adaptation->estimate[0],
+                       res.adaptation->torque_error_relative);
+    }
+    if (!run.record.error.empty()) s += ": " + run.record.error;
+    s += "\n";
+  }
+  s += limits_text(model, r.merged.result.limits);
+  return s;
+}
+
+int run_sequence_file(const LoadedTask& loaded, const SimulationOptions& sim,
+                      const RunOptions& options) {
+  const ir::Sequence& sequence = *loaded.sequence;
+  const ArmModel& model = *loaded.arm;
+  if (!options.payload.empty() || options.payload_known) {
+    throw UsageError(fmt::format(
+        "--payload and --payload-known do not apply to sequence '{}': its steps `grasp` and `release` the payload",
+        sequence.name));
+  }
+  if (!options.out.empty()) {
+    create_output_folder(options.out, "--out");
+    const std::filesystem::path stale =
+        std::filesystem::path(options.out) / "summary.json";
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(stale, ec) &&
+        !std::filesystem::remove(stale, ec)) {
+      throw OutputError(fmt::format("cannot remove the previous '{}': {}",
+                                    stale.string(), ec.message()));
+    }
+  }
+  double duration = 0.0;
+  for (const ir::Step& step : sequence.steps) {
+    duration +=
+        step.time > 0
+            ? step.time
+            : default_duration(
+                  loaded.program.tasks[static_cast<std::size_t>(step.task)]);
+  }
+  SequenceResult result;
+  {
+    g_interrupted.store(false);
+    InterruptHandlers handlers(on_interrupt);
+    RunWriter writer(model, *loaded.task, options, duration, &sequence,
+                     &loaded.program);
+    result = run_sequence(model, loaded.program, sequence, sim, &writer);
+    writer.finish();
+  }
+  const nlohmann::ordered_json summary = sequence_summary_json(
+      options.file, loaded.program, sequence, model, result);
+  if (!options.out.empty()) {
+    write_output_file(std::filesystem::path(options.out) / "summary.json",
+                      format_json(summary) + "\n");
+  }
+  if (options.json) {
+    std::cout << format_json(summary) << "\n";
+  } else if (!options.quiet) {
+    std::cout << sequence_human_summary(sequence, model, result);
+  }
+  return result.outcome == ir::SequenceOutcome::kFailed ? kExitFailure
+                                                        : kExitOk;
 }
 
 int run_task(const RunOptions& options) {
@@ -560,6 +774,8 @@ int run_task(const RunOptions& options) {
   sim.replanner = make_replanner(replan);
   if (options.goal_influence_cap >= 0)
     sim.goal_influence_cap = options.goal_influence_cap;
+
+  if (loaded.sequence) return run_sequence_file(loaded, sim, options);
 
   // A payload the controller knows: its model carries it, and the plant is
   // that model exactly.

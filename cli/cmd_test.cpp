@@ -39,6 +39,7 @@
 #include "natmo/ir/read_file.hpp"
 #include "natmo/planning/replan.hpp"
 #include "natmo/runtime/expectations.hpp"
+#include "natmo/runtime/sequence.hpp"
 #include "option_checks.hpp"
 #include "output_file.hpp"
 
@@ -89,7 +90,8 @@ struct FileJob {
   ir::Program program;
   std::shared_ptr<const ArmModel> arm;
   std::vector<std::unique_ptr<TaskJob>> tasks;  // sorted by name
-  std::vector<Line> lines;  // compile outcomes (fail_ files, errors)
+  std::vector<Line> lines;           // compile outcomes (fail_ files, errors)
+  std::vector<Line> sequence_lines;  // the sequences' expectations
   std::string diagnostics;  // rendered, for a file that failed to compile
   double seconds = 0.0;     // wall time, for the JUnit report
 };
@@ -293,7 +295,8 @@ bool declares_task(const std::string& path) {
   if (diags.has_errors()) return true;
   return std::any_of(file.items.begin(), file.items.end(),
                      [](const ast::Item& item) {
-                       return std::holds_alternative<ast::TaskDecl>(item);
+                       return std::holds_alternative<ast::TaskDecl>(item) ||
+                              std::holds_alternative<ast::SequenceDecl>(item);
                      });
 }
 
@@ -336,6 +339,20 @@ void prepare_file(FileJob& job, const TestOptions& options,
                        [](const auto& a, const auto& b) {
                          return a->task->name < b->task->name;
                        });
+      // A sequence runs once, here on the file's worker.
+      for (const ir::Sequence& sequence : job.program.sequences) {
+        if (sequence.expectations.empty()) continue;
+        if (!whole_file && !contains(sequence.name, options.filter)) continue;
+        SimulationOptions simulation = evaluation.simulation;
+        simulation.log_every = 0;
+        const SequenceResult result =
+            run_sequence(*job.arm, job.program, sequence, simulation);
+        for (const ExpectationOutcome& o :
+             judge_sequence(*job.arm, job.program, sequence, result)) {
+          job.sequence_lines.push_back(
+              {o.verdict, o.loc.line, sequence.name, o.text, o.message});
+        }
+      }
     }
   }
   job.seconds =
@@ -526,7 +543,8 @@ int run_tests(const TestOptions& options) {
   std::vector<FileJob*> kept;
   for (const auto& job : files) {
     if (job->imported_part) continue;
-    if (contains(job->path, options.filter) || !job->tasks.empty())
+    if (contains(job->path, options.filter) || !job->tasks.empty() ||
+        !job->sequence_lines.empty())
       kept.push_back(job.get());
   }
   if (kept.empty()) {
@@ -603,6 +621,11 @@ int run_tests(const TestOptions& options) {
         report.lines.push_back(std::move(l));
       }
       std::cout.flush();
+    }
+    for (const Line& l : file->sequence_lines) {
+      std::cout << format_line(file->path, l);
+      counts.add(l.verdict);
+      report.lines.push_back(l);
     }
     reports.push_back(std::move(report));
   }

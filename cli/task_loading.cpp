@@ -19,12 +19,15 @@ namespace {
 // `task_name`, or the only one of `names` when it is empty. Throws
 // UsageError when there is no task, no choice among several, or no such
 // task.
-std::string choose_task(const std::string& path,
-                        const std::vector<std::string>& names,
-                        const std::string& task_name) {
+std::string choose_task(const std::string& path, std::vector<std::string> names,
+                        const std::string& task_name,
+                        const std::vector<std::string>& sequences = {}) {
   if (names.empty())
     throw UsageError(fmt::format("'{}' defines no task to run", path));
   std::string chosen = task_name;
+  // A file with one sequence runs it: its tasks are its steps.
+  if (chosen.empty() && sequences.size() == 1) return sequences.front();
+  names.insert(names.end(), sequences.begin(), sequences.end());
   if (chosen.empty()) {
     if (names.size() > 1) {
       throw UsageError(
@@ -57,9 +60,16 @@ LoadedTask load_ir_json(const std::string& path, const std::string& task_name) {
     throw UsageError(fmt::format("'{}' is not a valid natmo IR: {}", path,
                                  fmt::join(problems, "; ")));
   }
-  std::vector<std::string> names;
+  std::vector<std::string> names, sequences;
   for (const ir::Task& task : loaded.program.tasks) names.push_back(task.name);
-  loaded.task = loaded.program.find_task(choose_task(path, names, task_name));
+  for (const ir::Sequence& s : loaded.program.sequences)
+    sequences.push_back(s.name);
+  const std::string chosen = choose_task(path, names, task_name, sequences);
+  loaded.sequence = loaded.program.find_sequence(chosen);
+  loaded.task = loaded.sequence
+                    ? &loaded.program.tasks[static_cast<std::size_t>(
+                          loaded.sequence->steps.front().task)]
+                    : loaded.program.find_task(chosen);
   loaded.arm =
       std::make_shared<const ArmModel>(load_model(loaded.program.robot));
   return loaded;
@@ -81,7 +91,11 @@ LoadedTask load_task(const std::string& path, const std::string& task_name,
                                  c.diags.error_count(),
                                  c.diags.error_count() == 1 ? "" : "s"));
   }
-  const std::string chosen = choose_task(path, c.task_names(), task_name);
+  std::vector<std::string> sequences;
+  for (const ast::SequenceDecl* s : c.sequences)
+    sequences.push_back(s->name.text);
+  const std::string chosen =
+      choose_task(path, c.task_names(), task_name, sequences);
   compiler::LowerOptions options;
   options.task = chosen;
   try {
@@ -89,7 +103,11 @@ LoadedTask load_task(const std::string& path, const std::string& task_name,
   } catch (const compiler::LowerError& e) {
     throw UsageError(e.what());
   }
-  loaded.task = loaded.program.find_task(chosen);
+  loaded.sequence = loaded.program.find_sequence(chosen);
+  loaded.task = loaded.sequence
+                    ? &loaded.program.tasks[static_cast<std::size_t>(
+                          loaded.sequence->steps.front().task)]
+                    : loaded.program.find_task(chosen);
   if (!loaded.task)
     throw UsageError(fmt::format("task '{}' was not lowered", chosen));
   if (!c.arm)

@@ -18,6 +18,8 @@ struct LoadedTask {
   std::unique_ptr<compiler::Compilation> compilation;  // none for an IR file
   ir::Program program;
   const ir::Task* task = nullptr;  // in program
+  // When the name chosen is a sequence's (then `task` is its first step's).
+  const ir::Sequence* sequence = nullptr;
   std::shared_ptr<const ArmModel> arm;
 };
 
@@ -26,7 +28,8 @@ struct LoadedTask {
 // file has errors (an IR file: it cannot be read or parsed, or
 // ir::validate finds problems, each named), has no task, or `task_name` is
 // not one of its tasks (naming them); an empty `task_name` picks the file's
-// only task. Throws ModelError when the IR's robot cannot be built.
+// only task, or its only sequence. A sequence's name lowers every task. Throws
+// ModelError when the IR's robot cannot be built.
 LoadedTask load_task(const std::string& path, const std::string& task_name,
                      std::ostream& err);
 

@@ -17,6 +17,7 @@ add_library(natmo_compiler
   src/sema/sema_robot.cpp
   src/sema/sema_scene.cpp
   src/sema/sema_task.cpp
+  src/sema/sema_sequence.cpp
   src/sema/sema_values.cpp
   src/source.cpp
   src/lower.cpp

@@ -10,6 +10,7 @@ add_library(natmo_runtime
   src/path_following.cpp
   src/path_timing.cpp
   src/limit_watch.cpp
+  src/sequence.cpp
   src/simulation.cpp
   src/stall.cpp
   src/expectations.cpp

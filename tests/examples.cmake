@@ -27,6 +27,10 @@ natmo_example(panda_payload_unknown panda_payload.natmo stalled
               MIN_ERROR 0.04 MAX_ERROR 0.06)
 natmo_example(panda_payload_compensated panda_payload.natmo converged
               ARGS "--payload|2|--payload-known" MAX_ERROR 0.001)
+# A sequence: reach, grasp an unknown 2 kg, carry it to the place pose under
+# adaptive gravity, release, retreat (the last step's goal error in rad).
+natmo_example(panda_pick_place panda_pick_place.natmo converged
+              MAX_ERROR 0.0002)
 # Replanning on stall: a shelf board and a U-shaped trap are each resolved by
 # one replan; a post that cuts joint space in two makes the planner time out.
 natmo_example(panda_shelf panda_shelf.natmo converged

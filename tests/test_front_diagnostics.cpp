@@ -206,6 +206,22 @@ std::map<DK, Maker> triggers() {
   t[DK::kExpectWithoutReplan] = text(task("  expect replans <= 1\n"));
   // task() has a point goal: no straight joint-space segment to check.
   t[DK::kAheadWithoutJointGoal] = text(task("  on stall replan ahead\n"));
+  // Sequences: task() defines task t.
+  auto sequence = [](const std::string& body) {
+    return task("") + "sequence s {\n" + body + "}\n";
+  };
+  t[DK::kEmptySequence] = text(sequence("  expect outcome completed\n"));
+  t[DK::kUnknownStepTask] = text(sequence("  step u\n"));
+  t[DK::kDuplicateStep] = text(sequence("  step t\n  step t\n"));
+  t[DK::kUnknownStepTarget] = text(sequence("  step t else u\n"));
+  t[DK::kStepTargetNotLater] = text(sequence("  step t else t\n"));
+  t[DK::kSampledInSequence] = text(
+      sequence("  step t\n  expect converged from 2 random starts seed 1\n"));
+  t[DK::kOutcomeOutsideSequence] = text(task("  expect outcome completed\n"));
+  t[DK::kUnknownOutcome] =
+      text(sequence("  step t\n  expect outcome finished\n"));
+  t[DK::kEstimateWithoutAdaptive] =
+      text(task("  expect estimate tolerance 0.01\n"));
   return t;
 }
 

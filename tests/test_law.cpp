@@ -736,3 +736,62 @@ TEST_CASE("an online update that the compiler would refuse is refused") {
   CHECK_NOTHROW(law.set_goal_stiffness(
       speed_goal, Eigen::Vector2d(5, 6).asDiagonal().toDenseMatrix()));
 }
+
+TEST_CASE("the payload's gravity regressor: Y theta is the payload's gravity") {
+  const std::string robot =
+      GENERATE(as<std::string>{}, "panda", "iiwa14", "ur5e", "planar3r");
+  const natmo::ArmModel model = natmo::builtin_robot(robot);
+  const int n = model.dof();
+  natmo::Payload payload;
+  payload.mass = 2.3;
+  payload.com = Eigen::Vector3d(0.03, -0.02, 0.07);
+  payload.inertia = Eigen::Vector3d(0.01, 0.02, 0.015).asDiagonal();
+  const natmo::ArmModel plant = natmo::with_payload(model, payload);
+  natmo::ArmData data(model), plant_data(plant);
+  Eigen::MatrixXd jacobian(6, n), y(n, natmo::kPayloadParameters);
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::VectorXd q = random_q(model, rng);
+    const Eigen::VectorXd reference =
+        natmo::gravity(plant, plant_data, q) - natmo::gravity(model, data, q);
+    natmo::forward_kinematics(model, data, q);
+    natmo::payload_gravity_regressor(model, data, jacobian, y);
+    const Eigen::VectorXd fast = y * natmo::payload_parameters(payload);
+    CHECK((fast - reference).norm() <= 1e-9 * (1.0 + reference.norm()));
+  }
+}
+
+TEST_CASE(
+    "adaptive gravity: the law adds Y theta_hat and the update descends") {
+  natmo::ArmModel model = natmo::builtin_robot("panda");
+  for (natmo::Joint& joint : model.joints) joint.effort_limit = 1e300;
+  const int n = model.dof();
+  natmo::ir::Task task =
+      sim_test::make_task(model, Eigen::VectorXd::Zero(n), 4);
+  task.terms.push_back(
+      sim_test::joint_goal(model, Eigen::VectorXd::Constant(n, 0.3), 20));
+  natmo::ir::Task adaptive = task;
+  adaptive.gravity = natmo::ir::GravityMode::kAdaptive;
+  natmo::Law plain(model, task), law(model, adaptive);
+  REQUIRE(law.adaptive());
+  const Eigen::VectorXd q = Eigen::VectorXd::Constant(n, 0.1);
+  const Eigen::VectorXd qd = Eigen::VectorXd::Zero(n);
+  natmo::PayloadParameters theta;
+  theta << 1.5, 0.01, 0.02, 0.05;
+  law.set_payload_estimate(theta);
+  const Eigen::VectorXd added = law.torque(q, qd) - plain.torque(q, qd);
+  CHECK((added - law.payload_regressor() * theta).norm() <= 1e-9);
+  // At rest the update is -T G lambda Y^T grad phi.
+  law.adapt(qd, 1e-3);
+  const natmo::PayloadParameters expected =
+      theta - 1e-3 * adaptive.adaptation.rate *
+                  adaptive.adaptation.position_gain *
+                  (law.payload_regressor().transpose() * law.gradient());
+  CHECK((law.payload_estimate() - expected).norm() <= 1e-12);
+  // The projection keeps the mass inside [0, bound].
+  theta[0] = -1.0;
+  law.set_payload_estimate(theta);
+  law.torque(q, qd);
+  law.adapt(qd, 1e-3);
+  CHECK(law.payload_estimate()[0] >= 0.0);
+}

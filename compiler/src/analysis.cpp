@@ -9,6 +9,7 @@
 #include "natmo/compiler/lower.hpp"
 #include "natmo/model/arm_data.hpp"
 #include "natmo/model/dynamics.hpp"
+#include "natmo/model/kinematics.hpp"
 #include "natmo/model/motion_limits.hpp"
 #include "natmo/model/payload.hpp"
 
@@ -95,6 +96,7 @@ struct Analysis {
   void obstacles();
   void gravity();
   void payload();
+  void adaptation();
   void stops();
   void friction();
   void damping();
@@ -118,6 +120,7 @@ struct Analysis {
   bool damping_spd = false;
   bool damping_zero = false;
   bool compensated = false;
+  bool adaptive = false;  // gravity adaptive
   bool task_space = false;
   bool has_goal = false;
   bool convex_only = false;
@@ -153,7 +156,8 @@ Analysis::Analysis(const ir::Task& task, const ArmModel* model,
 
   damping_spd = spd(task.damping);
   damping_zero = task.damping.size() == 0 || task.damping.isZero(0.0);
-  compensated = task.gravity == ir::GravityMode::kCompensate;
+  compensated = task.gravity != ir::GravityMode::kNone;
+  adaptive = task.gravity == ir::GravityMode::kAdaptive;
   task_space = !roles.point_goals.empty() || !roles.orientations.empty();
   has_goal =
       !roles.joint_goals.empty() || task_space || !roles.expressions.empty();
@@ -178,7 +182,8 @@ void Analysis::result() {
     report.result = StabilityResult::kNone;
     report.summary =
         "no goal term (goal, orient or potential): the arm settles wherever the remaining terms balance";
-  } else if (!damping_spd || !compensated || task.plant_payload) {
+  } else if (!damping_spd || !compensated ||
+             (task.plant_payload && !adaptive)) {
     // A payload the law does not model breaks exact compensation of the
     // plant's gravity as much as `gravity none` does.
     report.result = StabilityResult::kNone;
@@ -311,7 +316,7 @@ void Analysis::gravity() {
 
 // The plant's payload: the steady-state error it leaves.
 void Analysis::payload() {
-  if (task.plant_payload) {
+  if (task.plant_payload && !adaptive) {
     const ir::PlantPayload& payload = *task.plant_payload;
     const double weight = payload.mass * (model ? model->gravity.norm() : 9.81);
     std::string message = fmt::format(
@@ -370,6 +375,76 @@ void Analysis::payload() {
             "; the law cannot remove it (integral action or a model that includes the payload would)",
         payload.loc);
   }
+}
+
+// `gravity adaptive`: what the estimate's gradient law guarantees
+// (docs/adaptive_gravity.md). With theta~ = theta_hat - theta,
+//   V = 1/2 qd^T M qd + phi + lambda grad phi^T M qd + 1/2 theta~^T G^-1 theta~
+// and theta_hat' = -G Y^T (qd + lambda grad phi), the theta~ terms of dV/dt
+// cancel; near rest (Coriolis terms of third order dropped)
+//   dV/dt <= -qd^T (K2 - lambda (H + K2^2 / 2)) qd - lambda/2 |grad phi|^2,
+// negative when lambda < lambda_1 = min eig(K2, H + K2^2/2), and V is
+// positive definite when lambda < lambda_2 = 1 / sqrt(max eig(H M)); H is
+// phi's Hessian at the goal (K1 for joint goals).
+void Analysis::adaptation() {
+  if (!adaptive) return;
+  const ir::GravityAdaptation& a = task.adaptation;
+  std::string message = fmt::format(
+      "`gravity adaptive`: the law compensates the arm's gravity and estimates a tip payload's, theta = [m, m c], by theta' = -G Y(q)^T (qd + lambda grad phi) with G = {:.4g}, lambda = {:.4g} rad/(N m s), projected onto 0 <= m <= {:.4g} kg, |m c| <= {:.4g} kg m per axis. With the estimate's error as a state, V = E + lambda grad phi^T M qd + 1/2 theta~^T G^-1 theta~ does not rise near rest when lambda is small enough; then qd -> 0, grad phi -> 0 and Y(q*) theta~ -> 0: the goal is reached with the payload's gravity torque there matched (theta itself only along the directions Y(q*) sees)",
+      a.rate, a.position_gain, a.mass_bound, a.mass_bound * a.com_bound);
+  Level level = Level::kNote;
+  if (model && convex_only && damping_spd) {
+    ArmData data(*model);
+    const Eigen::MatrixXd m = natmo::mass_matrix(*model, data, k1_goal);
+    const Eigen::MatrixXd& k2 = task.damping;
+    const Eigen::MatrixXd b = k1 + 0.5 * k2 * k2;
+    Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> decay(k2, b);
+    const double lambda_decay = decay.eigenvalues().minCoeff();
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> m_sqrt(m);
+    const Eigen::MatrixXd root = m_sqrt.operatorSqrt();
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> hm(root * k1 * root);
+    const double lambda_definite = 1.0 / std::sqrt(hm.eigenvalues().maxCoeff());
+    const double lambda_max = std::min(lambda_decay, lambda_definite);
+    message += fmt::format(
+        "; at the goal: lambda < {:.4g} (min eig(K2, K1 + K2^2/2) = {:.4g}, 1/sqrt(max eig(K1 M)) = {:.4g})",
+        lambda_max, lambda_decay, lambda_definite);
+    if (a.position_gain >= lambda_max) {
+      level = Level::kWarning;
+      message += fmt::format(
+          " does NOT hold (lambda = {:.4g}): the decrease of V is not shown; raise the damping or lower the goal stiffness",
+          a.position_gain);
+    } else {
+      message += " holds";
+    }
+    try {
+      forward_kinematics(*model, data, k1_goal);
+      Eigen::MatrixXd jacobian(6, dof), y(dof, kPayloadParameters);
+      payload_gravity_regressor(*model, data, jacobian, y);
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> yy(y.transpose() * y);
+      const double fast = yy.eigenvalues().maxCoeff();
+      const double step =
+          options.control_period * a.rate * a.position_gain * fast;
+      message += fmt::format(
+          "; the estimate's fastest quasi-static rate at the goal is G lambda max eig(Y^T Y) = {:.3g} /s (time constant {:.3g} s), {:.3g} per control period of {:.3g} s ({})",
+          a.rate * a.position_gain * fast,
+          1.0 / std::max(a.rate * a.position_gain * fast, 1e-300), step,
+          options.control_period,
+          step < 1.0
+              ? "below 1: the sampled update does not overshoot"
+              : "NOT below 1: the sampled update overshoots; lower the rate");
+      if (step >= 1.0) level = Level::kWarning;
+    } catch (const std::invalid_argument&) {
+      // A tip on the fixed base: the law refuses the task.
+    }
+  } else {
+    message +=
+        "; the bound on lambda is computed for a joint-space goal with positive definite damping only: here it is not checked";
+  }
+  if (task.replan.enabled) {
+    message +=
+        "; while a replanned path is followed the estimate is held (the path's tracking law does not adapt)";
+  }
+  add(level, Id::kAdaptiveGravity, message, a.loc);
 }
 
 // The plant's hard stops.
@@ -635,7 +710,8 @@ void Analysis::expectations() {
                 e.text, e.random_starts),
             e.loc);
       }
-    } else if (e.kind == ir::ExpectKind::kConverged && task.plant_payload) {
+    } else if (e.kind == ir::ExpectKind::kConverged && task.plant_payload &&
+               !adaptive) {
       add(Level::kWarning, Id::kExpectConvergedPayload,
           fmt::format(
               "`{}`: the plant's payload leaves a steady-state error, so the arm settles off the goal unless the tolerance is above that error",
@@ -702,6 +778,7 @@ constexpr NamedAnalysis kAnalyses[] = {
     {"obstacles", &Analysis::obstacles},
     {"gravity", &Analysis::gravity},
     {"payload", &Analysis::payload},
+    {"adaptation", &Analysis::adaptation},
     {"stops", &Analysis::stops},
     {"friction", &Analysis::friction},
     {"damping", &Analysis::damping},

@@ -189,6 +189,12 @@ std::string format_task_stmt(const ast::TaskStmt& stmt) {
       return "damping " + format_statement_gain(d.gain);
     }
     std::string operator()(const ast::GravityMode& g) {
+      if (g.adaptive) {
+        std::string out = "gravity adaptive";
+        if (g.rate) out += " rate " + format_quantity(*g.rate);
+        if (g.bound) out += " bound " + format_quantity(*g.bound);
+        return out;
+      }
       return std::string("gravity ") + (g.compensate ? "compensate" : "none");
     }
     std::string operator()(const ast::PlantPayload& p) {
@@ -215,6 +221,7 @@ std::string format_task_stmt(const ast::TaskStmt& stmt) {
     std::string operator()(const ast::Expect& e) {
       using Kind = ast::Expect::Kind;
       std::string out = "expect ";
+      if (e.step) out += "in " + e.step->text + " ";
       switch (e.kind) {
         case Kind::kConverged:
           out += "converged";
@@ -250,6 +257,12 @@ std::string format_task_stmt(const ast::TaskStmt& stmt) {
         case Kind::kWithinLimits:
           out += "within limits";
           break;
+        case Kind::kEstimate:
+          out += "estimate tolerance " + format_quantity(*e.tolerance);
+          break;
+        case Kind::kOutcome:
+          out += "outcome " + e.word->text;
+          break;
       }
       if (e.sampling) {
         out += " from " + format_quantity(e.sampling->count) + " random starts";
@@ -263,6 +276,53 @@ std::string format_task_stmt(const ast::TaskStmt& stmt) {
 }
 
 ast::SourceRange task_stmt_range(const ast::TaskStmt& stmt) {
+  return std::visit([](const auto& s) { return s.range; }, stmt);
+}
+
+namespace {
+
+std::string format_step(const ast::Step& step) {
+  std::string out = "step " + step.task.text;
+  if (step.grasp) {
+    const ast::PlantPayload& p = step.grasp->payload;
+    out += " grasp " + format_quantity(p.mass);
+    if (p.com) out += " com " + format_vector(*p.com);
+    if (p.inertia) out += " inertia " + format_gain(*p.inertia);
+    if (step.grasp->known) out += " known";
+  }
+  if (step.release) out += " release";
+  if (step.until) {
+    using Kind = ast::StepCriterion::Kind;
+    const ast::StepCriterion& u = *step.until;
+    out += " until ";
+    switch (u.kind) {
+      case Kind::kConverged:
+        out += "converged";
+        if (u.time) out += " within " + format_quantity(*u.time);
+        break;
+      case Kind::kTime:
+        out += "time " + format_quantity(*u.time);
+        break;
+      case Kind::kStalled:
+        out += "stalled";
+        if (u.stall_class) out += " as " + u.stall_class->text;
+        break;
+    }
+  }
+  if (step.then) out += " then " + step.then->text;
+  if (step.otherwise) out += " else " + step.otherwise->text;
+  return out;
+}
+
+}  // namespace
+
+std::string format_sequence_stmt(const ast::SequenceStmt& stmt) {
+  if (const auto* step = std::get_if<ast::Step>(&stmt))
+    return format_step(*step);
+  return format_task_stmt(ast::TaskStmt(std::get<ast::Expect>(stmt)));
+}
+
+ast::SourceRange sequence_stmt_range(const ast::SequenceStmt& stmt) {
   return std::visit([](const auto& s) { return s.range; }, stmt);
 }
 
@@ -569,6 +629,21 @@ std::string format(const ast::File& file, const SourceManager& /*sources*/) {
               emit.entry(0, close, "}", robot.range.end);
               previous_was_block = true;
             },
+            [&](const ast::SequenceDecl& sequence) {
+              emit.entry(0, sequence.range.begin,
+                         "sequence " + sequence.name.text + " {",
+                         sequence.name.range.end, true);
+              emit.open_block();
+              for (const ast::SequenceStmt& stmt : sequence.body) {
+                const ast::SourceRange range = sequence_stmt_range(stmt);
+                emit.entry(1, range.begin, format_sequence_stmt(stmt),
+                           range.end);
+              }
+              const ast::SourceLoc close = closing_brace(sequence.range);
+              emit.flush_comments_before(1, close.offset);
+              emit.entry(0, close, "}", sequence.range.end);
+              previous_was_block = true;
+            },
             [&](const ast::TaskDecl& task) {
               emit.entry(0, task.range.begin, "task " + task.name.text + " {",
                          task.name.range.end, true);
@@ -665,6 +740,17 @@ std::string dump_ast(const ast::File& file, const SourceManager& sources) {
                   scene.range);
               for (const ast::Shape& shape : scene.objects) {
                 line(2, "Object " + format_shape(shape), shape.range);
+              }
+            },
+            [&](const ast::SequenceDecl& sequence) {
+              line(1, "SequenceDecl " + sequence.name.text, sequence.range);
+              for (const ast::SequenceStmt& stmt : sequence.body) {
+                line(2,
+                     std::string(std::holds_alternative<ast::Step>(stmt)
+                                     ? "Step "
+                                     : "Expect ") +
+                         format_sequence_stmt(stmt),
+                     sequence_stmt_range(stmt));
               }
             },
             [&](const ast::TaskDecl& task) {

@@ -51,6 +51,7 @@ struct LowerState {
   const Compilation& c;
   const ArmModel& arm;
   std::vector<const ast::TaskDecl*> tasks;  // the tasks to lower, in order
+  std::vector<const ast::SequenceDecl*> sequences;  // and the sequences
   ir::Program program;
 };
 
@@ -359,6 +360,14 @@ ir::Expectation lower_expectation(const LowerState& s, const ast::Expect& x) {
     case Kind::kWithinLimits:
       e.kind = ir::ExpectKind::kWithinLimits;
       break;
+    case Kind::kEstimate:
+      e.kind = ir::ExpectKind::kEstimate;
+      e.tolerance = x.tolerance->si();
+      break;
+    case Kind::kOutcome:
+      e.kind = ir::ExpectKind::kOutcome;
+      e.outcome = checked_word<ir::SequenceOutcome>(s, *x.word);
+      break;
   }
   if (x.sampling) {
     e.random_starts = count(x.sampling->count);
@@ -370,6 +379,79 @@ ir::Expectation lower_expectation(const LowerState& s, const ast::Expect& x) {
 }
 
 ir::Task build_task(const LowerState& s, const ast::TaskDecl& decl);
+
+ir::PlantPayload lower_payload(const LowerState& s,
+                               const ast::PlantPayload& payload);
+
+// A step's `then` / `else`: its target's index (sema: a later step), or
+// the end.
+int step_target(const std::vector<std::string>& names,
+                const std::optional<ast::Name>& target, int otherwise) {
+  if (!target) return otherwise;
+  const auto it = std::find(names.begin(), names.end(), target->text);
+  return it == names.end() ? ir::kEndSequence
+                           : static_cast<int>(it - names.begin());
+}
+
+ir::Sequence build_sequence(const LowerState& s,
+                            const ast::SequenceDecl& decl) {
+  ir::Sequence sequence;
+  sequence.name = decl.name.text;
+  sequence.loc = loc(s, decl.name.range);
+  std::vector<std::string> names;
+  for (const ast::SequenceStmt& stmt : decl.body) {
+    if (const auto* step = std::get_if<ast::Step>(&stmt))
+      names.push_back(step->task.text);
+  }
+  for (const ast::SequenceStmt& stmt : decl.body) {
+    const auto* x = std::get_if<ast::Step>(&stmt);
+    if (!x) continue;
+    ir::Step step;
+    step.name = x->task.text;
+    for (std::size_t i = 0; i < s.tasks.size(); ++i) {
+      if (s.tasks[i]->name.text == step.name) step.task = static_cast<int>(i);
+    }
+    assert_checked(step.task >= 0, s, x->task.range, "a known task");
+    if (x->grasp) {
+      step.grasp = lower_payload(s, x->grasp->payload);
+      step.known = x->grasp->known;
+    }
+    step.release = x->release;
+    if (x->until) {
+      using Kind = ast::StepCriterion::Kind;
+      switch (x->until->kind) {
+        case Kind::kConverged:
+          step.until = ir::StepCriterion::kConverged;
+          break;
+        case Kind::kTime:
+          step.until = ir::StepCriterion::kTime;
+          break;
+        case Kind::kStalled:
+          step.until = ir::StepCriterion::kStalled;
+          break;
+      }
+      if (x->until->time) step.time = x->until->time->si();
+      if (x->until->stall_class)
+        step.stall_class =
+            checked_word<ir::StallClass>(s, *x->until->stall_class);
+    }
+    step.next = step_target(names, x->then, ir::kNextStep);
+    step.on_failure = step_target(names, x->otherwise, ir::kEndSequence);
+    step.loc = loc(s, x->range);
+    sequence.steps.push_back(std::move(step));
+  }
+  for (const ast::SequenceStmt& stmt : decl.body) {
+    const auto* x = std::get_if<ast::Expect>(&stmt);
+    if (!x) continue;
+    ir::Expectation e = lower_expectation(s, *x);
+    if (x->step) {
+      const auto it = std::find(names.begin(), names.end(), x->step->text);
+      e.step = static_cast<int>(it - names.begin());
+    }
+    sequence.expectations.push_back(std::move(e));
+  }
+  return sequence;
+}
 
 void pass_build(LowerState& s) {
   const Compilation& c = s.c;
@@ -409,6 +491,9 @@ void pass_build(LowerState& s) {
 
   for (const ast::TaskDecl* decl : s.tasks) {
     p.tasks.push_back(build_task(s, *decl));
+  }
+  for (const ast::SequenceDecl* decl : s.sequences) {
+    p.sequences.push_back(build_sequence(s, *decl));
   }
 }
 
@@ -482,8 +567,12 @@ ir::Task build_task(const LowerState& s, const ast::TaskDecl& decl) {
               t.damping_loc = loc(s, damping.range);
             },
             [&](const ast::GravityMode& gravity) {
-              t.gravity = gravity.compensate ? ir::GravityMode::kCompensate
-                                             : ir::GravityMode::kNone;
+              t.gravity = gravity.adaptive     ? ir::GravityMode::kAdaptive
+                          : gravity.compensate ? ir::GravityMode::kCompensate
+                                               : ir::GravityMode::kNone;
+              if (gravity.rate) t.adaptation.rate = gravity.rate->si();
+              if (gravity.bound) t.adaptation.mass_bound = gravity.bound->si();
+              t.adaptation.loc = loc(s, gravity.range);
             },
             [&](const ast::PlantPayload& payload) {
               t.plant_payload = lower_payload(s, payload);
@@ -866,11 +955,21 @@ ir::Program lower(const Compilation& compilation, const LowerOptions& options) {
     throw LowerError(fmt::format("unknown pass '{}'; the passes are: {}",
                                  options.stop_after, names));
   }
-  LowerState state{compilation, *compilation.arm, {}, {}};
+  LowerState state{compilation, *compilation.arm, {}, {}, {}};
+  // A sequence named: every task (its steps index them) and it alone.
+  const auto sequence = std::find_if(
+      compilation.sequences.begin(), compilation.sequences.end(),
+      [&](const ast::SequenceDecl* d) { return d->name.text == options.task; });
+  const bool whole =
+      options.task.empty() || sequence != compilation.sequences.end();
   for (const ast::TaskDecl* task : compilation.tasks) {
-    if (options.task.empty() || task->name.text == options.task) {
+    if (whole || task->name.text == options.task) {
       state.tasks.push_back(task);
     }
+  }
+  for (const ast::SequenceDecl* decl : compilation.sequences) {
+    if (options.task.empty() || decl->name.text == options.task)
+      state.sequences.push_back(decl);
   }
   if (!options.task.empty() && state.tasks.empty()) {
     std::string names;

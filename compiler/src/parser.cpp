@@ -24,8 +24,11 @@ struct SyntaxError {};
 constexpr int kMaxExpressionDepth = 100;
 constexpr int kMaxExpressionOperations = 1000;
 
-const std::vector<std::string> kTopLevelWords = {"use", "robot", "scene",
-                                                 "task", "import"};
+const std::vector<std::string> kTopLevelWords = {"use",  "robot",    "scene",
+                                                 "task", "sequence", "import"};
+const std::vector<std::string> kSequenceWords = {"step", "expect"};
+const std::vector<std::string> kStepClauseWords = {"grasp", "release", "until",
+                                                   "then", "else"};
 const std::vector<std::string> kTaskWords = {
     "scene",     "start",   "goal",    "orient", "avoid", "limits",
     "potential", "damping", "gravity", "plant",  "on",    "expect"};
@@ -277,7 +280,8 @@ class Parser {
 
   // ---- Items ----
 
-  // item = import | use_robot | robot_block | scene_block | task_block ;
+  // item = import | use_robot | robot_block | scene_block | task_block
+  //      | sequence_block ;
   void parse_item() {
     const Token& token = peek();
     if (token.is_word("import")) {
@@ -294,6 +298,9 @@ class Parser {
       if (!from_file) return;
     } else if (token.is_word("task")) {
       file_.items.push_back(parse_task_block());
+      return;
+    } else if (token.is_word("sequence")) {
+      file_.items.push_back(parse_sequence_block());
       return;
     } else {
       if (!lexer_error_lines_.count(token.range.begin.line)) {
@@ -520,6 +527,108 @@ class Parser {
     return task;
   }
 
+  // sequence_block = "sequence" IDENT "{" { sequence_stmt } "}" ;
+  // sequence_stmt  = NEWLINE | ( step | expect ) NEWLINE ;
+  ast::SequenceDecl parse_sequence_block() {
+    const ast::SourceLoc begin = advance().range.begin;
+    ast::SequenceDecl sequence;
+    sequence.name = expect_name("the sequence's name");
+    parse_block("sequence", sequence.name, kSequenceWords, [&] {
+      if (at_word("step")) {
+        sequence.body.push_back(parse_step());
+      } else {
+        sequence.body.push_back(parse_expect(true));
+      }
+    });
+    sequence.range = from(begin);
+    return sequence;
+  }
+
+  // step = "step" IDENT [ grasp | "release" ] [ "until" criterion ]
+  //        [ "then" ( IDENT | "end" ) ] [ "else" ( IDENT | "stop" ) ] ;
+  ast::Step parse_step() {
+    const ast::SourceLoc begin = advance().range.begin;
+    ast::Step step;
+    step.task = expect_name("a task's name");
+    if (at_word("grasp")) {
+      step.grasp = parse_grasp();
+    } else if (at_word("release")) {
+      advance();
+      step.release = true;
+    }
+    if (at_word("until")) {
+      advance();
+      step.until = parse_criterion();
+    }
+    if (at_word("then")) {
+      advance();
+      step.then = expect_name("a later step's task or `end`");
+    }
+    if (at_word("else")) {
+      advance();
+      step.otherwise = expect_name("a later step's task or `stop`");
+    }
+    if (at(TokenKind::kIdentifier)) {
+      const std::string near =
+          closest_match(std::string(peek().text), kStepClauseWords);
+      expected("`grasp`, `release`, `until`, `then`, `else` or a new line",
+               near);
+    }
+    step.range = from(begin);
+    return step;
+  }
+
+  // grasp = "grasp" quantity [ "com" vector ] [ "inertia" gain ] [ "known" ] ;
+  ast::Grasp parse_grasp() {
+    const ast::SourceLoc begin = advance().range.begin;
+    ast::Grasp grasp;
+    grasp.payload.mass = parse_quantity();
+    if (at_word("com")) {
+      advance();
+      grasp.payload.com = parse_vector();
+    }
+    if (at_word("inertia")) {
+      advance();
+      grasp.payload.inertia = parse_gain();
+    }
+    if (at_word("known")) {
+      advance();
+      grasp.known = true;
+    }
+    grasp.payload.range = from(begin);
+    grasp.range = grasp.payload.range;
+    return grasp;
+  }
+
+  // criterion = "converged" [ "within" quantity ] | "time" quantity
+  //           | "stalled" [ "as" IDENT ] ;
+  ast::StepCriterion parse_criterion() {
+    using Kind = ast::StepCriterion::Kind;
+    const ast::SourceLoc begin = peek().range.begin;
+    ast::StepCriterion criterion;
+    const std::string word(
+        expect_one_of({"converged", "time", "stalled"}).text);
+    if (word == "converged") {
+      criterion.kind = Kind::kConverged;
+      if (at_word("within")) {
+        advance();
+        criterion.time = parse_quantity();
+      }
+    } else if (word == "time") {
+      criterion.kind = Kind::kTime;
+      criterion.time = parse_quantity();
+    } else {
+      criterion.kind = Kind::kStalled;
+      if (at_word("as")) {
+        advance();
+        criterion.stall_class =
+            expect_name("a stall class (e.g. plant_mismatch)");
+      }
+    }
+    criterion.range = from(begin);
+    return criterion;
+  }
+
   // task_stmt = scene_ref | start | goal | orient | avoid | limits
   //           | potential | damping | gravity | plant | on_stall | on_limit
   //           | expect ;
@@ -679,12 +788,26 @@ class Parser {
     return damping;
   }
 
-  // gravity = "gravity" ( "compensate" | "none" ) ;
+  // gravity = "gravity" ( "compensate" | "none"
+  //                     | "adaptive" [ "rate" quantity ] [ "bound" quantity ] )
+  //                     ;
   ast::GravityMode parse_gravity() {
     const ast::SourceLoc begin = advance().range.begin;
     ast::GravityMode mode;
-    mode.compensate =
-        expect_one_of({"compensate", "none"}).text == "compensate";
+    const std::string_view word =
+        expect_one_of({"compensate", "none", "adaptive"}).text;
+    mode.compensate = word != "none";
+    mode.adaptive = word == "adaptive";
+    if (mode.adaptive) {
+      if (at_word("rate")) {
+        advance();
+        mode.rate = parse_quantity();
+      }
+      if (at_word("bound")) {
+        advance();
+        mode.bound = parse_quantity();
+      }
+    }
     mode.range = from(begin);
     return mode;
   }
@@ -782,14 +905,23 @@ class Parser {
   //                   | "status" IDENT
   //                   | "final" "q" "near" vector "tolerance" quantity
   //                   | "max" "torque" LE quantity
-  //                   | "within" "limits" ) ;
-  ast::Expect parse_expect() {
+  //                   | "within" "limits"
+  //                   | "estimate" "tolerance" quantity [ sampling ]
+  //                   | "outcome" IDENT ) ;
+  //
+  // In a sequence: "expect" [ "in" IDENT ] ( ... as above ) ;
+  ast::Expect parse_expect(bool in_sequence = false) {
     using Kind = ast::Expect::Kind;
     const ast::SourceLoc begin = advance().range.begin;
     ast::Expect result;
+    if (in_sequence && at_word("in")) {
+      advance();
+      result.step = expect_name("a step's task");
+    }
     const std::string word(
         expect_one_of({"converged", "no", "stalled", "energy", "replans",
-                       "status", "final", "max", "within"})
+                       "status", "final", "max", "within", "estimate",
+                       "outcome"})
             .text);
     if (word == "converged") {
       result.kind = Kind::kConverged;
@@ -852,6 +984,15 @@ class Parser {
     } else if (word == "within") {
       result.kind = Kind::kWithinLimits;
       expect_word("limits");
+    } else if (word == "outcome") {
+      result.kind = Kind::kOutcome;
+      result.word =
+          expect_name("a sequence outcome (completed, recovered, failed)");
+    } else if (word == "estimate") {
+      result.kind = Kind::kEstimate;
+      expect_word("tolerance");
+      result.tolerance = parse_quantity();
+      if (at_word("from")) result.sampling = parse_sampling();
     } else {  // max
       result.kind = Kind::kMaxTorque;
       expect_word("torque");

@@ -59,8 +59,22 @@ constexpr detail::EnumEntry<ExpectKind> kExpectKindEntries[] = {
 #undef NATMO_ENUM_ENTRY
 };
 
+constexpr detail::EnumEntry<StepCriterion> kStepCriterionEntries[] = {
+#define NATMO_ENUM_ENTRY(name, text) {StepCriterion::name, text},
+#include "natmo/ir/enums/step_criterion.def"
+#undef NATMO_ENUM_ENTRY
+};
+
+constexpr detail::EnumEntry<SequenceOutcome> kSequenceOutcomeEntries[] = {
+#define NATMO_ENUM_ENTRY(name, text) {SequenceOutcome::name, text},
+#include "natmo/ir/enums/sequence_outcome.def"
+#undef NATMO_ENUM_ENTRY
+};
+
 }  // namespace
 
+NATMO_DEFINE_ENUM_FUNCTIONS(StepCriterion, kStepCriterionEntries)
+NATMO_DEFINE_ENUM_FUNCTIONS(SequenceOutcome, kSequenceOutcomeEntries)
 NATMO_DEFINE_ENUM_FUNCTIONS(RobotSource, kRobotSourceEntries)
 NATMO_DEFINE_ENUM_FUNCTIONS(ObjectShape, kObjectShapeEntries)
 NATMO_DEFINE_ENUM_FUNCTIONS(MapKind, kMapKindEntries)
@@ -81,6 +95,13 @@ int TaskMap::dim() const {
       return 1;
   }
   return 0;
+}
+
+const Sequence* Program::find_sequence(std::string_view name) const {
+  for (const Sequence& sequence : sequences) {
+    if (sequence.name == name) return &sequence;
+  }
+  return nullptr;
 }
 
 const Task* Program::find_task(std::string_view name) const {
@@ -278,6 +299,17 @@ std::vector<std::string> validate(const Program& program) {
             t, payload.mass));
       }
     }
+    if (task.gravity == GravityMode::kAdaptive) {
+      const GravityAdaptation& a = task.adaptation;
+      auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
+      if (!positive(a.rate) || !(a.position_gain >= 0.0) ||
+          !std::isfinite(a.position_gain) || !positive(a.mass_bound) ||
+          !positive(a.com_bound)) {
+        out.push_back(fmt::format(
+            "{}: gravity adaptive needs a positive rate, mass and COM bound and a position gain >= 0",
+            t));
+      }
+    }
     if (task.replan.ahead && !task.replan.enabled) {
       out.push_back(t + ": replan ahead without `on stall replan` enabled");
     }
@@ -342,6 +374,37 @@ std::vector<std::string> validate(const Program& program) {
                           ": expression potential on a non-expression map");
           }
           break;
+      }
+    }
+  }
+  const int task_count = static_cast<int>(program.tasks.size());
+  for (const Sequence& sequence : program.sequences) {
+    const std::string q = "sequence " + sequence.name;
+    const int steps = static_cast<int>(sequence.steps.size());
+    if (steps == 0) out.push_back(q + ": no steps");
+    for (int i = 0; i < steps; ++i) {
+      const Step& step = sequence.steps[static_cast<std::size_t>(i)];
+      if (step.task < 0 || step.task >= task_count) {
+        out.push_back(fmt::format("{}: step {} names task {} of {}", q, i,
+                                  step.task, task_count));
+      }
+      for (const int target : {step.next, step.on_failure}) {
+        if (target != kNextStep && target != kEndSequence &&
+            (target <= i || target >= steps)) {
+          out.push_back(
+              fmt::format("{}: step {} goes on to step {}, not a later step", q,
+                          i, target));
+        }
+      }
+      if (step.grasp && !(step.grasp->mass > 0.0)) {
+        out.push_back(
+            fmt::format("{}: step {} grasps a mass {} that is not positive", q,
+                        i, step.grasp->mass));
+      }
+      if (!(step.time >= 0.0) || !std::isfinite(step.time) ||
+          (step.until == StepCriterion::kTime && step.time <= 0.0)) {
+        out.push_back(
+            fmt::format("{}: step {} has the time {} s", q, i, step.time));
       }
     }
   }

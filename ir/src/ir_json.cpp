@@ -187,6 +187,28 @@ json dh_json(const DhTable& t) {
           {"gravity", vec_json(t.gravity)}};
 }
 
+json expectation_json(const Expectation& e) {
+  json out = {{"kind", to_string(e.kind)},
+              {"within", e.within},
+              {"tolerance", e.tolerance},
+              {"angle_tolerance", e.angle_tolerance},
+              {"loc", loc_json(e.loc)},
+              {"stall_class",
+               e.stall_class ? to_string(*e.stall_class) : std::string_view()},
+              {"status", e.kind == ExpectKind::kStatus ? to_string(e.status)
+                                                       : std::string_view()},
+              {"max_replans", e.max_replans},
+              {"q_near", vec_json(e.q_near)},
+              {"max_torque", e.max_torque},
+              {"random_starts", e.random_starts},
+              {"within_limits", e.within_limits},
+              {"seed", e.seed},
+              {"text", e.text}};
+  if (e.kind == ExpectKind::kOutcome) out["outcome"] = to_string(e.outcome);
+  if (e.step >= 0) out["step"] = e.step;
+  return out;
+}
+
 json task_json(const Task& t) {
   json objects = json::array();
   for (const SceneObject& o : t.objects) objects.push_back(object_json(o));
@@ -200,25 +222,8 @@ json task_json(const Task& t) {
                      {"potential", potential_json(term.potential)}});
   }
   json expectations = json::array();
-  for (const Expectation& e : t.expectations) {
-    expectations.push_back(
-        {{"kind", to_string(e.kind)},
-         {"within", e.within},
-         {"tolerance", e.tolerance},
-         {"angle_tolerance", e.angle_tolerance},
-         {"loc", loc_json(e.loc)},
-         {"stall_class",
-          e.stall_class ? to_string(*e.stall_class) : std::string_view()},
-         {"status", e.kind == ExpectKind::kStatus ? to_string(e.status)
-                                                  : std::string_view()},
-         {"max_replans", e.max_replans},
-         {"q_near", vec_json(e.q_near)},
-         {"max_torque", e.max_torque},
-         {"random_starts", e.random_starts},
-         {"within_limits", e.within_limits},
-         {"seed", e.seed},
-         {"text", e.text}});
-  }
+  for (const Expectation& e : t.expectations)
+    expectations.push_back(expectation_json(e));
   json task = {
       {"name", t.name},
       {"loc", loc_json(t.loc)},
@@ -252,6 +257,14 @@ json task_json(const Task& t) {
                              {"com", vec_json(payload.com)},
                              {"inertia", mat_json(payload.inertia)},
                              {"loc", loc_json(payload.loc)}};
+  }
+  if (t.gravity == GravityMode::kAdaptive) {
+    const GravityAdaptation& a = t.adaptation;
+    task["adaptation"] = {{"rate", a.rate},
+                          {"position_gain", a.position_gain},
+                          {"mass_bound", a.mass_bound},
+                          {"com_bound", a.com_bound},
+                          {"loc", loc_json(a.loc)}};
   }
   if (t.plant_stops) task["plant_stops"] = {{"loc", loc_json(*t.plant_stops)}};
   if (!t.speed_profile.empty()) {
@@ -556,6 +569,120 @@ DhTable read_dh(const json& j, const std::string& path) {
   return t;
 }
 
+Expectation read_expectation(const json& x_in, const std::string& sub) {
+  Expectation e;
+  e.kind = read_listed_enum<ExpectKind>(x_in, "kind", sub);
+  e.within = get<double>(x_in, "within", sub);
+  e.tolerance = get<double>(x_in, "tolerance", sub);
+  e.loc = read_loc(x_in, "loc", sub);
+  // Fields added with the expectation kinds beyond converged and no
+  // collision: absent in older IR files, so they default.
+  const json& x = x_in;
+  const std::string stall_class =
+      get_or<std::string>(x, "stall_class", sub, "");
+  if (!stall_class.empty())
+    e.stall_class =
+        parse_listed_enum<StallClass>(stall_class, "stall_class", sub);
+  const std::string status = get_or<std::string>(x, "status", sub, "");
+  if (!status.empty())
+    e.status = parse_listed_enum<RunStatus>(status, "status", sub);
+  e.max_replans = get_or<int>(x, "max_replans", sub, 0);
+  if (x.contains("q_near")) e.q_near = read_vec(x, "q_near", sub);
+  e.max_torque = get_or<double>(x, "max_torque", sub, 0.0);
+  e.angle_tolerance = get_or<double>(x, "angle_tolerance", sub, 0.0);
+  e.random_starts = get_or<int>(x, "random_starts", sub, 0);
+  e.within_limits = get_or<bool>(x, "within_limits", sub, false);
+  e.seed = get_or<std::uint64_t>(x, "seed", sub, 0);
+  e.text = get_or<std::string>(x, "text", sub, "");
+  const std::string outcome = get_or<std::string>(x_in, "outcome", sub, "");
+  if (!outcome.empty())
+    e.outcome = parse_listed_enum<SequenceOutcome>(outcome, "outcome", sub);
+  e.step = get_or<int>(x_in, "step", sub, -1);
+  return e;
+}
+
+json payload_json(const PlantPayload& payload) {
+  return {{"mass", payload.mass},
+          {"com", vec_json(payload.com)},
+          {"inertia", mat_json(payload.inertia)},
+          {"loc", loc_json(payload.loc)}};
+}
+
+json sequence_json(const Sequence& sequence) {
+  json steps = json::array();
+  for (const Step& step : sequence.steps) {
+    json s = {{"name", step.name},
+              {"task", step.task},
+              {"known", step.known},
+              {"release", step.release},
+              {"until", to_string(step.until)},
+              {"time", step.time},
+              {"stall_class", step.stall_class ? to_string(*step.stall_class)
+                                               : std::string_view()},
+              {"next", step.next},
+              {"on_failure", step.on_failure},
+              {"loc", loc_json(step.loc)}};
+    if (step.grasp) s["grasp"] = payload_json(*step.grasp);
+    steps.push_back(s);
+  }
+  json expectations = json::array();
+  for (const Expectation& e : sequence.expectations)
+    expectations.push_back(expectation_json(e));
+  return {{"name", sequence.name},
+          {"steps", steps},
+          {"expectations", expectations},
+          {"loc", loc_json(sequence.loc)}};
+}
+
+Sequence read_sequence(const json& j, const std::string& path) {
+  Sequence sequence;
+  sequence.name = get<std::string>(j, "name", path);
+  sequence.loc = read_loc(j, "loc", path);
+  const json& steps = field(j, "steps", path);
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    const std::string sub = fmt::format("{}.steps[{}]", path, i);
+    const json& s = steps[i];
+    Step step;
+    step.name = get<std::string>(s, "name", sub);
+    step.task = get<int>(s, "task", sub);
+    step.known = get<bool>(s, "known", sub);
+    step.release = get<bool>(s, "release", sub);
+    step.until = read_listed_enum<StepCriterion>(s, "until", sub);
+    step.time = get<double>(s, "time", sub);
+    const std::string stall_class =
+        get_or<std::string>(s, "stall_class", sub, "");
+    if (!stall_class.empty())
+      step.stall_class =
+          parse_listed_enum<StallClass>(stall_class, "stall_class", sub);
+    step.next = get<int>(s, "next", sub);
+    step.on_failure = get<int>(s, "on_failure", sub);
+    step.loc = read_loc(s, "loc", sub);
+    if (s.contains("grasp")) {
+      const json& g = field(s, "grasp", sub);
+      const std::string gsub = sub + ".grasp";
+      PlantPayload payload;
+      payload.mass = get<double>(g, "mass", gsub);
+      payload.com = read_vec3(g, "com", gsub);
+      const Eigen::MatrixXd inertia = read_mat(g, "inertia", gsub);
+      if (inertia.rows() != 3 || inertia.cols() != 3) {
+        throw std::runtime_error(
+            fmt::format("IR JSON: {}.inertia must be 3x3, but is {}x{}", gsub,
+                        inertia.rows(), inertia.cols()));
+      }
+      payload.inertia = inertia;
+      payload.loc = read_loc(g, "loc", gsub);
+      step.grasp = payload;
+    }
+    sequence.steps.push_back(std::move(step));
+  }
+  const json& expectations = field(j, "expectations", path);
+  for (std::size_t i = 0; i < expectations.size(); ++i) {
+    sequence.expectations.push_back(read_expectation(
+        expectations[i], fmt::format("{}.expectations[{}]", path, i)));
+  }
+  return sequence;
+}
+
 Task read_task(const json& j, const std::string& path) {
   Task t;
   t.name = get<std::string>(j, "name", path);
@@ -593,6 +720,15 @@ Task read_task(const json& j, const std::string& path) {
     t.speed_profile.rate = get<double>(sp, "rate", sub);
   }
   t.gravity = read_listed_enum<GravityMode>(j, "gravity", path);
+  if (t.gravity == GravityMode::kAdaptive) {
+    const json& a = field(j, "adaptation", path);
+    const std::string sub = path + ".adaptation";
+    t.adaptation.rate = get<double>(a, "rate", sub);
+    t.adaptation.position_gain = get<double>(a, "position_gain", sub);
+    t.adaptation.mass_bound = get<double>(a, "mass_bound", sub);
+    t.adaptation.com_bound = get<double>(a, "com_bound", sub);
+    t.adaptation.loc = read_loc(a, "loc", sub);
+  }
   if (j.contains("plant_payload")) {
     const json& payload = field(j, "plant_payload", path);
     const std::string sub = path + ".plant_payload";
@@ -643,32 +779,8 @@ Task read_task(const json& j, const std::string& path) {
   }
   const json& expectations = field(j, "expectations", path);
   for (std::size_t i = 0; i < expectations.size(); ++i) {
-    const std::string sub = fmt::format("{}.expectations[{}]", path, i);
-    Expectation e;
-    e.kind = read_listed_enum<ExpectKind>(expectations[i], "kind", sub);
-    e.within = get<double>(expectations[i], "within", sub);
-    e.tolerance = get<double>(expectations[i], "tolerance", sub);
-    e.loc = read_loc(expectations[i], "loc", sub);
-    // Fields added with the expectation kinds beyond converged and no
-    // collision: absent in older IR files, so they default.
-    const json& x = expectations[i];
-    const std::string stall_class =
-        get_or<std::string>(x, "stall_class", sub, "");
-    if (!stall_class.empty())
-      e.stall_class =
-          parse_listed_enum<StallClass>(stall_class, "stall_class", sub);
-    const std::string status = get_or<std::string>(x, "status", sub, "");
-    if (!status.empty())
-      e.status = parse_listed_enum<RunStatus>(status, "status", sub);
-    e.max_replans = get_or<int>(x, "max_replans", sub, 0);
-    if (x.contains("q_near")) e.q_near = read_vec(x, "q_near", sub);
-    e.max_torque = get_or<double>(x, "max_torque", sub, 0.0);
-    e.angle_tolerance = get_or<double>(x, "angle_tolerance", sub, 0.0);
-    e.random_starts = get_or<int>(x, "random_starts", sub, 0);
-    e.within_limits = get_or<bool>(x, "within_limits", sub, false);
-    e.seed = get_or<std::uint64_t>(x, "seed", sub, 0);
-    e.text = get_or<std::string>(x, "text", sub, "");
-    t.expectations.push_back(e);
+    t.expectations.push_back(read_expectation(
+        expectations[i], fmt::format("{}.expectations[{}]", path, i)));
   }
   t.notes = get<std::vector<std::string>>(j, "notes", path);
   return t;
@@ -696,11 +808,18 @@ std::string to_json(const Program& program) {
   }
   json tasks = json::array();
   for (const Task& t : program.tasks) tasks.push_back(task_json(t));
-  const json out = {{"natmo_ir", 1},
-                    {"source", program.source},
-                    {"robot", robot},
-                    {"scenes", scenes},
-                    {"tasks", tasks}};
+  json out = {{"natmo_ir", 1},
+              {"source", program.source},
+              {"robot", robot},
+              {"scenes", scenes},
+              {"tasks", tasks}};
+  // Only when there are any, so that other programs' IR reads as before.
+  if (!program.sequences.empty()) {
+    json sequences = json::array();
+    for (const Sequence& s : program.sequences)
+      sequences.push_back(sequence_json(s));
+    out["sequences"] = sequences;
+  }
   return out.dump(2) + "\n";
 }
 
@@ -743,6 +862,13 @@ Program from_json(const std::string& json_text) {
   const json& tasks = field(j, "tasks", "the document");
   for (std::size_t i = 0; i < tasks.size(); ++i) {
     p.tasks.push_back(read_task(tasks[i], fmt::format("tasks[{}]", i)));
+  }
+  if (j.contains("sequences")) {
+    const json& sequences = field(j, "sequences", "the document");
+    for (std::size_t i = 0; i < sequences.size(); ++i) {
+      p.sequences.push_back(
+          read_sequence(sequences[i], fmt::format("sequences[{}]", i)));
+    }
   }
   return p;
 }

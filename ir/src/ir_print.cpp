@@ -92,6 +92,12 @@ std::string expectation_text(const Expectation& e) {
     case ExpectKind::kWithinLimits:
       out += "within_limits";
       break;
+    case ExpectKind::kEstimate:
+      out += "estimate tolerance " + num(e.tolerance);
+      break;
+    case ExpectKind::kOutcome:
+      out += fmt::format("outcome {}", to_string(e.outcome));
+      break;
   }
   if (e.random_starts > 0) {
     out += fmt::format(" from {} random starts{} seed {}", e.random_starts,
@@ -255,6 +261,13 @@ void task_text(const Task& task, int dof, bool with_objects, std::string& out) {
         vec(sp.brake_limit), num(sp.rate));
   }
   out += fmt::format("  gravity {}\n", to_string(task.gravity));
+  if (task.gravity == GravityMode::kAdaptive) {
+    const GravityAdaptation& a = task.adaptation;
+    out += fmt::format(
+        "  adaptation rate {} position_gain {} mass_bound {} com_bound {}{}\n",
+        num(a.rate), num(a.position_gain), num(a.mass_bound), num(a.com_bound),
+        at(a.loc));
+  }
   if (task.plant_payload) {
     const PlantPayload& payload = *task.plant_payload;
     out += fmt::format("  plant payload mass {} com {} inertia {}{}\n",
@@ -336,6 +349,40 @@ std::string to_text(const Program& program) {
   }
   for (const Task& task : program.tasks) {
     task_text(task, r.dof, false, out);
+  }
+  auto target = [](int index) {
+    return index == kNextStep      ? std::string("next")
+           : index == kEndSequence ? std::string("end")
+                                   : fmt::format("step {}", index);
+  };
+  for (const Sequence& sequence : program.sequences) {
+    out += fmt::format("sequence {} ({} steps){}\n", sequence.name,
+                       sequence.steps.size(), at(sequence.loc));
+    for (std::size_t i = 0; i < sequence.steps.size(); ++i) {
+      const Step& step = sequence.steps[i];
+      out += fmt::format("  step {} {} task {}", i, step.name, step.task);
+      if (step.grasp) {
+        out +=
+            fmt::format(" grasp mass {} com {} inertia {}{}",
+                        num(step.grasp->mass), vec(step.grasp->com),
+                        mat(step.grasp->inertia), step.known ? " known" : "");
+      }
+      if (step.release) out += " release";
+      out += fmt::format(" until {} time {}", to_string(step.until),
+                         num(step.time));
+      if (step.stall_class)
+        out += fmt::format(" as {}", to_string(*step.stall_class));
+      out +=
+          fmt::format(" then {} else {}{}\n", target(step.next),
+                      step.on_failure == kEndSequence ? std::string("stop")
+                                                      : target(step.on_failure),
+                      at(step.loc));
+    }
+    for (const Expectation& e : sequence.expectations) {
+      out += "  " + expectation_text(e) +
+             (e.step >= 0 ? fmt::format(" in step {}", e.step) : "") +
+             at(e.loc) + "\n";
+    }
   }
   return out;
 }

@@ -108,7 +108,8 @@ std::string collision_text(const CollisionEvent& c) {
 
 bool is_sampled(const ir::Expectation& e) {
   return e.random_starts > 0 && (e.kind == ir::ExpectKind::kConverged ||
-                                 e.kind == ir::ExpectKind::kNoCollision);
+                                 e.kind == ir::ExpectKind::kNoCollision ||
+                                 e.kind == ir::ExpectKind::kEstimate);
 }
 
 double nominal_duration(const ir::Task& task,
@@ -393,21 +394,46 @@ void check_within_limits(const ArmModel& model, const RunRecord& record,
       message);
 }
 
+// The payload estimate's gravity torque against the plant payload's, at
+// the end of the run (RunResult::adaptation).
+void check_estimate(const ir::Expectation& e, const RunRecord& record,
+                    ExpectationOutcome& out) {
+  const std::optional<AdaptationReport>& a = record.result.adaptation;
+  out.bound = e.tolerance;
+  if (!a) {
+    set_verdict(out, false, "the run has no payload estimate");
+    return;
+  }
+  out.measured = a->torque_error_relative;
+  set_verdict(
+      out, a->torque_error_relative <= e.tolerance,
+      fmt::format(
+          "estimate m {:.4g} kg, m c [{:.4g}, {:.4g}, {:.4g}] kg m: its gravity torque {:.4g} N m against the payload's {:.4g} N m, error {:.3g} relative (bound {}); {}",
+          a->estimate[0], a->estimate[1], a->estimate[2], a->estimate[3],
+          a->estimate_torque, a->plant_torque, a->torque_error_relative,
+          number(e.tolerance), describe_end(record)));
+}
+
 // The checks of a sampled form, over its set's runs.
 void check_sampled(const ir::Expectation& e, const ExpectationPlan& plan,
                    const StartSet& set, const std::vector<RunRecord>& records,
                    ExpectationOutcome& out) {
   const bool converged = e.kind == ir::ExpectKind::kConverged;
+  const bool estimate = e.kind == ir::ExpectKind::kEstimate;
   int held = 0;
+  double worst = 0.0;
   int first_failure = -1;
   for (int i = 0;
        i < set.count && set.first_run + i < static_cast<int>(records.size());
        ++i) {
     const RunRecord& record =
         records[static_cast<std::size_t>(set.first_run + i)];
+    const std::optional<AdaptationReport>& a = record.result.adaptation;
+    if (estimate && a) worst = std::max(worst, a->torque_error_relative);
     const bool ok = record.error.empty() &&
-                    (converged ? converged_within(record.result, e.within)
-                               : record.result.collisions.empty());
+                    (converged  ? converged_within(record.result, e.within)
+                     : estimate ? a && a->torque_error_relative <= e.tolerance
+                                : record.result.collisions.empty());
     if (ok) {
       ++held;
     } else if (first_failure < 0) {
@@ -426,6 +452,10 @@ void check_sampled(const ir::Expectation& e, const ExpectationPlan& plan,
                         e.within > 0
                             ? fmt::format(" within {} s", number(e.within))
                             : "")
+      : estimate
+          ? fmt::format(
+                "{}/{} estimates' gravity torque within {} of the payload's (worst {:.3g})",
+                held, e.random_starts, number(e.tolerance), worst)
           : fmt::format("{}/{} without collision", held, e.random_starts);
   if (set.redrawn > 0)
     message += fmt::format("; {} start{} in collision drawn again", set.redrawn,
@@ -435,7 +465,11 @@ void check_sampled(const ir::Expectation& e, const ExpectationPlan& plan,
     const RunRecord& record =
         records[static_cast<std::size_t>(set.first_run + first_failure)];
     const std::string what =
-        converged || !record.error.empty() || record.result.collisions.empty()
+        estimate && record.error.empty() && record.result.adaptation
+            ? fmt::format("gravity torque error {:.3g} relative, {}",
+                          record.result.adaptation->torque_error_relative,
+                          describe_end(record))
+        : converged || !record.error.empty() || record.result.collisions.empty()
             ? describe_end(record)
             : "collision " + collision_text(record.result.collisions.front());
     message += fmt::format(
@@ -503,6 +537,12 @@ std::string describe(const ir::Expectation& e) {
       break;
     case ir::ExpectKind::kWithinLimits:
       text += "within limits";
+      break;
+    case ir::ExpectKind::kEstimate:
+      text += fmt::format("estimate tolerance {}", number(e.tolerance));
+      break;
+    case ir::ExpectKind::kOutcome:
+      text += fmt::format("outcome {}", to_string(e.outcome));
       break;
   }
   if (e.random_starts > 0) {
@@ -724,6 +764,13 @@ std::vector<ExpectationOutcome> judge_expectations(
         break;
       case ir::ExpectKind::kWithinLimits:
         check_within_limits(model, record, out);
+        break;
+      case ir::ExpectKind::kEstimate:
+        check_estimate(e, record, out);
+        break;
+      case ir::ExpectKind::kOutcome:
+        // A sequence's (judge_sequence): a task's run has none.
+        set_verdict(out, false, "a single run has no sequence outcome");
         break;
     }
     out.held = out.verdict == Verdict::kPass ? 1 : 0;

@@ -60,7 +60,19 @@ Law::Law(const ArmModel& model, const ir::Task& task)
         fmt::format("task '{}': damping is {}x{}, but the arm has {} joints",
                     task.name, damping_.rows(), damping_.cols(), n));
   }
-  compensate_gravity_ = task.gravity == ir::GravityMode::kCompensate;
+  compensate_gravity_ = task.gravity != ir::GravityMode::kNone;
+  adaptive_ = task.gravity == ir::GravityMode::kAdaptive;
+  adaptation_ = task.adaptation;
+  regressor_ = Eigen::MatrixXd::Zero(n, kPayloadParameters);
+  tip_jacobian_ = Eigen::MatrixXd::Zero(6, n);
+  adapt_signal_ = Eigen::VectorXd::Zero(n);
+  compensation_ = Eigen::VectorXd::Zero(n);
+  if (adaptive_ &&
+      (model.tip_frame < 0 || model.frames[model.tip_frame].body < 0)) {
+    throw LawError(fmt::format(
+        "task '{}': gravity adaptive estimates a payload at the tip, but the tip of '{}' does not move",
+        task.name, model.name));
+  }
   speed_profile_ = task.speed_profile;
   excess_speed_ = Eigen::VectorXd::Zero(n);
   brake_ = Eigen::VectorXd::Zero(n);
@@ -423,10 +435,17 @@ const Eigen::VectorXd& Law::torque(
   }
   torque_ -= gradient_;
   saturated_ = false;
+  const Eigen::VectorXd* g = nullptr;
+  if (compensate_gravity_) {
+    compensation_ = gravity(model_, data_, q);
+    if (adaptive_ || !known_.isZero(0.0)) {
+      payload_gravity_regressor(model_, data_, tip_jacobian_, regressor_);
+      compensation_.noalias() += regressor_ * (estimate_ + known_);
+    }
+    g = &compensation_;
+  }
   if (scaled_saturation_) {
     // The largest s in [0, 1] with |g_j + s u_j| <= limit_j for every j.
-    const Eigen::VectorXd* g =
-        compensate_gravity_ ? &gravity(model_, data_, q) : nullptr;
     double s = 1.0;
     for (int j = 0; j < dof_; ++j) {
       const double g_j = g ? (*g)[j] : 0.0;
@@ -441,8 +460,8 @@ const Eigen::VectorXd& Law::torque(
       saturated_ = true;
     }
     if (g) torque_ += *g;
-  } else if (compensate_gravity_) {
-    torque_ += gravity(model_, data_, q);
+  } else if (g) {
+    torque_ += *g;
   }
   governed_ = false;
   if (governor_.on) govern(q, qd);
@@ -457,6 +476,32 @@ const Eigen::VectorXd& Law::torque(
     }
   }
   return torque_;
+}
+
+void Law::set_payload_estimate(const PayloadParameters& estimate) {
+  if (!estimate.allFinite())
+    throw std::invalid_argument("Law::set_payload_estimate: not finite");
+  estimate_ = estimate;
+}
+
+void Law::set_known_payload(const PayloadParameters& known) {
+  if (!known.allFinite())
+    throw std::invalid_argument("Law::set_known_payload: not finite");
+  known_ = known;
+}
+
+void Law::adapt(const Eigen::Ref<const Eigen::VectorXd>& qd, double period) {
+  if (!adaptive_) return;
+  adapt_signal_ = qd + adaptation_.position_gain * gradient_;
+  estimate_.noalias() -=
+      (period * adaptation_.rate) * (regressor_.transpose() * adapt_signal_);
+  // Projection onto the box of physical payloads (a convex set holding the
+  // true one, so that the estimate error's norm does not grow by it).
+  const double m_max = adaptation_.mass_bound;
+  estimate_[0] = std::clamp(estimate_[0], 0.0, m_max);
+  const double moment_max = m_max * adaptation_.com_bound;
+  for (int k = 1; k < kPayloadParameters; ++k)
+    estimate_[k] = std::clamp(estimate_[k], -moment_max, moment_max);
 }
 
 void Law::govern_limits(double control_period, double fraction) {

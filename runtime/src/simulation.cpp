@@ -422,6 +422,9 @@ void finish_energy_watch(const SimulationOptions& o, bool sensing_exact,
   std::vector<std::string> why;
   if (o.plant.payload.mass != 0.0)
     why.push_back("the plant carries a payload the law does not know");
+  if (result.adaptation)
+    why.push_back(
+        "the law adapts its payload estimate (the energy with the estimate's error, docs/adaptive_gravity.md, is the one that falls)");
   if (o.plant.friction) why.push_back("the plant has friction");
   if (!sensing_exact)
     why.push_back("the controller senses a quantised, noisy or delayed state");
@@ -979,7 +982,13 @@ RunResult RunLoop::run() {
 void RunLoop::start() {
   result_.energy.gravity_included = task_.gravity == ir::GravityMode::kNone;
   s_.q = task_.start;
-  s_.qd.setZero();
+  if (o_.start_velocity.size() == s_.qd.size()) {
+    s_.qd = o_.start_velocity;
+  } else {
+    s_.qd.setZero();
+  }
+  s_.law.set_payload_estimate(o_.start_estimate);
+  s_.law.set_known_payload(o_.known_payload);
   s_.sensors.reset(o_.seed);
   s_.stall.reset();
   s_.penetration.reset();
@@ -1050,6 +1059,10 @@ void RunLoop::control_sample() {
   } else {
     s_.sensors.sense(s_.q, s_.qd);
     s_.tau_hold = law().torque(s_.sensors.q(), s_.sensors.qd());
+  }
+  if (&law() == &s_.law) {
+    s_.law.adapt(sensing_exact ? s_.qd : s_.sensors.qd(),
+                 static_cast<double>(substeps_) * o_.dt);
   }
   ++result_.control_samples;
   if (law().saturated()) ++result_.saturated_samples;
@@ -1238,9 +1251,17 @@ void RunLoop::log_sample() {
     term_values = &s_.term_values;
     mode = s_.drive.plan->mode();
   }
-  const Sample sample{
-      t_,       s_.q,    s_.qd, s_.tau_hold,  potential_,
-      kinetic_, energy_, mode,  *term_values, law().object_values()};
+  const Sample sample{t_,
+                      s_.q,
+                      s_.qd,
+                      s_.tau_hold,
+                      potential_,
+                      kinetic_,
+                      energy_,
+                      mode,
+                      *term_values,
+                      law().object_values(),
+                      s_.law.adaptive() ? &s_.law.payload_estimate() : nullptr};
   try {
     observer_->on_sample(sample);
   } catch (...) {
@@ -1297,6 +1318,22 @@ void RunLoop::finish() {
   result_.final_speed = s_.qd.norm();
   result_.final_errors = s_.goals.errors();
   result_.limits = s_.limits.report();
+  if (s_.law.adaptive()) {
+    AdaptationReport a;
+    a.estimate = s_.law.payload_estimate();
+    a.plant = payload_parameters(o_.plant.payload);
+    ArmData data(model_);
+    forward_kinematics(model_, data, s_.q);
+    Eigen::MatrixXd jacobian(6, model_.dof());
+    Eigen::MatrixXd regressor(model_.dof(), kPayloadParameters);
+    payload_gravity_regressor(model_, data, jacobian, regressor);
+    const PayloadParameters law_side = a.estimate + o_.known_payload;
+    a.estimate_torque = (regressor * law_side).norm();
+    a.plant_torque = (regressor * a.plant).norm();
+    a.torque_error = (regressor * (law_side - a.plant)).norm();
+    a.torque_error_relative = a.torque_error / std::max(a.plant_torque, 1e-9);
+    result_.adaptation = a;
+  }
   finish_energy_watch(o_, s_.sensors.exact(), result_, result_.energy);
 }
 

@@ -127,6 +127,13 @@ class Checker {
   bool shape_ok(const ast::Shape& shape, SceneObject& object);
   void check_scene(ast::SceneDecl& scene);
 
+  // ---- Sequences (sema_sequence.cpp) ----
+  void check_sequence(const ast::SequenceDecl& sequence);
+  void check_step_target(const ast::SequenceDecl& sequence,
+                         const ast::Step& step, const ast::Name& target,
+                         const char* end_word);
+  bool task_adapts(const std::string& task) const;
+
   // ---- Tasks (sema_task.cpp) ----
   void check_task(ast::TaskDecl& task);
   bool single(TaskContext& t, const char* keyword,
@@ -163,7 +170,7 @@ class Checker {
   void known_word(const ast::Name& word, const std::vector<std::string>& words,
                   DK unknown);
   void check_expect(const ast::Expect& e, const std::string& task,
-                    bool has_replan);
+                    bool has_replan, bool has_adaptive);
   void check_sampling(const ast::Sampling& sampling);
   // The units of `expect converged`'s tolerances against the task's goals.
   void check_goal_tolerances(const TaskContext& t, const ast::Expect& e);
@@ -178,6 +185,7 @@ class Checker {
   std::vector<ast::RobotDecl*> robot_decls_;
   std::vector<ast::SceneDecl*> scenes_;
   std::vector<ast::TaskDecl*> tasks_;
+  std::vector<const ast::SequenceDecl*> sequences_;
   std::map<std::string, std::vector<SceneObject>> scene_objects_;
 };
 

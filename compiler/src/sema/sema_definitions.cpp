@@ -27,6 +27,12 @@ const std::vector<std::string>& known_run_statuses() {
   return statuses;
 }
 
+const std::vector<std::string>& known_sequence_outcomes() {
+  static const std::vector<std::string> outcomes =
+      enum_names<ir::SequenceOutcome>();
+  return outcomes;
+}
+
 const std::vector<FunctionInfo>& known_functions() {
   static const std::vector<FunctionInfo> functions = {
       {"sin", 1},  {"cos", 1}, {"tan", 1},   {"exp", 1}, {"log", 1},
@@ -69,6 +75,8 @@ void Checker::run() {
   resolve_robot();
   for (ast::SceneDecl* scene : scenes_) check_scene(*scene);
   for (ast::TaskDecl* task : tasks_) check_task(*task);
+  for (const ast::SequenceDecl* sequence : sequences_)
+    check_sequence(*sequence);
   c_.checked = true;
 }
 
@@ -91,6 +99,14 @@ void Checker::collect_definitions() {
                        if (define(tasks, "task", task.name)) {
                          tasks_.push_back(&task);
                          c_.tasks.push_back(&task);
+                       }
+                     },
+                     // One name space with the tasks: `natmo run --task`
+                     // names either.
+                     [&](const ast::SequenceDecl& sequence) {
+                       if (define(tasks, "sequence", sequence.name)) {
+                         sequences_.push_back(&sequence);
+                         c_.sequences.push_back(&sequence);
                        }
                      },
                      // The resolve step chose the first `use robot`.

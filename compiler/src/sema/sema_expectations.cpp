@@ -18,13 +18,14 @@ void Checker::known_word(const ast::Name& word,
 }
 
 void Checker::check_expect(const ast::Expect& e, const std::string& task,
-                           bool has_replan) {
+                           bool has_replan, bool has_adaptive) {
   using Kind = ast::Expect::Kind;
   const std::string label =
       fmt::format("`expect {}`", e.kind == Kind::kConverged ? "converged"
                                  : e.kind == Kind::kEnergyNonincreasing
                                      ? "energy nonincreasing"
                                  : e.kind == Kind::kFinalQNear ? "final q near"
+                                 : e.kind == Kind::kEstimate   ? "estimate"
                                                                : "max torque");
   switch (e.kind) {
     case Kind::kConverged:
@@ -94,6 +95,19 @@ void Checker::check_expect(const ast::Expect& e, const std::string& task,
     }
     case Kind::kWithinLimits:
       break;
+    case Kind::kOutcome:
+      known_word(*e.word, known_sequence_outcomes(), DK::kUnknownOutcome);
+      break;
+    case Kind::kEstimate: {
+      const std::string what = "the tolerance of " + label;
+      if (quantity_ok(*e.tolerance, Dimension::kNone, what))
+        positive(*e.tolerance, what);
+      if (!has_adaptive) {
+        d_.report(DK::kEstimateWithoutAdaptive, e.range,
+                  c_.sources.statement_text(e.range), task);
+      }
+      break;
+    }
     case Kind::kMaxTorque: {
       const ast::Quantity& bound = *e.bound;
       const std::string what = "the bound of " + label;

@@ -167,7 +167,15 @@ void Checker::check_stmt(TaskContext& t, const ast::Damping& damping) {
 }
 
 void Checker::check_stmt(TaskContext& t, const ast::GravityMode& gravity) {
-  single(t, "gravity", gravity.range);
+  if (!single(t, "gravity", gravity.range)) return;
+  if (gravity.rate &&
+      quantity_ok(*gravity.rate, Dimension::kNone, "the adaptation rate")) {
+    positive(*gravity.rate, "the adaptation rate");
+  }
+  if (gravity.bound &&
+      quantity_ok(*gravity.bound, Dimension::kMass, "the payload mass bound")) {
+    positive(*gravity.bound, "the payload mass bound");
+  }
 }
 
 void Checker::check_stmt(TaskContext& t, const ast::PlantPayload& payload) {
@@ -215,7 +223,14 @@ void Checker::check_stmt(TaskContext& t, const ast::OnLimit& on_limit) {
 }
 
 void Checker::check_stmt(TaskContext& t, const ast::Expect& expect) {
-  check_expect(expect, t.name, t.task.find<ast::OnStall>() != nullptr);
+  if (expect.kind == ast::Expect::Kind::kOutcome) {
+    d_.report(DK::kOutcomeOutsideSequence, expect.range,
+              c_.sources.statement_text(expect.range));
+    return;
+  }
+  const ast::GravityMode* gravity = t.task.find<ast::GravityMode>();
+  check_expect(expect, t.name, t.task.find<ast::OnStall>() != nullptr,
+               gravity && gravity->adaptive);
   if (expect.kind == ast::Expect::Kind::kConverged) {
     check_goal_tolerances(t, expect);
   }

@@ -290,9 +290,13 @@ struct Damping {
   SourceRange range;
 };
 
-// `gravity compensate` | `gravity none`
+// `gravity compensate` | `gravity none` | `gravity adaptive [rate G]
+// [bound M kg]`
 struct GravityMode {
   bool compensate = true;
+  bool adaptive = false;  // compensates, and estimates a tip payload online
+  std::optional<Quantity> rate;   // adaptive: the adaptation rate Gamma
+  std::optional<Quantity> bound;  // adaptive: the largest payload mass
   SourceRange range;
 };
 
@@ -332,6 +336,8 @@ struct Expect {
     kFinalQNear,           // final q near [...] tolerance E
     kMaxTorque,            // max torque <= X
     kWithinLimits,         // within limits
+    kEstimate,             // estimate tolerance X [sampling]
+    kOutcome,              // outcome WORD (a sequence's)
   };
   Kind kind = Kind::kConverged;
   std::optional<Quantity> within;     // kConverged
@@ -343,6 +349,8 @@ struct Expect {
   std::optional<Quantity> bound;     // kReplans: N; kMaxTorque: X
   std::optional<Vector> q;           // kFinalQNear
   std::optional<Sampling> sampling;  // kConverged, kNoCollision
+  // In a sequence, `expect in STEP ...`: checked on that step's run.
+  std::optional<Name> step;
   SourceRange range;
 };
 
@@ -393,6 +401,46 @@ struct TaskDecl {
   }
 };
 
+// ---- Sequences ----
+
+// `grasp 2 kg com [0, 0, 5 cm] [inertia ...] [known]` in a step: from the
+// step's start the plant carries the payload at its tip (unknown to the law
+// unless `known`).
+struct Grasp {
+  PlantPayload payload;
+  bool known = false;
+  SourceRange range;
+};
+
+// `until converged [within T] | time T | stalled [as CLASS]`
+struct StepCriterion {
+  enum class Kind { kConverged, kTime, kStalled };
+  Kind kind = Kind::kConverged;
+  std::optional<Quantity> time;     // kConverged: within; kTime: the time
+  std::optional<Name> stall_class;  // kStalled
+  SourceRange range;
+};
+
+// `step TASK [grasp ... | release] [until ...] [then STEP | end]
+//  [else STEP | stop]`
+struct Step {
+  Name task;
+  std::optional<Grasp> grasp;
+  bool release = false;
+  std::optional<StepCriterion> until;  // none: converged
+  std::optional<Name> then;       // a later step or `end`; none: the next step
+  std::optional<Name> otherwise;  // a later step or `stop`; none: stop
+  SourceRange range;
+};
+
+using SequenceStmt = std::variant<Step, Expect>;
+
+struct SequenceDecl {
+  Name name;
+  std::vector<SequenceStmt> body;
+  SourceRange range;
+};
+
 // ---- Files ----
 
 // `import "other.natmo"`
@@ -401,7 +449,8 @@ struct Import {
   SourceRange range;
 };
 
-using Item = std::variant<Import, UseRobot, RobotDecl, SceneDecl, TaskDecl>;
+using Item = std::variant<Import, UseRobot, RobotDecl, SceneDecl, TaskDecl,
+                          SequenceDecl>;
 
 // A `# ...` comment, kept for the formatter.
 struct Comment {

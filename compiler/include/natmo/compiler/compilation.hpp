@@ -56,6 +56,7 @@ struct Compilation {
   std::string robot_source;         // built-in name, or the URDF path as opened
   std::vector<const ast::SceneDecl*> scenes;  // every scene, in file order
   std::vector<const ast::TaskDecl*> tasks;    // every task, in file order
+  std::vector<const ast::SequenceDecl*> sequences;  // every sequence
 
   const ast::SceneDecl* find_scene(const std::string& name) const;
   const ast::TaskDecl* find_task(const std::string& name) const;

@@ -22,6 +22,7 @@ void check(Compilation& compilation);
 const std::vector<std::string>& known_stall_classes();
 // The statuses `expect status S` accepts (RunStatus names).
 const std::vector<std::string>& known_run_statuses();
+const std::vector<std::string>& known_sequence_outcomes();
 // The functions a potential may call, with their argument counts.
 struct FunctionInfo {
   std::string name;

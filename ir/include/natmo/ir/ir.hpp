@@ -230,13 +230,30 @@ enum class ExpectKind {
 };
 NATMO_DECLARE_ENUM_FUNCTIONS(ExpectKind)
 
+// What ends a step of a sequence, and how a sequence ended (ir::Sequence).
+enum class StepCriterion {
+#define NATMO_ENUM_ENTRY(name, text) name,
+#include "natmo/ir/enums/step_criterion.def"
+#undef NATMO_ENUM_ENTRY
+};
+NATMO_DECLARE_ENUM_FUNCTIONS(StepCriterion)
+
+enum class SequenceOutcome {
+#define NATMO_ENUM_ENTRY(name, text) name,
+#include "natmo/ir/enums/sequence_outcome.def"
+#undef NATMO_ENUM_ENTRY
+};
+NATMO_DECLARE_ENUM_FUNCTIONS(SequenceOutcome)
+
 struct Expectation {
   ExpectKind kind = ExpectKind::kConverged;
   double within = 0.0;     // s (kConverged; 0: no time limit)
   double tolerance = 0.0;  // kConverged: m at a goal point, or rad for a
                            // joint goal (0: default); kEnergyNonincreasing:
                            // J allowed rise per sample (0: default);
-                           // kFinalQNear: rad (norm of q - q_near)
+                           // kFinalQNear: rad (norm of q - q_near);
+                           // kEstimate: the payload estimate's gravity
+                           // torque error relative to the payload's
   // kConverged with a length and an angle (`tolerance 5 mm, 1 deg`): rad at
   // joint and orientation goals, `tolerance` then being the point goals' m;
   // 0: `tolerance` applies to every goal in its own unit.
@@ -244,8 +261,9 @@ struct Expectation {
   SourceLoc loc;
   std::optional<StallClass> stall_class;     // kStalled: none (any) or one
   RunStatus status = RunStatus::kConverged;  // kStatus
-  int max_replans = 0;                       // kReplans
-  Eigen::VectorXd q_near;                    // kFinalQNear, dof entries, SI
+  SequenceOutcome outcome = SequenceOutcome::kCompleted;  // kOutcome
+  int max_replans = 0;                                    // kReplans
+  Eigen::VectorXd q_near;   // kFinalQNear, dof entries, SI
   double max_torque = 0.0;  // kMaxTorque: N m (N for prismatic), max |tau_j|
   // Sampled form (kConverged, kNoCollision): `from N random starts [within
   // limits] seed S` runs N simulations from seeded random starts; 0: the
@@ -256,6 +274,8 @@ struct Expectation {
   bool within_limits = false;
   std::uint64_t seed = 0;
   std::string text;  // the expectation as written, for reports
+  // In a sequence, `expect in STEP`: that step's index (-1: the whole).
+  int step = -1;
 };
 
 // `plant payload ...`: a rigid mass the simulated plant carries at the tip
@@ -290,6 +310,20 @@ struct SpeedProfile {
   bool empty() const { return term < 0; }
 };
 
+// `gravity adaptive [rate G] [bound M]`: the law compensates the arm's
+// gravity and estimates a tip payload's, theta = [m, m c] (natmo::
+// payload_gravity_regressor), online by the gradient law
+//   theta_hat' = -rate Y(q)^T (qd + position_gain grad phi(q)),
+// projected onto 0 <= m <= mass_bound, |m c_k| <= mass_bound com_bound
+// (docs/adaptive_gravity.md says what it guarantees and when).
+struct GravityAdaptation {
+  double rate = 10.0;           // Gamma [kg^2 s / (N m)] (times identity)
+  double position_gain = 0.03;  // lambda [rad / (N m s)]
+  double mass_bound = 20.0;     // kg
+  double com_bound = 0.3;       // m
+  SourceLoc loc;
+};
+
 struct Task {
   std::string name;
   SourceLoc loc;
@@ -301,6 +335,7 @@ struct Task {
   SourceLoc damping_loc;
   SpeedProfile speed_profile;
   GravityMode gravity = GravityMode::kCompensate;
+  GravityAdaptation adaptation;  // gravity kAdaptive
   // The simulated plant's payload (none: the plant is the law's model).
   std::optional<PlantPayload> plant_payload;
   // `plant stops`: hard stops at the joint limits; `plant friction`: the
@@ -323,13 +358,53 @@ struct Task {
   std::vector<std::string> notes;
 };
 
+// ---- Sequences: tasks one after another (`sequence NAME { step ... }`) ----
+
+// Step::next and Step::on_failure: the step that follows in order / no step
+// (the sequence ends: met, it is done; failed, it fails).
+inline constexpr int kNextStep = -1;
+inline constexpr int kEndSequence = -2;
+
+// One step: task `task` runs from the state the last step left (the first
+// step from the task's start, at rest) until its criterion decides.
+struct Step {
+  std::string name;  // the task's name (a sequence names each task once)
+  int task = -1;     // Program::tasks index
+  // From the step's start the plant carries `grasp` at the tip (replacing
+  // any payload it carried), unknown to the law unless `known`; `release`:
+  // the plant carries nothing from the step's start. Neither: the payload
+  // carries over from the last step.
+  std::optional<PlantPayload> grasp;
+  bool known = false;
+  bool release = false;
+  StepCriterion until = StepCriterion::kConverged;
+  // kConverged: the time limit [s] (0: the task's run time,
+  // default_duration); kTime: the step's duration [s].
+  double time = 0.0;
+  std::optional<StallClass> stall_class;  // kStalled: none (any) or one
+  int next = kNextStep;           // met: a later step's index, or kEndSequence
+  int on_failure = kEndSequence;  // not met: a later step's index, or fail
+  SourceLoc loc;
+};
+
+struct Sequence {
+  std::string name;
+  std::vector<Step> steps;
+  // Checked on the whole sequence (status and final state of its last run
+  // step, limits, collisions and stalls of all, `outcome`).
+  std::vector<Expectation> expectations;
+  SourceLoc loc;
+};
+
 struct Program {
   std::string source;  // the main file, as named
   RobotRef robot;
   std::vector<Scene> scenes;
   std::vector<Task> tasks;
+  std::vector<Sequence> sequences;
 
   const Task* find_task(std::string_view name) const;
+  const Sequence* find_sequence(std::string_view name) const;
 };
 
 // The IR as stable text (same IR, same bytes): for `natmo compile --emit ir`,

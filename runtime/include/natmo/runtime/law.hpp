@@ -25,6 +25,7 @@
 #include "natmo/model/arm_data.hpp"
 #include "natmo/model/broad_phase.hpp"
 #include "natmo/model/geometry.hpp"
+#include "natmo/model/payload.hpp"
 #include "natmo/runtime/potentials.hpp"
 
 namespace natmo {
@@ -109,6 +110,23 @@ class Law {
   void govern_limits(double control_period, double fraction);
   // Whether the last torque() was bent by the governor.
   bool governed() const { return governed_; }
+
+  // ---- The tip payload's gravity (natmo::payload_gravity_regressor) ----
+  // torque() adds Y(q) (estimate + known) to the arm's gravity when the
+  // task compensates it. The estimate is the law's state under `gravity
+  // adaptive` (zero at first); `known` is a payload the law is told of.
+  bool adaptive() const { return adaptive_; }
+  const PayloadParameters& payload_estimate() const { return estimate_; }
+  void set_payload_estimate(const PayloadParameters& estimate);
+  void set_known_payload(const PayloadParameters& known);
+  // One step of the adaptation law over `period` at the q, qd of the last
+  // torque() (ir::GravityAdaptation):
+  //   theta <- Proj(theta - period Gamma Y^T (qd + lambda grad phi)).
+  // Does nothing unless the task's gravity is adaptive. Allocates nothing.
+  void adapt(const Eigen::Ref<const Eigen::VectorXd>& qd, double period);
+  // Y(q) at the last torque() (zero before the first and when the law
+  // has no payload term).
+  const Eigen::MatrixXd& payload_regressor() const { return regressor_; }
 
   // ---- Online updates, between torque() calls ----
   // The index of the IR term or scene object named `name`
@@ -254,6 +272,13 @@ class Law {
   Eigen::VectorXd excess_speed_, brake_;
   bool compensate_gravity_ = true;
   Eigen::VectorXd effort_limit_;
+  // The payload's gravity: adaptive_ estimates it, known_ is given.
+  bool adaptive_ = false;
+  ir::GravityAdaptation adaptation_;
+  PayloadParameters estimate_ = PayloadParameters::Zero();
+  PayloadParameters known_ = PayloadParameters::Zero();
+  Eigen::MatrixXd regressor_, tip_jacobian_;
+  Eigen::VectorXd adapt_signal_, compensation_;
 
   // Per-body force and moment (about the base origin), base frame.
   std::vector<Eigen::Vector3d> body_force_, body_moment_;

@@ -176,6 +176,14 @@ struct SimulationOptions {
   // seconds: the arm creeps on, far from its goal; 0 s: off.
   double slow_progress_window = 10.0;
   double slow_progress_fraction = 0.01;
+  // Where a run starts, for a step of a sequence that goes on from the last
+  // one's state: qd at t = 0 (empty: at rest; q is the task's start), the
+  // law's payload estimate under `gravity adaptive` (Law::
+  // set_payload_estimate) and a payload the law knows of (Law::
+  // set_known_payload; the plant's is plant.payload).
+  Eigen::VectorXd start_velocity;
+  PayloadParameters start_estimate = PayloadParameters::Zero();
+  PayloadParameters known_payload = PayloadParameters::Zero();
 };
 
 // One control sample, handed to the observer. References are valid during
@@ -195,6 +203,8 @@ struct Sample {
   // The weighted obstacle potential on each scene object (all its pairs, of
   // every obstacle term), in Task::objects order (Law::object_values).
   const Eigen::VectorXd& object_values;
+  // `gravity adaptive`: the law's payload estimate [m, m c] (else null).
+  const PayloadParameters* payload_estimate = nullptr;
 };
 
 class RunObserver {
@@ -293,6 +303,19 @@ struct Divergence {
   Eigen::VectorXd q, qd;  // the state where it was found
 };
 
+// `gravity adaptive`: the law's payload estimate at the end of a run
+// against the plant's payload, theta = [m, m c] (natmo::payload_parameters),
+// and their gravity torques Y(q) theta at the final q.
+struct AdaptationReport {
+  PayloadParameters estimate = PayloadParameters::Zero();
+  PayloadParameters plant = PayloadParameters::Zero();
+  double estimate_torque = 0.0;  // ||Y (estimate + known)|| [N m]
+  double plant_torque = 0.0;     // ||Y plant|| [N m]
+  // ||Y (estimate + known - plant)|| / max(||Y plant||, 1e-9 N m).
+  double torque_error_relative = 0.0;
+  double torque_error = 0.0;  // ||Y (estimate + known - plant)|| [N m]
+};
+
 struct RunResult {
   RunStatus status = RunStatus::kTimeout;
   double end_time = 0.0;  // simulated s
@@ -315,6 +338,7 @@ struct RunResult {
   long saturated_samples = 0;  // samples where the command hit a limit
   long governed_samples = 0;   // samples the limit governor bent
   long stop_hits = 0;          // steps where a joint was held at a hard stop
+  std::optional<AdaptationReport> adaptation;  // `gravity adaptive`
   Eigen::VectorXd friction_smoothing;  // v_s per joint (empty: no friction)
   double wall_seconds = 0.0;
   double real_time_factor() const {
