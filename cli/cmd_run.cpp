@@ -249,6 +249,20 @@ nlohmann::ordered_json vector_json(const Eigen::VectorXd& v) {
   return out;
 }
 
+// summary.json's "final_errors": each goal's error against its tolerance.
+nlohmann::ordered_json final_errors_json(const std::vector<GoalError>& goals) {
+  nlohmann::ordered_json errors = nlohmann::ordered_json::array();
+  for (const GoalError& e : goals) {
+    errors.push_back({{"term", e.name},
+                      {"kind", std::string(to_string(e.kind))},
+                      {"error", e.error},
+                      {"tolerance", e.tolerance},
+                      {"unit", std::string(e.unit())},
+                      {"met", e.met()}});
+  }
+  return errors;
+}
+
 // summary.json's "limits": per kind the per-joint peaks, limits (null:
 // none) and ratios, the largest ratio and its joint, the control samples
 // beyond; and the first violation.
@@ -337,16 +351,7 @@ nlohmann::ordered_json summary_json(const std::string& file,
   j["time_to_converge"] = r.time_to_converge
                               ? nlohmann::ordered_json(*r.time_to_converge)
                               : nlohmann::ordered_json();
-  nlohmann::ordered_json errors = nlohmann::ordered_json::array();
-  for (const GoalError& e : r.final_errors) {
-    errors.push_back({{"term", e.name},
-                      {"kind", std::string(to_string(e.kind))},
-                      {"error", e.error},
-                      {"tolerance", e.tolerance},
-                      {"unit", std::string(e.unit())},
-                      {"met", e.met()}});
-  }
-  j["final_errors"] = errors;
+  j["final_errors"] = final_errors_json(r.final_errors);
   j["limits"] = limits_json(model, r.limits);
   j["final_speed"] = r.final_speed;
   j["final_q"] = vector_json(r.final_q);
@@ -557,14 +562,6 @@ nlohmann::ordered_json sequence_summary_json(const std::string& file,
   for (const StepRun& run : r.steps) {
     const ir::Step& step = sequence.steps[static_cast<std::size_t>(run.step)];
     const RunResult& s = run.record.result;
-    nlohmann::ordered_json errors = nlohmann::ordered_json::array();
-    for (const GoalError& e : s.final_errors) {
-      errors.push_back({{"term", e.name},
-                        {"error", e.error},
-                        {"tolerance", e.tolerance},
-                        {"unit", std::string(e.unit())},
-                        {"met", e.met()}});
-    }
     nlohmann::ordered_json stalls = nlohmann::ordered_json::array();
     for (const StallEvent& st : s.stalls) {
       stalls.push_back({{"t", run.start_time + st.t},
@@ -583,7 +580,7 @@ nlohmann::ordered_json sequence_summary_json(const std::string& file,
         {"end_time", run.start_time + s.end_time},
         {"payload_mass", run.payload.mass},
         {"payload_known", run.payload_known},
-        {"final_errors", errors},
+        {"final_errors", final_errors_json(s.final_errors)},
         {"stalls", stalls},
         {"within_limits", s.limits.within()},
         {"max_velocity_ratio", s.limits.velocity.max_ratio},
@@ -593,16 +590,7 @@ nlohmann::ordered_json sequence_summary_json(const std::string& file,
     steps.push_back(entry);
   }
   j["steps"] = steps;
-  nlohmann::ordered_json final_errors = nlohmann::ordered_json::array();
-  for (const GoalError& e : whole.final_errors) {
-    final_errors.push_back({{"term", e.name},
-                            {"kind", std::string(to_string(e.kind))},
-                            {"error", e.error},
-                            {"tolerance", e.tolerance},
-                            {"unit", std::string(e.unit())},
-                            {"met", e.met()}});
-  }
-  j["final_errors"] = final_errors;  // the last step's
+  j["final_errors"] = final_errors_json(whole.final_errors);  // the last step's
   j["limits"] = limits_json(model, whole.limits);
   j["final_q"] = vector_json(whole.final_q);
   j["final_qd"] = vector_json(whole.final_qd);

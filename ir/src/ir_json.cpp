@@ -209,6 +209,13 @@ json expectation_json(const Expectation& e) {
   return out;
 }
 
+json payload_json(const PlantPayload& payload) {
+  return {{"mass", payload.mass},
+          {"com", vec_json(payload.com)},
+          {"inertia", mat_json(payload.inertia)},
+          {"loc", loc_json(payload.loc)}};
+}
+
 json task_json(const Task& t) {
   json objects = json::array();
   for (const SceneObject& o : t.objects) objects.push_back(object_json(o));
@@ -253,10 +260,7 @@ json task_json(const Task& t) {
   // Only when stated, so that the IR of every other task reads as before.
   if (t.plant_payload) {
     const PlantPayload& payload = *t.plant_payload;
-    task["plant_payload"] = {{"mass", payload.mass},
-                             {"com", vec_json(payload.com)},
-                             {"inertia", mat_json(payload.inertia)},
-                             {"loc", loc_json(payload.loc)}};
+    task["plant_payload"] = payload_json(payload);
   }
   if (t.gravity == GravityMode::kAdaptive) {
     const GravityAdaptation& a = t.adaptation;
@@ -601,13 +605,6 @@ Expectation read_expectation(const json& x_in, const std::string& sub) {
   return e;
 }
 
-json payload_json(const PlantPayload& payload) {
-  return {{"mass", payload.mass},
-          {"com", vec_json(payload.com)},
-          {"inertia", mat_json(payload.inertia)},
-          {"loc", loc_json(payload.loc)}};
-}
-
 json sequence_json(const Sequence& sequence) {
   json steps = json::array();
   for (const Step& step : sequence.steps) {
@@ -634,6 +631,25 @@ json sequence_json(const Sequence& sequence) {
           {"loc", loc_json(sequence.loc)}};
 }
 
+PlantPayload read_payload(const json& payload, const std::string& sub) {
+  PlantPayload plant;
+  plant.mass = get<double>(payload, "mass", sub);
+  if (!(plant.mass > 0.0)) {
+    throw std::runtime_error(fmt::format(
+        "IR JSON: {}.mass must be positive, but is {}", sub, plant.mass));
+  }
+  plant.com = read_vec3(payload, "com", sub);
+  const Eigen::MatrixXd inertia = read_mat(payload, "inertia", sub);
+  if (inertia.rows() != 3 || inertia.cols() != 3) {
+    throw std::runtime_error(
+        fmt::format("IR JSON: {}.inertia must be 3x3, but is {}x{}", sub,
+                    inertia.rows(), inertia.cols()));
+  }
+  plant.inertia = inertia;
+  plant.loc = read_loc(payload, "loc", sub);
+  return plant;
+}
+
 Sequence read_sequence(const json& j, const std::string& path) {
   Sequence sequence;
   sequence.name = get<std::string>(j, "name", path);
@@ -657,22 +673,8 @@ Sequence read_sequence(const json& j, const std::string& path) {
     step.next = get<int>(s, "next", sub);
     step.on_failure = get<int>(s, "on_failure", sub);
     step.loc = read_loc(s, "loc", sub);
-    if (s.contains("grasp")) {
-      const json& g = field(s, "grasp", sub);
-      const std::string gsub = sub + ".grasp";
-      PlantPayload payload;
-      payload.mass = get<double>(g, "mass", gsub);
-      payload.com = read_vec3(g, "com", gsub);
-      const Eigen::MatrixXd inertia = read_mat(g, "inertia", gsub);
-      if (inertia.rows() != 3 || inertia.cols() != 3) {
-        throw std::runtime_error(
-            fmt::format("IR JSON: {}.inertia must be 3x3, but is {}x{}", gsub,
-                        inertia.rows(), inertia.cols()));
-      }
-      payload.inertia = inertia;
-      payload.loc = read_loc(g, "loc", gsub);
-      step.grasp = payload;
-    }
+    if (s.contains("grasp"))
+      step.grasp = read_payload(field(s, "grasp", sub), sub + ".grasp");
     sequence.steps.push_back(std::move(step));
   }
   const json& expectations = field(j, "expectations", path);
@@ -732,22 +734,7 @@ Task read_task(const json& j, const std::string& path) {
   if (j.contains("plant_payload")) {
     const json& payload = field(j, "plant_payload", path);
     const std::string sub = path + ".plant_payload";
-    PlantPayload plant;
-    plant.mass = get<double>(payload, "mass", sub);
-    if (!(plant.mass > 0.0)) {
-      throw std::runtime_error(fmt::format(
-          "IR JSON: {}.mass must be positive, but is {}", sub, plant.mass));
-    }
-    plant.com = read_vec3(payload, "com", sub);
-    const Eigen::MatrixXd inertia = read_mat(payload, "inertia", sub);
-    if (inertia.rows() != 3 || inertia.cols() != 3) {
-      throw std::runtime_error(
-          fmt::format("IR JSON: {}.inertia must be 3x3, but is {}x{}", sub,
-                      inertia.rows(), inertia.cols()));
-    }
-    plant.inertia = inertia;
-    plant.loc = read_loc(payload, "loc", sub);
-    t.plant_payload = plant;
+    t.plant_payload = read_payload(payload, sub);
   }
   if (j.contains("plant_stops")) {
     t.plant_stops =
