@@ -27,6 +27,7 @@
 #include "natmo/runtime/expectations.hpp"
 #include "natmo/runtime/law.hpp"
 #include "natmo/runtime/potentials.hpp"
+#include "natmo/runtime/sequence.hpp"
 #include "natmo/runtime/simulation.hpp"
 #include "option_checks.hpp"
 #include "output_file.hpp"
@@ -73,11 +74,32 @@ struct RunOptions {
   double goal_influence_cap = -1;
 };
 
+// Whether the task, or a step's task of the sequence, adapts its gravity.
+bool uses_adaptation(const ir::Task& task, const ir::Sequence* sequence,
+                     const ir::Program* program) {
+  bool adaptive = task.gravity == ir::GravityMode::kAdaptive;
+  if (sequence) {
+    for (const ir::Step& step : sequence->steps) {
+      adaptive = adaptive ||
+                 program->tasks[static_cast<std::size_t>(step.task)].gravity ==
+                     ir::GravityMode::kAdaptive;
+    }
+  }
+  return adaptive;
+}
+
 class RunWriter : public RunObserver {
  public:
+  // A sequence's writer (`sequence`) has no term columns: its steps' tasks
+  // have different terms.
   RunWriter(const ArmModel& model, const ir::Task& task,
-            const RunOptions& options, double duration)
-      : log_(model, task), duration_(duration), quiet_(options.quiet) {
+            const RunOptions& options, double duration,
+            const ir::Sequence* sequence = nullptr,
+            const ir::Program* program = nullptr)
+      : log_(model, sequence ? empty_task_ : task,
+             uses_adaptation(task, sequence, program)),
+        duration_(duration),
+        quiet_(options.quiet) {
     progress_ = !options.quiet && isatty(STDERR_FILENO);
     if (!options.out.empty()) {
       // Opened before the run starts: a folder that takes no files fails
@@ -138,6 +160,7 @@ class RunWriter : public RunObserver {
     std::fflush(stderr);
   }
 
+  const ir::Task empty_task_;  // a sequence's log: its steps' terms differ
   TrajectoryLog log_;
   double duration_;
   bool quiet_;
@@ -210,6 +233,12 @@ std::string human_summary(const ir::Task& task, const ArmModel& model,
   }
   if (!r.failure.empty())
     s += fmt::format("  {}: {}\n", to_string(r.status), r.failure);
+  if (r.adaptation) {
+    const AdaptationReport& a = *r.adaptation;
+    s += fmt::format(
+        "  payload estimate {:.4g} kg (plant {:.4g} kg), gravity torque error {:.3g} N m ({:.3g} relative)\n",
+        a.estimate[0], a.plant[0], a.torque_error, a.torque_error_relative);
+  }
   if (r.divergence) {
     s += fmt::format("  diverged at t = {:.3f} s: {}\n", r.divergence->t,
                      r.divergence->reason);
@@ -222,6 +251,162 @@ std::string human_summary(const ir::Task& task, const ArmModel& model,
   s += fmt::format("  wall time {:.3f} s, {:.0f}x real time\n", r.wall_seconds,
                    r.real_time_factor());
   return s;
+}
+
+// summary.json of a sequence: its outcome, each step run (criterion, met,
+// status, payload, time, goal errors, stalls, limits, estimate) and the
+// whole (limits over every step, the final state).
+nlohmann::ordered_json sequence_summary_json(const std::string& file,
+                                             const ir::Program& program,
+                                             const ir::Sequence& sequence,
+                                             const ArmModel& model,
+                                             const SequenceResult& r) {
+  nlohmann::ordered_json j;
+  j["file"] = file;
+  j["sequence"] = sequence.name;
+  j["robot"] = model.name;
+  j["outcome"] = std::string(to_string(r.outcome));
+  const RunResult& whole = r.merged.result;
+  j["status"] = std::string(to_string(whole.status));
+  j["end_time"] = whole.end_time;
+  nlohmann::ordered_json steps = nlohmann::ordered_json::array();
+  for (const StepRun& run : r.steps) {
+    const ir::Step& step = sequence.steps[static_cast<std::size_t>(run.step)];
+    const RunResult& s = run.record.result;
+    nlohmann::ordered_json stalls = nlohmann::ordered_json::array();
+    for (const StallEvent& st : s.stalls) {
+      stalls.push_back({{"t", run.start_time + st.t},
+                        {"class", std::string(to_string(st.diagnosis.kind))},
+                        {"reason", st.diagnosis.reason}});
+    }
+    nlohmann::ordered_json entry = {
+        {"step", run.name},
+        {"task", program.tasks[static_cast<std::size_t>(step.task)].name},
+        {"until", std::string(to_string(step.until))},
+        {"met", run.met},
+        {"status", run.record.error.empty() ? std::string(to_string(s.status))
+                                            : std::string("refused")},
+        {"error", run.record.error},
+        {"start_time", run.start_time},
+        {"end_time", run.start_time + s.end_time},
+        {"payload_mass", run.payload.mass},
+        {"payload_known", run.payload_known},
+        {"final_errors", final_errors_json(s.final_errors)},
+        {"stalls", stalls},
+        {"within_limits", s.limits.within()},
+        {"max_velocity_ratio", s.limits.velocity.max_ratio},
+        {"max_acceleration_ratio", s.limits.acceleration.max_ratio},
+        {"max_effort_ratio", s.limits.effort.max_ratio}};
+    if (s.adaptation) entry["adaptation"] = adaptation_json(*s.adaptation);
+    steps.push_back(entry);
+  }
+  j["steps"] = steps;
+  j["final_errors"] = final_errors_json(whole.final_errors);  // the last step's
+  j["limits"] = run_limits_json(model, whole.limits);
+  j["final_q"] = vector_list_json(whole.final_q);
+  j["final_qd"] = vector_list_json(whole.final_qd);
+  j["wall_seconds"] = whole.wall_seconds;
+  return j;
+}
+
+std::string sequence_human_summary(const ir::Sequence& sequence,
+                                   const ArmModel& model,
+                                   const SequenceResult& r) {
+  std::string s =
+      fmt::format("sequence {}: {} (simulated {:.3f} s)\n", sequence.name,
+                  to_string(r.outcome), r.merged.result.end_time);
+  for (const StepRun& run : r.steps) {
+    const RunResult& res = run.record.result;
+    s += fmt::format(
+        "  step {:<16} {:<8} {}{} at t = {:.3f} s", run.name,
+        run.met ? "met" : "NOT met",
+        run.record.error.empty() ? to_string(res.status) : "refused",
+        run.payload.mass > 0
+            ? fmt::format(" carrying {:.4g} kg{}", run.payload.mass,
+                          run.payload_known ? " (known)" : "")
+            : std::string(),
+        run.start_time + res.end_time);
+    for (const GoalError& e : res.final_errors)
+      s += fmt::format(", {} error {:.3e} {}", e.name, e.error, e.unit());
+    for (const StallEvent& st : res.stalls)
+      s += fmt::format(", stall {}", to_string(st.diagnosis.kind));
+    if (res.adaptation && res.adaptation->plant[0] > 0.0) {
+      s += fmt::format(", estimate {:.4g} kg ({:.3g} relative torque error)",
+                       res.adaptation->estimate[0],
+                       res.adaptation->torque_error_relative);
+    } else if (res.adaptation) {
+      // No payload: a relative error has nothing to be relative to.
+      s += fmt::format(", estimate {:.4g} kg (no payload; torque {:.3g} N m)",
+                       res.adaptation->estimate[0],
+                       res.adaptation->torque_error);
+    }
+    if (!run.record.error.empty()) s += ": " + run.record.error;
+    s += "\n";
+  }
+  s += limits_text(model, r.merged.result.limits);
+  return s;
+}
+
+int run_sequence_file(const LoadedTask& loaded, const SimulationOptions& sim,
+                      const RunOptions& options) {
+  const ir::Sequence& sequence = *loaded.sequence;
+  const ArmModel& model = *loaded.arm;
+  if (!options.payload.empty() || options.payload_known) {
+    throw UsageError(fmt::format(
+        "--payload and --payload-known do not apply to sequence '{}': its steps `grasp` and `release` the payload",
+        sequence.name));
+  }
+  if (!options.out.empty()) {
+    create_output_folder(options.out, "--out");
+    const std::filesystem::path stale =
+        std::filesystem::path(options.out) / "summary.json";
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(stale, ec) &&
+        !std::filesystem::remove(stale, ec)) {
+      throw OutputError(fmt::format("cannot remove the previous '{}': {}",
+                                    stale.string(), ec.message()));
+    }
+  }
+  double duration = 0.0;
+  for (const ir::Step& step : sequence.steps) {
+    duration +=
+        step.time > 0
+            ? step.time
+            : default_duration(
+                  loaded.program.tasks[static_cast<std::size_t>(step.task)]);
+  }
+  SequenceResult result;
+  {
+    g_interrupted.store(false);
+    InterruptHandlers handlers(on_interrupt);
+    RunWriter writer(model, *loaded.task, options, duration, &sequence,
+                     &loaded.program);
+    result = run_sequence(model, loaded.program, sequence, sim, &writer);
+    writer.finish();
+  }
+  const nlohmann::ordered_json summary = sequence_summary_json(
+      options.file, loaded.program, sequence, model, result);
+  if (!options.out.empty()) {
+    // The report draws the arm and the scene of the first step's task.
+    const std::filesystem::path out(options.out);
+    write_output_file(
+        out / "scene.json",
+        format_json(scene_json(model, *loaded.task, nullptr)) + "\n");
+    write_output_file(out / "summary.json", format_json(summary) + "\n");
+    if (report_built_in()) {
+      write_run_report(out, out / "report.html");
+    } else {
+      std::cerr << "natmo: warning: no report.html: "
+                << report_missing_message() << "\n";
+    }
+  }
+  if (options.json) {
+    std::cout << format_json(summary) << "\n";
+  } else if (!options.quiet) {
+    std::cout << sequence_human_summary(sequence, model, result);
+  }
+  return result.outcome == ir::SequenceOutcome::kFailed ? kExitFailure
+                                                        : kExitOk;
 }
 
 int run_task(const RunOptions& options) {
@@ -300,6 +485,8 @@ int run_task(const RunOptions& options) {
   sim.replanner = make_replanner(replan);
   if (options.goal_influence_cap >= 0)
     sim.goal_influence_cap = options.goal_influence_cap;
+
+  if (loaded.sequence) return run_sequence_file(loaded, sim, options);
 
   // A payload the controller knows: its model carries it, and the plant is
   // that model exactly.

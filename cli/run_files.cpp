@@ -77,6 +77,41 @@ nlohmann::ordered_json limits_json(const ArmModel& model,
 
 }  // namespace
 
+nlohmann::ordered_json vector_list_json(const Eigen::VectorXd& v) {
+  return vector_json(v);
+}
+
+nlohmann::ordered_json run_limits_json(const ArmModel& model,
+                                       const LimitReport& limits) {
+  return limits_json(model, limits);
+}
+
+nlohmann::ordered_json final_errors_json(const std::vector<GoalError>& goals) {
+  nlohmann::ordered_json errors = nlohmann::ordered_json::array();
+  for (const GoalError& e : goals) {
+    errors.push_back({{"term", e.name},
+                      {"kind", std::string(to_string(e.kind))},
+                      {"error", e.error},
+                      {"tolerance", e.tolerance},
+                      {"unit", std::string(e.unit())},
+                      {"met", e.met()}});
+  }
+  return errors;
+}
+
+nlohmann::ordered_json adaptation_json(const AdaptationReport& a) {
+  auto theta = [](const PayloadParameters& p) {
+    return nlohmann::ordered_json{{"mass", p[0]},
+                                  {"first_moment", {p[1], p[2], p[3]}}};
+  };
+  return {{"estimate", theta(a.estimate)},
+          {"plant", theta(a.plant)},
+          {"estimate_gravity_torque", a.estimate_torque},
+          {"plant_gravity_torque", a.plant_torque},
+          {"gravity_torque_error", a.torque_error},
+          {"gravity_torque_error_relative", a.torque_error_relative}};
+}
+
 nlohmann::ordered_json summary_json(const std::string& file,
                                     const ir::Task& task, const ArmModel& model,
                                     const RunResult& r,
@@ -92,16 +127,7 @@ nlohmann::ordered_json summary_json(const std::string& file,
   j["time_to_converge"] = r.time_to_converge
                               ? nlohmann::ordered_json(*r.time_to_converge)
                               : nlohmann::ordered_json();
-  nlohmann::ordered_json errors = nlohmann::ordered_json::array();
-  for (const GoalError& e : r.final_errors) {
-    errors.push_back({{"term", e.name},
-                      {"kind", std::string(to_string(e.kind))},
-                      {"error", e.error},
-                      {"tolerance", e.tolerance},
-                      {"unit", std::string(e.unit())},
-                      {"met", e.met()}});
-  }
-  j["final_errors"] = errors;
+  j["final_errors"] = final_errors_json(r.final_errors);
   j["limits"] = limits_json(model, r.limits);
   j["final_speed"] = r.final_speed;
   j["final_q"] = vector_json(r.final_q);
@@ -178,6 +204,7 @@ nlohmann::ordered_json summary_json(const std::string& file,
   }
   j["failure"] = r.failure.empty() ? nlohmann::ordered_json()
                                    : nlohmann::ordered_json(r.failure);
+  if (r.adaptation) j["adaptation"] = adaptation_json(*r.adaptation);
   j["energy"] = {{"initial", r.energy.initial},
                  {"final", r.energy.final},
                  {"max_increase", r.energy.max_increase},

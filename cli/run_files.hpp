@@ -17,6 +17,17 @@
 namespace natmo::cli {
 
 // summary.json (docs/cli.md lists its fields).
+// summary.json's pieces, also for a sequence's summary (cmd_run.cpp): a
+// vector as a list; "limits" (per kind the per-joint peaks, limits and
+// ratios); "final_errors" (each goal's error against its tolerance);
+// "adaptation" (`gravity adaptive`: the estimate against the plant's payload
+// and their gravity torques at the final q).
+nlohmann::ordered_json vector_list_json(const Eigen::VectorXd& v);
+nlohmann::ordered_json run_limits_json(const ArmModel& model,
+                                       const LimitReport& limits);
+nlohmann::ordered_json final_errors_json(const std::vector<GoalError>& goals);
+nlohmann::ordered_json adaptation_json(const AdaptationReport& a);
+
 nlohmann::ordered_json summary_json(const std::string& file,
                                     const ir::Task& task, const ArmModel& model,
                                     const RunResult& r,

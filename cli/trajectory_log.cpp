@@ -37,12 +37,14 @@ TermColumns::TermColumns(const ir::Task& task)
   }
 }
 
-TrajectoryLog::TrajectoryLog(const ArmModel& model, const ir::Task& task)
+TrajectoryLog::TrajectoryLog(const ArmModel& model, const ir::Task& task,
+                             bool estimate)
     : model_(model),
       columns_(task),
       data_(model),
       goals_(model, task),
-      column_values_(columns_.names.size()) {
+      column_values_(columns_.names.size()),
+      estimate_(estimate) {
   std::string& h = header_;
   h = "t [s]";
   auto joint_columns = [&](const char* quantity, const char* revolute,
@@ -62,6 +64,9 @@ TrajectoryLog::TrajectoryLog(const ArmModel& model, const ir::Task& task)
   if (model.tip_frame >= 0) h += ",tip_x [m],tip_y [m],tip_z [m]";
   for (const GoalError& e : goals_.errors())
     h += fmt::format(",error:{} [{}]", e.name, e.unit());
+  if (estimate_)
+    h += ",estimate_mass [kg],estimate_mcx [kg m],estimate_mcy [kg m],"
+         "estimate_mcz [kg m]";
   h += "\n";
 }
 
@@ -73,11 +78,17 @@ void TrajectoryLog::append_row(const Sample& s, std::string& line) {
   for (double v : s.tau) fmt::format_to(out, ",{}", v);
   fmt::format_to(out, ",{},{},{},{}", s.potential, s.kinetic, s.energy, s.mode);
   std::fill(column_values_.begin(), column_values_.end(), 0.0);
-  for (Eigen::Index i = 0; i < s.term_values.size(); ++i) {
+  const auto terms = std::min<Eigen::Index>(
+      s.term_values.size(),
+      static_cast<Eigen::Index>(columns_.column_of_term.size()));
+  for (Eigen::Index i = 0; i < terms; ++i) {
     const int column = columns_.column_of_term[i];
     if (column >= 0) column_values_[column] += s.term_values[i];
   }
-  for (Eigen::Index k = 0; k < s.object_values.size(); ++k) {
+  const auto objects = std::min<Eigen::Index>(
+      s.object_values.size(),
+      static_cast<Eigen::Index>(columns_.column_of_object.size()));
+  for (Eigen::Index k = 0; k < objects; ++k) {
     const int column = columns_.column_of_object[k];
     if (column >= 0) column_values_[column] += s.object_values[k];
   }
@@ -91,6 +102,12 @@ void TrajectoryLog::append_row(const Sample& s, std::string& line) {
   goals_.update(data_, s.q);
   for (const GoalError& e : goals_.errors())
     fmt::format_to(out, ",{}", e.error);
+  if (estimate_) {
+    for (int k = 0; k < kPayloadParameters; ++k) {
+      fmt::format_to(out, ",{}",
+                     s.payload_estimate ? (*s.payload_estimate)[k] : 0.0);
+    }
+  }
   line.push_back('\n');
 }
 

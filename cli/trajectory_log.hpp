@@ -5,7 +5,8 @@
 //   joints: m, m/s, N), potential [J], kinetic [J], energy [J], mode,
 //   term:NAME [J] (one per term; the obstacle terms one per scene object,
 //   term:avoid_OBJECT), tip_x/y/z [m] (the tip frame's origin, base frame),
-//   error:GOAL [m or rad] (each goal's error).
+//   error:GOAL [m or rad] (each goal's error), and under `gravity adaptive`
+//   estimate_mass [kg], estimate_mcx/y/z [kg m].
 #pragma once
 
 #include <Eigen/Core>
@@ -33,8 +34,11 @@ struct TermColumns {
 
 class TrajectoryLog {
  public:
-  // Keeps references to model and task.
-  TrajectoryLog(const ArmModel& model, const ir::Task& task);
+  // Keeps references to model and task. `estimate`: the columns of the
+  // law's payload estimate under `gravity adaptive`, estimate_mass [kg] and
+  // estimate_mcx/y/z [kg m] (0 on a sample without one).
+  TrajectoryLog(const ArmModel& model, const ir::Task& task,
+                bool estimate = false);
 
   const std::string& header() const { return header_; }  // with its newline
   // Appends the sample's row (with its newline) to `line`.
@@ -46,6 +50,7 @@ class TrajectoryLog {
   ArmData data_;
   GoalMonitor goals_;
   std::vector<double> column_values_;
+  bool estimate_;
   std::string header_;
 };
 

@@ -59,6 +59,7 @@ struct Compilation {
   Eigen::Isometry3d base_pose = Eigen::Isometry3d::Identity();
   std::vector<const ast::SceneDecl*> scenes;  // every scene, in file order
   std::vector<const ast::TaskDecl*> tasks;    // every task, in file order
+  std::vector<const ast::SequenceDecl*> sequences;  // every sequence
 
   const ast::SceneDecl* find_scene(const std::string& name) const;
   const ast::TaskDecl* find_task(const std::string& name) const;
