@@ -23,3 +23,10 @@ file(GLOB NATMO_TEST_AREAS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake
 foreach(area ${NATMO_TEST_AREAS})
   include(${area})
 endforeach()
+
+# Fitted mesh spheres are cached per build, never in the user's cache.
+get_property(natmo_tests DIRECTORY PROPERTY TESTS)
+foreach(test ${natmo_tests})
+  set_property(TEST ${test} APPEND PROPERTY ENVIRONMENT
+               "NATMO_SPHERE_CACHE=${PROJECT_BINARY_DIR}/sphere_cache")
+endforeach()
