@@ -124,7 +124,10 @@ TEST_CASE("a Panda with mesh links keeps clear of a box under avoid",
   const auto builtin = test_task("panda", true);
   INFO(builtin.out << builtin.err);
   CHECK(builtin.status == 0);
-  const std::string mesh_robot = "\"" + urdf.string() + "\"";
+  // Appended, not "\"" + ... + "\"": GCC 12 warns (-Wrestrict) on that
+  // concatenation, a false positive.
+  std::string mesh_robot = "\"";
+  mesh_robot.append(urdf.string()).append("\"");
   const auto meshes = test_task(mesh_robot, true);
   INFO(meshes.out << meshes.err);
   CHECK(meshes.status == 0);
