@@ -256,6 +256,24 @@ std::string human_summary(const ir::Task& task, const ArmModel& model,
 // summary.json of a sequence: its outcome, each step run (criterion, met,
 // status, payload, time, goal errors, stalls, limits, estimate) and the
 // whole (limits over every step, the final state).
+// --out's files besides trajectory.csv: scene.json, summary.json and the
+// report drawn from them.
+void write_run_outputs(const std::string& folder, const ArmModel& model,
+                       const ir::Task& task,
+                       const compiler::StabilityReport* analysis,
+                       const nlohmann::ordered_json& summary) {
+  const std::filesystem::path out(folder);
+  write_output_file(out / "scene.json",
+                    format_json(scene_json(model, task, analysis)) + "\n");
+  write_output_file(out / "summary.json", format_json(summary) + "\n");
+  if (report_built_in()) {
+    write_run_report(out, out / "report.html");
+  } else {
+    std::cerr << "natmo: warning: no report.html: " << report_missing_message()
+              << "\n";
+  }
+}
+
 nlohmann::ordered_json sequence_summary_json(const std::string& file,
                                              const ir::Program& program,
                                              const ir::Sequence& sequence,
@@ -388,17 +406,7 @@ int run_sequence_file(const LoadedTask& loaded, const SimulationOptions& sim,
       options.file, loaded.program, sequence, model, result);
   if (!options.out.empty()) {
     // The report draws the arm and the scene of the first step's task.
-    const std::filesystem::path out(options.out);
-    write_output_file(
-        out / "scene.json",
-        format_json(scene_json(model, *loaded.task, nullptr)) + "\n");
-    write_output_file(out / "summary.json", format_json(summary) + "\n");
-    if (report_built_in()) {
-      write_run_report(out, out / "report.html");
-    } else {
-      std::cerr << "natmo: warning: no report.html: "
-                << report_missing_message() << "\n";
-    }
+    write_run_outputs(options.out, model, *loaded.task, nullptr, summary);
   }
   if (options.json) {
     std::cout << format_json(summary) << "\n";
@@ -530,17 +538,7 @@ int run_task(const RunOptions& options) {
       summary_json(options.file, task, controller_model, result, sim, replan,
                    options.payload_known);
   if (!options.out.empty()) {
-    const std::filesystem::path out(options.out);
-    write_output_file(
-        out / "scene.json",
-        format_json(scene_json(controller_model, task, &analysis)) + "\n");
-    write_output_file(out / "summary.json", format_json(summary) + "\n");
-    if (report_built_in()) {
-      write_run_report(out, out / "report.html");
-    } else {
-      std::cerr << "natmo: warning: no report.html: "
-                << report_missing_message() << "\n";
-    }
+    write_run_outputs(options.out, controller_model, task, &analysis, summary);
   }
   if (options.json) {
     std::cout << format_json(summary) << "\n";
