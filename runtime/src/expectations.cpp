@@ -125,14 +125,7 @@ class TorqueRecorder : public RunObserver {
       : record_(record), interrupt_(interrupt), next_(next) {}
   void on_sample(const Sample& s) override {
     if (next_) next_->on_sample(s);
-    for (Eigen::Index j = 0; j < s.tau.size(); ++j) {
-      const double magnitude = std::abs(s.tau[j]);
-      if (record_.max_torque_joint < 0 || magnitude > record_.max_torque) {
-        record_.max_torque = magnitude;
-        record_.max_torque_joint = static_cast<int>(j);
-        record_.max_torque_time = s.t;
-      }
-    }
+    record_.record_torque(s.tau, s.t);
   }
   bool interrupt_requested() override {
     return interrupt_ != nullptr && interrupt_->load();

@@ -23,14 +23,7 @@ class StepObserver : public RunObserver {
         step_(std::move(step)),
         offset_(offset) {}
   void on_sample(const Sample& s) override {
-    for (Eigen::Index j = 0; j < s.tau.size(); ++j) {
-      const double magnitude = std::abs(s.tau[j]);
-      if (record_.max_torque_joint < 0 || magnitude > record_.max_torque) {
-        record_.max_torque = magnitude;
-        record_.max_torque_joint = static_cast<int>(j);
-        record_.max_torque_time = offset_ + s.t;
-      }
-    }
+    record_.record_torque(s.tau, offset_ + s.t);
     if (!inner_) return;
     mode_ = step_;
     if (s.mode != "law") {

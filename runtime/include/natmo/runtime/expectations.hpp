@@ -63,6 +63,7 @@
 
 #include <Eigen/Core>
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -137,6 +138,18 @@ struct RunRecord {
   double max_torque = 0.0;  // max_t max_j |tau_j| (record_torque only)
   int max_torque_joint = -1;
   double max_torque_time = 0.0;
+
+  // Keeps the largest |tau_j| so far, with its joint and time t.
+  void record_torque(const Eigen::VectorXd& tau, double t) {
+    for (Eigen::Index j = 0; j < tau.size(); ++j) {
+      const double magnitude = std::abs(tau[j]);
+      if (max_torque_joint < 0 || magnitude > max_torque) {
+        max_torque = magnitude;
+        max_torque_joint = static_cast<int>(j);
+        max_torque_time = t;
+      }
+    }
+  }
 };
 
 struct ExpectationOutcome {
