@@ -795,3 +795,43 @@ TEST_CASE(
   law.adapt(qd, 1e-3);
   CHECK(law.payload_estimate()[0] >= 0.0);
 }
+
+TEST_CASE(
+    "the limit governor takes a compensated payload's weight for the plant's, not for a drive") {
+  // At rest on its goal the law's torque is the weight of the arm and of the
+  // payload it knows: the plant does not accelerate, so the governor must
+  // leave it as it is. Taking Y theta for a drive would predict the wrist
+  // accelerating far beyond its limits under a 5 kg payload and bend it.
+  const natmo::ArmModel model = natmo::builtin_robot("panda");
+  const int n = model.dof();
+  Eigen::VectorXd goal(n);
+  goal << 0.3, -0.4, 0.2, -2.0, 0.1, 1.8, 0.7;
+  natmo::ir::Task task = sim_test::make_task(model, goal, 4);
+  task.terms.push_back(sim_test::joint_goal(model, goal, 20));
+  natmo::Payload payload;
+  payload.mass = 5.0;
+  payload.com = Eigen::Vector3d(0.0, 0.02, 0.08);
+  const natmo::PayloadParameters theta = natmo::payload_parameters(payload);
+  natmo::Law governed(model, task), plain(model, task);
+  governed.govern_limits(1e-3, 0.99);
+  governed.set_known_payload(theta);
+  plain.set_known_payload(theta);
+  const Eigen::VectorXd rest = Eigen::VectorXd::Zero(n);
+  const Eigen::VectorXd tau = governed.torque(goal, rest);
+  CHECK_FALSE(governed.governed());
+  CHECK((tau - plain.torque(goal, rest)).norm() <= 1e-9);
+  // The plant with the payload stays at rest under it.
+  const natmo::ArmModel plant = natmo::with_payload(model, payload);
+  natmo::ArmData plant_data(plant);
+  const Eigen::VectorXd a =
+      natmo::forward_dynamics_crba(plant, plant_data, goal, rest, tau);
+  CHECK(a.norm() <= 1e-6);
+  // Adaptive gravity: the estimate is the payload's weight in the same way.
+  natmo::ir::Task adaptive = task;
+  adaptive.gravity = natmo::ir::GravityMode::kAdaptive;
+  natmo::Law learning(model, adaptive);
+  learning.govern_limits(1e-3, 0.99);
+  learning.set_payload_estimate(theta);
+  learning.torque(goal, rest);
+  CHECK_FALSE(learning.governed());
+}

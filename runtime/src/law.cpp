@@ -535,6 +535,7 @@ void Law::govern_limits(double control_period, double fraction) {
   g.high.setZero(n);
   g.bias.setZero(n);
   g.command.setZero(n);
+  g.payload.setZero(n);
   g.rhs.setZero(n);
   g.system.setZero(n, n);
   g.cholesky = Eigen::LLT<Eigen::MatrixXd>(n);
@@ -549,9 +550,21 @@ void Law::govern(const Eigen::Ref<const Eigen::VectorXd>& q,
   Governor& g = governor_;
   // The command is b + M a (b: C qd + g); the CRBA's forward dynamics leaves
   // both b and M behind, which every step below uses.
+  // The payload the law compensates (its estimate, or the known one) is
+  // the plant's weight, not a drive: b = C qd + g + Y theta.
+  const bool payload =
+      compensate_gravity_ && (adaptive_ || !known_.isZero(0.0));
+  if (payload) {
+    g.payload.noalias() = regressor_ * (estimate_ + known_);
+    torque_ -= g.payload;
+  } else {
+    g.payload.setZero();
+  }
   g.predicted = forward_dynamics_crba(model_, data_, q, qd, torque_);
   const Eigen::MatrixXd& mass = data_.mass_matrix;
   g.bias = data_.nonlinear;
+  torque_ += g.payload;
+  g.bias += g.payload;
 
   // 1. Each joint's range of acceleration over one period: its speed kept
   // below its velocity limit and below the speed from which it can still
@@ -647,7 +660,7 @@ void Law::govern(const Eigen::Ref<const Eigen::VectorXd>& q,
   // potential's minimum and brings energy in by design: not then.
   if (tracking_) return;
   const Eigen::VectorXd& weight = gravity(model_, data_, q);
-  const double rest = qd.dot(g.bias - weight + gradient_);
+  const double rest = qd.dot(g.bias - weight - g.payload + gradient_);
   const double drive = fit * qd.dot(g.command);
   g.rhs.noalias() = mass * qd;
   const double kinetic2 = qd.dot(g.rhs);

@@ -174,9 +174,12 @@ SequenceResult run_sequence(const ArmModel& model, const ir::Program& program,
       payload = Payload{};
       known = false;
     }
-    o.plant.payload = payload;
-    o.known_payload =
-        known ? payload_parameters(payload) : PayloadParameters::Zero();
+    // A known grasp is part of the law's model (its weight and its inertia,
+    // for the gravity compensation and the limit governor alike) and so of
+    // the plant's; an unknown one is the plant's only.
+    const bool modelled = known && payload.mass > 0.0;
+    const ArmModel carrying = modelled ? with_payload(model, payload) : model;
+    o.plant.payload = modelled ? Payload{} : payload;
     o.start_estimate = estimate;
     add_task_plant_features(task, o.plant);
     const double task_time = default_duration(task);
@@ -203,7 +206,7 @@ SequenceResult run_sequence(const ArmModel& model, const ir::Program& program,
     run.record.executed = true;
     StepObserver step_observer(observer, run.record, step.name, clock);
     try {
-      Simulator simulator(model, task, o);
+      Simulator simulator(carrying, task, o);
       run.record.result = simulator.run(&step_observer);
     } catch (const SimulationError& e) {
       run.record.error = e.what();

@@ -997,7 +997,6 @@ void RunLoop::start() {
     s_.qd.setZero();
   }
   s_.law.set_payload_estimate(o_.start_estimate);
-  s_.law.set_known_payload(o_.known_payload);
   s_.sensors.reset(o_.seed);
   s_.stall.reset();
   s_.penetration.reset();
@@ -1341,7 +1340,7 @@ void RunLoop::finish() {
     Eigen::MatrixXd jacobian(6, model_.dof());
     Eigen::MatrixXd regressor(model_.dof(), kPayloadParameters);
     payload_gravity_regressor(model_, data, jacobian, regressor);
-    const PayloadParameters law_side = a.estimate + o_.known_payload;
+    const PayloadParameters& law_side = a.estimate;
     a.estimate_torque = (regressor * law_side).norm();
     a.plant_torque = (regressor * a.plant).norm();
     a.torque_error = (regressor * (law_side - a.plant)).norm();

@@ -294,7 +294,8 @@ class Law {
     double period = 0.0;
     Eigen::VectorXd velocity, acceleration, lower, upper;
     Eigen::VectorXd predicted, allowed, low, high, bias, command, rhs;
-    Eigen::MatrixXd system;  // M with the held joints' rows made identity
+    Eigen::VectorXd payload;  // Y(q) theta: the compensated payload's weight
+    Eigen::MatrixXd system;   // M with the held joints' rows made identity
     Eigen::LLT<Eigen::MatrixXd> cholesky;
     std::vector<bool> held;
   } governor_;

@@ -5,7 +5,8 @@
 // step left: q, qd and the law's payload estimate carry over (the first
 // step starts from its task's start, at rest), the scene is the task's. The
 // plant's payload is the sequence's: a step's `grasp` sets it from the
-// step's start (known to the law, Law::set_known_payload, when `known`),
+// step's start (when `known`, part of the law's model as well: natmo::
+// with_payload, its weight and inertia),
 // `release` clears it, else it carries over; a task's own `plant payload`
 // is for its runs on its own. The step's run ends on its criterion:
 //   converged [within T]  the simulator stops at convergence; met when the

@@ -181,10 +181,8 @@ struct SimulationOptions {
   double slow_progress_fraction = 0.01;
   // Where a run starts, for a step of a sequence that goes on from the last
   // one's state (with initial_velocity its qd): the law's payload estimate
-  // under `gravity adaptive` (Law::set_payload_estimate) and a payload the
-  // law knows of (Law::set_known_payload; the plant's is plant.payload).
+  // under `gravity adaptive` (Law::set_payload_estimate).
   PayloadParameters start_estimate = PayloadParameters::Zero();
-  PayloadParameters known_payload = PayloadParameters::Zero();
 };
 
 // One control sample, handed to the observer. References are valid during
