@@ -210,6 +210,11 @@ std::string human_summary(const ir::Task& task, const ArmModel& model,
                      e.name, e.error, e.unit(), e.tolerance,
                      e.met() ? "met" : "NOT met");
   }
+  if (r.max_curve_distance >= 0.0) {
+    s += fmt::format(
+        "  curve: largest distance from it {:.3f} mm at t = {:.3f} s\n",
+        1e3 * r.max_curve_distance, r.max_curve_distance_time);
+  }
   for (const StallEvent& st : r.stalls) {
     s += fmt::format("  stall at t = {:.3f} s: {} - {}\n", st.t,
                      to_string(st.diagnosis.kind), st.diagnosis.reason);

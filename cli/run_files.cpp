@@ -130,6 +130,10 @@ nlohmann::ordered_json summary_json(const std::string& file,
   j["final_errors"] = final_errors_json(r.final_errors);
   j["limits"] = limits_json(model, r.limits);
   j["final_speed"] = r.final_speed;
+  if (r.max_curve_distance >= 0.0) {  // `follow`
+    j["max_curve_distance"] = r.max_curve_distance;
+    j["max_curve_distance_time"] = r.max_curve_distance_time;
+  }
   j["final_q"] = vector_json(r.final_q);
   j["final_qd"] = vector_json(r.final_qd);
   nlohmann::ordered_json events = nlohmann::ordered_json::array();

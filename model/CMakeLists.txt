@@ -15,6 +15,7 @@ natmo_embed_files(${NATMO_EMBEDDED_ROBOTS_CPP} FUNCTION embedded_robots
 add_library(natmo_model
   src/arm_model.cpp
   src/goals.cpp
+  src/curve.cpp
   src/payload.cpp
   src/arm_data.cpp
   src/kinematics.cpp

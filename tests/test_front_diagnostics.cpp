@@ -217,6 +217,13 @@ std::map<DK, Maker> triggers() {
       text(sequence("  step t\n  expect outcome finished\n"));
   t[DK::kEstimateWithoutAdaptive] =
       text(task("  expect estimate tolerance 0.01\n"));
+  // `follow`: a curve of one point, one point twice, a tube without it.
+  t[DK::kCurveTooFewPoints] =
+      text(task("  follow tip along [[0.5, 0, 0.4]] stiffness 100 pull 5 N\n"));
+  t[DK::kCurveRepeatedPoint] =
+      text(task("  follow tip along [[0.5, 0, 0.4], [0.5, 0, 0.4]] "
+                "stiffness 100 pull 5 N\n"));
+  t[DK::kTubeWithoutFollow] = text(task("  expect tube <= 5 mm\n"));
   return t;
 }
 

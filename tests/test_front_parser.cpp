@@ -275,10 +275,10 @@ TEST_CASE("parser: broken expectations report once, with a near word",
   };
   const Case cases[] = {
       {"expect colision",
-       "expected `converged`, `no`, `stalled`, `energy`, `replans`, `status`, `final`, `max`, `within`, `estimate` or `outcome` but found `colision`",
+       "expected `converged`, `no`, `stalled`, `energy`, `replans`, `status`, `final`, `max`, `tube`, `within`, `estimate` or `outcome` but found `colision`",
        ""},
       {"expect stalld",
-       "expected `converged`, `no`, `stalled`, `energy`, `replans`, `status`, `final`, `max`, `within`, `estimate` or `outcome` but found `stalld`",
+       "expected `converged`, `no`, `stalled`, `energy`, `replans`, `status`, `final`, `max`, `tube`, `within`, `estimate` or `outcome` but found `stalld`",
        "did you mean `stalled`?"},
       {"expect converged tolerence 1 mm",
        "expected `within`, `tolerance`, `from` or a new line but found `tolerence`",

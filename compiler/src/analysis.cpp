@@ -8,7 +8,9 @@
 
 #include "natmo/compiler/lower.hpp"
 #include "natmo/model/arm_data.hpp"
+#include "natmo/model/curve.hpp"
 #include "natmo/model/dynamics.hpp"
+#include "natmo/model/goals.hpp"
 #include "natmo/model/kinematics.hpp"
 #include "natmo/model/motion_limits.hpp"
 #include "natmo/model/payload.hpp"
@@ -40,7 +42,7 @@ std::string deg(double rad) {
 // The terms of a task, by role.
 struct Roles {
   std::vector<const ir::Term*> joint_goals, point_goals, orientations,
-      obstacles, barriers, expressions;
+      obstacles, barriers, expressions, curves;
 };
 
 Roles classify(const ir::Task& task) {
@@ -65,6 +67,9 @@ Roles classify(const ir::Task& task) {
         break;
       case ir::PotentialKind::kExpression:
         r.expressions.push_back(&t);
+        break;
+      case ir::PotentialKind::kCurve:
+        r.curves.push_back(&t);
         break;
     }
   }
@@ -93,6 +98,7 @@ struct Analysis {
   void speed_profile();
   void singularities();
   void orientations();
+  void curves();
   void obstacles();
   void gravity();
   void payload();
@@ -158,7 +164,8 @@ Analysis::Analysis(const ir::Task& task, const ArmModel* model,
   damping_zero = task.damping.size() == 0 || task.damping.isZero(0.0);
   compensated = task.gravity != ir::GravityMode::kNone;
   adaptive = task.gravity == ir::GravityMode::kAdaptive;
-  task_space = !roles.point_goals.empty() || !roles.orientations.empty();
+  task_space = !roles.point_goals.empty() || !roles.orientations.empty() ||
+               !roles.curves.empty();
   has_goal =
       !roles.joint_goals.empty() || task_space || !roles.expressions.empty();
   convex_only = k1_spd && !task_space && roles.obstacles.empty() &&
@@ -270,6 +277,43 @@ void Analysis::orientations() {
               t->map.frame),
           t->loc);
     }
+  }
+}
+
+// Curves (`follow`): the energy bound on the tube, the equilibria.
+void Analysis::curves() {
+  for (const ir::Term* t : roles.curves) {
+    const ir::Potential& p = t->potential;
+    const double length = p.curve_arc[p.curve_arc.size() - 1];
+    std::string message = fmt::format(
+        "`follow {}`: a curve of {} points, {:.4g} m long, smallest radius of curvature R = {}; phi = 1/2 k d^2 + F^2/k (sqrt(1 + (k r / F)^2) - 1) with k = {:.4g} N/m towards the curve and a pull of at most F = {:.4g} N along it (r: the length left). grad phi = 0 needs d = 0 and r = 0, so within the tube d < R, where the closest point is unique, the curve's end is the only task-space equilibrium (in joint space Theorem 2's singularities add some, other terms stall points)",
+        t->map.frame, p.curve_points.rows(), length,
+        p.curve_radius >= natmo::kStraightRadius
+            ? std::string("infinite (straight)")
+            : fmt::format("{:.3g} m", p.curve_radius),
+        p.tube_stiffness, p.pull);
+    if (model && options.task_potential && compensated && damping_spd &&
+        roles.expressions.empty()) {
+      ArmData data(*model);
+      forward_kinematics(*model, data, task.start);
+      const Eigen::Vector3d y = natmo::map_point(t->map, data);
+      const natmo::CurveProjection c =
+          natmo::project_on_curve(p.curve, p.curve_arc, y);
+      Eigen::VectorXd grad(dof);
+      const double energy =
+          options.task_potential(*model, task, task.start, grad);
+      // E = 1/2 qd^T M qd + phi never rises and every term is >= 0, so
+      // 1/2 k d^2 <= phi(q0) from rest.
+      const double bound = std::sqrt(2.0 * std::max(0.0, energy) /
+                                     (t->weight * p.tube_stiffness));
+      message += fmt::format(
+          "; from rest at the start ({:.3g} mm from the curve, {:.4g} m of it left) E = 1/2 qd^T M qd + phi never rises from phi(q0) = {:.4g} J, so the distance from the curve stays below sqrt(2 phi(q0) / k) = {:.3g} mm{}",
+          1e3 * c.distance, std::max(0.0, length - c.s), energy, 1e3 * bound,
+          bound < p.curve_radius
+              ? ", inside R"
+              : ": not inside R, so the closest point may jump (start nearer the curve, or raise k)");
+    }
+    add(Level::kNote, Id::kCurve, message, t->loc);
   }
 }
 
@@ -775,6 +819,7 @@ constexpr NamedAnalysis kAnalyses[] = {
     {"speed_profile", &Analysis::speed_profile},
     {"singularities", &Analysis::singularities},
     {"orientations", &Analysis::orientations},
+    {"curves", &Analysis::curves},
     {"obstacles", &Analysis::obstacles},
     {"gravity", &Analysis::gravity},
     {"payload", &Analysis::payload},

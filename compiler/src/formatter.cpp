@@ -147,6 +147,14 @@ std::string format_speed(const std::optional<ast::SpeedClause>& speed) {
          (speed->per_second ? "/s" : "");
 }
 
+// point = "point" "on" IDENT [ "offset" vector ] | IDENT ;
+std::string format_point(const ast::PointRef& p) {
+  if (!p.explicit_point) return p.frame.text;
+  std::string point = "point on " + p.frame.text;
+  if (p.offset) point += " offset " + format_vector(*p.offset);
+  return point;
+}
+
 std::string format_task_stmt(const ast::TaskStmt& stmt) {
   struct Visitor {
     std::string operator()(const ast::SceneRef& s) {
@@ -160,19 +168,18 @@ std::string format_task_stmt(const ast::TaskStmt& stmt) {
              format_statement_gain(g.stiffness) + format_speed(g.speed);
     }
     std::string operator()(const ast::PointGoal& g) {
-      std::string point = g.point.frame.text;
-      if (g.point.explicit_point) {
-        point = "point on " + g.point.frame.text;
-        if (g.point.offset)
-          point += " offset " + format_vector(*g.point.offset);
-      }
-      return "goal " + point + " at " + format_vector(g.target) +
-             " stiffness " + format_statement_gain(g.stiffness) +
-             format_speed(g.speed);
+      return "goal " + format_point(g.point) + " at " +
+             format_vector(g.target) + " stiffness " +
+             format_statement_gain(g.stiffness) + format_speed(g.speed);
     }
     std::string operator()(const ast::Orient& o) {
       return "orient " + o.frame.text + " to rpy " + format_vector(o.rpy) +
              " stiffness " + format_statement_gain(o.stiffness);
+    }
+    std::string operator()(const ast::Follow& f) {
+      return "follow " + format_point(f.point) + " along " +
+             format_matrix(f.curve, /*keep_rows=*/true) + " stiffness " +
+             format_quantity(f.stiffness) + " pull " + format_quantity(f.pull);
     }
     std::string operator()(const ast::Avoid& a) {
       return "avoid " + a.target.text + " influence " +
@@ -253,6 +260,9 @@ std::string format_task_stmt(const ast::TaskStmt& stmt) {
           break;
         case Kind::kMaxTorque:
           out += "max torque <= " + format_quantity(*e.bound);
+          break;
+        case Kind::kTube:
+          out += "tube <= " + format_quantity(*e.bound);
           break;
         case Kind::kWithinLimits:
           out += "within limits";
@@ -761,10 +771,10 @@ std::string dump_ast(const ast::File& file, const SourceManager& sources) {
               line(1, "TaskDecl " + task.name.text, task.range);
               for (const ast::TaskStmt& stmt : task.body) {
                 static const char* kNames[] = {
-                    "SceneRef", "Start",        "JointGoal",     "PointGoal",
-                    "Orient",   "Avoid",        "LimitsBarrier", "Potential",
-                    "Damping",  "GravityMode",  "OnStall",       "OnLimit",
-                    "Expect",   "PlantPayload", "PlantFeature"};
+                    "SceneRef",  "Start",   "JointGoal",    "PointGoal",
+                    "Orient",    "Follow",  "Avoid",        "LimitsBarrier",
+                    "Potential", "Damping", "GravityMode",  "OnStall",
+                    "OnLimit",   "Expect",  "PlantPayload", "PlantFeature"};
                 static_assert(std::size(kNames) ==
                               std::variant_size_v<ast::TaskStmt>);
                 std::string text = std::string(kNames[stmt.index()]) + " ";

@@ -14,6 +14,7 @@
 
 #include "natmo/compiler/overloaded.hpp"
 #include "natmo/model/arm_data.hpp"
+#include "natmo/model/curve.hpp"
 #include "natmo/model/dynamics.hpp"
 #include "natmo/model/motion_limits.hpp"
 #include "natmo/model/scene_geometry.hpp"
@@ -357,6 +358,10 @@ ir::Expectation lower_expectation(const LowerState& s, const ast::Expect& x) {
       e.kind = ir::ExpectKind::kMaxTorque;
       e.max_torque = x.bound->si();
       break;
+    case Kind::kTube:
+      e.kind = ir::ExpectKind::kTube;
+      e.max_distance = x.bound->si();
+      break;
     case Kind::kWithinLimits:
       e.kind = ir::ExpectKind::kWithinLimits;
       break;
@@ -504,8 +509,9 @@ void pass_build(LowerState& s) {
 template <class T, class... Ts>
 concept OneOf = (std::same_as<T, Ts> || ...);
 template <class T>
-concept TermStmt = OneOf<T, ast::JointGoal, ast::PointGoal, ast::Orient,
-                         ast::Avoid, ast::LimitsBarrier, ast::Potential>;
+concept TermStmt =
+    OneOf<T, ast::JointGoal, ast::PointGoal, ast::Orient, ast::Follow,
+          ast::Avoid, ast::LimitsBarrier, ast::Potential>;
 template <class T>
 concept SettingStmt =
     OneOf<T, ast::SceneRef, ast::Start, ast::Damping, ast::GravityMode,
@@ -643,6 +649,36 @@ void lower_term(const LowerState& s, const ir::Task&, const ast::Orient& orient,
   term.potential.kind = ir::PotentialKind::kOrientation;
   term.potential.target_rotation = rpy_matrix(si_vector3(s, orient.rpy));
   term.potential.rotation_stiffness = si_gain(s, orient.stiffness, 3);
+}
+
+// The curve through the points, sampled (natmo::sample_curve); its end is
+// the target, so that the goal monitor and `expect converged` see a point
+// goal there.
+void lower_term(const LowerState& s, const ir::Task&, const ast::Follow& follow,
+                ir::Term& term) {
+  term.name = "follow_" + follow.point.frame.text;
+  term.statement = "follow";
+  term.loc = loc(s, follow.range);
+  term.map.kind = ir::MapKind::kPoint;
+  term.map.frame = follow.point.frame.text;
+  term.map.frame_index =
+      frame_index(s, follow.point.frame, follow.point.frame_index);
+  if (follow.point.offset) {
+    term.map.offset = si_vector3(s, *follow.point.offset);
+  }
+  ir::Potential& p = term.potential;
+  p.kind = ir::PotentialKind::kCurve;
+  const auto n = static_cast<Eigen::Index>(follow.curve.rows.size());
+  p.curve_points.resize(n, 3);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    p.curve_points.row(i) = si_vector3(s, follow.curve.rows[i]).transpose();
+  }
+  p.curve = natmo::sample_curve(p.curve_points);
+  p.curve_arc = natmo::curve_arc_lengths(p.curve);
+  p.curve_radius = natmo::curve_min_radius(p.curve);
+  p.target = p.curve_points.row(n - 1).transpose();
+  p.tube_stiffness = follow.stiffness.si();
+  p.pull = follow.pull.si();
 }
 
 void lower_term(const LowerState& s, const ir::Task& t, const ast::Avoid& avoid,

@@ -30,8 +30,8 @@ const std::vector<std::string> kSequenceWords = {"step", "expect"};
 const std::vector<std::string> kStepClauseWords = {"grasp", "release", "until",
                                                    "then", "else"};
 const std::vector<std::string> kTaskWords = {
-    "scene",     "start",   "goal",    "orient", "avoid", "limits",
-    "potential", "damping", "gravity", "plant",  "on",    "expect"};
+    "scene",     "start",   "goal",    "orient", "follow", "avoid", "limits",
+    "potential", "damping", "gravity", "plant",  "on",     "expect"};
 const std::vector<std::string> kRobotWords = {"dh", "gravity", "tool", "joint"};
 const std::vector<std::string> kLinkWords = {
     "mass",         "com",      "inertia", "limits", "velocity", "effort",
@@ -638,7 +638,7 @@ class Parser {
     return criterion;
   }
 
-  // task_stmt = scene_ref | start | goal | orient | avoid | limits
+  // task_stmt = scene_ref | start | goal | orient | follow | avoid | limits
   //           | potential | damping | gravity | plant | on_stall | on_limit
   //           | expect ;
   ast::TaskStmt parse_task_stmt() {
@@ -647,6 +647,7 @@ class Parser {
     if (key.is_word("start")) return parse_start();
     if (key.is_word("goal")) return parse_goal();
     if (key.is_word("orient")) return parse_orient();
+    if (key.is_word("follow")) return parse_follow();
     if (key.is_word("avoid")) return parse_avoid();
     if (key.is_word("limits")) return parse_limits();
     if (key.is_word("potential")) return parse_potential();
@@ -693,21 +694,7 @@ class Parser {
       return goal;
     }
     ast::PointGoal goal;
-    const ast::SourceLoc point_begin = peek().range.begin;
-    if (at_word("point")) {
-      advance();
-      expect_word("on");
-      goal.point.explicit_point = true;
-      goal.point.frame = expect_name("a link name");
-      if (at_word("offset")) {
-        advance();
-        goal.point.offset = parse_vector();
-      }
-    } else {
-      goal.point.frame =
-          expect_name("`q`, a frame name (e.g. tip) or `point on LINK`");
-    }
-    goal.point.range = from(point_begin);
+    goal.point = parse_point("`q`, a frame name (e.g. tip) or `point on LINK`");
     expect_word("at");
     goal.target = parse_vector();
     expect_word("stiffness");
@@ -715,6 +702,26 @@ class Parser {
     if (at_word("speed")) goal.speed = parse_speed();
     goal.range = from(begin);
     return goal;
+  }
+
+  // point = "point" "on" IDENT [ "offset" vector ] | IDENT ;
+  ast::PointRef parse_point(const char* what) {
+    ast::PointRef point;
+    const ast::SourceLoc begin = peek().range.begin;
+    if (at_word("point")) {
+      advance();
+      expect_word("on");
+      point.explicit_point = true;
+      point.frame = expect_name("a link name");
+      if (at_word("offset")) {
+        advance();
+        point.offset = parse_vector();
+      }
+    } else {
+      point.frame = expect_name(what);
+    }
+    point.range = from(begin);
+    return point;
   }
 
   // speed = "speed" ( "limits" | quantity [ "/" UNIT ] ) ;  (UNIT: s)
@@ -748,6 +755,25 @@ class Parser {
     orient.stiffness = parse_gain();
     orient.range = from(begin);
     return orient;
+  }
+
+  // follow = "follow" point "along" matrix "stiffness" quantity
+  //          "pull" quantity ;
+  ast::Follow parse_follow() {
+    const ast::SourceLoc begin = advance().range.begin;
+    ast::Follow follow;
+    follow.point = parse_point("a frame name (e.g. tip) or `point on LINK`");
+    expect_word("along");
+    if (!at(TokenKind::kLeftBracket)) {
+      expected("a list of points like [[0.4, 0, 0.5], [0.5, 0, 0.5]]");
+    }
+    follow.curve = parse_matrix();
+    expect_word("stiffness");
+    follow.stiffness = parse_quantity();
+    expect_word("pull");
+    follow.pull = parse_quantity();
+    follow.range = from(begin);
+    return follow;
   }
 
   // avoid = "avoid" ( "scene" | IDENT ) "influence" quantity "gain" quantity ;
@@ -914,6 +940,7 @@ class Parser {
   //                   | "status" IDENT
   //                   | "final" "q" "near" vector "tolerance" quantity
   //                   | "max" "torque" LE quantity
+  //                   | "tube" LE quantity
   //                   | "within" "limits"
   //                   | "estimate" "tolerance" quantity [ sampling ]
   //                   | "outcome" IDENT ) ;
@@ -929,7 +956,7 @@ class Parser {
     }
     const std::string word(
         expect_one_of({"converged", "no", "stalled", "energy", "replans",
-                       "status", "final", "max", "within", "estimate",
+                       "status", "final", "max", "tube", "within", "estimate",
                        "outcome"})
             .text);
     if (word == "converged") {
@@ -990,6 +1017,10 @@ class Parser {
       result.q = parse_vector();
       expect_word("tolerance");
       result.tolerance = parse_quantity();
+    } else if (word == "tube") {
+      result.kind = Kind::kTube;
+      expect(TokenKind::kLessEqual, "`<=`");
+      result.bound = parse_quantity();
     } else if (word == "within") {
       result.kind = Kind::kWithinLimits;
       expect_word("limits");

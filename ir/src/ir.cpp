@@ -384,6 +384,29 @@ std::vector<std::string> validate(const Program& program) {
                           ": expression potential on a non-expression map");
           }
           break;
+        case PotentialKind::kCurve: {
+          const Eigen::Index m = p.curve.rows();
+          bool arc_ok = p.curve_arc.size() == m && m >= 2 &&
+                        p.curve_arc.allFinite() && p.curve_arc[0] == 0.0;
+          for (Eigen::Index k = 1; arc_ok && k < m; ++k)
+            arc_ok = p.curve_arc[k] > p.curve_arc[k - 1];
+          if (term.map.kind != MapKind::kPoint || p.target.size() != 3 ||
+              p.curve.cols() != 3 || !p.curve.allFinite() || !arc_ok ||
+              p.curve_points.cols() != 3 || p.curve_points.rows() < 2) {
+            out.push_back(where +
+                          ": a curve needs a point map, 2 or more points and "
+                          "samples of 3 coordinates with increasing arc "
+                          "lengths from 0, and a 3-vector end");
+          }
+          if (!(p.tube_stiffness > 0.0) || !(p.pull > 0.0) ||
+              !std::isfinite(p.tube_stiffness) || !std::isfinite(p.pull) ||
+              !(p.curve_radius > 0.0)) {
+            out.push_back(where +
+                          ": a curve needs a positive stiffness, pull and "
+                          "radius");
+          }
+          break;
+        }
       }
     }
   }

@@ -138,6 +138,15 @@ json potential_json(const Potential& p) {
       break;
     case PotentialKind::kExpression:
       break;
+    case PotentialKind::kCurve:
+      out["target"] = vec_json(p.target);
+      out["stiffness"] = p.tube_stiffness;
+      out["pull"] = p.pull;
+      out["radius"] = p.curve_radius;
+      out["points"] = mat_json(p.curve_points);
+      out["samples"] = mat_json(p.curve);
+      out["arc"] = vec_json(p.curve_arc);
+      break;
   }
   return out;
 }
@@ -200,6 +209,7 @@ json expectation_json(const Expectation& e) {
               {"max_replans", e.max_replans},
               {"q_near", vec_json(e.q_near)},
               {"max_torque", e.max_torque},
+              {"max_distance", e.max_distance},
               {"random_starts", e.random_starts},
               {"within_limits", e.within_limits},
               {"seed", e.seed},
@@ -513,6 +523,15 @@ Potential read_potential(const json& j, const std::string& path) {
     }
     case PotentialKind::kExpression:
       break;
+    case PotentialKind::kCurve:
+      p.target = read_vec(j, "target", path);
+      p.tube_stiffness = get<double>(j, "stiffness", path);
+      p.pull = get<double>(j, "pull", path);
+      p.curve_radius = get<double>(j, "radius", path);
+      p.curve_points = read_mat(j, "points", path);
+      p.curve = read_mat(j, "samples", path);
+      p.curve_arc = read_vec(j, "arc", path);
+      break;
   }
   return p;
 }
@@ -593,6 +612,7 @@ Expectation read_expectation(const json& x_in, const std::string& sub) {
   e.max_replans = get_or<int>(x, "max_replans", sub, 0);
   if (x.contains("q_near")) e.q_near = read_vec(x, "q_near", sub);
   e.max_torque = get_or<double>(x, "max_torque", sub, 0.0);
+  e.max_distance = get_or<double>(x, "max_distance", sub, 0.0);
   e.angle_tolerance = get_or<double>(x, "angle_tolerance", sub, 0.0);
   e.random_starts = get_or<int>(x, "random_starts", sub, 0);
   e.within_limits = get_or<bool>(x, "within_limits", sub, false);

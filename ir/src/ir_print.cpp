@@ -89,6 +89,9 @@ std::string expectation_text(const Expectation& e) {
     case ExpectKind::kMaxTorque:
       out += "max_torque <= " + num(e.max_torque);
       break;
+    case ExpectKind::kTube:
+      out += "tube <= " + num(e.max_distance);
+      break;
     case ExpectKind::kWithinLimits:
       out += "within_limits";
       break;
@@ -213,6 +216,16 @@ std::string potential_text(const Potential& p) {
                          mat(p.rotation_stiffness), mat(p.target_rotation));
     case PotentialKind::kExpression:
       return "expression (phi = y)";
+    case PotentialKind::kCurve:
+      // The samples follow from the points (natmo::sample_curve); their
+      // count, the length and the radius say what was sampled.
+      return fmt::format(
+          "curve stiffness {} pull {} points {} samples {} length {} radius {} end {}",
+          num(p.tube_stiffness), num(p.pull), mat(p.curve_points),
+          p.curve.rows(),
+          num(p.curve_arc.size() > 0 ? p.curve_arc[p.curve_arc.size() - 1]
+                                     : 0.0),
+          num(p.curve_radius), vec(p.target));
   }
   return "?";
 }

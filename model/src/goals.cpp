@@ -24,6 +24,8 @@ bool is_goal_term(const ir::Term& term) {
   if (pot == ir::PotentialKind::kQuadratic) {
     return map == ir::MapKind::kJoints || map == ir::MapKind::kPoint;
   }
+  // `follow`: a point goal at the curve's end (Potential::target).
+  if (pot == ir::PotentialKind::kCurve) return map == ir::MapKind::kPoint;
   return map == ir::MapKind::kOrientation &&
          pot == ir::PotentialKind::kOrientation;
 }

@@ -325,6 +325,27 @@ void check_final_q(const ir::Expectation& e, const ArmModel& model,
                   number(out.measured), number(out.bound), vector_text(q)));
 }
 
+void check_tube(const ir::Expectation& e, const RunRecord& record,
+                ExpectationOutcome& out) {
+  if (!record.error.empty()) {
+    set_verdict(out, false, describe_end(record));
+    return;
+  }
+  const RunResult& r = record.result;
+  out.bound = e.max_distance;
+  if (r.max_curve_distance < 0.0) {
+    set_verdict(out, false, "the run followed no curve");
+    return;
+  }
+  out.measured = r.max_curve_distance;
+  set_verdict(
+      out, out.measured <= out.bound,
+      fmt::format("largest distance from the curve {} mm at t = {} s "
+                  "(bound {} mm)",
+                  number(1e3 * out.measured), number(r.max_curve_distance_time),
+                  number(1e3 * out.bound)));
+}
+
 void check_max_torque(const ir::Expectation& e, const ArmModel& model,
                       const RunRecord& record, ExpectationOutcome& out) {
   if (!record.error.empty()) {
@@ -546,6 +567,9 @@ std::string describe(const ir::Expectation& e) {
     case ir::ExpectKind::kMaxTorque:
       text += fmt::format("max torque <= {}", number(e.max_torque));
       break;
+    case ir::ExpectKind::kTube:
+      text += fmt::format("tube <= {}", number(e.max_distance));
+      break;
     case ir::ExpectKind::kWithinLimits:
       text += "within limits";
       break;
@@ -756,6 +780,9 @@ std::vector<ExpectationOutcome> judge_expectations(
         break;
       case ir::ExpectKind::kMaxTorque:
         check_max_torque(e, model, record, out);
+        break;
+      case ir::ExpectKind::kTube:
+        check_tube(e, record, out);
         break;
       case ir::ExpectKind::kWithinLimits:
         check_within_limits(model, record, out);

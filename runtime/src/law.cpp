@@ -124,6 +124,10 @@ Law::Law(const ArmModel& model, const ir::Task& task)
       check_body(term, map.body);
       point_goals_.push_back(
           {t, map.body, map.point, pot.target, pot.stiffness});
+    } else if (map.kind == ir::MapKind::kPoint &&
+               pot.kind == ir::PotentialKind::kCurve) {
+      check_body(term, map.body);
+      curves_.push_back({t, map.body, map.point, &pot});
     } else if (map.kind == ir::MapKind::kOrientation &&
                pot.kind == ir::PotentialKind::kOrientation) {
       check_body(term, map.body);
@@ -341,6 +345,18 @@ double Law::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
     const Eigen::Vector3d force = goal.stiffness * error;
     term_values_[goal.term] = w * 0.5 * error.dot(force);
     add_point_force(goal.body, p, w * force);
+  }
+
+  curve_distance_ = curves_.empty() ? -1.0 : 0.0;
+  for (const CurveTerm& curve : curves_) {
+    const double w = terms[curve.term].weight;
+    const Eigen::Vector3d p = world(curve.body, curve.point);
+    Eigen::Vector3d grad;
+    CurveProjection projection;
+    term_values_[curve.term] =
+        w * natmo::curve_potential(*curve.potential, p, &grad, &projection);
+    curve_distance_ = std::max(curve_distance_, projection.distance);
+    add_point_force(curve.body, p, w * grad);
   }
 
   for (const OrientationGoal& goal : orientation_goals_) {

@@ -216,6 +216,19 @@ double orientation_potential(const Eigen::Matrix3d& rotation,
   return g.trace() - (g * target.transpose() * rotation).trace();
 }
 
+double curve_potential(const Potential& pot, const Eigen::Vector3d& p,
+                       Eigen::Vector3d* grad, CurveProjection* projection) {
+  const CurveProjection c = project_on_curve(pot.curve, pot.curve_arc, p);
+  const double k = pot.tube_stiffness;
+  const double length = pot.curve_arc[pot.curve_arc.size() - 1];
+  const double left = std::max(0.0, length - c.s);
+  double dphi = 0.0;
+  const double progress = pull_limited_potential(left, k, pot.pull, &dphi);
+  *grad = k * (p - c.closest) - dphi * c.ds_dp;
+  if (projection) *projection = c;
+  return 0.5 * k * c.distance * c.distance + progress;
+}
+
 TermWorkspace::TermWorkspace(int dof)
     : jacobian6(6, dof),
       jacobian3(3, dof),
@@ -287,6 +300,15 @@ double term_potential(const ArmModel& model, const ArmData& data,
         return value;
       }
       throw unsupported();
+    }
+    case PotentialKind::kCurve: {
+      if (map.kind != MapKind::kPoint) throw unsupported();
+      work.y.head(3) = world_point(data, map.body, map.point);
+      Eigen::Vector3d g;
+      const double value = curve_potential(pot, work.y.head<3>(), &g);
+      point_jacobian(model, data, map.body, map.point, work.jacobian3);
+      grad.noalias() += scale * (work.jacobian3.transpose() * g);
+      return value;
     }
     case PotentialKind::kBarrier: {
       if (map.kind != MapKind::kJoints) throw unsupported();

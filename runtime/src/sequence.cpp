@@ -119,6 +119,10 @@ void merge_step(RunRecord& whole, const StepRun& step) {
     w.limits.first_violation = r.limits.first_violation;
     w.limits.first_violation->t += t0;
   }
+  if (r.max_curve_distance > w.max_curve_distance) {
+    w.max_curve_distance = r.max_curve_distance;
+    w.max_curve_distance_time = t0 + r.max_curve_distance_time;
+  }
   w.steps += r.steps;
   w.control_samples += r.control_samples;
   w.logged_samples += r.logged_samples;

@@ -1077,6 +1077,11 @@ void RunLoop::control_sample() {
   if (law().saturated()) ++result_.saturated_samples;
   if (law().governed()) ++result_.governed_samples;
   potential_ = sensing_exact ? law().potential() : law().evaluate(s_.q);
+  const double curve_distance = law().curve_distance();
+  if (curve_distance > result_.max_curve_distance) {
+    result_.max_curve_distance = curve_distance;
+    result_.max_curve_distance_time = t_;
+  }
   const ArmModel& plant = s_.plant.model();
   ArmData& data = s_.plant.data();
   kinetic_ = kinetic_energy(plant, data, s_.q, s_.qd);

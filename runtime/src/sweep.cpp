@@ -171,6 +171,8 @@ void set_stiffness(std::string_view name, ir::Term& term,
   if (term.potential.kind == ir::PotentialKind::kOrientation) {
     term.potential.rotation_stiffness =
         gain_matrix(name, v, 3, "an orientation goal's stiffness");
+  } else if (term.potential.kind == ir::PotentialKind::kCurve) {
+    term.potential.tube_stiffness = one_value(name, v);
   } else if (term.potential.kind == ir::PotentialKind::kQuadratic) {
     term.potential.stiffness =
         gain_matrix(name, v, term.potential.stiffness.rows(),
@@ -204,7 +206,8 @@ void set_term_property(ir::Term& term, std::string_view name,
                     p.kind == ir::PotentialKind::kFiras ? ", gain, influence"
                     : p.kind == ir::PotentialKind::kBarrier ? ", gain, margin"
                     : p.kind == ir::PotentialKind::kQuadratic ||
-                            p.kind == ir::PotentialKind::kOrientation
+                            p.kind == ir::PotentialKind::kOrientation ||
+                            p.kind == ir::PotentialKind::kCurve
                         ? ", stiffness"
                         : ""));
   }
@@ -416,6 +419,7 @@ std::vector<std::string> task_property_names(const ir::Task& task) {
     switch (t.potential.kind) {
       case ir::PotentialKind::kQuadratic:
       case ir::PotentialKind::kOrientation:
+      case ir::PotentialKind::kCurve:
         names.push_back(t.name + ".stiffness");
         break;
       case ir::PotentialKind::kFiras:

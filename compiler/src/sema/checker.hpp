@@ -150,6 +150,7 @@ class Checker {
                    const ast::SourceRange& stiffness_range);
   void check_stmt(TaskContext& t, ast::PointGoal& goal);
   void check_stmt(TaskContext& t, ast::Orient& orient);
+  void check_stmt(TaskContext& t, ast::Follow& follow);
   void check_stmt(TaskContext& t, const ast::Avoid& avoid);
   void check_stmt(TaskContext& t, const ast::LimitsBarrier& limits);
   void check_stmt(TaskContext& t, const ast::Potential& potential);

@@ -26,6 +26,7 @@ void Checker::check_expect(const ast::Expect& e, const std::string& task,
                                      ? "energy nonincreasing"
                                  : e.kind == Kind::kFinalQNear ? "final q near"
                                  : e.kind == Kind::kEstimate   ? "estimate"
+                                 : e.kind == Kind::kTube       ? "tube"
                                                                : "max torque");
   switch (e.kind) {
     case Kind::kConverged:
@@ -95,6 +96,12 @@ void Checker::check_expect(const ast::Expect& e, const std::string& task,
     }
     case Kind::kWithinLimits:
       break;
+    case Kind::kTube: {
+      const std::string what = "the bound of " + label;
+      if (quantity_ok(*e.bound, Dimension::kLength, what))
+        positive(*e.bound, what);
+      break;
+    }
     case Kind::kOutcome:
       known_word(*e.word, known_sequence_outcomes(), DK::kUnknownOutcome);
       break;
@@ -184,6 +191,9 @@ void Checker::check_goal_tolerances(const TaskContext& t,
   }
   for (const ast::Orient* goal : t.task.find_all<ast::Orient>()) {
     if (mismatch(goal->range, Dimension::kAngle)) return;
+  }
+  for (const ast::Follow* goal : t.task.find_all<ast::Follow>()) {
+    if (mismatch(goal->range, Dimension::kLength)) return;
   }
 }
 

@@ -127,6 +127,44 @@ void Checker::check_stmt(TaskContext& t, ast::Orient& orient) {
            "an orientation has 3 axes (3x3)");
 }
 
+// follow = "follow" point "along" matrix "stiffness" quantity
+//          "pull" quantity ;
+void Checker::check_stmt(TaskContext& t, ast::Follow& follow) {
+  t.has_terms = true;
+  const std::string& frame = follow.point.frame.text;
+  const std::string label = fmt::format("`follow {}`", frame);
+  follow.point.frame_index = resolve_frame(follow.point.frame);
+  if (follow.point.offset) {
+    vector3(*follow.point.offset, Dimension::kLength, "the offset of " + label,
+            "a position has 3");
+  }
+  const std::vector<ast::Vector>& rows = follow.curve.rows;
+  if (rows.size() < 2) {
+    d_.report(DK::kCurveTooFewPoints, follow.curve.range, frame, rows.size());
+  }
+  Eigen::Vector3d last = Eigen::Vector3d::Zero();
+  bool have_last = false;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const auto p =
+        vector3(rows[i], Dimension::kLength,
+                fmt::format("point {} of the curve of {}", i + 1, label),
+                "a point has 3 coordinates [x, y, z]");
+    if (p && have_last && (*p - last).norm() == 0.0) {
+      d_.report(DK::kCurveRepeatedPoint, rows[i].range, i + 1, frame, i);
+    }
+    have_last = p.has_value();
+    if (p) last = *p;
+  }
+  const std::string stiffness = "the stiffness of " + label;
+  if (quantity_ok(follow.stiffness, Dimension::kNone, stiffness)) {
+    positive(follow.stiffness, stiffness);
+  }
+  const std::string pull = "the pull of " + label;
+  if (quantity_ok(follow.pull, Dimension::kForce, pull)) {
+    positive(follow.pull, pull);
+  }
+}
+
 void Checker::check_stmt(TaskContext& t, const ast::Avoid& avoid) {
   check_avoid(avoid, t.scene, t.name);
 }
@@ -204,7 +242,8 @@ void Checker::check_stmt(TaskContext& t, const ast::OnStall& stall) {
 void Checker::check_ahead(const TaskContext& t, const ast::OnStall& stall) {
   const size_t joint_goals = t.task.find_all<ast::JointGoal>().size();
   const size_t other_goals = t.task.find_all<ast::PointGoal>().size() +
-                             t.task.find_all<ast::Orient>().size();
+                             t.task.find_all<ast::Orient>().size() +
+                             t.task.find_all<ast::Follow>().size();
   std::string why;
   if (joint_goals == 0 && other_goals == 0) {
     why = "it has no goal";
@@ -234,6 +273,11 @@ void Checker::check_stmt(TaskContext& t, const ast::Expect& expect) {
                gravity && gravity->adaptive);
   if (expect.kind == ast::Expect::Kind::kConverged) {
     check_goal_tolerances(t, expect);
+  }
+  if (expect.kind == ast::Expect::Kind::kTube &&
+      t.task.find<ast::Follow>() == nullptr) {
+    d_.report(DK::kTubeWithoutFollow, expect.range,
+              c_.sources.statement_text(expect.range), t.name);
   }
 }
 

@@ -263,6 +263,17 @@ struct Orient {
   int frame_index = -1;  // filled by sema
 };
 
+// `follow tip along [[0.4, 0, 0.5], ...] stiffness 2000 pull 20 N`: the
+// point drawn onto the curve through the rows (world frame) and along it to
+// its last point.
+struct Follow {
+  PointRef point;
+  Matrix curve;  // one row [x, y, z] per point
+  Quantity stiffness;
+  Quantity pull;
+  SourceRange range;
+};
+
 // `avoid scene influence 12 cm gain 0.05` or `avoid ball influence ...`
 struct Avoid {
   Name target;  // "scene" (every object of the task's scene) or an object
@@ -337,6 +348,7 @@ struct Expect {
     kStatus,               // status S
     kFinalQNear,           // final q near [...] tolerance E
     kMaxTorque,            // max torque <= X
+    kTube,                 // tube <= X (follow: the largest distance)
     kWithinLimits,         // within limits
     kEstimate,             // estimate tolerance X [sampling]
     kOutcome,              // outcome WORD (a sequence's)
@@ -348,7 +360,7 @@ struct Expect {
   // with goals of both units.
   std::optional<Quantity> second_tolerance;
   std::optional<Name> word;          // kStalled: the class; kStatus: S
-  std::optional<Quantity> bound;     // kReplans: N; kMaxTorque: X
+  std::optional<Quantity> bound;     // kReplans: N; kMaxTorque, kTube: X
   std::optional<Vector> q;           // kFinalQNear
   std::optional<Sampling> sampling;  // kConverged, kNoCollision
   // In a sequence, `expect in STEP ...`: checked on that step's run.
@@ -376,7 +388,7 @@ struct PlantFeature {
 };
 
 using TaskStmt =
-    std::variant<SceneRef, Start, JointGoal, PointGoal, Orient, Avoid,
+    std::variant<SceneRef, Start, JointGoal, PointGoal, Orient, Follow, Avoid,
                  LimitsBarrier, Potential, Damping, GravityMode, OnStall,
                  OnLimit, Expect, PlantPayload, PlantFeature>;
 

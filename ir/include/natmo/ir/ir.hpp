@@ -176,6 +176,21 @@ struct Potential {
   // frame), so that phi ~ 1/2 theta^T K theta near the goal.
   Eigen::Matrix3d target_rotation = Eigen::Matrix3d::Identity();
   Eigen::Matrix3d rotation_stiffness = Eigen::Matrix3d::Zero();
+  // kCurve (`follow`, on a kPoint map): the curve through curve_points (n x
+  // 3, world frame) sampled into the polyline `curve` (m x 3, natmo::
+  // sample_curve) with arc lengths curve_arc (curve_arc[m-1] = L); `target`
+  // is its last point. phi = 1/2 k d^2 + F^2 / k (sqrt(1 + (k r / F)^2) - 1),
+  // d the distance from the polyline, r = L - s the arc length left past its
+  // closest point, k = tube_stiffness [N/m], F = pull [N]: the point is drawn
+  // onto the curve at k and along it at F, a quadratic goal near the end.
+  // curve_radius: the polyline's smallest radius of curvature [m], within
+  // which the closest point is unique.
+  Eigen::MatrixXd curve_points;
+  Eigen::MatrixXd curve;
+  Eigen::VectorXd curve_arc;
+  double tube_stiffness = 0.0;
+  double pull = 0.0;
+  double curve_radius = 0.0;
 };
 
 struct Term {
@@ -270,6 +285,7 @@ struct Expectation {
   int max_replans = 0;                                    // kReplans
   Eigen::VectorXd q_near;   // kFinalQNear, dof entries, SI
   double max_torque = 0.0;  // kMaxTorque: N m (N for prismatic), max |tau_j|
+  double max_distance = 0.0;  // kTube: m, the largest distance from a curve
   // Sampled form (kConverged, kNoCollision): `from N random starts [within
   // limits] seed S` runs N simulations from seeded random starts; 0: the
   // task's own start only. Starts are uniform inside the joint limits with

@@ -1,7 +1,8 @@
 // The goals of a task: which terms are goals (quadratic joint and point
-// goals, orientation goals), their errors, and the task's full joint goal.
-// Shared by the runtime's goal monitor and stall classifier, the planner's
-// inverse kinematics and goal regions, and the compiler's analysis.
+// goals, orientation goals, the end of a followed curve), their errors, and the
+// task's full joint goal. Shared by the runtime's goal monitor and stall
+// classifier, the planner's inverse kinematics and goal regions, and the
+// compiler's analysis.
 #pragma once
 
 #include <Eigen/Core>

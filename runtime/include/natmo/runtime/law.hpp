@@ -54,6 +54,9 @@ class Law {
   // evaluate(): every obstacle pair on it, of any term, in Task::objects
   // order.
   const Eigen::VectorXd& object_values() const { return object_values_; }
+  // The largest distance of a `follow` term's point from its curve at the
+  // last evaluate(), m; -1 when the task follows no curve.
+  double curve_distance() const { return curve_distance_; }
 
   // The command: gravity (when compensated) minus damping (and the speed
   // profile's brake, ir::SpeedProfile) minus the potential's gradient,
@@ -200,6 +203,11 @@ class Law {
     Eigen::Vector3d target;
     Eigen::Matrix3d stiffness;
   };
+  struct CurveTerm {  // `follow`: a curve potential on a point
+    int term, body;
+    Eigen::Vector3d point;
+    const ir::Potential* potential;  // of the task's term
+  };
   struct OrientationGoal {
     int term, body;
     Eigen::Matrix3d placement;  // frame rotation in the body frame
@@ -255,6 +263,8 @@ class Law {
 
   std::vector<JointGoal> joint_goals_;
   std::vector<PointGoal> point_goals_;
+  std::vector<CurveTerm> curves_;
+  double curve_distance_ = -1.0;
   std::vector<OrientationGoal> orientation_goals_;
   std::vector<Barrier> barriers_;
   // The obstacle pairs, by broad-phase element id.

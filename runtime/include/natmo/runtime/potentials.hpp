@@ -31,6 +31,7 @@
 #include "natmo/ir/ir.hpp"
 #include "natmo/model/arm_data.hpp"
 #include "natmo/model/arm_model.hpp"
+#include "natmo/model/curve.hpp"
 #include "natmo/model/scene_geometry.hpp"
 
 namespace natmo {
@@ -69,6 +70,18 @@ double orientation_potential(const Eigen::Matrix3d& rotation,
                              const Eigen::Matrix3d& target,
                              const Eigen::Matrix3d& stiffness,
                              Eigen::Vector3d* grad);
+
+// The curve potential of a point p (ir::Potential kCurve, `follow`):
+//   phi = 1/2 k d^2 + F^2 / k (sqrt(1 + (k r / F)^2) - 1),
+// d = |p - c|, c the closest point of the sampled curve (natmo::
+// project_on_curve), r = L - s(c) the arc length left; writes
+//   grad phi = k (p - c) - dphi/dr ds/dp,
+// ds/dp the unit tangent where c is inside a segment (zero at a sample,
+// where s(p) is constant), and the projection when asked. |dphi/dr| < F:
+// the pull along the curve is at most F, 1/2 k |p - end|^2 near the end.
+double curve_potential(const ir::Potential& pot, const Eigen::Vector3d& p,
+                       Eigen::Vector3d* grad,
+                       CurveProjection* projection = nullptr);
 
 // ---- Joint space ----
 

@@ -336,6 +336,10 @@ struct RunResult {
   // Peak joint speed, acceleration and command against the arm's limits
   // (limit_watch.hpp).
   LimitReport limits;
+  // `follow`: the largest distance of a followed point from its curve over
+  // the control samples (at the true q), and when; -1: no curve.
+  double max_curve_distance = -1.0;
+  double max_curve_distance_time = 0.0;
   long steps = 0;              // integration steps
   long control_samples = 0;    // law samples (not counting RK4 stages)
   long logged_samples = 0;     // samples handed to the observer
