@@ -14,6 +14,8 @@ endfunction()
 natmo_example(puma560_joint_goal puma560_joint_goal.natmo converged)
 natmo_example(panda_speed panda_speed.natmo converged)
 natmo_example(panda_reach panda_reach.natmo converged MAX_ERROR 0.001)
+# `follow`: along a 5-point spline to its end, within 1 mm of it.
+natmo_example(panda_follow panda_follow.natmo converged MAX_ERROR 0.001)
 natmo_example(planar2r_out_of_reach planar2r_out_of_reach.natmo stalled
               STALL_CLASS singularity ARGS "--duration|30")
 natmo_example(planar2r_local_minimum planar2r_local_minimum.natmo stalled
