@@ -212,8 +212,10 @@ std::string human_summary(const ir::Task& task, const ArmModel& model,
   }
   if (r.max_curve_distance >= 0.0) {
     s += fmt::format(
-        "  curve: largest distance from it {:.3f} mm at t = {:.3f} s\n",
-        1e3 * r.max_curve_distance, r.max_curve_distance_time);
+        "  curve: largest distance from it {:.3f} mm at t = {:.3f} s, largest "
+        "speed along it {:.3f} m/s\n",
+        1e3 * r.max_curve_distance, r.max_curve_distance_time,
+        r.max_curve_speed);
   }
   for (const StallEvent& st : r.stalls) {
     s += fmt::format("  stall at t = {:.3f} s: {} - {}\n", st.t,

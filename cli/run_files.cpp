@@ -133,6 +133,7 @@ nlohmann::ordered_json summary_json(const std::string& file,
   if (r.max_curve_distance >= 0.0) {  // `follow`
     j["max_curve_distance"] = r.max_curve_distance;
     j["max_curve_distance_time"] = r.max_curve_distance_time;
+    j["max_curve_speed"] = r.max_curve_speed;
   }
   j["final_q"] = vector_json(r.final_q);
   j["final_qd"] = vector_json(r.final_qd);

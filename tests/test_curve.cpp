@@ -13,6 +13,7 @@
 #include "natmo/model/robots.hpp"
 #include "natmo/runtime/law.hpp"
 #include "natmo/runtime/potentials.hpp"
+#include "natmo/runtime/simulation.hpp"
 
 namespace ir = natmo::ir;
 
@@ -242,4 +243,45 @@ TEST_CASE("the law's curve term equals the reference evaluator and differences",
   natmo::Law plain(model, none);
   plain.evaluate(home);
   CHECK(plain.curve_distance() == -1.0);
+}
+
+TEST_CASE(
+    "a run reports the largest distance from the curve and the speed "
+    "along it",
+    "[curve][simulation]") {
+  const natmo::ArmModel model = natmo::builtin_robot("panda");
+  ir::Task task;
+  task.name = "follow";
+  task.start.resize(7);
+  task.start << 0, -0.3, 0, -2.2, 0, 1.9, 0.785;
+  Eigen::VectorXd damping(7);
+  damping << 20, 20, 20, 15, 8, 6, 3;
+  task.damping = damping.asDiagonal();
+  ir::Term t;
+  t.name = "follow_tip";
+  t.map.kind = ir::MapKind::kPoint;
+  t.map.frame_index = model.tip_frame;
+  t.map.body = model.frames[model.tip_frame].body;
+  t.map.point = model.frames[model.tip_frame].placement.translation();
+  natmo::ArmData data(model);
+  forward_kinematics(model, data, task.start);
+  const Eigen::Vector3d tip = natmo::map_point(t.map, data);
+  Eigen::MatrixXd points(3, 3);
+  points.row(0) = tip.transpose();
+  points.row(1) = (tip + Eigen::Vector3d(0.04, 0.08, 0.02)).transpose();
+  points.row(2) = (tip + Eigen::Vector3d(0.04, 0.16, 0.06)).transpose();
+  t.potential = curve_potential_of(points, 3000.0, 6.0);
+  task.terms = {t};
+
+  natmo::SimulationOptions options;
+  options.duration = 1.0;
+  natmo::Simulator simulator(model, task, options);
+  const natmo::RunResult r = simulator.run();
+  INFO("distance " << r.max_curve_distance << " speed " << r.max_curve_speed);
+  CHECK(r.max_curve_distance >= 0.0);
+  CHECK(r.max_curve_distance < 0.01);
+  CHECK(r.max_curve_distance_time > 0.0);
+  // It moves along the curve, slower than the energy could take it.
+  CHECK(r.max_curve_speed > 0.01);
+  CHECK(r.max_curve_speed < 1.0);
 }

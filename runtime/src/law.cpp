@@ -185,6 +185,7 @@ Law::Law(const ArmModel& model, const ir::Task& task)
           task.name, p.term, n));
     }
   }
+  curve_progress_.assign(curves_.size(), 0.0);
   add_obstacle_clusters(groups);
   measured_terms_.reserve(pairs_.size());  // evaluate() never allocates
 
@@ -348,7 +349,8 @@ double Law::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
   }
 
   curve_distance_ = curves_.empty() ? -1.0 : 0.0;
-  for (const CurveTerm& curve : curves_) {
+  for (size_t c = 0; c < curves_.size(); ++c) {
+    const CurveTerm& curve = curves_[c];
     const double w = terms[curve.term].weight;
     const Eigen::Vector3d p = world(curve.body, curve.point);
     Eigen::Vector3d grad;
@@ -356,6 +358,7 @@ double Law::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
     term_values_[curve.term] =
         w * natmo::curve_potential(*curve.potential, p, &grad, &projection);
     curve_distance_ = std::max(curve_distance_, projection.distance);
+    curve_progress_[c] = projection.s;
     add_point_force(curve.body, p, w * grad);
   }
 

@@ -957,6 +957,9 @@ class RunLoop {
   std::exception_ptr observer_error_;
   // At the last control sample.
   double potential_ = 0.0, kinetic_ = 0.0, energy_ = 0.0;
+  // `follow`: each curve's arc length at the last sample, and when.
+  std::vector<double> curve_progress_;
+  double curve_progress_time_ = -1.0;
   long since_log_ = 0;
   bool last_logged_ = false;
 };
@@ -1081,6 +1084,22 @@ void RunLoop::control_sample() {
   if (curve_distance > result_.max_curve_distance) {
     result_.max_curve_distance = curve_distance;
     result_.max_curve_distance_time = t_;
+  }
+  if (curve_distance >= 0.0) {
+    const std::vector<double>& progress = law().curve_progress();
+    if (curve_progress_time_ >= 0.0 && t_ > curve_progress_time_ &&
+        progress.size() == curve_progress_.size()) {
+      for (size_t c = 0; c < progress.size(); ++c) {
+        result_.max_curve_speed =
+            std::max(result_.max_curve_speed,
+                     std::abs(progress[c] - curve_progress_[c]) /
+                         (t_ - curve_progress_time_));
+      }
+    } else {
+      result_.max_curve_speed = std::max(result_.max_curve_speed, 0.0);
+    }
+    curve_progress_ = progress;  // allocates once: sizes never change
+    curve_progress_time_ = t_;
   }
   const ArmModel& plant = s_.plant.model();
   ArmData& data = s_.plant.data();

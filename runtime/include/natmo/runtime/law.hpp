@@ -57,6 +57,9 @@ class Law {
   // The largest distance of a `follow` term's point from its curve at the
   // last evaluate(), m; -1 when the task follows no curve.
   double curve_distance() const { return curve_distance_; }
+  // The arc length s of each `follow` term's closest point on its curve at
+  // the last evaluate(), in the order of the task's terms.
+  const std::vector<double>& curve_progress() const { return curve_progress_; }
 
   // The command: gravity (when compensated) minus damping (and the speed
   // profile's brake, ir::SpeedProfile) minus the potential's gradient,
@@ -265,6 +268,7 @@ class Law {
   std::vector<PointGoal> point_goals_;
   std::vector<CurveTerm> curves_;
   double curve_distance_ = -1.0;
+  std::vector<double> curve_progress_;
   std::vector<OrientationGoal> orientation_goals_;
   std::vector<Barrier> barriers_;
   // The obstacle pairs, by broad-phase element id.

@@ -340,6 +340,9 @@ struct RunResult {
   // the control samples (at the true q), and when; -1: no curve.
   double max_curve_distance = -1.0;
   double max_curve_distance_time = 0.0;
+  // `follow`: the largest speed along a curve (of its closest point's arc
+  // length, between control samples), m/s; -1: no curve.
+  double max_curve_speed = -1.0;
   long steps = 0;              // integration steps
   long control_samples = 0;    // law samples (not counting RK4 stages)
   long logged_samples = 0;     // samples handed to the observer
