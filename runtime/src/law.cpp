@@ -124,6 +124,10 @@ Law::Law(const ArmModel& model, const ir::Task& task)
       check_body(term, map.body);
       point_goals_.push_back(
           {t, map.body, map.point, pot.target, pot.stiffness});
+    } else if (map.kind == ir::MapKind::kPoint &&
+               pot.kind == ir::PotentialKind::kCurve) {
+      check_body(term, map.body);
+      curves_.push_back({t, map.body, map.point, &pot});
     } else if (map.kind == ir::MapKind::kOrientation &&
                pot.kind == ir::PotentialKind::kOrientation) {
       check_body(term, map.body);
@@ -181,6 +185,7 @@ Law::Law(const ArmModel& model, const ir::Task& task)
           task.name, p.term, n));
     }
   }
+  curve_progress_.assign(curves_.size(), 0.0);
   add_obstacle_clusters(groups);
   measured_terms_.reserve(pairs_.size());  // evaluate() never allocates
 
@@ -341,6 +346,20 @@ double Law::evaluate(const Eigen::Ref<const Eigen::VectorXd>& q) {
     const Eigen::Vector3d force = goal.stiffness * error;
     term_values_[goal.term] = w * 0.5 * error.dot(force);
     add_point_force(goal.body, p, w * force);
+  }
+
+  curve_distance_ = curves_.empty() ? -1.0 : 0.0;
+  for (size_t c = 0; c < curves_.size(); ++c) {
+    const CurveTerm& curve = curves_[c];
+    const double w = terms[curve.term].weight;
+    const Eigen::Vector3d p = world(curve.body, curve.point);
+    Eigen::Vector3d grad;
+    CurveProjection projection;
+    term_values_[curve.term] =
+        w * natmo::curve_potential(*curve.potential, p, &grad, &projection);
+    curve_distance_ = std::max(curve_distance_, projection.distance);
+    curve_progress_[c] = projection.s;
+    add_point_force(curve.body, p, w * grad);
   }
 
   for (const OrientationGoal& goal : orientation_goals_) {
