@@ -5,10 +5,11 @@
 #include <cmath>
 #include <random>
 
-#include "natmo/runtime/potentials.hpp"
 #include "natmo/model/arm_data.hpp"
 #include "natmo/model/arm_model.hpp"
+#include "natmo/model/curve.hpp"
 #include "natmo/model/kinematics.hpp"
+#include "natmo/runtime/potentials.hpp"
 
 namespace ir = natmo::ir;
 
@@ -53,7 +54,7 @@ TEST_CASE("every potential kind's task-space gradient matches differences",
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   int kinds = 0;
-  for (int k = 0; k <= static_cast<int>(ir::PotentialKind::kExpression); ++k) {
+  for (int k = 0; k <= static_cast<int>(ir::PotentialKind::kCurve); ++k) {
     const auto kind = static_cast<ir::PotentialKind>(k);
     INFO("kind " << ir::to_string(kind));
     for (int trial = 0; trial < 25; ++trial) {
@@ -99,7 +100,8 @@ TEST_CASE("every potential kind's task-space gradient matches differences",
           natmo::barrier_potential(q, lower, upper, margin, gain, &d);
           auto f = [&](const Eigen::VectorXd& v) {
             double s;
-            return natmo::barrier_potential(v[0], lower, upper, margin, gain, &s);
+            return natmo::barrier_potential(v[0], lower, upper, margin, gain,
+                                            &s);
           };
           require_close(
               Eigen::VectorXd::Constant(1, d),
@@ -129,8 +131,8 @@ TEST_CASE("every potential kind's task-space gradient matches differences",
           natmo::orientation_potential(r, target, stiffness, &g);
           auto f = [&](const Eigen::VectorXd& w) {
             Eigen::Vector3d unused;
-            return natmo::orientation_potential(skew_exp(w) * r, target, stiffness,
-                                             &unused);
+            return natmo::orientation_potential(skew_exp(w) * r, target,
+                                                stiffness, &unused);
           };
           require_close(
               g, central_difference(f, Eigen::VectorXd::Zero(3), 1e-6), 1e-7);
@@ -162,11 +164,40 @@ TEST_CASE("every potential kind's task-space gradient matches differences",
           require_close(g, central_difference(f, y, 1e-6), 1e-8);
           break;
         }
+        case ir::PotentialKind::kCurve: {
+          // Points near a bent 4-point curve, off it by up to 5 cm: the
+          // gradient where the closest point is inside a segment.
+          ir::Potential pot;
+          pot.kind = ir::PotentialKind::kCurve;
+          pot.curve_points.resize(4, 3);
+          pot.curve_points << 0.4, 0.0, 0.3, 0.45, 0.1, 0.35, 0.4, 0.2, 0.4,
+              0.3, 0.25, 0.4;
+          pot.curve = natmo::sample_curve(pot.curve_points);
+          pot.curve_arc = natmo::curve_arc_lengths(pot.curve);
+          pot.tube_stiffness = 800.0;
+          pot.pull = 4.0;
+          const int at =
+              1 + trial * (static_cast<int>(pot.curve.rows()) - 3) / 25;
+          const Eigen::Vector3d on =
+              0.5 * (pot.curve.row(at) + pot.curve.row(at + 1)).transpose();
+          const Eigen::VectorXd y =
+              on + 0.05 * Eigen::Vector3d(u(rng), u(rng), u(rng));
+          natmo::CurveProjection projection;
+          Eigen::Vector3d grad;
+          natmo::curve_potential(pot, y, &grad, &projection);
+          if (projection.ds_dp.isZero(0.0)) break;  // closest at a sample
+          auto f = [&](const Eigen::VectorXd& v) {
+            Eigen::Vector3d unused;
+            return natmo::curve_potential(pot, v, &unused);
+          };
+          require_close(grad, central_difference(f, y, 1e-7), 1e-5);
+          break;
+        }
       }
     }
     ++kinds;
   }
-  CHECK(kinds == 5);
+  CHECK(kinds == 6);
 }
 
 TEST_CASE("object distances and their gradients", "[ir][potentials]") {
@@ -189,16 +220,17 @@ TEST_CASE("object distances and their gradients", "[ir][potentials]") {
     Eigen::Vector3d g;
     const Eigen::Isometry3d& p1 = objects[1].pose;
     CHECK(natmo::object_distance(objects[1], p1 * Eigen::Vector3d(0.25, 0, 0),
-                              &g) == Approx(0.1));
+                                 &g) == Approx(0.1));
     CHECK(natmo::object_distance(objects[1], p1 * Eigen::Vector3d(0.25, 0.2, 0),
-                              &g) == Approx(std::hypot(0.1, 0.1)));
-    CHECK(natmo::object_distance(objects[1], p1 * Eigen::Vector3d(0, 0, 0), &g) ==
-          Approx(-0.05));
+                                 &g) == Approx(std::hypot(0.1, 0.1)));
+    CHECK(natmo::object_distance(objects[1], p1 * Eigen::Vector3d(0, 0, 0),
+                                 &g) == Approx(-0.05));
     const Eigen::Isometry3d& p2 = objects[2].pose;
     CHECK(natmo::object_distance(objects[2], p2 * Eigen::Vector3d(0, 0.15, 0),
-                              &g) == Approx(0.1));
-    CHECK(natmo::object_distance(objects[2], p2 * Eigen::Vector3d(0, 0.08, 0.23),
-                              &g) == Approx(std::hypot(0.03, 0.03)));
+                                 &g) == Approx(0.1));
+    CHECK(natmo::object_distance(objects[2],
+                                 p2 * Eigen::Vector3d(0, 0.08, 0.23),
+                                 &g) == Approx(std::hypot(0.03, 0.03)));
   }
   for (const ir::SceneObject& o : objects) {
     INFO("shape " << ir::to_string(o.shape));

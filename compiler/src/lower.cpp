@@ -621,18 +621,22 @@ void lower_term(const LowerState& s, const ir::Task&,
   term.potential.stiffness = si_gain(s, goal.stiffness, dof);
 }
 
+// A point on the arm (`tip`, `link4`, `point on LINK offset [...]`) as the
+// task map of a point goal or a curve to follow.
+void lower_point_map(const LowerState& s, const ast::PointRef& point,
+                     ir::TaskMap& map) {
+  map.kind = ir::MapKind::kPoint;
+  map.frame = point.frame.text;
+  map.frame_index = frame_index(s, point.frame, point.frame_index);
+  if (point.offset) map.offset = si_vector3(s, *point.offset);
+}
+
 void lower_term(const LowerState& s, const ir::Task&,
                 const ast::PointGoal& goal, ir::Term& term) {
   term.name = "goal_" + goal.point.frame.text;
   term.statement = "goal";
   term.loc = loc(s, goal.range);
-  term.map.kind = ir::MapKind::kPoint;
-  term.map.frame = goal.point.frame.text;
-  term.map.frame_index =
-      frame_index(s, goal.point.frame, goal.point.frame_index);
-  if (goal.point.offset) {
-    term.map.offset = si_vector3(s, *goal.point.offset);
-  }
+  lower_point_map(s, goal.point, term.map);
   term.potential.kind = ir::PotentialKind::kQuadratic;
   term.potential.target = si_vector3(s, goal.target);
   term.potential.stiffness = si_gain(s, goal.stiffness, 3);
@@ -659,13 +663,7 @@ void lower_term(const LowerState& s, const ir::Task&, const ast::Follow& follow,
   term.name = "follow_" + follow.point.frame.text;
   term.statement = "follow";
   term.loc = loc(s, follow.range);
-  term.map.kind = ir::MapKind::kPoint;
-  term.map.frame = follow.point.frame.text;
-  term.map.frame_index =
-      frame_index(s, follow.point.frame, follow.point.frame_index);
-  if (follow.point.offset) {
-    term.map.offset = si_vector3(s, *follow.point.offset);
-  }
+  lower_point_map(s, follow.point, term.map);
   ir::Potential& p = term.potential;
   p.kind = ir::PotentialKind::kCurve;
   const auto n = static_cast<Eigen::Index>(follow.curve.rows.size());
