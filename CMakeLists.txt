@@ -44,6 +44,20 @@ if(NATMO_SANITIZE)
   add_compile_options(-fsanitize=${NATMO_SANITIZE} -fno-omit-frame-pointer
                       -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${NATMO_SANITIZE})
+  # A program that loads natmo as a plug-in (Python) needs the address
+  # sanitizer's runtime preloaded, and the C++ runtime with it (the
+  # sanitizer finds the C++ runtime's exception functions when it starts);
+  # the tests that do so use this LD_PRELOAD list.
+  if(NATMO_SANITIZE MATCHES "address")
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
+                    OUTPUT_VARIABLE asan_runtime
+                    OUTPUT_STRIP_TRAILING_WHITESPACE)
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER}
+                            -print-file-name=libstdc++.so
+                    OUTPUT_VARIABLE cxx_runtime
+                    OUTPUT_STRIP_TRAILING_WHITESPACE)
+    set(NATMO_ASAN_RUNTIME "${asan_runtime}:${cxx_runtime}")
+  endif()
 endif()
 
 # Fuzzing: every library gets the sanitizer coverage; fuzz/ has the targets.

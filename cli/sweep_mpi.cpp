@@ -47,8 +47,11 @@ class Reader {
     const auto n = get<std::int64_t>();
     need(sizeof(double) * static_cast<std::size_t>(n));
     Eigen::VectorXd v(n);
-    std::memcpy(v.data(), bytes_.data() + at_,
-                sizeof(double) * static_cast<std::size_t>(n));
+    // An empty vector's data() is null, which memcpy may not be given.
+    if (n > 0) {
+      std::memcpy(v.data(), bytes_.data() + at_,
+                  sizeof(double) * static_cast<std::size_t>(n));
+    }
     at_ += sizeof(double) * static_cast<std::size_t>(n);
     return v;
   }

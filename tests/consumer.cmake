@@ -9,6 +9,8 @@ add_test(NAME install_consumer
                  -DCONFIG=$<CONFIG>
                  -DPYTHON=$<$<TARGET_EXISTS:natmo_python>:${NATMO_PYTHON_EXECUTABLE}>
                  -DTASK=${PROJECT_SOURCE_DIR}/tasks/panda_reach.natmo
+                 -DSANITIZE=${NATMO_SANITIZE}
+                 -DASAN_RUNTIME=${NATMO_ASAN_RUNTIME}
                  -P ${CMAKE_CURRENT_LIST_DIR}/scripts/install_consumer.cmake)
 # The install reads the whole build: nothing else may be writing it.
 set_tests_properties(install_consumer PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)

@@ -11,8 +11,19 @@ if(TARGET natmo_python AND NATMO_PYTEST_FOUND)
   add_test(NAME python_module
            COMMAND ${NATMO_PYTHON_EXECUTABLE} -B -m pytest -q
                    -p no:cacheprovider ${CMAKE_CURRENT_LIST_DIR}/python)
+  set(python_environment
+      "PYTHONPATH=${NATMO_PYTHON_MODULE_DIR}" PYTHONDONTWRITEBYTECODE=1
+      "NATMO_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+      "NATMO_LAW_PROBE=$<TARGET_FILE:natmo_law_probe>"
+      "NATMO_CLI=$<TARGET_FILE:natmo>")
+  if(NATMO_ASAN_RUNTIME)
+    # The interpreter is not sanitized: the runtime goes first, and the
+    # interpreter's own allocations are not leak-checked.
+    list(APPEND python_environment "LD_PRELOAD=${NATMO_ASAN_RUNTIME}"
+         "ASAN_OPTIONS=detect_leaks=0")
+  endif()
   set_tests_properties(python_module PROPERTIES
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-    ENVIRONMENT "PYTHONPATH=${NATMO_PYTHON_MODULE_DIR};PYTHONDONTWRITEBYTECODE=1;NATMO_SOURCE_DIR=${PROJECT_SOURCE_DIR};NATMO_LAW_PROBE=$<TARGET_FILE:natmo_law_probe>;NATMO_CLI=$<TARGET_FILE:natmo>"
+    ENVIRONMENT "${python_environment}"
     TIMEOUT 600)
 endif()

@@ -7,7 +7,9 @@
 
 namespace natmo {
 
-JointStops::JointStops(const ArmModel& model) : mass_(model.dof()) {
+JointStops::JointStops(const ArmModel& model) {
+  // Computed once so that its status is set: a copy reads it.
+  mass_.compute(Eigen::MatrixXd::Identity(model.dof(), model.dof()));
   const int n = model.dof();
   for (const Joint& joint : model.joints) {
     lower_.push_back(joint.lower);

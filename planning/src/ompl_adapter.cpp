@@ -62,6 +62,23 @@
 
 #include "natmo/planning/planning.hpp"
 
+// In a leak-checked (AddressSanitizer) build: OMPL's LazyPRM::solve leaks
+// the states it clones for its start and goals in the OMPL that Debian ships
+// (ompl/ompl#833, fixed upstream by ompl/ompl#909). That leak is OMPL's, not
+// natmo's; every other one still fails the run.
+#if defined(__SANITIZE_ADDRESS__)
+#define NATMO_LEAK_CHECKED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define NATMO_LEAK_CHECKED 1
+#endif
+#endif
+#if defined(NATMO_LEAK_CHECKED)
+extern "C" const char* __lsan_default_suppressions() {
+  return "leak:ompl::geometric::LazyPRM::solve\n";
+}
+#endif
+
 namespace natmo {
 namespace {
 

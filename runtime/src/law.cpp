@@ -537,7 +537,7 @@ void Law::govern_limits(double control_period, double fraction) {
   g.command.setZero(n);
   g.rhs.setZero(n);
   g.system.setZero(n, n);
-  g.cholesky = Eigen::LLT<Eigen::MatrixXd>(n);
+  g.cholesky.compute(Eigen::MatrixXd::Identity(n, n));
   g.held.assign(n, false);
 }
 

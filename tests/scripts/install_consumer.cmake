@@ -42,9 +42,16 @@ foreach(file bin/natmo lib/cmake/natmo/natmoConfig.cmake
 endforeach()
 
 # Only the installed natmo: the source and build trees are not on the path.
+# A sanitized natmo (SANITIZE: NATMO_SANITIZE) links into a program built
+# with the same sanitizers.
+set(sanitize_args)
+if(SANITIZE)
+  set(sanitize_args -DCMAKE_CXX_FLAGS=-fsanitize=${SANITIZE}
+                    -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=${SANITIZE})
+endif()
 step("configure" ${CMAKE_COMMAND} -S ${SOURCE_DIR} -B ${WORK_DIR}/build
      -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH=${prefix}
-     -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF)
+     -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF ${sanitize_args})
 step("build" ${CMAKE_COMMAND} --build ${WORK_DIR}/build)
 step("run" ${WORK_DIR}/build/consumer)
 message(STATUS "${step_output}")
@@ -62,7 +69,11 @@ if(PKG_CONFIG)
 endif()
 
 if(PYTHON)
-  step("python" ${CMAKE_COMMAND} -E env
+  set(preload)
+  if(ASAN_RUNTIME)
+    set(preload LD_PRELOAD=${ASAN_RUNTIME} ASAN_OPTIONS=detect_leaks=0)
+  endif()
+  step("python" ${CMAKE_COMMAND} -E env ${preload}
        PYTHONPATH=${prefix}/lib/python3/dist-packages ${PYTHON} -c
        "import natmo\nprint(natmo.__file__)\nprint(natmo.compile('${TASK}').run().status)")
   if(NOT step_output MATCHES "${prefix}/lib/python3/dist-packages/natmo" OR

@@ -183,6 +183,9 @@ class Checker {
   // Checks names, calls, indices and units; returns the dimension of the
   // value (kNone when plain or mixed).
   Dimension check_expr(const ast::Expr& e, const std::string& potential);
+  Dimension check_leaf(const ast::Expr& e, const std::string& potential);
+  Dimension check_call(const ast::Expr& e, const std::string& potential);
+  Dimension binary_dimension(const ast::Expr& e, Dimension a, Dimension b);
 
   Compilation& c_;
   DiagnosticEngine& d_;

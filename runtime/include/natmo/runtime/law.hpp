@@ -290,6 +290,9 @@ class Law {
   // govern_limits: the period, the limits it keeps (kNoLimit: none), the
   // predicted acceleration and the governed one.
   struct Governor {
+    // Eigen leaves an unfactored LLT's status unset, and copying a Law
+    // reads it: factor the empty matrix so that it is set.
+    Governor() { cholesky.compute(Eigen::MatrixXd()); }
     bool on = false;
     double period = 0.0;
     Eigen::VectorXd velocity, acceleration, lower, upper;
