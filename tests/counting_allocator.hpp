@@ -10,6 +10,8 @@
 #include <cstdlib>
 #include <new>
 
+#include "sanitizer_build.hpp"
+
 namespace counting_allocator {
 std::atomic<bool> g_counting{false};
 std::atomic<long> g_allocations{0};
@@ -26,20 +28,8 @@ using counting_allocator::g_counting;
 
 // Under AddressSanitizer the allocator is the sanitizer's: replacing malloc
 // would bypass it (and crash its start-up), so the count comes from its
-// allocation hook, which every malloc and operator new runs.
-#if defined(__SANITIZE_ADDRESS__)
-#define NATMO_COUNT_BY_SANITIZER_HOOK 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define NATMO_COUNT_BY_SANITIZER_HOOK 1
-#endif
-#endif
-
-#if defined(NATMO_COUNT_BY_SANITIZER_HOOK)
-// Declared here: GCC does not ship <sanitizer/allocator_interface.h>.
-extern "C" int __sanitizer_install_malloc_and_free_hooks(
-    void (*malloc_hook)(const volatile void*, std::size_t),
-    void (*free_hook)(const volatile void*));
+// allocation hook.
+#if defined(NATMO_ADDRESS_SANITIZER)
 namespace counting_allocator {
 inline void on_allocate(const volatile void*, std::size_t) { count(); }
 inline void on_free(const volatile void*) {}
@@ -90,4 +80,4 @@ void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
 #endif
-#endif  // NATMO_COUNT_BY_SANITIZER_HOOK
+#endif  // NATMO_ADDRESS_SANITIZER

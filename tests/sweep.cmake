@@ -23,7 +23,14 @@ if(NATMO_HAVE_MPI)
                      -P ${NATMO_SWEEP_SCRIPT})
     # mpirun refuses root (CI containers) without these, and the test asks
     # for 2 ranks whatever the cores.
-    set_tests_properties(sweep_mpi PROPERTIES ENVIRONMENT
-      "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMPI_MCA_btl=self,vader,tcp")
+    set(mpi_environment OMPI_ALLOW_RUN_AS_ROOT=1
+        OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+        OMPI_MCA_btl=self,vader,tcp)
+    # Open MPI leaves its own allocations (and its unloaded plug-ins') at
+    # exit; the sweep's code is leak-checked by sweep_shards.
+    if(NATMO_SANITIZE MATCHES "address")
+      list(APPEND mpi_environment ASAN_OPTIONS=detect_leaks=0)
+    endif()
+    set_tests_properties(sweep_mpi PROPERTIES ENVIRONMENT "${mpi_environment}")
   endif()
 endif()

@@ -14,6 +14,7 @@
 #include "natmo/model/dynamics.hpp"
 #include "natmo/model/kinematics.hpp"
 #include "natmo/model/robots.hpp"
+#include "sanitizer_build.hpp"
 #include "test_dyn_models.hpp"
 
 namespace {
@@ -21,6 +22,7 @@ std::atomic<bool> g_counting{false};
 std::atomic<long> g_allocations{0};         // operator new
 std::atomic<long> g_malloc_allocations{0};  // malloc family (Eigen)
 
+#if !defined(NATMO_ADDRESS_SANITIZER)
 void* counted_allocate(std::size_t size) {
   if (g_counting.load(std::memory_order_relaxed)) {
     g_allocations.fetch_add(1, std::memory_order_relaxed);
@@ -45,8 +47,25 @@ void* counted_allocate_aligned(std::size_t size, std::align_val_t alignment) {
   if (p) return p;
   throw std::bad_alloc();
 }
+#endif
 }  // namespace
 
+#if defined(NATMO_ADDRESS_SANITIZER)
+// The sanitizer's allocator runs one hook for malloc and operator new alike:
+// every allocation counts in both.
+namespace {
+void on_allocate(const volatile void*, std::size_t) {
+  if (g_counting.load(std::memory_order_relaxed)) {
+    g_allocations.fetch_add(1, std::memory_order_relaxed);
+    g_malloc_allocations.fetch_add(1, std::memory_order_relaxed);
+  }
+}
+void on_free(const volatile void*) {}
+const int g_hook_installed =
+    __sanitizer_install_malloc_and_free_hooks(on_allocate, on_free);
+}  // namespace
+constexpr bool kCountsMalloc = true;
+#else
 #if defined(__GLIBC__)
 extern "C" {
 void* __libc_malloc(std::size_t size);
@@ -97,6 +116,7 @@ void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
   std::free(p);
 }
+#endif  // NATMO_ADDRESS_SANITIZER
 
 namespace {
 

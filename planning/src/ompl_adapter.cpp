@@ -64,8 +64,10 @@
 
 // In a leak-checked (AddressSanitizer) build: OMPL's LazyPRM::solve leaks
 // the states it clones for its start and goals in the OMPL that Debian ships
-// (ompl/ompl#833, fixed upstream by ompl/ompl#909). That leak is OMPL's, not
-// natmo's; every other one still fails the run.
+// (ompl/ompl#833, fixed upstream by ompl/ompl#909). OMPL is built without
+// frame pointers, so the sanitizer's fast unwinder stops at its state
+// allocation and the report does not name LazyPRM: the suppression names
+// that allocation. natmo holds OMPL states only in ScopedState.
 #if defined(__SANITIZE_ADDRESS__)
 #define NATMO_LEAK_CHECKED 1
 #elif defined(__has_feature)
@@ -75,7 +77,7 @@
 #endif
 #if defined(NATMO_LEAK_CHECKED)
 extern "C" const char* __lsan_default_suppressions() {
-  return "leak:ompl::geometric::LazyPRM::solve\n";
+  return "leak:ompl::base::RealVectorStateSpace::allocState\n";
 }
 #endif
 
