@@ -10,6 +10,8 @@
 #include <cstdlib>
 #include <new>
 
+#include "sanitizer_build.hpp"
+
 namespace counting_allocator {
 std::atomic<bool> g_counting{false};
 std::atomic<long> g_allocations{0};
@@ -23,6 +25,18 @@ void count() {
 
 using counting_allocator::g_allocations;
 using counting_allocator::g_counting;
+
+// Under AddressSanitizer the allocator is the sanitizer's: replacing malloc
+// would bypass it (and crash its start-up), so the count comes from its
+// allocation hook.
+#if defined(NATMO_ADDRESS_SANITIZER)
+namespace counting_allocator {
+inline void on_allocate(const volatile void*, std::size_t) { count(); }
+inline void on_free(const volatile void*) {}
+const int g_hook_installed =
+    __sanitizer_install_malloc_and_free_hooks(on_allocate, on_free);
+}  // namespace counting_allocator
+#else
 
 #if defined(__GLIBC__)
 extern "C" {
@@ -66,3 +80,4 @@ void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
 #endif
+#endif  // NATMO_ADDRESS_SANITIZER
