@@ -797,7 +797,7 @@ TEST_CASE(
 }
 
 TEST_CASE(
-    "the limit governor takes a compensated payload's weight for the plant's, not for a drive") {
+    "the limit governor takes a known payload's weight for the plant's, not for a drive") {
   // At rest on its goal the law's torque is the weight of the arm and of the
   // payload it knows: the plant does not accelerate, so the governor must
   // leave it as it is. Taking Y theta for a drive would predict the wrist
@@ -826,12 +826,13 @@ TEST_CASE(
   const Eigen::VectorXd a =
       natmo::forward_dynamics_crba(plant, plant_data, goal, rest, tau);
   CHECK(a.norm() <= 1e-6);
-  // Adaptive gravity: the estimate is the payload's weight in the same way.
+  // An adaptive estimate is no weight the plant is known to carry: where it
+  // would accelerate the arm past its limits, it is bent like a drive.
   natmo::ir::Task adaptive = task;
   adaptive.gravity = natmo::ir::GravityMode::kAdaptive;
   natmo::Law learning(model, adaptive);
   learning.govern_limits(1e-3, 0.99);
   learning.set_payload_estimate(theta);
   learning.torque(goal, rest);
-  CHECK_FALSE(learning.governed());
+  CHECK(learning.governed());
 }

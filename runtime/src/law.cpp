@@ -569,12 +569,12 @@ void Law::govern(const Eigen::Ref<const Eigen::VectorXd>& q,
   Governor& g = governor_;
   // The command is b + M a (b: C qd + g); the CRBA's forward dynamics leaves
   // both b and M behind, which every step below uses.
-  // The payload the law compensates (its estimate, or the known one) is
-  // the plant's weight, not a drive: b = C qd + g + Y theta.
-  const bool payload =
-      compensate_gravity_ && (adaptive_ || !known_.isZero(0.0));
+  // A known payload's compensation is the plant's weight, not a drive:
+  // b = C qd + g + Y theta_known. The adaptive estimate's stays a drive,
+  // bent like the rest: while it is wrong it does accelerate the plant.
+  const bool payload = compensate_gravity_ && !known_.isZero(0.0);
   if (payload) {
-    g.payload.noalias() = regressor_ * (estimate_ + known_);
+    g.payload.noalias() = regressor_ * known_;
     torque_ -= g.payload;
   } else {
     g.payload.setZero();

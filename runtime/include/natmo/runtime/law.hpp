@@ -311,7 +311,7 @@ class Law {
     double period = 0.0;
     Eigen::VectorXd velocity, acceleration, lower, upper;
     Eigen::VectorXd predicted, allowed, low, high, bias, command, rhs;
-    Eigen::VectorXd payload;  // Y(q) theta: the compensated payload's weight
+    Eigen::VectorXd payload;  // Y(q) theta_known: the known payload's weight
     Eigen::MatrixXd system;   // M with the held joints' rows made identity
     Eigen::LLT<Eigen::MatrixXd> cholesky;
     std::vector<bool> held;
