@@ -95,6 +95,9 @@ void Checker::check_sequence(const ast::SequenceDecl& sequence) {
                 c_.sources.statement_text(expect->range));
       continue;
     }
+    // Without a model the tasks have said so (no_robot), and nothing that
+    // depends on the robot (a joint vector) can be checked.
+    if (!c_.arm) continue;
     const bool adapts =
         expect->step ? task_adapts(expect->step->text) : adaptive;
     check_expect(*expect, name, true, adapts);
