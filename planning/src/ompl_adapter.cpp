@@ -76,7 +76,9 @@
 #endif
 #endif
 #if defined(NATMO_LEAK_CHECKED)
-extern "C" const char* __lsan_default_suppressions() {
+// Exported (natmo's symbols are hidden): the sanitizer's runtime looks it up.
+extern "C" __attribute__((visibility("default"), used)) const char*
+__lsan_default_suppressions() {
   return "leak:ompl::base::RealVectorStateSpace::allocState\n";
 }
 #endif
