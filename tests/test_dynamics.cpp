@@ -14,6 +14,7 @@
 
 #include "natmo/model/dynamics.hpp"
 #include "natmo/model/kinematics.hpp"
+#include "natmo/model/payload.hpp"
 #include "natmo/model/robots.hpp"
 #include "test_dyn_models.hpp"
 
@@ -549,4 +550,41 @@ TEST_CASE(
       std::chrono::duration<double>(std::chrono::steady_clock::now() - begin)
           .count();
   CHECK(seconds < 5.0);
+}
+
+TEST_CASE("set_body_inertial makes the data the model's with that inertial") {
+  // A payload estimate changes the tip body's inertial online: the data's
+  // constants follow, and the dynamics are those of a model built with it.
+  const natmo::ArmModel model = natmo::builtin_robot("panda");
+  natmo::Payload payload;
+  payload.mass = 1.5;
+  payload.com = Eigen::Vector3d(0.01, -0.02, 0.06);
+  payload.inertia = Eigen::Vector3d(0.002, 0.003, 0.001).asDiagonal();
+  const natmo::ArmModel carrying = natmo::with_payload(model, payload);
+  const natmo::Frame& tip = model.frames[model.tip_frame];
+  natmo::Inertial added;
+  added.mass = payload.mass;
+  added.com = payload.com;
+  added.inertia = payload.inertia;
+  natmo::ArmData data(model), reference(carrying);
+  data.set_body_inertial(tip.body, model.joints[tip.body].inertial +
+                                       added.transformed(tip.placement));
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 5; ++trial) {
+    Eigen::VectorXd q(model.dof()), qd(model.dof());
+    for (int j = 0; j < model.dof(); ++j) {
+      q[j] = u(rng);
+      qd[j] = u(rng);
+    }
+    const Eigen::MatrixXd m = natmo::mass_matrix(model, data, q);
+    const Eigen::MatrixXd m_ref = natmo::mass_matrix(carrying, reference, q);
+    CHECK((m - m_ref).norm() <= 1e-12 * (1.0 + m_ref.norm()));
+    const Eigen::VectorXd b = natmo::nonlinear_effects(model, data, q, qd);
+    const Eigen::VectorXd b_ref =
+        natmo::nonlinear_effects(carrying, reference, q, qd);
+    CHECK((b - b_ref).norm() <= 1e-12 * (1.0 + b_ref.norm()));
+  }
+  CHECK_THROWS_AS(data.set_body_inertial(model.dof(), added),
+                  std::out_of_range);
 }

@@ -796,18 +796,34 @@ TEST_CASE(
   CHECK(law.payload_estimate()[0] >= 0.0);
 }
 
+namespace {
+
+// The Panda holding a joint goal away from its singular poses, for the
+// payload tests.
+struct PandaHold {
+  natmo::ArmModel model = natmo::builtin_robot("panda");
+  Eigen::VectorXd goal;
+  natmo::ir::Task task;
+  PandaHold() : goal(7) {
+    goal << 0.3, -0.4, 0.2, -2.0, 0.1, 1.8, 0.7;
+    task = sim_test::make_task(model, goal, 4);
+    task.terms.push_back(sim_test::joint_goal(model, goal, 20));
+  }
+};
+
+}  // namespace
+
 TEST_CASE(
     "the limit governor takes a known payload's weight for the plant's, not for a drive") {
   // At rest on its goal the law's torque is the weight of the arm and of the
   // payload it knows: the plant does not accelerate, so the governor must
   // leave it as it is. Taking Y theta for a drive would predict the wrist
   // accelerating far beyond its limits under a 5 kg payload and bend it.
-  const natmo::ArmModel model = natmo::builtin_robot("panda");
+  const PandaHold hold;
+  const natmo::ArmModel& model = hold.model;
   const int n = model.dof();
-  Eigen::VectorXd goal(n);
-  goal << 0.3, -0.4, 0.2, -2.0, 0.1, 1.8, 0.7;
-  natmo::ir::Task task = sim_test::make_task(model, goal, 4);
-  task.terms.push_back(sim_test::joint_goal(model, goal, 20));
+  const Eigen::VectorXd& goal = hold.goal;
+  natmo::ir::Task task = hold.task;
   natmo::Payload payload;
   payload.mass = 5.0;
   payload.com = Eigen::Vector3d(0.0, 0.02, 0.08);
@@ -826,13 +842,59 @@ TEST_CASE(
   const Eigen::VectorXd a =
       natmo::forward_dynamics_crba(plant, plant_data, goal, rest, tau);
   CHECK(a.norm() <= 1e-6);
-  // An adaptive estimate is no weight the plant is known to carry: where it
-  // would accelerate the arm past its limits, it is bent like a drive.
+  // An adaptive law's model is the arm with its estimate: an estimate that
+  // is right leaves the command as it is too.
   natmo::ir::Task adaptive = task;
   adaptive.gravity = natmo::ir::GravityMode::kAdaptive;
   natmo::Law learning(model, adaptive);
   learning.govern_limits(1e-3, 0.99);
   learning.set_payload_estimate(theta);
-  learning.torque(goal, rest);
-  CHECK(learning.governed());
+  const Eigen::VectorXd learnt = learning.torque(goal, rest);
+  CHECK_FALSE(learning.governed());
+  CHECK((learnt - tau).norm() <= 1e-9);
+}
+
+TEST_CASE(
+    "an adaptive law measures what its model lacks: the plant's acceleration less the model's") {
+  // The plant carries 2 kg the law does not know. Held at one pose, the arm
+  // is driven by the law's command sample after sample (zero-order hold,
+  // one Euler step of the plant per period): the disturbance observe()
+  // low-passes tends to the plant's acceleration less the model's for the
+  // command sent, and the governor's prediction is the plant's.
+  const PandaHold hold;
+  const natmo::ArmModel& model = hold.model;
+  const int n = model.dof();
+  const Eigen::VectorXd& goal = hold.goal;
+  natmo::ir::Task task = hold.task;
+  task.gravity = natmo::ir::GravityMode::kAdaptive;
+  natmo::Payload payload;
+  payload.mass = 2.0;
+  payload.com = Eigen::Vector3d(0.0, 0.02, 0.05);
+  const natmo::ArmModel plant = natmo::with_payload(model, payload);
+  natmo::ArmData plant_data(plant), model_data(model);
+  natmo::Law law(model, task);
+  law.govern_limits(1e-3, 0.99);
+  const double period = 1e-3;
+  Eigen::VectorXd qd = Eigen::VectorXd::Zero(n);
+  Eigen::VectorXd truth = Eigen::VectorXd::Zero(n);
+  for (int k = 0; k < 200; ++k) {
+    law.observe(k * period, qd, period);
+    const Eigen::VectorXd tau = law.torque(goal, qd);
+    const Eigen::VectorXd a =
+        natmo::forward_dynamics_crba(plant, plant_data, goal, qd, tau);
+    const Eigen::VectorXd a_model =
+        natmo::forward_dynamics_crba(model, model_data, goal, qd, tau);
+    truth = a - a_model;
+    qd += period * a;
+  }
+  law.observe(200 * period, qd, period);
+  INFO("disturbance " << law.disturbance().transpose() << ", truth "
+                      << truth.transpose());
+  CHECK((law.disturbance() - truth).norm() <= 0.02 * truth.norm());
+  CHECK(truth.norm() > 1.0);  // the payload does show
+  // A sample that is not one period after the last measures nothing.
+  const Eigen::VectorXd kept = law.disturbance();
+  law.torque(goal, qd);
+  law.observe(205 * period, qd + Eigen::VectorXd::Ones(n), period);
+  CHECK(law.disturbance() == kept);
 }

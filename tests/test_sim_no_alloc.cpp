@@ -60,6 +60,13 @@ TEST_CASE("the step loop does not allocate") {
   SECTION("the limit governor") {
     task.on_limit = natmo::ir::LimitAction::kGovern;
   }
+  SECTION("adaptive gravity under the governor, an unknown payload") {
+    // The observer, the estimated model and the prediction-error fit.
+    task.gravity = natmo::ir::GravityMode::kAdaptive;
+    task.on_limit = natmo::ir::LimitAction::kGovern;
+    options.plant.payload.mass = 2.0;
+    options.plant.payload.com = Eigen::Vector3d(0.0, 0.01, 0.05);
+  }
   SECTION("continuous control, semi-implicit Euler") {
     options.continuous_control = true;
     options.integrator = natmo::Integrator::kSemiImplicitEuler;

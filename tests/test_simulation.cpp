@@ -506,6 +506,35 @@ TEST_CASE("plant options: payload, friction, quantisation, noise, delay") {
     CHECK(error.z() < -0.03);
     CHECK(error.z() > -0.14);
   }
+  SECTION("adaptive gravity weighs an unknown payload at rest") {
+    // Holding its pose, the arm sags under 2 kg the law does not know; the
+    // plant's measured acceleration shows the weight error M d = Y theta~,
+    // which the estimate fits at the identification rate (20 /s): within
+    // 1.5 s the estimate's gravity torque is the payload's within 1 %.
+    // The gradient law alone (identification rate 0) at the same rate has
+    // barely started.
+    natmo::ir::Task hold = task;
+    hold.gravity = natmo::ir::GravityMode::kAdaptive;
+    SimulationOptions options;
+    options.duration = 1.5;
+    options.stop_at_convergence = false;
+    options.stop_on_stall = false;
+    options.plant.payload.mass = 2.0;
+    options.plant.payload.com = Eigen::Vector3d(0.0, 0.02, 0.05);
+    auto torque_error = [&](double identification_rate) {
+      hold.adaptation.identification_rate = identification_rate;
+      Simulator sim(model, hold, options);
+      const natmo::RunResult result = sim.run();
+      REQUIRE(result.adaptation.has_value());
+      return result.adaptation->torque_error_relative;
+    };
+    const double fitted = torque_error(20.0);
+    const double gradient_only = torque_error(0.0);
+    INFO("relative gravity torque error: fitted "
+         << fitted << ", gradient law only " << gradient_only);
+    CHECK(fitted < 0.01);
+    CHECK(gradient_only > 0.5);
+  }
   SECTION("friction from the model leaves a dead band; the watch says so") {
     SimulationOptions options;
     options.duration = 6.0;

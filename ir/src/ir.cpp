@@ -314,9 +314,11 @@ std::vector<std::string> validate(const Program& program) {
       auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
       if (!positive(a.rate) || !(a.position_gain >= 0.0) ||
           !std::isfinite(a.position_gain) || !positive(a.mass_bound) ||
-          !positive(a.com_bound)) {
+          !positive(a.com_bound) || !(a.identification_rate >= 0.0) ||
+          !std::isfinite(a.identification_rate) ||
+          !positive(a.identification_speed)) {
         out.push_back(fmt::format(
-            "{}: gravity adaptive needs a positive rate, mass and COM bound and a position gain >= 0",
+            "{}: gravity adaptive needs a positive rate, mass and COM bound and identification speed, and a position gain and identification rate >= 0",
             t));
       }
     }

@@ -278,6 +278,8 @@ json task_json(const Task& t) {
                           {"position_gain", a.position_gain},
                           {"mass_bound", a.mass_bound},
                           {"com_bound", a.com_bound},
+                          {"identification_rate", a.identification_rate},
+                          {"identification_speed", a.identification_speed},
                           {"loc", loc_json(a.loc)}};
   }
   if (t.plant_stops) task["plant_stops"] = {{"loc", loc_json(*t.plant_stops)}};
@@ -749,6 +751,10 @@ Task read_task(const json& j, const std::string& path) {
     t.adaptation.position_gain = get<double>(a, "position_gain", sub);
     t.adaptation.mass_bound = get<double>(a, "mass_bound", sub);
     t.adaptation.com_bound = get<double>(a, "com_bound", sub);
+    t.adaptation.identification_rate =
+        get<double>(a, "identification_rate", sub);
+    t.adaptation.identification_speed =
+        get<double>(a, "identification_speed", sub);
     t.adaptation.loc = read_loc(a, "loc", sub);
   }
   if (j.contains("plant_payload")) {

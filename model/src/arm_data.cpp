@@ -1,5 +1,7 @@
 #include "natmo/model/arm_data.hpp"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -79,17 +81,7 @@ ArmData::ArmData(const ArmModel& model) : dof(model.dof()) {
     armature[i] = joint.armature;
     detect_signed_permutation(joint_rotation[i], placement_is_permutation[i],
                               placement_index[i], placement_sign[i]);
-    // Inertia about the body origin: I_o = I_c - m [c]x^2 (parallel axes).
-    const Inertial& inertial = joint.inertial;
-    const Eigen::Matrix3d c_cross = skew(inertial.com);
-    BodyInertia& body = body_inertia[i];
-    body.mass = inertial.mass;
-    body.first_moment = inertial.mass * inertial.com;
-    body.rotational = inertial.inertia - inertial.mass * c_cross * c_cross;
-    body.rotational = 0.5 * (body.rotational + body.rotational.transpose());
-    body_com[i] = inertial.com;
-    body_com_inertia[i] =
-        0.5 * (inertial.inertia + inertial.inertia.transpose());
+    set_body_inertial(i, joint.inertial);
   }
 
   cos_q = Eigen::VectorXd::Ones(dof);
@@ -140,5 +132,22 @@ void check_size(const ArmData& data, Eigen::Index size, const char* function,
 }
 
 }  // namespace detail
+
+void ArmData::set_body_inertial(int body, const Inertial& inertial) {
+  if (body < 0 || body >= dof)
+    throw std::out_of_range(fmt::format(
+        "ArmData::set_body_inertial: body {} outside the chain of {}", body,
+        dof));
+  // Inertia about the body origin: I_o = I_c - m [c]x^2 (parallel axes).
+  const Eigen::Matrix3d c_cross = skew(inertial.com);
+  BodyInertia& b = body_inertia[body];
+  b.mass = inertial.mass;
+  b.first_moment = inertial.mass * inertial.com;
+  b.rotational = inertial.inertia - inertial.mass * c_cross * c_cross;
+  b.rotational = 0.5 * (b.rotational + b.rotational.transpose());
+  body_com[body] = inertial.com;
+  body_com_inertia[body] =
+      0.5 * (inertial.inertia + inertial.inertia.transpose());
+}
 
 }  // namespace natmo

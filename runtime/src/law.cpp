@@ -73,6 +73,17 @@ Law::Law(const ArmModel& model, const ir::Task& task)
         "task '{}': gravity adaptive estimates a payload at the tip, but the tip of '{}' does not move",
         task.name, model.name));
   }
+  if (adaptive_) {
+    plant_.data.emplace(model);
+    plant_.tip = model.joints[model.frames[model.tip_frame].body].inertial;
+    plant_.mass = Eigen::MatrixXd::Identity(n, n);
+    plant_.bias = Eigen::VectorXd::Zero(n);
+    plant_.factor.compute(plant_.mass);
+    observer_.qd = Eigen::VectorXd::Zero(n);
+    observer_.expected = Eigen::VectorXd::Zero(n);
+    observer_.disturbance = Eigen::VectorXd::Zero(n);
+    observer_.weight_error = Eigen::VectorXd::Zero(n);
+  }
   speed_profile_ = task.speed_profile;
   excess_speed_ = Eigen::VectorXd::Zero(n);
   brake_ = Eigen::VectorXd::Zero(n);
@@ -494,7 +505,60 @@ const Eigen::VectorXd& Law::torque(
       saturated_ = true;
     }
   }
+  if (adaptive_) {
+    // What the model expects of the command sent, for observe() at the
+    // next sample (the governor has modelled the plant at this q already).
+    if (!governor_.on) model_plant(q, qd);
+    observer_.expected = torque_ - plant_.bias;
+    plant_.factor.solveInPlace(observer_.expected);
+  }
   return torque_;
+}
+
+void Law::model_plant(const Eigen::Ref<const Eigen::VectorXd>& q,
+                      const Eigen::Ref<const Eigen::VectorXd>& qd) {
+  // The estimated mass as a point at its estimated centre (its rotational
+  // inertia is not estimated); a centre beyond the COM bound is not one yet
+  // (m c / m at a small m), and the point sits at the tip. Its weight in the
+  // bias is Y theta_hat, what the command compensates.
+  const double m = estimate_[0];
+  const Frame& tip = model_.frames[model_.tip_frame];
+  Inertial point;
+  if (m > 1e-6) {
+    point.mass = m;
+    point.com = estimate_.tail<3>() / m;
+    if (point.com.norm() > adaptation_.com_bound) point.com.setZero();
+  }
+  ArmData& data = *plant_.data;
+  data.set_body_inertial(
+      tip.body, point.mass > 0.0 ? plant_.tip + point.transformed(tip.placement)
+                                 : plant_.tip);
+  forward_dynamics_crba(model_, data, q, qd, torque_);
+  plant_.mass = data.mass_matrix;
+  PayloadParameters theta_point;
+  theta_point[0] = point.mass;
+  theta_point.tail<3>() = point.mass * point.com;
+  plant_.bias = data.nonlinear;
+  plant_.bias.noalias() += regressor_ * (estimate_ + known_ - theta_point);
+  plant_.factor.compute(plant_.mass);
+}
+
+void Law::observe(double t, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                  double period) {
+  if (!adaptive_) return;
+  if (qd.size() != dof_) {
+    throw std::invalid_argument(fmt::format(
+        "Law::observe: qd has {} values, expected {}", qd.size(), dof_));
+  }
+  Observer& o = observer_;
+  if (o.time >= 0.0 && period > 0.0 &&
+      std::abs(t - o.time - period) <= 1e-6 * period) {
+    const double smoothing = period / (period + kObserverTime);
+    o.disturbance +=
+        smoothing * ((qd - o.qd) / period - o.expected - o.disturbance);
+  }
+  o.time = t;
+  o.qd = qd;
 }
 
 void Law::set_payload_estimate(const PayloadParameters& estimate) {
@@ -514,6 +578,29 @@ void Law::adapt(const Eigen::Ref<const Eigen::VectorXd>& qd, double period) {
   adapt_signal_ = qd + adaptation_.position_gain * gradient_;
   estimate_.noalias() -=
       (period * adaptation_.rate) * (regressor_.transpose() * adapt_signal_);
+  // The prediction error: M d = Y theta~ where the arm is slow (the
+  // payload's inertia and Coriolis terms are small there), fitted as a
+  // damped least-squares step so that every direction Y sees converges at
+  // the identification rate, the others untouched.
+  if (adaptation_.identification_rate > 0.0) {
+    observer_.weight_error.noalias() = plant_.mass * observer_.disturbance;
+    Eigen::Matrix4d gram;
+    gram.noalias() = regressor_.transpose() * regressor_;
+    const double ridge = 1e-3 * gram.trace() / 4.0 + 1e-12;
+    gram.diagonal().array() += ridge;
+    PayloadParameters seen;
+    seen.noalias() = regressor_.transpose() * observer_.weight_error;
+    // Faded where the arm moves or is driven to accelerate: the payload's
+    // inertia and Coriolis terms, which the model has only as well as the
+    // estimate, show in M d there too.
+    const double v = adaptation_.identification_speed;
+    const double speed = qd.cwiseAbs().maxCoeff() / v;
+    const double drive =
+        observer_.expected.cwiseAbs().maxCoeff() * kIdentificationTime / v;
+    const double fade = 1.0 / (1.0 + speed * speed + drive * drive);
+    estimate_.noalias() -= (period * adaptation_.identification_rate * fade) *
+                           gram.ldlt().solve(seen);
+  }
   // Projection onto the box of physical payloads (a convex set holding the
   // true one, so that the estimate error's norm does not grow by it).
   const double m_max = adaptation_.mass_bound;
@@ -570,20 +657,32 @@ void Law::govern(const Eigen::Ref<const Eigen::VectorXd>& q,
   // The command is b + M a (b: C qd + g); the CRBA's forward dynamics leaves
   // both b and M behind, which every step below uses.
   // A known payload's compensation is the plant's weight, not a drive:
-  // b = C qd + g + Y theta_known. The adaptive estimate's stays a drive,
-  // bent like the rest: while it is wrong it does accelerate the plant.
-  const bool payload = compensate_gravity_ && !known_.isZero(0.0);
-  if (payload) {
-    g.payload.noalias() = regressor_ * known_;
-    torque_ -= g.payload;
+  // b = C qd + g + Y theta_known.
+  // An adaptive law's model is the arm with its estimate, whose weight is
+  // the plant's too, and the measured disturbance d (observe()) is added:
+  // the bias becomes b - M d.
+  if (adaptive_) {
+    model_plant(q, qd);
+    g.payload.noalias() = regressor_ * (estimate_ + known_);
+    g.predicted = torque_ - plant_.bias;
+    plant_.factor.solveInPlace(g.predicted);
+    g.bias = plant_.bias;
+    g.predicted += observer_.disturbance;
+    g.bias.noalias() -= plant_.mass * observer_.disturbance;
   } else {
-    g.payload.setZero();
+    const bool payload = compensate_gravity_ && !known_.isZero(0.0);
+    if (payload) {
+      g.payload.noalias() = regressor_ * known_;
+      torque_ -= g.payload;
+    } else {
+      g.payload.setZero();
+    }
+    g.predicted = forward_dynamics_crba(model_, data_, q, qd, torque_);
+    g.bias = data_.nonlinear;
+    torque_ += g.payload;
+    g.bias += g.payload;
   }
-  g.predicted = forward_dynamics_crba(model_, data_, q, qd, torque_);
-  const Eigen::MatrixXd& mass = data_.mass_matrix;
-  g.bias = data_.nonlinear;
-  torque_ += g.payload;
-  g.bias += g.payload;
+  const Eigen::MatrixXd& mass = adaptive_ ? plant_.mass : data_.mass_matrix;
 
   // 1. Each joint's range of acceleration over one period: its speed kept
   // below its velocity limit and below the speed from which it can still

@@ -175,6 +175,9 @@ SequenceResult run_sequence(const ArmModel& model, const ir::Program& program,
       payload.inertia = step.grasp->inertia;
       known = step.known;
     } else if (step.release) {
+      // The tip holds nothing once it lets go: what the estimate learnt of
+      // the payload leaves with it.
+      if (!known) estimate = PayloadParameters::Zero();
       payload = Payload{};
       known = false;
     }

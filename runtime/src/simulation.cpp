@@ -1065,15 +1065,19 @@ void RunLoop::integrate(long step) {
 // the goal errors. Leaves the law's data at the true q.
 void RunLoop::control_sample() {
   const bool sensing_exact = s_.sensors.exact();
+  const double period = static_cast<double>(substeps_) * o_.dt;
+  if (!sensing_exact) s_.sensors.sense(s_.q, s_.qd);
+  const Eigen::VectorXd& qd_sensed = sensing_exact ? s_.qd : s_.sensors.qd();
+  // The plant's response to the command held since the last sample (an
+  // adaptive law measures it); not with a command at every RK4 stage.
+  if (!o_.continuous_control) law().observe(t_, qd_sensed, period);
   if (sensing_exact) {
     s_.tau_hold = law().torque(s_.q, s_.qd);
   } else {
-    s_.sensors.sense(s_.q, s_.qd);
     s_.tau_hold = law().torque(s_.sensors.q(), s_.sensors.qd());
   }
   if (&law() == &s_.law) {
-    s_.law.adapt(sensing_exact ? s_.qd : s_.sensors.qd(),
-                 static_cast<double>(substeps_) * o_.dt);
+    s_.law.adapt(qd_sensed, period);
   }
   ++result_.control_samples;
   if (law().saturated()) ++result_.saturated_samples;

@@ -283,8 +283,8 @@ struct Expectation {
   RunStatus status = RunStatus::kConverged;  // kStatus
   SequenceOutcome outcome = SequenceOutcome::kCompleted;  // kOutcome
   int max_replans = 0;                                    // kReplans
-  Eigen::VectorXd q_near;   // kFinalQNear, dof entries, SI
-  double max_torque = 0.0;  // kMaxTorque: N m (N for prismatic), max |tau_j|
+  Eigen::VectorXd q_near;     // kFinalQNear, dof entries, SI
+  double max_torque = 0.0;    // kMaxTorque: N m (N for prismatic), max |tau_j|
   double max_distance = 0.0;  // kTube: m, the largest distance from a curve
   // Sampled form (kConverged, kNoCollision): `from N random starts [within
   // limits] seed S` runs N simulations from seeded random starts; 0: the
@@ -338,10 +338,17 @@ struct SpeedProfile {
 // projected onto 0 <= m <= mass_bound, |m c_k| <= mass_bound com_bound
 // (docs/adaptive_gravity.md says what it guarantees and when).
 struct GravityAdaptation {
-  double rate = 10.0;           // Gamma [kg^2 s / (N m)] (times identity)
+  double rate = 0.001;          // Gamma [kg^2 s / (N m)] (times identity)
   double position_gain = 0.03;  // lambda [rad / (N m s)]
   double mass_bound = 20.0;     // kg
   double com_bound = 0.3;       // m
+  // The prediction-error term (Law::adapt): the weight error the plant's
+  // measured acceleration shows, fitted at identification_rate [1/s] in
+  // every direction the regressor sees, and faded out above
+  // identification_speed [rad/s] (the payload's Coriolis and rotational
+  // inertia, which the model lacks, show there too).
+  double identification_rate = 20.0;
+  double identification_speed = 0.5;
   SourceLoc loc;
 };
 

@@ -30,6 +30,11 @@ struct ArmData {
   // Throws std::invalid_argument if the model is not a serial chain
   // (joints[i].parent != i - 1).
   explicit ArmData(const ArmModel& model);
+  // Replaces the constants of body `body` taken from its inertial (a payload
+  // whose estimate changes: the data is the model's with that inertial).
+  // Throws std::out_of_range for a body outside the chain. Allocates
+  // nothing.
+  void set_body_inertial(int body, const Inertial& inertial);
 
   int dof = 0;
 

@@ -16,6 +16,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -126,10 +127,34 @@ class Law {
   void set_payload_estimate(const PayloadParameters& estimate);
   void set_known_payload(const PayloadParameters& known);
   // One step of the adaptation law over `period` at the q, qd of the last
-  // torque() (ir::GravityAdaptation):
-  //   theta <- Proj(theta - period Gamma Y^T (qd + lambda grad phi)).
-  // Does nothing unless the task's gravity is adaptive. Allocates nothing.
+  // torque() (ir::GravityAdaptation, docs/adaptive_gravity.md):
+  //   theta <- Proj(theta - period (Gamma Y^T (qd + lambda grad phi)
+  //                 + rho s (Y^T Y + eps I)^-1 Y^T M d)),
+  // the gradient law plus the prediction error: M d is the weight error the
+  // plant's measured acceleration shows (observe()), rho the identification
+  // rate, s = 1 / (1 + (|qd|_inf / v)^2 + (|a|_inf kIdentificationTime /
+  // v)^2) its fade where the arm moves (v the identification speed) or is
+  // driven to accelerate (a, the model's acceleration for the command), eps
+  // 1e-3 of Y^T Y's mean eigenvalue. Does nothing unless the task's gravity
+  // is adaptive. Allocates nothing.
   void adapt(const Eigen::Ref<const Eigen::VectorXd>& qd, double period);
+  // ---- The plant's acceleration, measured (adaptive laws) ----
+  // The law's model of the plant is the arm plus the payload it estimates:
+  // its weight Y theta_hat and the inertia of its mass at its estimated
+  // centre. At a control sample at time t, before torque(): the plant's
+  // acceleration over the last `period`, (qd - qd_last) / period, less what
+  // the model predicted for the command held over it, low-passed over
+  // kObserverTime, is the disturbance d: what the payload's error (and
+  // anything else unmodelled) does to the arm. The adaptation fits the
+  // estimate to M d, and the limit governor bends the command for the
+  // plant's acceleration, the model's plus d. Without a sample `period`
+  // earlier (the first, or after another law drove) nothing is measured.
+  // Does nothing unless the task's gravity is adaptive. Allocates nothing.
+  void observe(double t, const Eigen::Ref<const Eigen::VectorXd>& qd,
+               double period);
+  const Eigen::VectorXd& disturbance() const { return observer_.disturbance; }
+  static constexpr double kObserverTime = 0.01;        // s
+  static constexpr double kIdentificationTime = 0.05;  // s
   // Y(q) at the last torque() (zero before the first and when the law
   // has no payload term).
   const Eigen::MatrixXd& payload_regressor() const { return regressor_; }
@@ -246,6 +271,9 @@ class Law {
   // The governor's bend of torque_ (govern_limits).
   void govern(const Eigen::Ref<const Eigen::VectorXd>& q,
               const Eigen::Ref<const Eigen::VectorXd>& qd);
+  // plant_ at (q, qd), for an adaptive law (see observe()).
+  void model_plant(const Eigen::Ref<const Eigen::VectorXd>& q,
+                   const Eigen::Ref<const Eigen::VectorXd>& qd);
   // The goal term `term` as the online updates find it: its kind and index
   // in joint_goals_, point_goals_ or orientation_goals_.
   enum class GoalKind { kJoint, kPoint, kOrientation };
@@ -293,6 +321,24 @@ class Law {
   PayloadParameters known_ = PayloadParameters::Zero();
   Eigen::MatrixXd regressor_, tip_jacobian_;
   Eigen::VectorXd adapt_signal_, compensation_;
+  // An adaptive law's model of the plant at the last torque()
+  // (model_plant): the arm's data with the estimated mass as a point at its
+  // estimated centre on the tip body (the tip body's own inertial kept in
+  // `tip`), its mass matrix and factor, and the bias C qd + g + Y theta_hat.
+  struct PlantModel {
+    PlantModel() { factor.compute(Eigen::MatrixXd()); }  // see Governor
+    std::optional<ArmData> data;
+    Inertial tip;
+    Eigen::MatrixXd mass;
+    Eigen::VectorXd bias;
+    Eigen::LLT<Eigen::MatrixXd> factor;
+  } plant_;
+  // observe(): the last sample's time and qd, the model's acceleration for
+  // the command sent then, the disturbance d and M d.
+  struct Observer {
+    double time = -1.0;
+    Eigen::VectorXd qd, expected, disturbance, weight_error;
+  } observer_;
 
   // Per-body force and moment (about the base origin), base frame.
   std::vector<Eigen::Vector3d> body_force_, body_moment_;
@@ -312,6 +358,7 @@ class Law {
     Eigen::VectorXd velocity, acceleration, lower, upper;
     Eigen::VectorXd predicted, allowed, low, high, bias, command, rhs;
     Eigen::VectorXd payload;  // Y(q) theta_known: the known payload's weight
+                              // (an adaptive law: plant_.bias holds it all)
     Eigen::MatrixXd system;   // M with the held joints' rows made identity
     Eigen::LLT<Eigen::MatrixXd> cholesky;
     std::vector<bool> held;
