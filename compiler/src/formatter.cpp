@@ -199,6 +199,7 @@ std::string format_task_stmt(const ast::TaskStmt& stmt) {
       if (g.adaptive) {
         std::string out = "gravity adaptive";
         if (g.rate) out += " rate " + format_quantity(*g.rate);
+        if (g.identify) out += " identify " + format_quantity(*g.identify);
         if (g.bound) out += " bound " + format_quantity(*g.bound);
         return out;
       }

@@ -77,6 +77,7 @@ const std::vector<Keyword>& keywords() {
       {"none", K::kClause},
       {"adaptive", K::kClause},
       {"rate", K::kClause},
+      {"identify", K::kClause},
       {"bound", K::kClause},
       // Sequences.
       {"grasp", K::kClause},

@@ -578,6 +578,8 @@ ir::Task build_task(const LowerState& s, const ast::TaskDecl& decl) {
                           : gravity.compensate ? ir::GravityMode::kCompensate
                                                : ir::GravityMode::kNone;
               if (gravity.rate) t.adaptation.rate = gravity.rate->si();
+              if (gravity.identify)
+                t.adaptation.identification_rate = gravity.identify->si();
               if (gravity.bound) t.adaptation.mass_bound = gravity.bound->si();
               t.adaptation.loc = loc(s, gravity.range);
             },

@@ -824,8 +824,9 @@ class Parser {
   }
 
   // gravity = "gravity" ( "compensate" | "none"
-  //                     | "adaptive" [ "rate" quantity ] [ "bound" quantity ] )
-  //                     ;
+  //                     | "adaptive" [ "rate" quantity ] [ "identify" quantity
+  //                     ]
+  //                                  [ "bound" quantity ] ) ;
   ast::GravityMode parse_gravity() {
     const ast::SourceLoc begin = advance().range.begin;
     ast::GravityMode mode;
@@ -837,6 +838,10 @@ class Parser {
       if (at_word("rate")) {
         advance();
         mode.rate = parse_quantity();
+      }
+      if (at_word("identify")) {
+        advance();
+        mode.identify = parse_quantity();
       }
       if (at_word("bound")) {
         advance();

@@ -211,6 +211,13 @@ void Checker::check_stmt(TaskContext& t, const ast::GravityMode& gravity) {
       quantity_ok(*gravity.rate, Dimension::kNone, "the adaptation rate")) {
     positive(*gravity.rate, "the adaptation rate");
   }
+  if (gravity.identify &&
+      quantity_ok(*gravity.identify, Dimension::kNone,
+                  "the identification rate") &&
+      gravity.identify->si() < 0.0) {
+    d_.report(DK::kNegative, gravity.identify->range, "the identification rate",
+              show(*gravity.identify));
+  }
   if (gravity.bound &&
       quantity_ok(*gravity.bound, Dimension::kMass, "the payload mass bound")) {
     positive(*gravity.bound, "the payload mass bound");

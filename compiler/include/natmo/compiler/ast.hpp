@@ -304,12 +304,13 @@ struct Damping {
 };
 
 // `gravity compensate` | `gravity none` | `gravity adaptive [rate G]
-// [bound M kg]`
+// [identify R] [bound M kg]`
 struct GravityMode {
   bool compensate = true;
   bool adaptive = false;  // compensates, and estimates a tip payload online
-  std::optional<Quantity> rate;   // adaptive: the adaptation rate Gamma
-  std::optional<Quantity> bound;  // adaptive: the largest payload mass
+  std::optional<Quantity> rate;      // adaptive: the gradient law's Gamma
+  std::optional<Quantity> identify;  // adaptive: the prediction error's rate
+  std::optional<Quantity> bound;     // adaptive: the largest payload mass
   SourceRange range;
 };
 
