@@ -898,3 +898,33 @@ TEST_CASE(
   law.observe(205 * period, qd + Eigen::VectorXd::Ones(n), period);
   CHECK(law.disturbance() == kept);
 }
+
+TEST_CASE(
+    "the governor lets the goal's pull take back an arm that drifts by a hair") {
+  // A step that starts where the last one ended: the arm is at rest but for
+  // a residual drift of 1e-4 rad/s away from the new goal, 0.5 rad away.
+  // Bent to the limits, the pull still takes energy out over the period
+  // (the drift is far below what one period at the limits changes), so the
+  // governor must not trade it for a brake: with the brake alone the arm is
+  // held where it is, sample after sample.
+  const PandaHold hold;
+  const natmo::ArmModel& model = hold.model;
+  const int n = model.dof();
+  const Eigen::VectorXd q =
+      hold.goal + Eigen::VectorXd::Constant(n, 0.5 / std::sqrt(n));
+  natmo::ir::Task task = hold.task;
+  task.terms.back().potential.stiffness *= 5.0;  // stiff: the bend binds
+  natmo::Law law(model, task);
+  law.govern_limits(1e-3, 0.99);
+  const Eigen::VectorXd away = (q - hold.goal).normalized();
+  for (const double drift : {1e-4, -1e-4}) {
+    const Eigen::VectorXd qd = drift * away;
+    const Eigen::VectorXd tau = law.torque(q, qd);
+    REQUIRE(law.governed());
+    natmo::ArmData data(model);
+    const Eigen::VectorXd a =
+        natmo::forward_dynamics_crba(model, data, q, qd, tau);
+    INFO("drift " << drift << ": acceleration " << a.transpose());
+    CHECK(-away.dot(a) > 1.0);  // towards the goal, at the limits' scale
+  }
+}

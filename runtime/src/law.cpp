@@ -783,6 +783,20 @@ void Law::govern(const Eigen::Ref<const Eigen::VectorXd>& q,
   g.rhs.noalias() = mass * qd;
   const double kinetic2 = qd.dot(g.rhs);
   if (rest + drive <= 0.0 || !(kinetic2 > 0.0)) return;
+  // At rest to within one period at the braking limits (step 1), dE/dt is of
+  // the order of qd and what the period adds is of second order, where the
+  // bent drive takes energy out (it is the goal's pull, scaled): braking
+  // there would hold an arm that drifts by a hair, sample after sample,
+  // instead of letting the pull take it back.
+  // (A joint with neither an acceleration nor an effort limit never rests
+  // in this sense: the rule stays.)
+  bool resting = true;
+  for (int j = 0; j < dof_; ++j) {
+    const double brake =
+        std::min(g.acceleration[j], 0.5 * effort_limit_[j] / mass(j, j));
+    resting = resting && brake < kNoLimit && std::abs(qd[j]) < brake * g.period;
+  }
+  if (resting) return;
   auto fits = [&](double sigma, double lambda) {
     for (int j = 0; j < dof_; ++j) {
       const double a = sigma * fit * g.allowed[j] - lambda * qd[j];

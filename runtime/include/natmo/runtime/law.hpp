@@ -110,7 +110,9 @@ class Law {
   // reference brings energy in by design): where it would, the drive is
   // scaled back and every joint braked along -qd, within the acceleration
   // limits (at them, when a fast approach to a barrier leaves no room to take
-  // all of the excess out). A joint without
+  // all of the excess out); an arm at rest to within one period at those
+  // limits is not braked for it (what the period adds is then of second
+  // order, and the bent pull takes it out). A joint without
   // a published limit is not bent for it. Throws std::invalid_argument
   // unless the period is positive and the fraction in (0, 1]. Allocates
   // only here.
