@@ -855,12 +855,13 @@ TEST_CASE(
 }
 
 TEST_CASE(
-    "an adaptive law measures what its model lacks: the plant's acceleration less the model's") {
+    "an adaptive law measures what its model lacks: its inverse dynamics less the command") {
   // The plant carries 2 kg the law does not know. Held at one pose, the arm
   // is driven by the law's command sample after sample (zero-order hold,
-  // one Euler step of the plant per period): the disturbance observe()
-  // low-passes tends to the plant's acceleration less the model's for the
-  // command sent, and the governor's prediction is the plant's.
+  // one Euler step of the plant per period): the prediction error observe()
+  // measures, the model's inverse dynamics at the period's midpoint less the
+  // command held, is minus the payload's torque there, and so is its
+  // low-passed form after many periods.
   const PandaHold hold;
   const natmo::ArmModel& model = hold.model;
   const int n = model.dof();
@@ -878,25 +879,151 @@ TEST_CASE(
   Eigen::VectorXd qd = Eigen::VectorXd::Zero(n);
   Eigen::VectorXd truth = Eigen::VectorXd::Zero(n);
   for (int k = 0; k < 200; ++k) {
-    law.observe(k * period, qd, period);
+    law.observe(k * period, goal, qd, period);
     const Eigen::VectorXd tau = law.torque(goal, qd);
     const Eigen::VectorXd a =
         natmo::forward_dynamics_crba(plant, plant_data, goal, qd, tau);
-    const Eigen::VectorXd a_model =
-        natmo::forward_dynamics_crba(model, model_data, goal, qd, tau);
-    truth = a - a_model;
+    const Eigen::VectorXd qd_mid = qd + 0.5 * period * a;
+    truth = natmo::rnea(model, model_data, goal, qd_mid, a) -
+            natmo::rnea(plant, plant_data, goal, qd_mid, a);
     qd += period * a;
   }
-  law.observe(200 * period, qd, period);
-  INFO("disturbance " << law.disturbance().transpose() << ", truth "
-                      << truth.transpose());
-  CHECK((law.disturbance() - truth).norm() <= 0.02 * truth.norm());
+  law.observe(200 * period, goal, qd, period);
+  INFO("error " << law.prediction_error().transpose() << ", truth "
+                << truth.transpose());
+  CHECK((law.prediction_error() - truth).norm() <= 0.02 * truth.norm());
+  CHECK((law.filtered_prediction_error() - truth).norm() <=
+        0.02 * truth.norm());
   CHECK(truth.norm() > 1.0);  // the payload does show
   // A sample that is not one period after the last measures nothing.
-  const Eigen::VectorXd kept = law.disturbance();
+  const Eigen::VectorXd kept = law.prediction_error();
   law.torque(goal, qd);
-  law.observe(205 * period, qd + Eigen::VectorXd::Ones(n), period);
-  CHECK(law.disturbance() == kept);
+  law.observe(205 * period, goal, qd + Eigen::VectorXd::Ones(n), period);
+  CHECK(law.prediction_error() == kept);
+}
+
+TEST_CASE("the projection onto the physical payloads is the nearest point") {
+  // The set is 0 <= m <= M, |h| <= b m (h = m c): inside, a point stays;
+  // outside, its projection p is in the set and no point z of the set is
+  // nearer, (x - p) . (z - p) <= 0 (the variational inequality).
+  const double big = 20.0, b = 0.3;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  auto inside = [&](const natmo::PayloadParameters& t) {
+    return t[0] >= -1e-12 && t[0] <= big + 1e-12 &&
+           t.tail<3>().norm() <= b * t[0] + 1e-12;
+  };
+  auto random_inside = [&]() {
+    natmo::PayloadParameters z;
+    do {
+      z << big * 0.5 * (1.0 + unit(rng)), b * big * unit(rng),
+          b * big * unit(rng), b * big * unit(rng);
+    } while (!inside(z));
+    return z;
+  };
+  int moved = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    natmo::PayloadParameters x;
+    x << 30.0 * unit(rng), 10.0 * unit(rng), 10.0 * unit(rng), 10.0 * unit(rng);
+    natmo::PayloadParameters p = x;
+    natmo::project_onto_payloads(p, big, b);
+    REQUIRE(inside(p));
+    if (inside(x)) {
+      CHECK(p == x);
+      continue;
+    }
+    ++moved;
+    for (int k = 0; k < 5; ++k) {
+      const natmo::PayloadParameters z = random_inside();
+      CHECK((x - p).dot(z - p) <= 1e-9 * (1.0 + (x - p).norm()));
+    }
+  }
+  CHECK(moved > 1000);
+  // The cases by name: a first moment without a mass goes to zero, a mass
+  // beyond the bound to it, a centre beyond its bound onto the cone.
+  natmo::PayloadParameters t;
+  t << 0.0, 0.0, 0.0, 0.5;
+  natmo::project_onto_payloads(t, big, b);
+  CHECK(t.norm() <= 0.5 * b / std::sqrt(1.0 + b * b) + 1e-12);
+  t << 25.0, 0.0, 0.0, 1.0;
+  natmo::project_onto_payloads(t, big, b);
+  CHECK(t[0] == big);
+  CHECK(t[3] == 1.0);
+  t << 2.0, 0.0, 0.0, 2.0;
+  natmo::project_onto_payloads(t, big, b);
+  CHECK(std::abs(t[3] - b * t[0]) <= 1e-12);
+}
+
+TEST_CASE(
+    "the payload's dynamics regressor: W is the inverse dynamics' derivative in theta") {
+  // Against central differences of the inverse dynamics of the arm with a
+  // payload centred at the tip origin (where the second moment W takes is
+  // the payload's), at random states; at rest W is the gravity regressor.
+  const std::string robot =
+      GENERATE(as<std::string>{}, "panda", "iiwa14", "ur5e", "planar3r");
+  const natmo::ArmModel model = natmo::builtin_robot(robot);
+  const int n = model.dof();
+  natmo::ArmData data(model), reference_data(model);
+  const natmo::Inertial tip =
+      model.joints[model.frames[model.tip_frame].body].inertial;
+  Eigen::MatrixXd w(n, natmo::kPayloadParameters),
+      y(n, natmo::kPayloadParameters), jacobian(6, n);
+  Eigen::VectorXd torque(n);
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const double m0 = 1.5, delta = 1e-4;
+  auto inverse_dynamics = [&](double m, const Eigen::Vector3d& h,
+                              const Eigen::VectorXd& q,
+                              const Eigen::VectorXd& qd,
+                              const Eigen::VectorXd& qdd) {
+    natmo::Payload p;
+    p.mass = m;
+    p.com = h / m;
+    const natmo::ArmModel carrying = natmo::with_payload(model, p);
+    natmo::ArmData carrying_data(carrying);
+    return Eigen::VectorXd(natmo::rnea(carrying, carrying_data, q, qd, qdd));
+  };
+  for (int trial = 0; trial < 5; ++trial) {
+    const Eigen::VectorXd q = random_q(model, rng);
+    Eigen::VectorXd qd(n), qdd(n);
+    for (int j = 0; j < n; ++j) {
+      qd[j] = 2.0 * unit(rng);
+      qdd[j] = 10.0 * unit(rng);
+    }
+    natmo::payload_dynamics_regressor(model, data, tip, q, qd, qdd, torque, w);
+    const Eigen::VectorXd bare = natmo::rnea(model, reference_data, q, qd, qdd);
+    CHECK((torque - bare).norm() <= 1e-12 * (1.0 + bare.norm()));
+    const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+    const Eigen::VectorXd dm =
+        (inverse_dynamics(m0 + delta, zero, q, qd, qdd) -
+         inverse_dynamics(m0 - delta, zero, q, qd, qdd)) /
+        (2.0 * delta);
+    CHECK((w.col(0) - dm).norm() <= 1e-6 * (1.0 + dm.norm()));
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d h = delta * Eigen::Vector3d::Unit(k);
+      const Eigen::VectorXd dh = (inverse_dynamics(m0, h, q, qd, qdd) -
+                                  inverse_dynamics(m0, -h, q, qd, qdd)) /
+                                 (2.0 * delta);
+      INFO(robot << " column " << 1 + k << ": " << w.col(1 + k).transpose()
+                 << " against " << dh.transpose());
+      CHECK((w.col(1 + k) - dh).norm() <= 1e-6 * (1.0 + dh.norm()));
+    }
+    // The data's tip is as it was.
+    CHECK((natmo::rnea(model, data, q, qd, qdd) - bare).norm() <=
+          1e-12 * (1.0 + bare.norm()));
+    const Eigen::VectorXd none = Eigen::VectorXd::Zero(n);
+    natmo::payload_dynamics_regressor(model, data, tip, q, none, none, torque,
+                                      w);
+    natmo::forward_kinematics(model, reference_data, q);
+    natmo::payload_gravity_regressor(model, reference_data, jacobian, y);
+    CHECK((w - y).norm() <= 1e-9 * (1.0 + y.norm()));
+  }
+  Eigen::MatrixXd wrong(n, 3);
+  CHECK_THROWS_AS(
+      natmo::payload_dynamics_regressor(
+          model, data, tip, Eigen::VectorXd::Zero(n), Eigen::VectorXd::Zero(n),
+          Eigen::VectorXd::Zero(n), torque, wrong),
+      std::invalid_argument);
 }
 
 TEST_CASE(

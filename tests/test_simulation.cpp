@@ -508,8 +508,9 @@ TEST_CASE("plant options: payload, friction, quantisation, noise, delay") {
   }
   SECTION("adaptive gravity weighs an unknown payload at rest") {
     // Holding its pose, the arm sags under 2 kg the law does not know; the
-    // plant's measured acceleration shows the weight error M d = Y theta~,
-    // which the estimate fits at the identification rate (20 /s): within
+    // prediction error shows the estimate's error, e = W theta~ (Y theta~,
+    // the weight error, where the arm is slow), which the estimate fits at
+    // the identification rate (20 /s): within
     // 1.5 s the estimate's gravity torque is the payload's within 1 %.
     // The gradient law alone (identification rate 0) at the same rate has
     // barely started.

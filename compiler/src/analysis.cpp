@@ -434,15 +434,14 @@ void Analysis::adaptation() {
   if (!adaptive) return;
   const ir::GravityAdaptation& a = task.adaptation;
   std::string message = fmt::format(
-      "`gravity adaptive`: the law compensates the arm's gravity and estimates a tip payload's, theta = [m, m c], by theta' = -G Y(q)^T (qd + lambda grad phi) with G = {:.4g}, lambda = {:.4g} rad/(N m s), projected onto 0 <= m <= {:.4g} kg, |m c| <= {:.4g} kg m per axis. With the estimate's error as a state, V = E + lambda grad phi^T M qd + 1/2 theta~^T G^-1 theta~ does not rise near rest when lambda is small enough; then qd -> 0, grad phi -> 0 and Y(q*) theta~ -> 0: the goal is reached with the payload's gravity torque there matched (theta itself only along the directions Y(q*) sees)",
-      a.rate, a.position_gain, a.mass_bound, a.mass_bound * a.com_bound);
+      "`gravity adaptive`: the law compensates the arm's gravity and estimates a tip payload's, theta = [m, m c], by theta' = -G Y(q)^T (qd + lambda grad phi) with G = {:.4g}, lambda = {:.4g} rad/(N m s), projected onto the payloads of 0 <= m <= {:.4g} kg with the centre within |c| <= {:.4g} m of the tip. With the estimate's error as a state, V = E + lambda grad phi^T M qd + 1/2 theta~^T G^-1 theta~ does not rise near rest when lambda is small enough; then qd -> 0, grad phi -> 0 and Y(q*) theta~ -> 0: the goal is reached with the payload's gravity torque there matched (theta itself only along the directions Y(q*) sees)",
+      a.rate, a.position_gain, a.mass_bound, a.com_bound);
   if (a.identification_rate > 0.0) {
-    // The prediction-error term only adds -rho s theta~^T G^-1 (Y^T Y +
-    // eps)^-1 Y^T Y theta~ <= 0 to dV/dt where M d = Y theta~.
+    // The prediction-error term only adds -rho theta~^T G^-1 (W^T W +
+    // eps)^-1 W^T W theta~ <= 0 to dV/dt where e = W theta~.
     message += fmt::format(
-        "; besides, the plant's measured acceleration shows the weight error M d = Y theta~ (where the arm is slow and the model's inertia right), which the estimate fits at rho = {:.4g} /s in every direction Y sees (faded above {:.4g} rad/s): that term only adds -rho theta~^T G^-1 (Y^T Y + eps I)^-1 Y^T Y theta~ <= 0 to dV/dt, {:.3g} per control period",
-        a.identification_rate, a.identification_speed,
-        a.identification_rate * options.control_period);
+        "; besides, the model's inverse dynamics against the plant's measured motion show the error e = W theta~ (W the payload's dynamics regressor: its weight, inertia and Coriolis terms, so motion shows the COM's height along gravity that the weight at one pose hides), which the estimate fits at rho = {:.4g} /s in every direction W sees: that term only adds -rho theta~^T G^-1 (W^T W + eps I)^-1 W^T W theta~ <= 0 to dV/dt, {:.3g} per control period",
+        a.identification_rate, a.identification_rate * options.control_period);
     if (a.identification_rate * options.control_period >= 1.0) {
       message += " (NOT below 1: the sampled fit overshoots)";
     }

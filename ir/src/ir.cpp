@@ -315,10 +315,9 @@ std::vector<std::string> validate(const Program& program) {
       if (!positive(a.rate) || !(a.position_gain >= 0.0) ||
           !std::isfinite(a.position_gain) || !positive(a.mass_bound) ||
           !positive(a.com_bound) || !(a.identification_rate >= 0.0) ||
-          !std::isfinite(a.identification_rate) ||
-          !positive(a.identification_speed)) {
+          !std::isfinite(a.identification_rate)) {
         out.push_back(fmt::format(
-            "{}: gravity adaptive needs a positive rate, mass and COM bound and identification speed, and a position gain and identification rate >= 0",
+            "{}: gravity adaptive needs a positive rate, mass and COM bound, and a position gain and identification rate >= 0",
             t));
       }
     }

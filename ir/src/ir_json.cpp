@@ -279,7 +279,6 @@ json task_json(const Task& t) {
                           {"mass_bound", a.mass_bound},
                           {"com_bound", a.com_bound},
                           {"identification_rate", a.identification_rate},
-                          {"identification_speed", a.identification_speed},
                           {"loc", loc_json(a.loc)}};
   }
   if (t.plant_stops) task["plant_stops"] = {{"loc", loc_json(*t.plant_stops)}};
@@ -753,8 +752,6 @@ Task read_task(const json& j, const std::string& path) {
     t.adaptation.com_bound = get<double>(a, "com_bound", sub);
     t.adaptation.identification_rate =
         get<double>(a, "identification_rate", sub);
-    t.adaptation.identification_speed =
-        get<double>(a, "identification_speed", sub);
     t.adaptation.loc = read_loc(a, "loc", sub);
   }
   if (j.contains("plant_payload")) {

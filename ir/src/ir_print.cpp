@@ -277,9 +277,9 @@ void task_text(const Task& task, int dof, bool with_objects, std::string& out) {
   if (task.gravity == GravityMode::kAdaptive) {
     const GravityAdaptation& a = task.adaptation;
     out += fmt::format(
-        "  adaptation rate {} position_gain {} mass_bound {} com_bound {} identification_rate {} identification_speed {}{}\n",
+        "  adaptation rate {} position_gain {} mass_bound {} com_bound {} identification_rate {}{}\n",
         num(a.rate), num(a.position_gain), num(a.mass_bound), num(a.com_bound),
-        num(a.identification_rate), num(a.identification_speed), at(a.loc));
+        num(a.identification_rate), at(a.loc));
   }
   if (task.plant_payload) {
     const PlantPayload& payload = *task.plant_payload;

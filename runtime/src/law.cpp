@@ -79,10 +79,13 @@ Law::Law(const ArmModel& model, const ir::Task& task)
     plant_.mass = Eigen::MatrixXd::Identity(n, n);
     plant_.bias = Eigen::VectorXd::Zero(n);
     plant_.factor.compute(plant_.mass);
-    observer_.qd = Eigen::VectorXd::Zero(n);
-    observer_.expected = Eigen::VectorXd::Zero(n);
-    observer_.disturbance = Eigen::VectorXd::Zero(n);
-    observer_.weight_error = Eigen::VectorXd::Zero(n);
+    for (Eigen::VectorXd* v :
+         {&observer_.q, &observer_.qd, &observer_.q_mid, &observer_.qd_mid,
+          &observer_.acceleration, &observer_.error, &observer_.filtered,
+          &observer_.fit_error})
+      v->setZero(n);
+    observer_.regressor.setZero(n, kPayloadParameters);
+    observer_.fit_regressor.setZero(n, kPayloadParameters);
   }
   speed_profile_ = task.speed_profile;
   excess_speed_ = Eigen::VectorXd::Zero(n);
@@ -505,59 +508,82 @@ const Eigen::VectorXd& Law::torque(
       saturated_ = true;
     }
   }
-  if (adaptive_) {
-    // What the model expects of the command sent, for observe() at the
-    // next sample (the governor has modelled the plant at this q already).
-    if (!governor_.on) model_plant(q, qd);
-    observer_.expected = torque_ - plant_.bias;
-    plant_.factor.solveInPlace(observer_.expected);
-  }
   return torque_;
 }
 
-void Law::model_plant(const Eigen::Ref<const Eigen::VectorXd>& q,
-                      const Eigen::Ref<const Eigen::VectorXd>& qd) {
-  // The estimated mass as a point at its estimated centre (its rotational
-  // inertia is not estimated); a centre beyond the COM bound is not one yet
-  // (m c / m at a small m), and the point sits at the tip. Its weight in the
-  // bias is Y theta_hat, what the command compensates.
-  const double m = estimate_[0];
+Inertial Law::estimated_tip(PayloadParameters& theta_point) const {
+  // The estimated payload and a known one together as a point at their
+  // centre (the rotational inertia is not estimated); a centre beyond the
+  // COM bound is not one yet (m c / m at a small m), and the point sits at
+  // the tip.
+  const PayloadParameters payload = estimate_ + known_;
+  const double m = payload[0];
   const Frame& tip = model_.frames[model_.tip_frame];
   Inertial point;
   if (m > 1e-6) {
     point.mass = m;
-    point.com = estimate_.tail<3>() / m;
+    point.com = payload.tail<3>() / m;
     if (point.com.norm() > adaptation_.com_bound) point.com.setZero();
   }
-  ArmData& data = *plant_.data;
-  data.set_body_inertial(
-      tip.body, point.mass > 0.0 ? plant_.tip + point.transformed(tip.placement)
-                                 : plant_.tip);
-  forward_dynamics_crba(model_, data, q, qd, torque_);
-  plant_.mass = data.mass_matrix;
-  PayloadParameters theta_point;
   theta_point[0] = point.mass;
   theta_point.tail<3>() = point.mass * point.com;
-  plant_.bias = data.nonlinear;
+  return point.mass > 0.0 ? plant_.tip + point.transformed(tip.placement)
+                          : plant_.tip;
+}
+
+void Law::model_plant(const Eigen::Ref<const Eigen::VectorXd>& q,
+                      const Eigen::Ref<const Eigen::VectorXd>& qd) {
+  // The point's weight in the bias is Y theta_hat, what the command
+  // compensates.
+  PayloadParameters theta_point;
+  ArmData& data = *plant_.data;
+  data.set_body_inertial(model_.frames[model_.tip_frame].body,
+                         estimated_tip(theta_point));
+  plant_.mass = mass_matrix(model_, data, q);
+  plant_.bias = nonlinear_effects(model_, data, q, qd);
   plant_.bias.noalias() += regressor_ * (estimate_ + known_ - theta_point);
   plant_.factor.compute(plant_.mass);
 }
 
-void Law::observe(double t, const Eigen::Ref<const Eigen::VectorXd>& qd,
-                  double period) {
+void Law::observe(double t, const Eigen::Ref<const Eigen::VectorXd>& q,
+                  const Eigen::Ref<const Eigen::VectorXd>& qd, double period) {
   if (!adaptive_) return;
-  if (qd.size() != dof_) {
-    throw std::invalid_argument(fmt::format(
-        "Law::observe: qd has {} values, expected {}", qd.size(), dof_));
+  if (q.size() != dof_ || qd.size() != dof_) {
+    throw std::invalid_argument(
+        fmt::format("Law::observe: q has {} and qd {} values, expected {}",
+                    q.size(), qd.size(), dof_));
   }
   Observer& o = observer_;
   if (o.time >= 0.0 && period > 0.0 &&
       std::abs(t - o.time - period) <= 1e-6 * period) {
+    // At the midpoint the mean acceleration is the plant's to second order
+    // in the period (the zero-order hold's first-order term cancels), so e
+    // holds what the model lacks, not the hold's error.
+    o.q_mid = 0.5 * (o.q + q);
+    o.qd_mid = 0.5 * (o.qd + qd);
+    o.acceleration = (qd - o.qd) / period;
+    PayloadParameters theta_point;
+    payload_dynamics_regressor(model_, *plant_.data, estimated_tip(theta_point),
+                               o.q_mid, o.qd_mid, o.acceleration, o.error,
+                               o.regressor);
+    // Less the command held (torque_, the last sent); the payload's weight
+    // beyond its point (m c at a small m) is in the command's compensation
+    // and the model's too.
+    o.error -= torque_;
+    o.error.noalias() += regressor_ * (estimate_ + known_ - theta_point);
     const double smoothing = period / (period + kObserverTime);
-    o.disturbance +=
-        smoothing * ((qd - o.qd) / period - o.expected - o.disturbance);
+    o.filtered += smoothing * (o.error - o.filtered);
+    // For the fit both sides are low-passed alike, so that e = W theta~
+    // still holds for a steady estimate while the noise of the measured
+    // acceleration, which W and e share, is averaged before they meet in
+    // W^T e (their product's mean would otherwise drift the estimate).
+    const double fit_smoothing = period / (period + kIdentificationTime);
+    o.fit_error += fit_smoothing * (o.error - o.fit_error);
+    o.fit_regressor += fit_smoothing * (o.regressor - o.fit_regressor);
+    o.fresh = true;
   }
   o.time = t;
+  o.q = q;
   o.qd = qd;
 }
 
@@ -578,36 +604,25 @@ void Law::adapt(const Eigen::Ref<const Eigen::VectorXd>& qd, double period) {
   adapt_signal_ = qd + adaptation_.position_gain * gradient_;
   estimate_.noalias() -=
       (period * adaptation_.rate) * (regressor_.transpose() * adapt_signal_);
-  // The prediction error: M d = Y theta~ where the arm is slow (the
-  // payload's inertia and Coriolis terms are small there), fitted as a
-  // damped least-squares step so that every direction Y sees converges at
-  // the identification rate, the others untouched.
-  if (adaptation_.identification_rate > 0.0) {
-    observer_.weight_error.noalias() = plant_.mass * observer_.disturbance;
+  // The prediction error e = W theta~ (observe(), low-passed), fitted
+  // as a damped least-squares step so that every direction W sees converges
+  // at the identification rate, the others untouched. W has the payload's
+  // inertia and Coriolis terms, so motion shows what the weight at one pose
+  // does not (the centre's height along gravity).
+  if (adaptation_.identification_rate > 0.0 && observer_.fresh) {
+    const Eigen::MatrixXd& w = observer_.fit_regressor;
     Eigen::Matrix4d gram;
-    gram.noalias() = regressor_.transpose() * regressor_;
+    gram.noalias() = w.transpose() * w;
     const double ridge = 1e-3 * gram.trace() / 4.0 + 1e-12;
     gram.diagonal().array() += ridge;
     PayloadParameters seen;
-    seen.noalias() = regressor_.transpose() * observer_.weight_error;
-    // Faded where the arm moves or is driven to accelerate: the payload's
-    // inertia and Coriolis terms, which the model has only as well as the
-    // estimate, show in M d there too.
-    const double v = adaptation_.identification_speed;
-    const double speed = qd.cwiseAbs().maxCoeff() / v;
-    const double drive =
-        observer_.expected.cwiseAbs().maxCoeff() * kIdentificationTime / v;
-    const double fade = 1.0 / (1.0 + speed * speed + drive * drive);
-    estimate_.noalias() -= (period * adaptation_.identification_rate * fade) *
-                           gram.ldlt().solve(seen);
+    seen.noalias() = w.transpose() * observer_.fit_error;
+    estimate_.noalias() -=
+        (period * adaptation_.identification_rate) * gram.ldlt().solve(seen);
   }
-  // Projection onto the box of physical payloads (a convex set holding the
-  // true one, so that the estimate error's norm does not grow by it).
-  const double m_max = adaptation_.mass_bound;
-  estimate_[0] = std::clamp(estimate_[0], 0.0, m_max);
-  const double moment_max = m_max * adaptation_.com_bound;
-  for (int k = 1; k < kPayloadParameters; ++k)
-    estimate_[k] = std::clamp(estimate_[k], -moment_max, moment_max);
+  observer_.fresh = false;
+  project_onto_payloads(estimate_, adaptation_.mass_bound,
+                        adaptation_.com_bound);
 }
 
 void Law::govern_limits(double control_period, double fraction) {
@@ -659,16 +674,14 @@ void Law::govern(const Eigen::Ref<const Eigen::VectorXd>& q,
   // A known payload's compensation is the plant's weight, not a drive:
   // b = C qd + g + Y theta_known.
   // An adaptive law's model is the arm with its estimate, whose weight is
-  // the plant's too, and the measured disturbance d (observe()) is added:
-  // the bias becomes b - M d.
+  // the plant's too, less the prediction error measured (observe()): the
+  // bias becomes b - e, low-passed.
   if (adaptive_) {
     model_plant(q, qd);
     g.payload.noalias() = regressor_ * (estimate_ + known_);
-    g.predicted = torque_ - plant_.bias;
+    g.bias = plant_.bias - observer_.filtered;
+    g.predicted = torque_ - g.bias;
     plant_.factor.solveInPlace(g.predicted);
-    g.bias = plant_.bias;
-    g.predicted += observer_.disturbance;
-    g.bias.noalias() -= plant_.mass * observer_.disturbance;
   } else {
     const bool payload = compensate_gravity_ && !known_.isZero(0.0);
     if (payload) {

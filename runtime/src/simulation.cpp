@@ -1070,7 +1070,9 @@ void RunLoop::control_sample() {
   const Eigen::VectorXd& qd_sensed = sensing_exact ? s_.qd : s_.sensors.qd();
   // The plant's response to the command held since the last sample (an
   // adaptive law measures it); not with a command at every RK4 stage.
-  if (!o_.continuous_control) law().observe(t_, qd_sensed, period);
+  if (!o_.continuous_control) {
+    law().observe(t_, sensing_exact ? s_.q : s_.sensors.q(), qd_sensed, period);
+  }
   if (sensing_exact) {
     s_.tau_hold = law().torque(s_.q, s_.qd);
   } else {

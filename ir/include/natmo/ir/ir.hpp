@@ -335,20 +335,18 @@ struct SpeedProfile {
 // gravity and estimates a tip payload's, theta = [m, m c] (natmo::
 // payload_gravity_regressor), online by the gradient law
 //   theta_hat' = -rate Y(q)^T (qd + position_gain grad phi(q)),
-// projected onto 0 <= m <= mass_bound, |m c_k| <= mass_bound com_bound
+// projected onto 0 <= m <= mass_bound, |c| <= com_bound
 // (docs/adaptive_gravity.md says what it guarantees and when).
 struct GravityAdaptation {
-  double rate = 0.001;          // Gamma [kg^2 s / (N m)] (times identity)
+  double rate = 1e-5;           // Gamma [kg^2 s / (N m)] (times identity)
   double position_gain = 0.03;  // lambda [rad / (N m s)]
   double mass_bound = 20.0;     // kg
   double com_bound = 0.3;       // m
-  // The prediction-error term (Law::adapt): the weight error the plant's
-  // measured acceleration shows, fitted at identification_rate [1/s] in
-  // every direction the regressor sees, and faded out above
-  // identification_speed [rad/s] (the payload's Coriolis and rotational
-  // inertia, which the model lacks, show there too).
+  // The prediction-error term (Law::adapt): the error of the model's
+  // inverse dynamics against the plant's measured motion, fitted at
+  // identification_rate [1/s] in every direction the payload's dynamics
+  // regressor sees.
   double identification_rate = 20.0;
-  double identification_speed = 0.5;
   SourceLoc loc;
 };
 

@@ -43,4 +43,29 @@ void payload_gravity_regressor(const ArmModel& model, const ArmData& data,
                                Eigen::Ref<Eigen::MatrixXd> jacobian,
                                Eigen::Ref<Eigen::MatrixXd> regressor);
 
+// The Euclidean projection of theta onto the physical payloads of mass at
+// most `mass_bound` with the centre within `com_bound` of the tip origin:
+// 0 <= m <= mass_bound, |m c| <= com_bound m, a truncated cone (convex, so
+// that a projected estimate is never farther from a payload inside it).
+void project_onto_payloads(PayloadParameters& theta, double mass_bound,
+                           double com_bound);
+
+// The payload in the whole dynamics: W(q, qd, qdd) = d tau / d theta, how
+// the inverse dynamics of the chain as `data` holds it change with a point
+// payload theta at the tip, its second moment taken at the tip origin
+// (exact for a payload centred there; W(q, 0, 0) = Y(q)). The dynamics are
+// linear in a body's inertia, so the columns are differences of inverse
+// dynamics: 1 kg at the tip origin, and 1 kg at +-s along each tip axis.
+// `tip_inertial` is the tip body's inertial as `data` holds it; it is set
+// back on return, and `torque` gets the inverse dynamics with it. Throws
+// std::invalid_argument for wrong sizes or a tip on the fixed base. Does
+// not allocate.
+void payload_dynamics_regressor(const ArmModel& model, ArmData& data,
+                                const Inertial& tip_inertial,
+                                const Eigen::Ref<const Eigen::VectorXd>& q,
+                                const Eigen::Ref<const Eigen::VectorXd>& qd,
+                                const Eigen::Ref<const Eigen::VectorXd>& qdd,
+                                Eigen::Ref<Eigen::VectorXd> torque,
+                                Eigen::Ref<Eigen::MatrixXd> regressor);
+
 }  // namespace natmo

@@ -131,32 +131,37 @@ class Law {
   // One step of the adaptation law over `period` at the q, qd of the last
   // torque() (ir::GravityAdaptation, docs/adaptive_gravity.md):
   //   theta <- Proj(theta - period (Gamma Y^T (qd + lambda grad phi)
-  //                 + rho s (Y^T Y + eps I)^-1 Y^T M d)),
-  // the gradient law plus the prediction error: M d is the weight error the
-  // plant's measured acceleration shows (observe()), rho the identification
-  // rate, s = 1 / (1 + (|qd|_inf / v)^2 + (|a|_inf kIdentificationTime /
-  // v)^2) its fade where the arm moves (v the identification speed) or is
-  // driven to accelerate (a, the model's acceleration for the command), eps
-  // 1e-3 of Y^T Y's mean eigenvalue. Does nothing unless the task's gravity
-  // is adaptive. Allocates nothing.
-  void adapt(const Eigen::Ref<const Eigen::VectorXd>& qd, double period);
-  // ---- The plant's acceleration, measured (adaptive laws) ----
-  // The law's model of the plant is the arm plus the payload it estimates:
-  // its weight Y theta_hat and the inertia of its mass at its estimated
-  // centre. At a control sample at time t, before torque(): the plant's
-  // acceleration over the last `period`, (qd - qd_last) / period, less what
-  // the model predicted for the command held over it, low-passed over
-  // kObserverTime, is the disturbance d: what the payload's error (and
-  // anything else unmodelled) does to the arm. The adaptation fits the
-  // estimate to M d, and the limit governor bends the command for the
-  // plant's acceleration, the model's plus d. Without a sample `period`
-  // earlier (the first, or after another law drove) nothing is measured.
+  //                 + rho (W^T W + eps I)^-1 W^T e)),
+  // the gradient law plus the prediction error e = W theta~ the last
+  // observe() measured, both e and W low-passed over kIdentificationTime,
+  // fitted at the identification rate rho in every direction W sees (eps:
+  // 1e-3 of W^T W's mean eigenvalue). The estimate is then projected onto
+  // the physical payloads within the bounds (natmo::project_onto_payloads).
   // Does nothing unless the task's gravity is adaptive. Allocates nothing.
-  void observe(double t, const Eigen::Ref<const Eigen::VectorXd>& qd,
-               double period);
-  const Eigen::VectorXd& disturbance() const { return observer_.disturbance; }
+  void adapt(const Eigen::Ref<const Eigen::VectorXd>& qd, double period);
+  // ---- The plant's response, measured (adaptive laws) ----
+  // The law's model of the plant is the arm plus the payload it estimates
+  // and a known one: their weight Y (theta_hat + theta_known) and the
+  // inertia of their mass as a point at their centre. At a control sample at
+  // time t, before torque(): over the last `period` the plant went from the
+  // last sample's (q, qd) to this one's under the command held; at the period's
+  // midpoint state and its mean acceleration (qd - qd_last) / period, the
+  // model's inverse dynamics less that command is the prediction error e [N m]:
+  // what the payload's error (and anything else unmodelled) costs, e = W theta~
+  // with W the payload's dynamics regressor (natmo::payload_dynamics_regressor)
+  // there. The adaptation fits the estimate to it, and the limit governor takes
+  // e, low-passed over kObserverTime, from the model's bias. Without a sample
+  // `period` earlier (the first, or after another law drove) nothing is
+  // measured. Does nothing unless the task's gravity is adaptive. Allocates
+  // nothing.
+  void observe(double t, const Eigen::Ref<const Eigen::VectorXd>& q,
+               const Eigen::Ref<const Eigen::VectorXd>& qd, double period);
+  const Eigen::VectorXd& prediction_error() const { return observer_.error; }
+  const Eigen::VectorXd& filtered_prediction_error() const {
+    return observer_.filtered;
+  }
   static constexpr double kObserverTime = 0.01;        // s
-  static constexpr double kIdentificationTime = 0.05;  // s
+  static constexpr double kIdentificationTime = 0.03;  // s
   // Y(q) at the last torque() (zero before the first and when the law
   // has no payload term).
   const Eigen::MatrixXd& payload_regressor() const { return regressor_; }
@@ -276,6 +281,9 @@ class Law {
   // plant_ at (q, qd), for an adaptive law (see observe()).
   void model_plant(const Eigen::Ref<const Eigen::VectorXd>& q,
                    const Eigen::Ref<const Eigen::VectorXd>& qd);
+  // The tip body's inertial with the estimated and known payload as a point
+  // at its centre, and that point's parameters.
+  Inertial estimated_tip(PayloadParameters& theta_point) const;
   // The goal term `term` as the online updates find it: its kind and index
   // in joint_goals_, point_goals_ or orientation_goals_.
   enum class GoalKind { kJoint, kPoint, kOrientation };
@@ -323,10 +331,11 @@ class Law {
   PayloadParameters known_ = PayloadParameters::Zero();
   Eigen::MatrixXd regressor_, tip_jacobian_;
   Eigen::VectorXd adapt_signal_, compensation_;
-  // An adaptive law's model of the plant at the last torque()
-  // (model_plant): the arm's data with the estimated mass as a point at its
-  // estimated centre on the tip body (the tip body's own inertial kept in
-  // `tip`), its mass matrix and factor, and the bias C qd + g + Y theta_hat.
+  // An adaptive law's model of the plant at the last governed torque()
+  // (model_plant): the arm's data with the estimated and known payload as a
+  // point at its centre on the tip body (the tip body's own inertial kept
+  // in `tip`), its mass matrix and factor, and the bias C qd + g +
+  // Y (theta_hat + theta_known).
   struct PlantModel {
     PlantModel() { factor.compute(Eigen::MatrixXd()); }  // see Governor
     std::optional<ArmData> data;
@@ -335,11 +344,16 @@ class Law {
     Eigen::VectorXd bias;
     Eigen::LLT<Eigen::MatrixXd> factor;
   } plant_;
-  // observe(): the last sample's time and qd, the model's acceleration for
-  // the command sent then, the disturbance d and M d.
+  // observe(): the last sample's time and state; the period's midpoint
+  // state and mean acceleration, the prediction error e and the regressor
+  // W, e low-passed for the governor, e and W low-passed for the fit, and
+  // whether adapt() has yet to fit them.
   struct Observer {
     double time = -1.0;
-    Eigen::VectorXd qd, expected, disturbance, weight_error;
+    Eigen::VectorXd q, qd, q_mid, qd_mid, acceleration, error, filtered,
+        fit_error;
+    Eigen::MatrixXd regressor, fit_regressor;
+    bool fresh = false;
   } observer_;
 
   // Per-body force and moment (about the base origin), base frame.
