@@ -15,6 +15,10 @@
 // distances. The scalar potentials (FIRAS, barrier, orientation) are the same
 // formulas from natmo::ir on both sides: what is compared is kinematics,
 // dynamics and geometry. Both are checked to agree to 1e-6 before timing.
+//
+// Besides: one governed control sample of the task without obstacles under
+// `gravity adaptive` (Law::observe, torque, adapt) against the same under
+// `gravity compensate`, the cost of identifying a payload online.
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Core>
@@ -42,6 +46,7 @@
 namespace {
 
 constexpr int kStateCount = 64;      // a power of two: cycled with a mask
+constexpr double kControlPeriod = 1e-3;  // s
 constexpr double kInfluence = 0.10;  // rho0 [m]
 constexpr double kEta = 0.001;       // FIRAS gain
 
@@ -394,7 +399,12 @@ struct LawBench {
         task_without_obstacles(without_obstacles(task)),
         law(model, task),
         law_without_obstacles(model, task_without_obstacles),
+        task_adaptive(adaptive(task_without_obstacles)),
+        governed(model, task_without_obstacles),
+        governed_adaptive(model, task_adaptive),
         peer(model, task) {
+    governed.govern_limits(kControlPeriod, 0.99);
+    governed_adaptive.govern_limits(kControlPeriod, 0.99);
     std::mt19937 rng(2718);
     std::uniform_real_distribution<double> unit(-1.0, 1.0);
     const Eigen::VectorXd ready = ready_pose();
@@ -438,6 +448,11 @@ struct LawBench {
     return worst;
   }
 
+  static natmo::ir::Task adaptive(natmo::ir::Task task) {
+    task.gravity = natmo::ir::GravityMode::kAdaptive;
+    return task;
+  }
+
   static natmo::ir::Task without_obstacles(natmo::ir::Task task) {
     std::erase_if(task.terms, [](const natmo::ir::Term& term) {
       return term.map.kind == natmo::ir::MapKind::kDistance;
@@ -452,6 +467,12 @@ struct LawBench {
   natmo::ir::Task task_without_obstacles;
   natmo::Law law;
   natmo::Law law_without_obstacles;
+  // That task under the limit governor, with gravity compensated and with
+  // gravity adaptive: what one control sample of the adaptive law (its
+  // observation, command and fit) costs against the plain one.
+  natmo::ir::Task task_adaptive;
+  natmo::Law governed;
+  natmo::Law governed_adaptive;
   KdlFclLaw peer;
   std::vector<State> states;
 };
@@ -471,6 +492,34 @@ void bm_law_no_obstacles(benchmark::State& state, LawBench* b) {
   for (auto _ : state) {
     const State& s = b->states[k];
     benchmark::DoNotOptimize(b->law_without_obstacles.torque(s.q, s.qd).data());
+    k = (k + 1) & (kStateCount - 1);
+    benchmark::ClobberMemory();
+  }
+}
+
+void bm_sample_governed(benchmark::State& state, LawBench* b) {
+  int k = 0;
+  for (auto _ : state) {
+    const State& s = b->states[k];
+    benchmark::DoNotOptimize(b->governed.torque(s.q, s.qd).data());
+    k = (k + 1) & (kStateCount - 1);
+    benchmark::ClobberMemory();
+  }
+}
+
+void bm_sample_adaptive(benchmark::State& state, LawBench* b) {
+  // Samples one period apart, so that every observe() measures and every
+  // adapt() fits (the states are not a trajectory: the values are
+  // meaningless, the work is the same).
+  natmo::Law& law = b->governed_adaptive;
+  int k = 0;
+  double t = 0.0;
+  for (auto _ : state) {
+    const State& s = b->states[k];
+    law.observe(t, s.q, s.qd, kControlPeriod);
+    benchmark::DoNotOptimize(law.torque(s.q, s.qd).data());
+    law.adapt(s.qd, kControlPeriod);
+    t += kControlPeriod;
     k = (k + 1) & (kStateCount - 1);
     benchmark::ClobberMemory();
   }
@@ -549,6 +598,12 @@ int main(int argc, char** argv) {
       ->Unit(benchmark::kNanosecond);
   benchmark::RegisterBenchmark("law_torque/kdl_fcl", bm_law_peer, &bench)
       ->Unit(benchmark::kNanosecond);
+  benchmark::RegisterBenchmark("sample_governed/compensate",
+                               bm_sample_governed, &bench)
+      ->Unit(benchmark::kNanosecond);
+  benchmark::RegisterBenchmark("sample_governed/adaptive", bm_sample_adaptive,
+                               &bench)
+      ->Unit(benchmark::kNanosecond);
   // One iteration is a whole 10 s run; a few per repetition suffice.
   benchmark::RegisterBenchmark("simulate_10s/natmo", bm_simulate, &bench)
       ->Unit(benchmark::kMillisecond)
@@ -581,6 +636,14 @@ int main(int argc, char** argv) {
     std::printf("%-14s %9.0f ns %12s %9s %10s  %s\n", "  no obstacles",
                 *bare_ns, "-", "-", "-",
                 "(the same law without its 590 obstacle terms)");
+  }
+  const auto plain_ns = reporter.median_cpu("sample_governed/compensate");
+  const auto adaptive_ns = reporter.median_cpu("sample_governed/adaptive");
+  if (plain_ns && adaptive_ns) {
+    std::printf("%-14s %9.0f ns %9.0f ns %9.2f %10s  %s\n", "  adaptive",
+                *adaptive_ns, *plain_ns, *adaptive_ns / *plain_ns, "-",
+                "(one governed control sample without obstacles, gravity "
+                "adaptive against gravity compensate; ratio = cost)");
   }
   if (const auto wall_ms = reporter.median_real("simulate_10s/natmo")) {
     const double factor = 10.0 / (*wall_ms * 1e-3);
