@@ -45,10 +45,10 @@
 
 namespace {
 
-constexpr int kStateCount = 64;      // a power of two: cycled with a mask
+constexpr int kStateCount = 64;          // a power of two: cycled with a mask
 constexpr double kControlPeriod = 1e-3;  // s
-constexpr double kInfluence = 0.10;  // rho0 [m]
-constexpr double kEta = 0.001;       // FIRAS gain
+constexpr double kInfluence = 0.10;      // rho0 [m]
+constexpr double kEta = 0.001;           // FIRAS gain
 
 // The panda's "ready" configuration: the benchmark states scatter around it
 // (random states over the full joint range would mostly fold the arm into
@@ -477,34 +477,34 @@ struct LawBench {
   std::vector<State> states;
 };
 
-void bm_law_natmo(benchmark::State& state, LawBench* b) {
+// Times `torque(s)` over the benchmark states, cycled.
+template <class Torque>
+void time_over_states(benchmark::State& state, const LawBench& b,
+                      Torque&& torque) {
   int k = 0;
   for (auto _ : state) {
-    const State& s = b->states[k];
-    benchmark::DoNotOptimize(b->law.torque(s.q, s.qd).data());
+    benchmark::DoNotOptimize(torque(b.states[k]).data());
     k = (k + 1) & (kStateCount - 1);
     benchmark::ClobberMemory();
   }
+}
+
+void bm_law_natmo(benchmark::State& state, LawBench* b) {
+  time_over_states(state, *b, [&](const State& s) -> const Eigen::VectorXd& {
+    return b->law.torque(s.q, s.qd);
+  });
 }
 
 void bm_law_no_obstacles(benchmark::State& state, LawBench* b) {
-  int k = 0;
-  for (auto _ : state) {
-    const State& s = b->states[k];
-    benchmark::DoNotOptimize(b->law_without_obstacles.torque(s.q, s.qd).data());
-    k = (k + 1) & (kStateCount - 1);
-    benchmark::ClobberMemory();
-  }
+  time_over_states(state, *b, [&](const State& s) -> const Eigen::VectorXd& {
+    return b->law_without_obstacles.torque(s.q, s.qd);
+  });
 }
 
 void bm_sample_governed(benchmark::State& state, LawBench* b) {
-  int k = 0;
-  for (auto _ : state) {
-    const State& s = b->states[k];
-    benchmark::DoNotOptimize(b->governed.torque(s.q, s.qd).data());
-    k = (k + 1) & (kStateCount - 1);
-    benchmark::ClobberMemory();
-  }
+  time_over_states(state, *b, [&](const State& s) -> const Eigen::VectorXd& {
+    return b->governed.torque(s.q, s.qd);
+  });
 }
 
 void bm_sample_adaptive(benchmark::State& state, LawBench* b) {
@@ -512,27 +512,20 @@ void bm_sample_adaptive(benchmark::State& state, LawBench* b) {
   // adapt() fits (the states are not a trajectory: the values are
   // meaningless, the work is the same).
   natmo::Law& law = b->governed_adaptive;
-  int k = 0;
   double t = 0.0;
-  for (auto _ : state) {
-    const State& s = b->states[k];
+  time_over_states(state, *b, [&](const State& s) -> const Eigen::VectorXd& {
     law.observe(t, s.q, s.qd, kControlPeriod);
-    benchmark::DoNotOptimize(law.torque(s.q, s.qd).data());
+    const Eigen::VectorXd& tau = law.torque(s.q, s.qd);
     law.adapt(s.qd, kControlPeriod);
     t += kControlPeriod;
-    k = (k + 1) & (kStateCount - 1);
-    benchmark::ClobberMemory();
-  }
+    return tau;
+  });
 }
 
 void bm_law_peer(benchmark::State& state, LawBench* b) {
-  int k = 0;
-  for (auto _ : state) {
-    const State& s = b->states[k];
-    benchmark::DoNotOptimize(b->peer.torque(s.q, s.qd).data());
-    k = (k + 1) & (kStateCount - 1);
-    benchmark::ClobberMemory();
-  }
+  time_over_states(state, *b, [&](const State& s) -> const Eigen::VectorXd& {
+    return b->peer.torque(s.q, s.qd);
+  });
 }
 
 natmo::SimulationOptions simulation_options() {
@@ -598,8 +591,8 @@ int main(int argc, char** argv) {
       ->Unit(benchmark::kNanosecond);
   benchmark::RegisterBenchmark("law_torque/kdl_fcl", bm_law_peer, &bench)
       ->Unit(benchmark::kNanosecond);
-  benchmark::RegisterBenchmark("sample_governed/compensate",
-                               bm_sample_governed, &bench)
+  benchmark::RegisterBenchmark("sample_governed/compensate", bm_sample_governed,
+                               &bench)
       ->Unit(benchmark::kNanosecond);
   benchmark::RegisterBenchmark("sample_governed/adaptive", bm_sample_adaptive,
                                &bench)

@@ -511,11 +511,12 @@ const Eigen::VectorXd& Law::torque(
   return torque_;
 }
 
-Inertial Law::estimated_tip(PayloadParameters& theta_point) const {
+Inertial Law::estimated_tip(PayloadParameters& beyond_point) const {
   // The estimated payload and a known one together as a point at their
   // centre (the rotational inertia is not estimated); a centre beyond the
   // COM bound is not one yet (m c / m at a small m), and the point sits at
-  // the tip.
+  // the tip. What the point leaves out is still in the command's gravity
+  // compensation, so the model has it as a weight.
   const PayloadParameters payload = estimate_ + known_;
   const double m = payload[0];
   const Frame& tip = model_.frames[model_.tip_frame];
@@ -525,23 +526,21 @@ Inertial Law::estimated_tip(PayloadParameters& theta_point) const {
     point.com = payload.tail<3>() / m;
     if (point.com.norm() > adaptation_.com_bound) point.com.setZero();
   }
-  theta_point[0] = point.mass;
-  theta_point.tail<3>() = point.mass * point.com;
+  beyond_point[0] = payload[0] - point.mass;
+  beyond_point.tail<3>() = payload.tail<3>() - point.mass * point.com;
   return point.mass > 0.0 ? plant_.tip + point.transformed(tip.placement)
                           : plant_.tip;
 }
 
 void Law::model_plant(const Eigen::Ref<const Eigen::VectorXd>& q,
                       const Eigen::Ref<const Eigen::VectorXd>& qd) {
-  // The point's weight in the bias is Y theta_hat, what the command
-  // compensates.
-  PayloadParameters theta_point;
+  PayloadParameters beyond_point;
   ArmData& data = *plant_.data;
   data.set_body_inertial(model_.frames[model_.tip_frame].body,
-                         estimated_tip(theta_point));
+                         estimated_tip(beyond_point));
   plant_.mass = mass_matrix(model_, data, q);
   plant_.bias = nonlinear_effects(model_, data, q, qd);
-  plant_.bias.noalias() += regressor_ * (estimate_ + known_ - theta_point);
+  plant_.bias.noalias() += regressor_ * beyond_point;
   plant_.factor.compute(plant_.mass);
 }
 
@@ -562,15 +561,13 @@ void Law::observe(double t, const Eigen::Ref<const Eigen::VectorXd>& q,
     o.q_mid = 0.5 * (o.q + q);
     o.qd_mid = 0.5 * (o.qd + qd);
     o.acceleration = (qd - o.qd) / period;
-    PayloadParameters theta_point;
-    payload_dynamics_regressor(model_, *plant_.data, estimated_tip(theta_point),
-                               o.q_mid, o.qd_mid, o.acceleration, o.error,
-                               o.regressor);
-    // Less the command held (torque_, the last sent); the payload's weight
-    // beyond its point (m c at a small m) is in the command's compensation
-    // and the model's too.
+    PayloadParameters beyond_point;
+    payload_dynamics_regressor(model_, *plant_.data,
+                               estimated_tip(beyond_point), o.q_mid, o.qd_mid,
+                               o.acceleration, o.error, o.regressor);
+    // Less the command held (torque_, the last sent).
     o.error -= torque_;
-    o.error.noalias() += regressor_ * (estimate_ + known_ - theta_point);
+    o.error.noalias() += regressor_ * beyond_point;
     const double smoothing = period / (period + kObserverTime);
     o.filtered += smoothing * (o.error - o.filtered);
     // For the fit both sides are low-passed alike, so that e = W theta~
@@ -654,6 +651,7 @@ void Law::govern_limits(double control_period, double fraction) {
   g.allowed.setZero(n);
   g.low.setZero(n);
   g.high.setZero(n);
+  g.brake.setZero(n);
   g.bias.setZero(n);
   g.command.setZero(n);
   g.payload.setZero(n);
@@ -705,6 +703,7 @@ void Law::govern(const Eigen::Ref<const Eigen::VectorXd>& q,
   for (int j = 0; j < dof_; ++j) {
     const double a = g.acceleration[j];
     const double brake = std::min(a, 0.5 * effort_limit_[j] / mass(j, j));
+    g.brake[j] = brake;
     double up = g.velocity[j], down = g.velocity[j];
     if (brake < kNoLimit) {
       up = std::min(up,
@@ -805,9 +804,8 @@ void Law::govern(const Eigen::Ref<const Eigen::VectorXd>& q,
   // in this sense: the rule stays.)
   bool resting = true;
   for (int j = 0; j < dof_; ++j) {
-    const double brake =
-        std::min(g.acceleration[j], 0.5 * effort_limit_[j] / mass(j, j));
-    resting = resting && brake < kNoLimit && std::abs(qd[j]) < brake * g.period;
+    resting = resting && g.brake[j] < kNoLimit &&
+              std::abs(qd[j]) < g.brake[j] * g.period;
   }
   if (resting) return;
   auto fits = [&](double sigma, double lambda) {

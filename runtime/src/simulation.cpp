@@ -1067,17 +1067,12 @@ void RunLoop::control_sample() {
   const bool sensing_exact = s_.sensors.exact();
   const double period = static_cast<double>(substeps_) * o_.dt;
   if (!sensing_exact) s_.sensors.sense(s_.q, s_.qd);
+  const Eigen::VectorXd& q_sensed = sensing_exact ? s_.q : s_.sensors.q();
   const Eigen::VectorXd& qd_sensed = sensing_exact ? s_.qd : s_.sensors.qd();
   // The plant's response to the command held since the last sample (an
   // adaptive law measures it); not with a command at every RK4 stage.
-  if (!o_.continuous_control) {
-    law().observe(t_, sensing_exact ? s_.q : s_.sensors.q(), qd_sensed, period);
-  }
-  if (sensing_exact) {
-    s_.tau_hold = law().torque(s_.q, s_.qd);
-  } else {
-    s_.tau_hold = law().torque(s_.sensors.q(), s_.sensors.qd());
-  }
+  if (!o_.continuous_control) law().observe(t_, q_sensed, qd_sensed, period);
+  s_.tau_hold = law().torque(q_sensed, qd_sensed);
   if (&law() == &s_.law) {
     s_.law.adapt(qd_sensed, period);
   }

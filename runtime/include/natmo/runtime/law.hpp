@@ -282,8 +282,8 @@ class Law {
   void model_plant(const Eigen::Ref<const Eigen::VectorXd>& q,
                    const Eigen::Ref<const Eigen::VectorXd>& qd);
   // The tip body's inertial with the estimated and known payload as a point
-  // at its centre, and that point's parameters.
-  Inertial estimated_tip(PayloadParameters& theta_point) const;
+  // at its centre, and the parameters that point leaves out (a weight only).
+  Inertial estimated_tip(PayloadParameters& beyond_point) const;
   // The goal term `term` as the online updates find it: its kind and index
   // in joint_goals_, point_goals_ or orientation_goals_.
   enum class GoalKind { kJoint, kPoint, kOrientation };
@@ -373,8 +373,10 @@ class Law {
     double period = 0.0;
     Eigen::VectorXd velocity, acceleration, lower, upper;
     Eigen::VectorXd predicted, allowed, low, high, bias, command, rhs;
-    Eigen::VectorXd payload;  // Y(q) theta_known: the known payload's weight
-                              // (an adaptive law: plant_.bias holds it all)
+    Eigen::VectorXd brake;    // step 1's braking acceleration per joint
+    Eigen::VectorXd payload;  // the payload weight the command compensates:
+                              // Y theta_known, Y (theta_hat + theta_known)
+                              // for an adaptive law
     Eigen::MatrixXd system;   // M with the held joints' rows made identity
     Eigen::LLT<Eigen::MatrixXd> cholesky;
     std::vector<bool> held;
